@@ -15,7 +15,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from tpsopt import load_design  # noqa: E402
-from tpsopt.fem import finger_mesh, newton_loading, tendon_length  # noqa: E402
+from tpsopt.solvers.fem import finger_mesh, newton_loading, tendon_length  # noqa: E402
 
 
 def main():

@@ -15,8 +15,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from tpsopt import equilibrium, load_design, simulate  # noqa: E402
-from tpsopt.equilibrium import clear_caches  # noqa: E402
+from tpsopt import load_design, simulate  # noqa: E402
+from tpsopt.solvers import compiled as equilibrium  # noqa: E402
+from tpsopt.solvers.compiled import clear_caches  # noqa: E402
 
 
 def best_of(fn, repeat=30):

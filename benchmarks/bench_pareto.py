@@ -10,8 +10,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from tpsopt.pareto import pareto  # noqa: E402
-from tpsopt.problem import load_problem  # noqa: E402
+from tpsopt.design.problem import load_problem  # noqa: E402
+from tpsopt.optimize.pareto import pareto  # noqa: E402
 
 
 def main():

@@ -11,8 +11,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from tpsopt.paper import read_reference, run_study  # noqa: E402
-from tpsopt.report import write_reproduction  # noqa: E402
+from tpsopt.output.report import write_reproduction  # noqa: E402
+from tpsopt.studies.paper import read_reference, run_study  # noqa: E402
 
 
 def main():

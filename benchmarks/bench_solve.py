@@ -13,8 +13,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from tpsopt.optimize import solve  # noqa: E402
-from tpsopt.problem import load_problem  # noqa: E402
+from tpsopt.design.problem import load_problem  # noqa: E402
+from tpsopt.optimize.multistart import solve  # noqa: E402
 
 
 def main(paths):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from hypothesis import strategies as st
 
-from tpsopt.config import TABLE1
+from tpsopt.design.schema import TABLE1
 
 LENGTHS = TABLE1["lengths_mm"]
 HALF_FLEXURE = TABLE1["flexure_length_mm"] / 2

@@ -11,8 +11,8 @@ import itertools
 import pytest
 
 from tests.conftest import fdp_design
-from tpsopt.config import read_design
-from tpsopt.loading import simulate
+from tpsopt.design.schema import read_design
+from tpsopt.solvers.loading import simulate
 
 ROF_TOL_DEG = 1.5
 BW_TOL_MM = 0.15

@@ -8,10 +8,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import tpsopt.loading as loading
+import tpsopt.solvers.loading as loading
 from tests.conftest import PROBLEMS
 from tpsopt.cli import main
-from tpsopt.config import read_yaml
+from tpsopt.design.schema import read_yaml
 
 SHIPPED = sorted(PROBLEMS.rglob("*.yaml"))
 DESIGNS = [p for p in SHIPPED if not {"objective", "requirements"} & set(read_yaml(p))]

@@ -12,7 +12,7 @@ import pytest
 from tests.conftest import PROBLEMS
 from tpsopt import load_design
 from tpsopt.cli import main
-from tpsopt.fem import Frame, compare, fem_loading, finger_mesh, newton_loading, tendon_length
+from tpsopt.solvers.fem import Frame, compare, fem_loading, finger_mesh, newton_loading, tendon_length
 
 PROTOTYPE = PROBLEMS / "validation" / "prototype-fdp.yaml"
 E, W, T, L = 9.0, 11.6, 2.1, 5.0  # the prototype's neoprene strip: MPa, mm
@@ -146,7 +146,7 @@ def test_simulate_prints_the_flexure_stiffness(capsys):
 def test_rigid_rotation_of_an_element_costs_no_force(angle_deg):
     """Co-rotational invariance, on numbers (the same function builds the symbolic FEM): turning
     an element rigidly, by more than 180 deg too, leaves its nodal forces zero."""
-    from tpsopt.fem import element_forces
+    from tpsopt.solvers.fem import element_forces
 
     a = math.radians(angle_deg)
     chord0 = np.array([0.25, 0.0])

@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 
 from tests.conftest import PROBLEMS, fdp_design
-from tpsopt import backend as bk
 from tpsopt import load_design, simulate
-from tpsopt.assembly import layout_of, parameters_of
-from tpsopt.config import read_design
-from tpsopt.geometry import finger_geometry
-from tpsopt.metrics import pulley_angles
-from tpsopt.tendon import moment_arm, tendon_path
+from tpsopt.design.schema import read_design
+from tpsopt.model import backend as bk
+from tpsopt.model.geometry import finger_geometry
+from tpsopt.model.outputs import pulley_angles
+from tpsopt.model.tendon import moment_arm, tendon_path
+from tpsopt.solvers.inputs import layout_of, parameters_of
 
 
 def _geometry(design, theta_deg, flexible=()):
@@ -90,7 +90,7 @@ def test_slack_flexible_pulley_lies_on_the_straight_tendon(row4):
 @pytest.mark.slow
 def test_compiled_loading_step_gives_the_same_curve(monkeypatch):
     """TPSOPT_JIT compiles the loading step with the C compiler; the curve must not change."""
-    from tpsopt import equilibrium
+    from tpsopt.solvers import compiled as equilibrium
 
     design = load_design(PROBLEMS / "paper" / "table2" / "row04.yaml")
     plain = simulate(design).curve

@@ -22,12 +22,12 @@ from tests.conftest import PROBLEMS
 from tests.strategies import designs
 from tests.test_cli import DESIGNS
 from tpsopt import load_design, simulate
-from tpsopt.assembly import layout_of, parameters_of
-from tpsopt.config import read_design
-from tpsopt.export import to_mjcf
-from tpsopt.geometry import finger_geometry
-from tpsopt.layout import JOINTS
-from tpsopt.tendon import moment_arm, path_length, tendon_path
+from tpsopt.design.schema import read_design
+from tpsopt.model.geometry import finger_geometry
+from tpsopt.model.layout import JOINTS
+from tpsopt.model.tendon import moment_arm, path_length, tendon_path
+from tpsopt.output.mjcf import to_mjcf
+from tpsopt.solvers.inputs import layout_of, parameters_of
 
 mujoco = pytest.importorskip("mujoco")
 

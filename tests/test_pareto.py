@@ -10,9 +10,9 @@ import pytest
 
 from tests.conftest import PROBLEMS
 from tpsopt.cli import main
-from tpsopt.loading import simulate
-from tpsopt.pareto import dominates, non_dominated, pareto
-from tpsopt.problem import design_with, load_problem
+from tpsopt.design.problem import design_with, load_problem
+from tpsopt.optimize.pareto import dominates, non_dominated, pareto
+from tpsopt.solvers.loading import simulate
 
 FRONT = PROBLEMS / "pareto" / "orthosis-front.yaml"
 
@@ -94,6 +94,6 @@ def test_robust_optimum_worst_case_is_the_worst_scenario(tmp_path, capsys):
 
 
 def _scaled(design, m):
-    from tpsopt.config import with_stiffness
+    from tpsopt.design.schema import with_stiffness
 
     return with_stiffness(design, m)

@@ -16,13 +16,13 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from tests.strategies import designs
-from tpsopt.assembly import layout_of, parameter_vector, parameters_of
-from tpsopt.config import read_design
-from tpsopt.equilibrium import outputs_function, residual_function
-from tpsopt.geometry import finger_geometry
-from tpsopt.loading import max_residual_Nmm, simulate
-from tpsopt.metrics import state_outputs
-from tpsopt.tendon import moment_arm, path_length, tendon_path
+from tpsopt.design.schema import read_design
+from tpsopt.model.geometry import finger_geometry
+from tpsopt.model.outputs import state_outputs
+from tpsopt.model.tendon import moment_arm, path_length, tendon_path
+from tpsopt.solvers.compiled import outputs_function, residual_function
+from tpsopt.solvers.inputs import layout_of, parameter_vector, parameters_of
+from tpsopt.solvers.loading import max_residual_Nmm, simulate
 
 # derandomize: CI runs the same examples every time (a fixed seed), so a red run is reproducible
 SETTINGS = settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])

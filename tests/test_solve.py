@@ -13,10 +13,10 @@ import yaml
 
 from tests.conftest import PROBLEMS
 from tpsopt.cli import main
-from tpsopt.config import ConfigError, load_design, read_design
-from tpsopt.loading import simulate
-from tpsopt.optimize import solve
-from tpsopt.problem import design_with, load_problem, read_problem
+from tpsopt.design.problem import design_with, load_problem, read_problem
+from tpsopt.design.schema import ConfigError, load_design, read_design
+from tpsopt.optimize.multistart import solve
+from tpsopt.solvers.loading import simulate
 
 ORTHOSIS = PROBLEMS / "orthosis.yaml"
 ROW10 = PROBLEMS / "paper" / "table2" / "row10.yaml"

@@ -9,12 +9,12 @@ flexor tendon pulley system using a computational analysis"). Units: mm, N, degr
     report = tpsopt.check(tpsopt.load_spec("problems/specs/orthosis-grasp.yaml"), design)
 """
 
-from tpsopt.config import ConfigError, Design, load_design
-from tpsopt.loading import LoadingResult, simulate
-from tpsopt.optimize import SolveResult, solve
-from tpsopt.pareto import pareto
-from tpsopt.problem import Problem, load_problem
-from tpsopt.spec import check, load_spec
+from tpsopt.design.problem import Problem, load_problem
+from tpsopt.design.schema import ConfigError, Design, load_design
+from tpsopt.optimize.check import check, load_spec
+from tpsopt.optimize.multistart import SolveResult, solve
+from tpsopt.optimize.pareto import pareto
+from tpsopt.solvers.loading import LoadingResult, simulate
 
 __all__ = ["ConfigError", "Design", "LoadingResult", "Problem", "SolveResult", "check", "load_design",
            "load_problem", "load_spec", "pareto", "simulate", "solve"]

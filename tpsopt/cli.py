@@ -11,7 +11,7 @@ import json
 import sys
 from pathlib import Path
 
-from tpsopt.config import ConfigError, load_design
+from tpsopt.design.schema import ConfigError, load_design
 
 
 class UsageError(Exception):
@@ -43,8 +43,8 @@ def _setup_simulate(p):
 
 
 def _run_simulate(args) -> int:
-    from tpsopt.loading import simulate
-    from tpsopt.report import format_summary, write_simulation
+    from tpsopt.output.report import format_summary, write_simulation
+    from tpsopt.solvers.loading import simulate
 
     design = load_design(args.design)
     result = simulate(design, tension_N=args.tension, at=args.at)
@@ -76,8 +76,8 @@ def _setup_reproduce(p):
 
 
 def _run_reproduce(args) -> int:
-    from tpsopt.paper import read_reference, run_study
-    from tpsopt.report import write_reproduction
+    from tpsopt.output.report import write_reproduction
+    from tpsopt.studies.paper import read_reference, run_study
 
     reference = args.problems / "table2" / "paper-table2.csv"
     if not reference.is_file():
@@ -99,8 +99,8 @@ def _setup_draw(p):
 
 
 def _run_draw(args) -> int:
-    from tpsopt.loading import simulate
-    from tpsopt.report import write_drawing
+    from tpsopt.output.report import write_drawing
+    from tpsopt.solvers.loading import simulate
 
     design = load_design(args.design)
     out = args.out or Path(args.design).with_name(Path(args.design).stem + "-finger.png")
@@ -110,7 +110,7 @@ def _run_draw(args) -> int:
     if result.failure:
         print(f"error: {result.failure}", file=sys.stderr)
         return 1
-    from tpsopt.files import write_file_atomic
+    from tpsopt.output.folders import write_file_atomic
 
     write_file_atomic(out, lambda tmp: write_drawing(result, args.tension, tmp))
     print(f"wrote {out}")
@@ -137,9 +137,9 @@ def _progress(i, n, start):
 
 
 def _run_solve(args) -> int:
-    from tpsopt.optimize import solve
-    from tpsopt.problem import load_problem
-    from tpsopt.report import format_solve, write_solve
+    from tpsopt.design.problem import load_problem
+    from tpsopt.optimize.multistart import solve
+    from tpsopt.output.report import format_solve, write_solve
 
     problem = load_problem(args.problem)
     result = solve(problem, progress=None if args.json else _progress)
@@ -183,9 +183,9 @@ def _setup_pareto(p):
 
 
 def _run_pareto(args) -> int:
-    from tpsopt.pareto import pareto
-    from tpsopt.problem import load_problem, read_vary
-    from tpsopt.report import format_pareto, write_pareto
+    from tpsopt.design.problem import load_problem, read_vary
+    from tpsopt.optimize.pareto import pareto
+    from tpsopt.output.report import format_pareto, write_pareto
 
     problem = load_problem(args.problem)
     if args.vary:
@@ -210,7 +210,7 @@ def _run_pareto(args) -> int:
 
 
 def _band(text):
-    from tpsopt.config import read_band
+    from tpsopt.design.schema import read_band
 
     try:
         return read_band([float(v) for v in text.split(":")], "--stiffness-band")
@@ -228,8 +228,8 @@ def _setup_check(p):
 
 
 def _run_check(args) -> int:
-    from tpsopt.report import format_check
-    from tpsopt.spec import check, load_spec
+    from tpsopt.optimize.check import check, load_spec
+    from tpsopt.output.report import format_check
 
     spec = load_spec(args.spec)
     design = load_design(args.design)
@@ -255,8 +255,8 @@ def _setup_export(p):
 
 
 def _run_export(args) -> int:
-    from tpsopt.export import to_mjcf
-    from tpsopt.files import write_file_atomic
+    from tpsopt.output.folders import write_file_atomic
+    from tpsopt.output.mjcf import to_mjcf
 
     design = load_design(args.design)
     if args.mjcf.suffix.lower() != ".xml":
@@ -267,7 +267,7 @@ def _run_export(args) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 1
     if args.png:
-        from tpsopt.report import write_mujoco_check
+        from tpsopt.output.report import write_mujoco_check
 
         try:
             write_file_atomic(args.png, lambda tmp: write_mujoco_check(design, text, args.tension, tmp))
@@ -304,8 +304,8 @@ def _band_mm(text):
 
 
 def _run_fem(args) -> int:
-    from tpsopt.fem import compare, with_flexure_thickness
-    from tpsopt.report import format_fem, write_fem
+    from tpsopt.output.report import format_fem, write_fem
+    from tpsopt.solvers.fem import compare, with_flexure_thickness
 
     if args.elements < 1 or args.steps < 1:
         raise UsageError("--elements and --steps: must be at least 1")

@@ -2,7 +2,7 @@
 
 Unknowns: the free design values (scaled to [0, 1] over their bounds), the equilibrium state at the
 loading tension (joint angles, flexible pulleys' reach and tilt) and, for min-max objectives, an
-epigraph variable. Constraints: the same equilibrium as ``tpsopt.statics`` with its two
+epigraph variable. Constraints: the same equilibrium as ``tpsopt.model.statics`` with its two
 complementarities written out (joint limit 0 <= gap _|_ contact moment >= 0; flexible pulley
 0 <= 1 - rho/h _|_ mu >= 0), relaxed to ``gap * moment <= eps`` and driven to eps = 1e-9 by
 warm-started solves; bowstringing per joint and tendon, stress per pulley (|axial| + |bending|
@@ -17,12 +17,12 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from tpsopt.assembly import layout_of, parameter_vector
-from tpsopt.config import PHALANX_NAMES, ConfigError, Design, stiffness_band_corners
-from tpsopt.layout import JOINTS
-from tpsopt.metrics import pulley_stress_MPa, state_outputs
-from tpsopt.problem import BOUND_KEYS, Problem
-from tpsopt.statics import RAD_PER_DEG, evaluate, stiffness_Nmm_per_rad
+from tpsopt.design.problem import BOUND_KEYS, Problem
+from tpsopt.design.schema import PHALANX_NAMES, ConfigError, Design, stiffness_band_corners
+from tpsopt.model.layout import JOINTS
+from tpsopt.model.outputs import pulley_stress_MPa, state_outputs
+from tpsopt.model.statics import RAD_PER_DEG, evaluate, stiffness_Nmm_per_rad
+from tpsopt.solvers.inputs import layout_of, parameter_vector
 
 EPSILONS = (1e-4, 1e-7, 1e-9)
 VERIFY_TOL = {"rof_deg": 0.5, "bowstringing_mm": 0.05, "pulley_stress_MPa": 0.05}

@@ -1,6 +1,6 @@
 """``solve``: multi-start IPOPT on a problem's program, each optimum verified by the loading simulation.
 
-The program (``tpsopt.nlp``) finds an equilibrium at the loading tension; the simulation then loads
+The program (``tpsopt.optimize.program``) finds an equilibrium at the loading tension; the simulation then loads
 the optimum design from zero. A start counts only if the two agree (ROF 0.5 deg, Bw 0.05 mm,
 PS 0.05 MPa) and the verified design meets the constraints; the best verified start wins, and a
 tie-break solve picks, among designs within 0.1 deg (0.01 of other objectives' units) of it, the
@@ -16,12 +16,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from tpsopt.assembly import parameters_of
-from tpsopt.config import ConfigError, Design, with_stiffness
-from tpsopt.drawing import state_of
-from tpsopt.loading import LoadingResult, simulate
-from tpsopt.nlp import TIE_DEG, VERIFY_TOL, Program, Start
-from tpsopt.problem import Problem, design_with
+from tpsopt.design.problem import Problem, design_with
+from tpsopt.design.schema import ConfigError, Design, with_stiffness
+from tpsopt.optimize.program import TIE_DEG, VERIFY_TOL, Program, Start
+from tpsopt.output.drawing import state_of
+from tpsopt.solvers.inputs import parameters_of
+from tpsopt.solvers.loading import LoadingResult, simulate
 
 SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 CONSTRAINT_SLACK = {"bowstringing_mm_max": 1e-3, "pulley_stress_MPa_max": 1e-3, "rof_deg_min": 1e-3,

@@ -1,7 +1,7 @@
 """What a drawing of the finger shows, as plain coordinates (mm) computed by the model itself.
 
 :func:`finger_shapes` evaluates the model's geometry (numpy backend) at one recorded state and
-returns polylines and points that ``tpsopt.plots.draw_finger`` renders; the plotting code never
+returns polylines and points that ``tpsopt.output.plots.draw_finger`` renders; the plotting code never
 touches the model.
 """
 
@@ -11,11 +11,11 @@ import math
 
 import numpy as np
 
-from tpsopt.assembly import layout_of, parameters_of
-from tpsopt.config import Design
-from tpsopt.geometry import finger_geometry
-from tpsopt.layout import JOINTS
-from tpsopt.tendon import tendon_path
+from tpsopt.design.schema import Design
+from tpsopt.model.geometry import finger_geometry
+from tpsopt.model.layout import JOINTS
+from tpsopt.model.tendon import tendon_path
+from tpsopt.solvers.inputs import layout_of, parameters_of
 
 
 def state_of(design: Design, row) -> np.ndarray:

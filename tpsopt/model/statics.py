@@ -4,7 +4,7 @@ K_j (theta_j - theta_j0) = sum_t T_t d_jt at each free joint. A joint at its fle
 a contact moment c_j = sum_t T_t d_jt - K_j (theta_j - theta_j0) >= 0 (the paper drops its equation;
 here the limit is the complementarity 0 <= theta_jm - theta_j  _|_  c_j >= 0, so the same residual
 serves the loading simulation and the optimiser). Flexible pulleys add their bar balance
-(``tpsopt.pulley``). One function, :func:`residual`, is the equilibrium for both consumers.
+(``tpsopt.model.pulley``). One function, :func:`residual`, is the equilibrium for both consumers.
 """
 
 from __future__ import annotations
@@ -12,11 +12,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from tpsopt import backend as bk
-from tpsopt.geometry import finger_geometry
-from tpsopt.layout import JOINTS
-from tpsopt.pulley import flexible_balance, tendon_weights
-from tpsopt.tendon import moment_arm, tendon_path
+from tpsopt.model import backend as bk
+from tpsopt.model.geometry import finger_geometry
+from tpsopt.model.layout import JOINTS
+from tpsopt.model.pulley import flexible_balance, tendon_weights
+from tpsopt.model.tendon import moment_arm, tendon_path
 
 RAD_PER_DEG = math.pi / 180
 
@@ -48,7 +48,7 @@ def evaluate(layout, params, state, tension_N, fds_share):
 
     Parameters
     ----------
-    layout : tpsopt.layout.Layout
+    layout : tpsopt.model.layout.Layout
     params : mapping
         Parameter values by name (units in the names).
     state : sequence

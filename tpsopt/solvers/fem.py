@@ -23,12 +23,12 @@ import casadi as ca
 import numpy as np
 import pandas as pd
 
-from tpsopt import backend as bk
-from tpsopt.assembly import layout_of, parameters_of
-from tpsopt.config import ConfigError, Design, read_design
-from tpsopt.geometry import finger_geometry
-from tpsopt.layout import JOINTS
-from tpsopt.tendon import tendon_path
+from tpsopt.design.schema import ConfigError, Design, read_design
+from tpsopt.model import backend as bk
+from tpsopt.model.geometry import finger_geometry
+from tpsopt.model.layout import JOINTS
+from tpsopt.model.tendon import tendon_path
+from tpsopt.solvers.inputs import layout_of, parameters_of
 
 MAX_ELEMENT_MM = 4.0
 # N and N mm: round-off in the stiff bones (EA ~ 2e5 N) floors the residual near 1e-9.
@@ -46,7 +46,7 @@ def element_forces(chord0, xi, xj, rotation_i, rotation_j, ea, ei):
     xi, xj : current node positions, mm; rotation_i, rotation_j : nodal rotations, rad (CCW).
     ea : axial stiffness E A, N; ei : bending stiffness E I, N mm^2.
 
-    Works on numbers and on CasADi symbols (``tpsopt.backend``).
+    Works on numbers and on CasADi symbols (``tpsopt.model.backend``).
     """
     length0 = float(np.hypot(*chord0))
     dx, dy = xj[0] - xi[0], xj[1] - xi[1]
@@ -323,7 +323,7 @@ def fem_loading(design: Design, tension_N: float, steps: int = 40, elements_per_
 
 def compare(design: Design, tension_N: float, steps: int = 40, elements_per_flexure: int = 20):
     """FEM and PRBM (``tpsopt.simulate``) at the FEM's tensions: joint angles, ROF and differences."""
-    from tpsopt.loading import simulate
+    from tpsopt.solvers.loading import simulate
 
     fem = fem_loading(design, tension_N, steps, elements_per_flexure)
     tensions = [t for t in fem.curve["tension_N"] if t > 0]

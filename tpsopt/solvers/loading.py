@@ -13,9 +13,11 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from tpsopt.assembly import layout_of, parameter_vector, parameters_of
-from tpsopt.config import Design
-from tpsopt.equilibrium import (
+from tpsopt.design.schema import Design
+from tpsopt.model.geometry import finger_geometry
+from tpsopt.model.layout import JOINTS
+from tpsopt.model.tendon import tendon_path
+from tpsopt.solvers.compiled import (
     LOCK_TOLERANCE_RAD,
     admissible_function,
     jacobian_function,
@@ -25,9 +27,7 @@ from tpsopt.equilibrium import (
     outputs_function,
     residual_function,
 )
-from tpsopt.geometry import finger_geometry
-from tpsopt.layout import JOINTS
-from tpsopt.tendon import tendon_path
+from tpsopt.solvers.inputs import layout_of, parameter_vector, parameters_of
 
 # Scaled residual (rad for joints, dimensionless for pulleys) below which a state is in equilibrium:
 # with joint stiffnesses of O(50 N mm/rad) this is below 1e-9 N mm.

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from tpsopt import backend as bk
+from tpsopt.model import backend as bk
 
 
 @dataclass(frozen=True)
@@ -143,7 +143,7 @@ def finger_geometry(layout, params, state):
 
     Parameters
     ----------
-    layout : tpsopt.layout.Layout
+    layout : tpsopt.model.layout.Layout
     params : mapping
         Parameter name (see ``Layout.parameter_names``) to value, in the names' units.
     state : sequence

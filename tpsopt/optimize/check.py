@@ -15,8 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tpsopt.assembly import layout_of, parameter_vector
-from tpsopt.config import (
+from tpsopt.design.schema import (
     JOINT_NAMES,
     ConfigError,
     Design,
@@ -29,9 +28,10 @@ from tpsopt.config import (
     stiffness_band_corners,
     with_stiffness,
 )
-from tpsopt.drawing import state_of
-from tpsopt.equilibrium import sensitivity_function
-from tpsopt.loading import simulate, tension_key
+from tpsopt.output.drawing import state_of
+from tpsopt.solvers.compiled import sensitivity_function
+from tpsopt.solvers.inputs import layout_of, parameter_vector
+from tpsopt.solvers.loading import simulate, tension_key
 
 REQUIREMENT_KEYS = ("rof_deg_min", "bowstringing_mm_max", "bowstringing_joints", "pulley_stress_MPa_max",
                     "full_flexion_tension_N_max", "posture")

@@ -8,7 +8,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import pandas as pd
 
-from tpsopt.plots import plot_curve
+from tpsopt.output.plots import plot_curve
 
 PLACE_COLORS = {"P": "tab:red", "C": "tab:blue", "D": "tab:orange"}
 PLACE_MARKERS = {"P": "^", "C": "s", "D": "o"}

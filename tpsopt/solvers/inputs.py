@@ -1,11 +1,11 @@
-"""From a validated design to the model's inputs: its :class:`~tpsopt.layout.Layout` and parameters."""
+"""From a validated design to the model's inputs: its :class:`~tpsopt.model.layout.Layout` and parameters."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from tpsopt.config import Design, passes
-from tpsopt.layout import JOINTS, Layout, PulleyLayout, TendonLayout
+from tpsopt.design.schema import Design, passes
+from tpsopt.model.layout import JOINTS, Layout, PulleyLayout, TendonLayout
 
 
 def layout_of(design: Design) -> Layout:

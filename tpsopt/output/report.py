@@ -10,8 +10,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from tpsopt import plots
-from tpsopt.files import output_folder, write_json
+from tpsopt.output import plots
+from tpsopt.output.folders import output_folder, write_json
 
 
 def format_summary(summary: dict) -> str:
@@ -60,7 +60,7 @@ def write_simulation(result, folder) -> None:
 
 def write_drawing(result, tensions, path) -> None:
     """A drawing of the finger at the given tensions (overlaid) into ``path``."""
-    from tpsopt.drawing import shapes_at_tensions
+    from tpsopt.output.drawing import shapes_at_tensions
 
     ax = plots.draw_finger(shapes_at_tensions(result, tensions))
     ax.set_title(result.design.name, fontsize="small")
@@ -86,7 +86,7 @@ def table2_markdown(table2) -> str:
 
 
 def _render(job) -> None:
-    from tpsopt import figures
+    from tpsopt.output import figures
 
     name, args, path = job
     fig = getattr(figures, name)(*args)
@@ -113,7 +113,7 @@ def render_all(jobs) -> None:
 
 def write_reproduction(study, reference, folder) -> str:
     """Everything ``reproduce`` writes, into ``folder`` all or nothing; returns the printed report."""
-    from tpsopt import paper
+    from tpsopt.studies import paper
 
     table2 = paper.table2_comparison(study, reference)
     configs = paper.configurations(study)
@@ -210,8 +210,8 @@ def write_solve(result, folder) -> None:
 
 def write_pareto(result, folder) -> None:
     """``pareto.csv``, ``front.png`` (with the P/C/D grid where the problem has one), ``gallery.png``."""
-    from tpsopt.drawing import shapes_at_tensions
-    from tpsopt.pareto import BOUND_QUANTITY, OBJECTIVE_QUANTITY
+    from tpsopt.optimize.pareto import BOUND_QUANTITY, OBJECTIVE_QUANTITY
+    from tpsopt.output.drawing import shapes_at_tensions
 
     table = result.table
     objective = "verified_" + OBJECTIVE_QUANTITY[result.problem.objective[1]]
@@ -272,10 +272,10 @@ def format_check(result) -> str:
 
 def write_mujoco_check(design, text, tension_N, path) -> None:
     """tpsopt's finger at its equilibrium with MuJoCo's sites and tendon paths at the same angles."""
-    from tpsopt.config import passes
-    from tpsopt.drawing import shapes_at_tensions
-    from tpsopt.export import mujoco_site_positions
-    from tpsopt.loading import simulate
+    from tpsopt.design.schema import passes
+    from tpsopt.output.drawing import shapes_at_tensions
+    from tpsopt.output.mjcf import mujoco_site_positions
+    from tpsopt.solvers.loading import simulate
 
     tension = tension_N or design.loading.tension_N
     result = simulate(design, tension_N=tension)

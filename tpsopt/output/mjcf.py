@@ -17,12 +17,12 @@ from xml.sax.saxutils import escape
 
 import numpy as np
 
-from tpsopt.assembly import layout_of, parameters_of
-from tpsopt.config import Design
-from tpsopt.drawing import state_of
-from tpsopt.geometry import finger_geometry
-from tpsopt.layout import JOINTS
-from tpsopt.loading import simulate
+from tpsopt.design.schema import Design
+from tpsopt.model.geometry import finger_geometry
+from tpsopt.model.layout import JOINTS
+from tpsopt.output.drawing import state_of
+from tpsopt.solvers.inputs import layout_of, parameters_of
+from tpsopt.solvers.loading import simulate
 
 MM = 1e-3
 BODY_NAMES = ("proximal", "middle", "distal")

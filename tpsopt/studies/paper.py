@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from tpsopt.config import load_design, read_yaml
-from tpsopt.loading import LoadingResult, simulate, tension_key
+from tpsopt.design.schema import load_design, read_yaml
+from tpsopt.solvers.loading import LoadingResult, simulate, tension_key
 
 STUDIES = {
     "table2": "Table 2 of the paper, row by row",

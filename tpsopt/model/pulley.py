@@ -16,8 +16,8 @@ paper's rule "active once the straight path would pass farther than h from U".
 
 from __future__ import annotations
 
-from tpsopt import backend as bk
-from tpsopt.tendon import pulley_segments
+from tpsopt.model import backend as bk
+from tpsopt.model.tendon import pulley_segments
 
 
 def tendon_weights(layout, fds_share):

@@ -7,7 +7,7 @@ import copy
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from tpsopt.config import (
+from tpsopt.design.schema import (
     ConfigError,
     Design,
     check_keys,

@@ -14,10 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from tpsopt.loading import simulate
-from tpsopt.nlp import Program, Start
-from tpsopt.optimize import _finish, best_verified, grid_starts, multistart, verified_metrics
-from tpsopt.problem import Problem, design_with
+from tpsopt.design.problem import Problem, design_with
+from tpsopt.optimize.multistart import _finish, best_verified, grid_starts, multistart, verified_metrics
+from tpsopt.optimize.program import Program, Start
+from tpsopt.solvers.loading import simulate
 
 # Which verified quantity each swept bound limits, and whether less of it is better.
 BOUND_QUANTITY = {"bowstringing_mm_max": ("bowstringing_mm", True),

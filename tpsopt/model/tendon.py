@@ -3,7 +3,7 @@
 A tendon runs from the ground pulley G over the tip bar of every pulley it passes, entering at the
 bar's proximal corner Q and leaving at its distal corner S, and ends at the proximal corner Q of
 its attachment bar (TAP). A slack flexible pulley stays in the path with its bar lying on the
-straight line between its neighbours (see ``tpsopt.pulley``), so the path's topology never changes
+straight line between its neighbours (see ``tpsopt.model.pulley``), so the path's topology never changes
 and its length is continuous through every taut/slack switch.
 """
 
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from tpsopt import backend as bk
+from tpsopt.model import backend as bk
 
 
 @dataclass(frozen=True)
@@ -33,8 +33,8 @@ def tendon_path(tendon, geometry):
 
     Parameters
     ----------
-    tendon : tpsopt.layout.TendonLayout
-    geometry : tpsopt.geometry.FingerGeometry
+    tendon : tpsopt.model.layout.TendonLayout
+    geometry : tpsopt.model.geometry.FingerGeometry
     """
     path = [PathPoint(geometry.ground, 0, None, "G")]
     for i in tendon.pulleys:

@@ -1,6 +1,6 @@
 """CasADi functions of the equilibrium, built once per layout and cached.
 
-They wrap the model (``tpsopt.statics``, ``tpsopt.metrics``) on SX symbols: a semismooth Newton
+They wrap the model (``tpsopt.model.statics``, ``tpsopt.model.outputs``) on SX symbols: a semismooth Newton
 solve with the exact Jacobian, the whole incremental loading as one ``mapaccum`` (no Python loop
 over steps), the solve for the tension at which a joint reaches its limit, and the named outputs
 of any number of states in one call.
@@ -14,13 +14,13 @@ from functools import lru_cache
 
 import casadi as ca
 
-from tpsopt.layout import JOINTS, Layout
-from tpsopt.metrics import state_outputs
-from tpsopt.statics import RAD_PER_DEG, evaluate, residual
+from tpsopt.model.layout import JOINTS, Layout
+from tpsopt.model.outputs import state_outputs
+from tpsopt.model.statics import RAD_PER_DEG, evaluate, residual
 
 # Newton iterations unrolled in one loading step. The extrapolated start is second-order accurate,
 # so two iterations reach 1e-11 on nearly every step of a 200-step loading; the few that do not (a
-# pulley turning taut) are re-solved by ``tpsopt.loading``.
+# pulley turning taut) are re-solved by ``tpsopt.solvers.loading``.
 STEP_ITERATIONS = 2
 SOLVE_ITERATIONS = 6  # from a nearby state; a solve that needs more falls back to damped Newton
 LOCK_TOLERANCE_RAD = 1e-9
@@ -53,7 +53,7 @@ class Symbols:
 
 @lru_cache(maxsize=256)
 def residual_function(layout: Layout) -> ca.Function:
-    """r(x, p, tension_N, fds_share, locked): the scaled residual of ``tpsopt.statics.residual``."""
+    """r(x, p, tension_N, fds_share, locked): the scaled residual of ``tpsopt.model.statics.residual``."""
     s = Symbols(layout)
     r = ca.vertcat(*residual(layout, s.params, s.state, s.tension, s.share, s.locked))
     return ca.Function("residual", [s.x, s.p, s.tension, s.share, s.locked], [r],
@@ -180,7 +180,7 @@ def lock_function(layout: Layout, iterations: int = 10) -> ca.Function:
 
 @lru_cache(maxsize=256)
 def outputs_function(layout: Layout) -> tuple[ca.Function, tuple[str, ...]]:
-    """Named outputs of a state (``tpsopt.metrics.state_outputs``): (x, p, tension_N, fds_share) -> y.
+    """Named outputs of a state (``tpsopt.model.outputs.state_outputs``): (x, p, tension_N, fds_share) -> y.
 
     Returns the function and the output names; call it with N columns to evaluate N states.
     """
