@@ -5,6 +5,7 @@ from __future__ import annotations
 from hypothesis import strategies as st
 
 from tpsopt.design.schema import TABLE1
+from tpsopt.names import PHALANGES
 
 LENGTHS = TABLE1["lengths_mm"]
 HALF_FLEXURE = TABLE1["flexure_length_mm"] / 2
@@ -20,7 +21,7 @@ def _pulleys_on(draw, phalanx, prefix, kinds):
     for k, u in enumerate(fractions):
         pulleys.append({
             "name": f"{prefix}{k}",
-            "phalanx": ("proximal", "middle", "distal")[phalanx],
+            "phalanx": PHALANGES[phalanx],
             "at": round(low + u * span, 3),
             "kind": draw(st.sampled_from(kinds)),
             "height_mm": draw(st.floats(0.3, 3.5)),

@@ -12,6 +12,7 @@ import pytest
 from tests.conftest import PROBLEMS
 from tpsopt import load_design
 from tpsopt.cli import main
+from tpsopt.names import JOINTS
 from tpsopt.solvers.fem import Frame, compare, fem_loading, finger_mesh, newton_loading, tendon_length
 
 PROTOTYPE = PROBLEMS / "validation" / "prototype-fdp.yaml"
@@ -122,7 +123,7 @@ def test_fem_stops_at_the_first_joint_limit():
     result = fem_loading(design, 2.6, 13, 10)
     assert "reaches its limit" in result.stopped
     last = result.curve.iloc[-1]
-    limits = dict(zip(("MCP", "PIP", "DIP"), design.finger.limits_deg, strict=True))
+    limits = dict(zip(JOINTS, design.finger.limits_deg, strict=True))
     assert max(last[f"theta_{j}_deg"] - limits[j] for j in limits) == pytest.approx(0.0, abs=1e-4)
 
 

@@ -14,6 +14,7 @@ from tpsopt.model import backend as bk
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.outputs import pulley_angles
 from tpsopt.model.tendon import moment_arm, tendon_path
+from tpsopt.names import JOINTS
 from tpsopt.solvers.inputs import layout_of, parameters_of
 
 
@@ -52,7 +53,7 @@ def row4():
 
 def _state_at(result, tension):
     row = result.curve[(result.curve["event"] == "at") & np.isclose(result.curve["tension_N"], tension)].iloc[0]
-    theta = [row[f"theta_{j}_deg"] for j in ("MCP", "PIP", "DIP")]
+    theta = [row[f"theta_{j}_deg"] for j in JOINTS]
     flex = []
     for p in result.design.pulleys:
         if p.flexible:

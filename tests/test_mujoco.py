@@ -24,8 +24,8 @@ from tests.test_cli import DESIGNS
 from tpsopt import load_design, simulate
 from tpsopt.design.schema import read_design
 from tpsopt.model.geometry import finger_geometry
-from tpsopt.model.layout import JOINTS
 from tpsopt.model.tendon import moment_arm, path_length, tendon_path
+from tpsopt.names import JOINTS
 from tpsopt.output.mjcf import to_mjcf
 from tpsopt.solvers.inputs import layout_of, parameters_of
 

@@ -20,6 +20,7 @@ from tpsopt.design.schema import read_design
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.outputs import state_outputs
 from tpsopt.model.tendon import moment_arm, path_length, tendon_path
+from tpsopt.names import JOINTS
 from tpsopt.solvers.compiled import outputs_function, residual_function
 from tpsopt.solvers.inputs import layout_of, parameter_vector, parameters_of
 from tpsopt.solvers.loading import max_residual_Nmm, simulate
@@ -87,14 +88,14 @@ def test_every_recorded_state_is_in_equilibrium(data):
     states = _states(result, layout)
     r = np.asarray(residual_function(layout)(
         states, parameter_vector(design, layout), result.curve["tension_N"].to_numpy()[None, :],
-        design.loading.fds_share, result.curve[[f"locked_{j}" for j in ("MCP", "PIP", "DIP")]].to_numpy().T * 1.0,
+        design.loading.fds_share, result.curve[[f"locked_{j}" for j in JOINTS]].to_numpy().T * 1.0,
     ))
     assert np.abs(r).max() < 1e-10
 
 
 def _states(result, layout):
     curve = result.curve
-    cols = [np.radians(curve[f"theta_{j}_deg"].to_numpy()) for j in ("MCP", "PIP", "DIP")]
+    cols = [np.radians(curve[f"theta_{j}_deg"].to_numpy()) for j in JOINTS]
     for i in layout.flexible:
         name = layout.pulleys[i].name
         height = result.design.pulleys[i].height_mm

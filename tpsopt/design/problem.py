@@ -17,6 +17,7 @@ from tpsopt.design.schema import (
     read_yaml,
     show,
 )
+from tpsopt.names import JOINTS
 
 OBJECTIVES = {"maximize": ("rof",), "minimize": ("tension", "bowstringing", "pulley_stress")}
 # The constraint bounds (each also a sweepable bound for ``pareto``), then the other constraint keys.
@@ -130,8 +131,8 @@ def read_constraints(data, path="constraints") -> dict:
             out[key] = number(data[key], f"{path}.{key}", positive=True)
     if "rof_deg_min" in data:
         out["rof_deg_min"] = number(data["rof_deg_min"], f"{path}.rof_deg_min", minimum=0.0)
-    joints = data.get("bowstringing_joints", ["MCP", "PIP", "DIP"])
-    if not isinstance(joints, list) or not joints or any(j not in ("MCP", "PIP", "DIP") for j in joints):
+    joints = data.get("bowstringing_joints", list(JOINTS))
+    if not isinstance(joints, list) or not joints or any(j not in JOINTS for j in joints):
         raise ConfigError(f"{path}.bowstringing_joints", f"must be a list from MCP, PIP, DIP; got {show(joints)}")
     out["bowstringing_joints"] = tuple(joints)
     return out

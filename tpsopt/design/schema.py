@@ -14,8 +14,8 @@ from pathlib import Path
 
 import yaml
 
-PHALANX_NAMES = ("proximal", "middle", "distal")
-JOINT_NAMES = ("MCP", "PIP", "DIP")
+from tpsopt.names import JOINTS, PHALANGES, TENDONS
+
 KINDS = ("annular", "flexible")
 PLACEMENTS = ("P", "C", "D")
 
@@ -97,7 +97,7 @@ class Pulley:
 
     @property
     def phalanx_index(self) -> int:
-        return PHALANX_NAMES.index(self.phalanx)
+        return PHALANGES.index(self.phalanx)
 
     @property
     def flexible(self) -> bool:
@@ -116,7 +116,7 @@ class Insertion:
 
     @property
     def phalanx_index(self) -> int:
-        return PHALANX_NAMES.index(self.phalanx)
+        return PHALANGES.index(self.phalanx)
 
 
 @dataclass(frozen=True)
@@ -316,7 +316,7 @@ def read_finger(data, path="finger") -> Finger:
     for j in range(3):
         if neutral[j] >= limits[j]:
             raise ConfigError(f"{path}.neutral_deg[{j}]",
-                              f"the {JOINT_NAMES[j]} neutral angle must be below its limit ({limits[j]:g} deg); "
+                              f"the {JOINTS[j]} neutral angle must be below its limit ({limits[j]:g} deg); "
                               f"got {neutral[j]:g}")
     ground = _numbers(data.get("ground_pulley_mm", TABLE1["ground_pulley_mm"]), f"{path}.ground_pulley_mm", 2)
     bone_e = number(data.get("bone_youngs_modulus_MPa", 2000.0), f"{path}.bone_youngs_modulus_MPa", positive=True)
@@ -353,7 +353,7 @@ def read_position(data, path, finger: Finger, phalanx: int, default_offset: floa
         x = number(at, f"{path}.at")
     low, high = finger.bone_span_mm(phalanx)
     if not low <= x <= high:
-        raise ConfigError(f"{path}.at", f"puts it at {x:g} mm, off the bone of the {PHALANX_NAMES[phalanx]} "
+        raise ConfigError(f"{path}.at", f"puts it at {x:g} mm, off the bone of the {PHALANGES[phalanx]} "
                           f"phalanx (outside the flexures): allowed {low:g} to {high:g} mm")
     return x
 
@@ -367,8 +367,8 @@ def read_pulley(data, path, finger: Finger) -> Pulley:
     name = data["name"]
     if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", name):
         raise ConfigError(f"{path}.name", f"must be a word of letters, digits and _ (like A2); got {show(name)}")
-    phalanx = _choice(data["phalanx"], f"{path}.phalanx", PHALANX_NAMES)
-    j = PHALANX_NAMES.index(phalanx)
+    phalanx = _choice(data["phalanx"], f"{path}.phalanx", PHALANGES)
+    j = PHALANGES.index(phalanx)
     x = read_position(data, path, finger, j, PULLEY_DEFAULTS["offset"])
     kind = _choice(data.get("kind", "annular"), f"{path}.kind", KINDS)
     sizes = {k: number(data.get(k, PULLEY_DEFAULTS[k]), f"{path}.{k}", positive=True)
@@ -382,7 +382,7 @@ def read_insertion(data, path, finger: Finger, tendon: str) -> Insertion:
     phalanx = data["phalanx"]
     if phalanx not in allowed:
         raise ConfigError(f"{path}.phalanx", f"the {tendon} inserts on the {allowed[0]} phalanx; got {show(phalanx)}")
-    j = PHALANX_NAMES.index(phalanx)
+    j = PHALANGES.index(phalanx)
     x = read_position(data, path, finger, j, INSERTION_DEFAULTS["offset"])
     sizes = {k: number(data.get(k, INSERTION_DEFAULTS[k]), f"{path}.{k}", positive=True)
              for k in ("height_mm", "width_mm")}
@@ -390,11 +390,11 @@ def read_insertion(data, path, finger: Finger, tendon: str) -> Insertion:
 
 
 def read_tendons(data, path, finger: Finger):
-    check_keys(data, path, ("FDP", "FDS"))
+    check_keys(data, path, TENDONS)
     if not data:
         raise ConfigError(path, "needs at least one tendon: FDP, FDS or both")
     tendons = []
-    for name in ("FDP", "FDS"):
+    for name in TENDONS:
         if name in data:
             check_keys(data[name], f"{path}.{name}", ("insertion",), required=("insertion",))
             tendons.append((name, read_insertion(data[name]["insertion"], f"{path}.{name}.insertion", finger, name)))
@@ -431,7 +431,7 @@ def check_arrangement(pulleys, tendons, path="pulleys"):
     for i, p in enumerate(pulleys):
         if names.index(p.name) != i:
             raise ConfigError(f"{path}[{i}].name", f"{p.name} names two pulleys; give each its own name")
-        if p.name in ("FDP", "FDS"):
+        if p.name in TENDONS:
             raise ConfigError(f"{path}[{i}].name", "FDP and FDS name tendons; choose another pulley name")
         if not any(passes(p, ins) for _, ins in tendons):
             raise ConfigError(f"{path}[{i}].at", f"no tendon passes {p.name}: it lies distal to every insertion")

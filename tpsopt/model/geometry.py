@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from tpsopt.model import backend as bk
+from tpsopt.names import PHALANGES
 
 
 @dataclass(frozen=True)
@@ -150,7 +151,7 @@ def finger_geometry(layout, params, state):
         Joint angles (rad), then per flexible pulley its reach as a fraction of its height and its
         tilt (rad), as in ``Layout.state_size``.
     """
-    lengths = [params[f"length_{p}_mm"] for p in ("proximal", "middle", "distal")]
+    lengths = [params[f"length_{p}_mm"] for p in PHALANGES]
     frames = body_frames(state[:3], lengths)
     half_bone = params["bone_width_mm"] / 2
     flexible = {i: k for k, i in enumerate(layout.flexible)}

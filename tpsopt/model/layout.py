@@ -10,24 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-JOINTS = ("MCP", "PIP", "DIP")
-PHALANGES = ("proximal", "middle", "distal")
-TENDONS = ("FDP", "FDS")
-
-FINGER_PARAMETERS = (
-    "length_proximal_mm",
-    "length_middle_mm",
-    "length_distal_mm",
-    "flexure_length_mm",
-    "bone_width_mm",
-    *(f"stiffness_{j}_Nmm_per_deg" for j in JOINTS),
-    *(f"neutral_{j}_deg" for j in JOINTS),
-    *(f"limit_{j}_deg" for j in JOINTS),
-    "ground_x_mm",
-    "ground_y_mm",
-)
-PULLEY_PARAMETERS = ("at_mm", "height_mm", "width_mm", "depth_mm")
-INSERTION_PARAMETERS = ("at_mm", "height_mm", "width_mm")
+from tpsopt.names import FINGER_PARAMETERS, INSERTION_PARAMETERS, PULLEY_PARAMETERS
 
 
 @dataclass(frozen=True)

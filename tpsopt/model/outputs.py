@@ -14,10 +14,10 @@ sigma_net = |sigma_axial| + |sigma_bending|; phi1, phi2 measured from the pulley
 from __future__ import annotations
 
 from tpsopt.model import backend as bk
-from tpsopt.model.layout import JOINTS
 from tpsopt.model.pulley import is_taut, passing_tendons
 from tpsopt.model.statics import RAD_PER_DEG, evaluate
 from tpsopt.model.tendon import path_length, pulley_segments, spanning_index
+from tpsopt.names import JOINTS
 
 
 def clamped_distance(point, start, end):

@@ -14,9 +14,9 @@ from dataclasses import dataclass
 
 from tpsopt.model import backend as bk
 from tpsopt.model.geometry import finger_geometry
-from tpsopt.model.layout import JOINTS
 from tpsopt.model.pulley import flexible_balance, tendon_weights
 from tpsopt.model.tendon import moment_arm, tendon_path
+from tpsopt.names import JOINTS
 
 RAD_PER_DEG = math.pi / 180
 

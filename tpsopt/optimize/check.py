@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from tpsopt.design.schema import (
-    JOINT_NAMES,
+    JOINTS,
     ConfigError,
     Design,
     check_keys,
@@ -61,8 +61,8 @@ def read_spec(data, *, name="spec", source="") -> Spec:
             out[key] = number(req[key], f"requirements.{key}", positive=True)
     if "rof_deg_min" in req:
         out["rof_deg_min"] = number(req["rof_deg_min"], "requirements.rof_deg_min", minimum=0.0, maximum=270.0)
-    joints = req.get("bowstringing_joints", list(JOINT_NAMES))
-    if not isinstance(joints, list) or not joints or any(j not in JOINT_NAMES for j in joints):
+    joints = req.get("bowstringing_joints", list(JOINTS))
+    if not isinstance(joints, list) or not joints or any(j not in JOINTS for j in joints):
         raise ConfigError("requirements.bowstringing_joints", f"must be a list from MCP, PIP, DIP; got {show(joints)}")
     out["bowstringing_joints"] = tuple(joints)
     if "posture" in req:
@@ -70,7 +70,7 @@ def read_spec(data, *, name="spec", source="") -> Spec:
         check_keys(posture, "requirements.posture", ("tension_N", "theta_deg_min"),
                     required=("tension_N", "theta_deg_min"))
         angles = posture["theta_deg_min"]
-        check_keys(angles, "requirements.posture.theta_deg_min", JOINT_NAMES)
+        check_keys(angles, "requirements.posture.theta_deg_min", JOINTS)
         out["posture"] = {"tension_N": number(posture["tension_N"], "requirements.posture.tension_N", positive=True),
                           "theta_deg_min": {j: number(v, f"requirements.posture.theta_deg_min.{j}")
                                             for j, v in angles.items()}}
@@ -248,7 +248,7 @@ def suggest_change(design: Design, requirement: Requirement, candidates: int = 4
     row = run.curve[run.curve["event"] == "at"].iloc[-1]
     x = state_of(design, row.to_dict())
     locked = [float(row[f"locked_{j}"]) or float(row[f"theta_{j}_deg"] >= lim - 1e-7)
-              for j, lim in zip(JOINT_NAMES, design.finger.limits_deg, strict=True)]
+              for j, lim in zip(JOINTS, design.finger.limits_deg, strict=True)]
     fn, names = sensitivity_function(layout)
     dy = np.asarray(fn(x, parameter_vector(design, layout), requirement.tension_N, design.loading.fds_share, locked))
     pnames = layout.parameter_names()

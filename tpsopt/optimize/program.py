@@ -18,10 +18,10 @@ import casadi as ca
 import numpy as np
 
 from tpsopt.design.problem import BOUND_KEYS, Problem
-from tpsopt.design.schema import PHALANX_NAMES, ConfigError, Design, stiffness_band_corners
-from tpsopt.model.layout import JOINTS
+from tpsopt.design.schema import PHALANGES, ConfigError, Design, stiffness_band_corners
 from tpsopt.model.outputs import pulley_stress_MPa, state_outputs
 from tpsopt.model.statics import RAD_PER_DEG, evaluate, stiffness_Nmm_per_rad
+from tpsopt.names import JOINTS
 from tpsopt.solvers.inputs import layout_of, parameter_vector
 
 EPSILONS = (1e-4, 1e-7, 1e-9)
@@ -64,7 +64,7 @@ def variables_of(problem: Problem) -> list[Variable]:
             code = node.get("at")
             if code not in ("P", "D"):
                 raise ConfigError(fv.path, "a free offset needs at: P or D")
-            length = problem.design.finger.lengths_mm[PHALANX_NAMES.index(phalanx)]
+            length = problem.design.finger.lengths_mm[PHALANGES.index(phalanx)]
             base, gain = (0.0, 1.0) if code == "P" else (length, -1.0)
             out.append(Variable(fv.path, f"{prefix}.at_mm", base, gain, fv.low, fv.high))
         else:
@@ -249,7 +249,7 @@ class Program:
         """Expressions >= 0 that keep every pulley and insertion on bone, in order, and bars apart."""
         exprs = []
         lf = params["flexure_length_mm"]
-        lengths = [params[f"length_{p}_mm"] for p in PHALANX_NAMES]
+        lengths = [params[f"length_{p}_mm"] for p in PHALANGES]
         free_targets = {v.target for v in self.variables}
         items = []
         for i, p in enumerate(self.layout.pulleys):

@@ -13,8 +13,8 @@ import numpy as np
 
 from tpsopt.design.schema import Design
 from tpsopt.model.geometry import finger_geometry
-from tpsopt.model.layout import JOINTS
 from tpsopt.model.tendon import tendon_path
+from tpsopt.names import JOINTS
 from tpsopt.solvers.inputs import layout_of, parameters_of
 
 

@@ -19,13 +19,13 @@ import numpy as np
 
 from tpsopt.design.schema import Design
 from tpsopt.model.geometry import finger_geometry
-from tpsopt.model.layout import JOINTS
+from tpsopt.names import JOINTS, PHALANGES
 from tpsopt.output.drawing import state_of
 from tpsopt.solvers.inputs import layout_of, parameters_of
 from tpsopt.solvers.loading import simulate
 
 MM = 1e-3
-BODY_NAMES = ("proximal", "middle", "distal")
+BODY_NAMES = PHALANGES
 
 
 def stiffness_Nm_per_rad(k_Nmm_per_deg: float) -> float:

@@ -10,6 +10,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
+from tpsopt.names import JOINTS
 from tpsopt.output import plots
 from tpsopt.output.folders import output_folder, write_json
 
@@ -279,7 +280,7 @@ def write_mujoco_check(design, text, tension_N, path) -> None:
 
     tension = tension_N or design.loading.tension_N
     result = simulate(design, tension_N=tension)
-    theta = [result.summary["theta_deg"][j] for j in ("MCP", "PIP", "DIP")]
+    theta = [result.summary["theta_deg"][j] for j in JOINTS]
     sites = mujoco_site_positions(text, theta)
     paths = {}
     for name, ins in design.tendons:
@@ -300,7 +301,7 @@ def largest_difference(table, up_to_rof_deg: float) -> tuple[float, float]:
 
 def format_fem(design, table, fem, up_to_rof_deg: float) -> str:
     f = design.finger
-    stiffness = ", ".join(f"{j} {k:.3f}" for j, k in zip(("MCP", "PIP", "DIP"), f.stiffness_Nmm_per_deg, strict=True))
+    stiffness = ", ".join(f"{j} {k:.3f}" for j, k in zip(JOINTS, f.stiffness_Nmm_per_deg, strict=True))
     steps = fem.log.steps
     worst, at = largest_difference(table, up_to_rof_deg)
     last = table.iloc[-1]

@@ -14,9 +14,10 @@ from functools import lru_cache
 
 import casadi as ca
 
-from tpsopt.model.layout import JOINTS, Layout
+from tpsopt.model.layout import Layout
 from tpsopt.model.outputs import state_outputs
 from tpsopt.model.statics import RAD_PER_DEG, evaluate, residual
+from tpsopt.names import JOINTS
 
 # Newton iterations unrolled in one loading step. The extrapolated start is second-order accurate,
 # so two iterations reach 1e-11 on nearly every step of a 200-step loading; the few that do not (a

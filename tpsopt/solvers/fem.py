@@ -26,8 +26,8 @@ import pandas as pd
 from tpsopt.design.schema import ConfigError, Design, read_design
 from tpsopt.model import backend as bk
 from tpsopt.model.geometry import finger_geometry
-from tpsopt.model.layout import JOINTS
 from tpsopt.model.tendon import tendon_path
+from tpsopt.names import JOINTS
 from tpsopt.solvers.inputs import layout_of, parameters_of
 
 MAX_ELEMENT_MM = 4.0

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from tpsopt.design.schema import Design, passes
-from tpsopt.model.layout import JOINTS, Layout, PulleyLayout, TendonLayout
+from tpsopt.model.layout import Layout, PulleyLayout, TendonLayout
+from tpsopt.names import JOINTS
 
 
 def layout_of(design: Design) -> Layout:

@@ -15,8 +15,8 @@ import pandas as pd
 
 from tpsopt.design.schema import Design
 from tpsopt.model.geometry import finger_geometry
-from tpsopt.model.layout import JOINTS
 from tpsopt.model.tendon import tendon_path
+from tpsopt.names import JOINTS
 from tpsopt.solvers.compiled import (
     LOCK_TOLERANCE_RAD,
     admissible_function,

@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 from tpsopt.design.schema import load_design, read_yaml
+from tpsopt.names import JOINTS
 from tpsopt.solvers.loading import LoadingResult, simulate, tension_key
 
 STUDIES = {
@@ -91,7 +92,7 @@ def configurations(study: Study) -> pd.DataFrame:
             **{f"bowstringing_{j}_mm": v for j, v in s["bowstringing_by_joint_mm"].items()},
             "pulley_stress_MPa": s["pulley_stress_MPa"],
             "pulley_stress_at": s["pulley_stress_at"],
-            **{f"lock_{j}_N": s["lock_tension_N"].get(j) for j in ("MCP", "PIP", "DIP")},
+            **{f"lock_{j}_N": s["lock_tension_N"].get(j) for j in JOINTS},
             "converged": s["converged"],
         })
     return pd.DataFrame(rows)

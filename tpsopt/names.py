@@ -1,0 +1,57 @@
+"""Names used across tpsopt, in one place: joints, phalanges, tendons, model parameters and the
+columns of a loading curve. Units are in the names (mm, N, deg, MPa, N mm)."""
+
+from __future__ import annotations
+
+JOINTS = ("MCP", "PIP", "DIP")
+PHALANGES = ("proximal", "middle", "distal")
+TENDONS = ("FDP", "FDS")
+
+# Model parameters (see ``tpsopt.model.layout.Layout.parameter_names``).
+FINGER_PARAMETERS = (
+    *(f"length_{p}_mm" for p in PHALANGES),
+    "flexure_length_mm",
+    "bone_width_mm",
+    *(f"stiffness_{j}_Nmm_per_deg" for j in JOINTS),
+    *(f"neutral_{j}_deg" for j in JOINTS),
+    *(f"limit_{j}_deg" for j in JOINTS),
+    "ground_x_mm",
+    "ground_y_mm",
+)
+PULLEY_PARAMETERS = ("at_mm", "height_mm", "width_mm", "depth_mm")
+INSERTION_PARAMETERS = ("at_mm", "height_mm", "width_mm")
+# Values of a design that are not model parameters but inputs of a loading.
+LOADING_VALUES = ("tension_N", "fds_share")
+
+
+def pulley_parameter(pulley: str, key: str) -> str:
+    """``A2.at_mm``: a pulley's parameter (key from ``PULLEY_PARAMETERS``)."""
+    return f"{pulley}.{key}"
+
+
+def insertion_parameter(tendon: str, key: str) -> str:
+    """``FDP.insertion.at_mm``: a tendon insertion's parameter (key from ``INSERTION_PARAMETERS``)."""
+    return f"{tendon}.insertion.{key}"
+
+
+def stiffness_parameter(joint: str) -> str:
+    return f"stiffness_{joint}_Nmm_per_deg"
+
+
+# Curve columns.
+
+
+def theta_column(joint: str) -> str:
+    return f"theta_{joint}_deg"
+
+
+def bowstringing_column(joint: str, tendon: str | None = None) -> str:
+    return f"bowstringing_{tendon}_{joint}_mm" if tendon else f"bowstringing_{joint}_mm"
+
+
+def stress_column(pulley: str) -> str:
+    return f"stress_{pulley}_MPa"
+
+
+def locked_column(joint: str) -> str:
+    return f"locked_{joint}"
