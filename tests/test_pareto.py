@@ -10,7 +10,7 @@ import pytest
 
 from tests.conftest import PROBLEMS
 from tpsopt.cli import main
-from tpsopt.design.problem import design_with, load_problem
+from tpsopt.design.problem import load_problem
 from tpsopt.optimize.pareto import dominates, non_dominated, pareto
 from tpsopt.solvers.loading import simulate
 
@@ -87,7 +87,7 @@ def test_robust_optimum_worst_case_is_the_worst_scenario(tmp_path, capsys):
     assert s["rof_deg"] == pytest.approx(min(x["rof_deg"] for x in scenarios))
     # the nominal optimum of the same problem does no better in its own worst case
     problem = load_problem(PROBLEMS / "robust-orthosis.yaml")
-    nominal = design_with(problem, {})
+    nominal = problem.design
     worst_nominal = min(simulate(_scaled(nominal, m)).summary["rof_deg"]["8.0"]
                         for m in [(0.85,) * 3, (1.15,) * 3])
     assert s["rof_deg"] >= worst_nominal - 1e-6

@@ -83,9 +83,11 @@ def test_every_recorded_state_is_in_equilibrium(data):
     # A run may stop where the equilibrium path folds (reported as a failure); what it recorded
     # up to there must still be in equilibrium.
     assert len(result.curve) > 1
-    assert max_residual_Nmm(result.curve, design) < 1e-9
+    assert max_residual_Nmm(result) < 1e-9
     layout = layout_of(design)
     states = _states(result, layout)
+    # the curve's columns rebuild the states the result carries
+    np.testing.assert_allclose(states, result.states, rtol=1e-12, atol=1e-12)
     r = np.asarray(residual_function(layout)(
         states, parameter_vector(design, layout), result.curve["tension_N"].to_numpy()[None, :],
         design.loading.fds_share, result.curve[[f"locked_{j}" for j in JOINTS]].to_numpy().T * 1.0,

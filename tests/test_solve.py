@@ -13,9 +13,10 @@ import yaml
 
 from tests.conftest import PROBLEMS
 from tpsopt.cli import main
-from tpsopt.design.problem import design_with, load_problem, read_problem
+from tpsopt.design.problem import load_problem, read_problem
 from tpsopt.design.schema import ConfigError, load_design, read_design
 from tpsopt.optimize.multistart import solve
+from tpsopt.optimize.space import DesignSpace
 from tpsopt.solvers.loading import simulate
 
 ORTHOSIS = PROBLEMS / "orthosis.yaml"
@@ -167,7 +168,7 @@ def test_minimize_bowstringing_subject_to_rof(tmp_path):
                                   "starts": {"count": 1}})
     s = solve(problem).summary
     assert s["verified"] and s["rof_deg"] >= 230.0 - 1e-3
-    grid = [simulate(design_with(problem, dict(zip(("pulleys[0].at", "pulleys[1].at", "tendons.FDP.insertion.at"),
+    grid = [simulate(DesignSpace(problem).design(dict(zip(("pulleys[0].at", "pulleys[1].at", "tendons.FDP.insertion.at"),
                                                     combo, strict=True)))).summary
             for combo in itertools.product("PCD", repeat=3)]
     feasible = [max(g["bowstringing_by_joint_mm"][j] for j in ("PIP", "DIP")) for g in grid

@@ -7,6 +7,7 @@ import copy
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from tpsopt.design import keypaths
 from tpsopt.design.schema import (
     ConfigError,
     Design,
@@ -87,7 +88,7 @@ def _substitute(data) -> tuple[dict, list[FreeValue]]:
     def visit(node, path):
         items = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else []
         for key, value in list(items):
-            sub = f"{path}[{key}]" if isinstance(node, list) else (f"{path}.{key}" if path else str(key))
+            sub = keypaths.join(path, key)
             if _is_free(value):
                 _check_free_allowed(sub)
                 fv = _free_value(value, sub)
@@ -101,7 +102,7 @@ def _substitute(data) -> tuple[dict, list[FreeValue]]:
 
 
 def _check_free_allowed(path: str) -> None:
-    parts = path.replace("[", ".").replace("]", "").split(".")
+    parts = [str(k) for k in keypaths.parse(path)]
     ok = (
         (len(parts) == 3 and parts[0] == "pulleys" and parts[2] in FREE_PULLEY_KEYS)
         or (len(parts) == 4 and parts[0] == "tendons" and parts[2] == "insertion" and parts[3] in FREE_INSERTION_KEYS)
@@ -203,19 +204,3 @@ def read_problem(data, *, name="problem", source="") -> Problem:
 def load_problem(path) -> Problem:
     """Read and validate a problem file (see the README's schema)."""
     return read_problem(read_yaml(path), name=Path(path).stem, source=str(path))
-
-
-def _set_path(data, path, value):
-    parts = path.replace("[", ".").replace("]", "").split(".")
-    node = data
-    for key in parts[:-1]:
-        node = node[int(key)] if isinstance(node, list) else node[key]
-    node[parts[-1]] = value
-
-
-def design_with(problem: Problem, values: dict[str, float | str]) -> Design:
-    """The problem's design with the free values set (by key path); validated like a design file."""
-    data, _ = _substitute(problem.raw)
-    for path, value in values.items():
-        _set_path(data, path, float(value) if not isinstance(value, str) else value)
-    return read_design(data, name=problem.name, source=problem.source, extra_keys=PROBLEM_KEYS)

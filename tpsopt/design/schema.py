@@ -14,7 +14,16 @@ from pathlib import Path
 
 import yaml
 
-from tpsopt.names import JOINTS, PHALANGES, TENDONS
+from tpsopt.design import keypaths
+from tpsopt.names import (
+    FINGER_PARAMETERS,
+    INSERTION_PARAMETERS,
+    JOINTS,
+    LOADING_VALUES,
+    PHALANGES,
+    PULLEY_PARAMETERS,
+    TENDONS,
+)
 
 KINDS = ("annular", "flexible")
 PLACEMENTS = ("P", "C", "D")
@@ -143,6 +152,37 @@ class Design:
     def insertions(self) -> dict[str, Insertion]:
         return dict(self.tendons)
 
+    def values(self) -> dict[str, float]:
+        """Every numeric design value by name (the model's parameter names, units in the names),
+        plus ``tension_N`` and ``fds_share``: the keys :meth:`with_values` accepts."""
+        out = finger_values(self.finger)
+        for p in self.pulleys:
+            out.update({f"{p.name}.{k}": getattr(p, k) for k in PULLEY_PARAMETERS})
+        for name, ins in self.tendons:
+            out.update({f"{name}.insertion.{k}": getattr(ins, k) for k in INSERTION_PARAMETERS})
+        out.update(tension_N=self.loading.tension_N, fds_share=self.loading.fds_share)
+        return out
+
+    def with_values(self, values: dict[str, float]) -> Design:
+        """The design with some values changed, validated like a design file.
+
+        Parameters
+        ----------
+        values : mapping
+            New values by name, in the units of the names: any key of :meth:`values` (``A2.at_mm``,
+            ``FDP.insertion.height_mm``, ``stiffness_PIP_Nmm_per_deg``, ``tension_N``, ...), or
+            ``flexure_thickness_mm`` (every flexure strip; the joint stiffnesses follow).
+
+        Raises
+        ------
+        ConfigError
+            Naming the design value (or the key path it breaks) and what is allowed.
+        """
+        finger, pulleys, tendons, loading = _changed_parts(self, values)
+        check_design_values(finger, pulleys, tendons, loading)
+        ordered = tuple(sorted(pulleys, key=lambda p: (p.phalanx_index, p.at_mm)))
+        return replace(self, finger=finger, pulleys=ordered, tendons=tendons, loading=loading)
+
     def to_dict(self) -> dict:
         """The design as plain YAML-ready data that :func:`load_design` accepts back."""
         f = self.finger
@@ -190,10 +230,87 @@ class Design:
         }
 
 
+def _changed_parts(design: Design, values: dict):
+    """The finger, pulleys, tendons and loading of ``design`` with ``values`` set (not yet checked)."""
+    finger_values, pulleys = {}, {p.name: p for p in design.pulleys}
+    tendons, loading = dict(design.tendons), design.loading
+    for name, value in values.items():
+        value = number(value, name)
+        owner, _, key = name.rpartition(".")
+        if name in FINGER_PARAMETERS or name == "flexure_thickness_mm":
+            finger_values[name] = value
+        elif name in LOADING_VALUES:
+            loading = replace(loading, **{name: value})
+        elif owner in pulleys and key in PULLEY_PARAMETERS:
+            pulleys[owner] = replace(pulleys[owner], **{key: value})
+        elif owner.endswith(".insertion") and owner[: -len(".insertion")] in tendons and key in INSERTION_PARAMETERS:
+            tendon = owner[: -len(".insertion")]
+            tendons[tendon] = replace(tendons[tendon], **{key: value})
+        else:
+            raise ConfigError(name, "is not a value of this design; allowed: finger parameters "
+                              "(length_proximal_mm, stiffness_MCP_Nmm_per_deg, ...), PULLEY.at_mm/height_mm/"
+                              "width_mm/depth_mm, TENDON.insertion.at_mm/height_mm/width_mm, tension_N, fds_share")
+    finger = _changed_finger(design.finger, finger_values) if finger_values else design.finger
+    return finger, list(pulleys.values()), tuple((n, tendons[n]) for n, _ in design.tendons), loading
+
+
+def finger_values(finger: Finger) -> dict[str, float]:
+    """The finger's model parameters by name (``tpsopt.names.FINGER_PARAMETERS``)."""
+    return dict(zip(FINGER_PARAMETERS, (*finger.lengths_mm, finger.flexure_length_mm, finger.bone_width_mm,
+                                        *finger.stiffness_Nmm_per_deg, *finger.neutral_deg, *finger.limits_deg,
+                                        *finger.ground_pulley_mm), strict=True))
+
+
+def _changed_finger(finger: Finger, values: dict) -> Finger:
+    flexures = finger.flexures
+    if "flexure_thickness_mm" in values:
+        if flexures is None:
+            raise ConfigError("flexure_thickness_mm", "the finger has no flexures (finger.flexures) to thicken")
+        flexures = tuple(replace(f, thickness_mm=values.pop("flexure_thickness_mm")) for f in flexures)
+    current = finger_values(finger)
+    if flexures is not finger.flexures:
+        current.update({f"stiffness_{j}_Nmm_per_deg": f.stiffness_Nmm_per_deg for j, f in zip(JOINTS, flexures,
+                                                                                           strict=True)})
+    current.update(values)
+    v = [current[n] for n in FINGER_PARAMETERS]
+    return replace(finger, lengths_mm=tuple(v[0:3]), flexure_length_mm=v[3], bone_width_mm=v[4],
+                   stiffness_Nmm_per_deg=tuple(v[5:8]), neutral_deg=tuple(v[8:11]), limits_deg=tuple(v[11:14]),
+                   ground_pulley_mm=tuple(v[14:16]), flexures=flexures)
+
+
+def check_design_values(finger: Finger, pulleys, tendons, loading) -> None:
+    """The checks a design file gets, on values changed in Python: sizes, positions on bone,
+    arrangement and loading. Raises ConfigError naming the key path."""
+    sizes = {"finger.flexure_length_mm": finger.flexure_length_mm, "finger.bone_width_mm": finger.bone_width_mm}
+    for j in range(3):
+        sizes[f"finger.lengths_mm[{j}]"] = finger.lengths_mm[j]
+        sizes[f"finger.stiffness_Nmm_per_deg[{j}]"] = finger.stiffness_Nmm_per_deg[j]
+    for key, value in sizes.items():
+        number(value, key, positive=True)
+    if finger.flexure_length_mm >= min(finger.lengths_mm):
+        raise ConfigError("finger.flexure_length_mm", f"must be shorter than the shortest phalanx "
+                          f"({min(finger.lengths_mm):g} mm); got {finger.flexure_length_mm:g}")
+    for j in range(3):
+        if finger.neutral_deg[j] >= finger.limits_deg[j]:
+            raise ConfigError(f"finger.neutral_deg[{j}]", f"the {JOINTS[j]} neutral angle must be below its limit "
+                              f"({finger.limits_deg[j]:g} deg); got {finger.neutral_deg[j]:g}")
+    items = [(f"pulleys[{i}]", p, ("height_mm", "width_mm", "depth_mm")) for i, p in enumerate(pulleys)]
+    items += [(f"tendons.{n}.insertion", ins, ("height_mm", "width_mm")) for n, ins in tendons]
+    for path, item, sizes in items:
+        for key in sizes:
+            number(getattr(item, key), f"{path}.{key}", positive=True)
+        check_on_bone(item.at_mm, f"{path}.at", finger, item.phalanx_index)
+    check_arrangement(pulleys, tendons)
+    number(loading.tension_N, "loading.tension_N", positive=True)
+    number(loading.fds_share, "loading.fds_share", minimum=0.0, maximum=1.0)
+
+
 def with_stiffness(design: Design, multipliers) -> Design:
     """The design on a finger whose joint stiffnesses are scaled by ``multipliers`` (MCP, PIP, DIP)."""
-    stiffness = tuple(k * m for k, m in zip(design.finger.stiffness_Nmm_per_deg, multipliers, strict=True))
-    return replace(design, finger=replace(design.finger, stiffness_Nmm_per_deg=stiffness))
+    if all(m == 1.0 for m in multipliers):
+        return design
+    return design.with_values({f"stiffness_{j}_Nmm_per_deg": k * m for j, k, m in
+                               zip(JOINTS, design.finger.stiffness_Nmm_per_deg, multipliers, strict=True)})
 
 
 def stiffness_band_corners(band) -> list[tuple[float, float, float]]:
@@ -226,14 +343,10 @@ def check_keys(data, path, allowed, required=()):
         raise ConfigError(path, f"must be a mapping with keys {', '.join(allowed)}; got {show(data)}")
     for key in data:
         if key not in allowed:
-            raise ConfigError(_join(path, key), f"unknown key; allowed here: {', '.join(allowed)}")
+            raise ConfigError(keypaths.join(path, key), f"unknown key; allowed here: {', '.join(allowed)}")
     for key in required:
         if key not in data:
-            raise ConfigError(_join(path, key), "is required")
-
-
-def _join(path, key):
-    return f"{path}.{key}" if path else str(key)
+            raise ConfigError(keypaths.join(path, key), "is required")
 
 
 def show(value):
@@ -342,18 +455,28 @@ def read_offset(value, path, finger: Finger, phalanx: int) -> float:
 def read_position(data, path, finger: Finger, phalanx: int, default_offset: float) -> float:
     """``at`` (P, C, D or mm from the phalanx's proximal joint) and ``offset`` to a position in mm."""
     at = data["at"]
-    length = finger.lengths_mm[phalanx]
     if isinstance(at, str):
-        code = _choice(at, f"{path}.at", PLACEMENTS + ("a distance in mm",))
-        offset = read_offset(data.get("offset", default_offset), f"{path}.offset", finger, phalanx)
-        x = {"P": offset, "C": length / 2, "D": length - offset}[code]
+        x = placement_mm(at, data.get("offset", default_offset), finger, phalanx, path)
     else:
         if "offset" in data:
             raise ConfigError(f"{path}.offset", "applies only to P and D placements; remove it or use at: P/D")
         x = number(at, f"{path}.at")
+    return check_on_bone(x, f"{path}.at", finger, phalanx)
+
+
+def placement_mm(code: str, offset, finger: Finger, phalanx: int, path: str) -> float:
+    """Where a P, C or D placement puts a pulley or insertion: x = e, l/2 or l - e, mm."""
+    code = _choice(code, f"{path}.at", PLACEMENTS + ("a distance in mm",))
+    e = read_offset(offset, f"{path}.offset", finger, phalanx)
+    length = finger.lengths_mm[phalanx]
+    return {"P": e, "C": length / 2, "D": length - e}[code]
+
+
+def check_on_bone(x: float, path: str, finger: Finger, phalanx: int) -> float:
+    """A position in mm from the phalanx's proximal joint, if it lies on bone (outside the flexures)."""
     low, high = finger.bone_span_mm(phalanx)
     if not low <= x <= high:
-        raise ConfigError(f"{path}.at", f"puts it at {x:g} mm, off the bone of the {PHALANGES[phalanx]} "
+        raise ConfigError(path, f"puts it at {x:g} mm, off the bone of the {PHALANGES[phalanx]} "
                           f"phalanx (outside the flexures): allowed {low:g} to {high:g} mm")
     return x
 

@@ -85,24 +85,41 @@ def evaluate(layout, params, state, tension_N, fds_share):
     return Statics(geometry, paths, tensions, arms, tendon_moment, spring, flexible)
 
 
+def equilibrium_rows(layout, params, state, statics):
+    """The equilibrium, once for both consumers: joint complementarity pairs, then per flexible
+    pulley its bar balance and its complementarity pair.
+
+    Returns ``(joint_pairs, pulley_rows)``: ``joint_pairs[j] = (gap, moment)`` with the gap to the
+    limit ``theta_jm - theta_j`` (rad) and the contact moment over the stiffness ``c_j / K_j`` (rad);
+    ``pulley_rows[k] = (balance, (gap, force))`` with ``dL/dtilt / (h + w/2)`` (zero in equilibrium),
+    the loop's slack ``1 - rho/h`` and its force ``mu``. Every pair must satisfy gap >= 0,
+    force >= 0, gap * force = 0: the simulation solves ``min(gap, force) = 0``, the optimiser
+    relaxes the product.
+    """
+    joint_pairs = []
+    for j in range(3):
+        limit = params[f"limit_{JOINTS[j]}_deg"] * RAD_PER_DEG
+        joint_pairs.append((limit - state[j], statics.contact_moment_Nmm[j] / stiffness_Nmm_per_rad(params, j)))
+    pulley_rows = []
+    for k, i in enumerate(layout.flexible):
+        name = layout.pulleys[i].name
+        dL_dtilt, mu = statics.flexible[k]
+        size = params[f"{name}.height_mm"] + params[f"{name}.width_mm"] / 2
+        pulley_rows.append((dL_dtilt / size, (1 - state[3 + 2 * k], mu)))
+    return joint_pairs, pulley_rows
+
+
 def residual(layout, params, state, tension_N, fds_share, locked):
     """Scaled equilibrium residual, one entry per state unknown; zero in equilibrium.
 
-    Joints: ``locked_j (theta_j - theta_jm) + (1 - locked_j) min(theta_jm - theta_j, c_j / K_j)``,
-    in rad, where ``locked`` (0 or 1 per joint) holds joints the loading has locked for good and
-    the min is the limit's complementarity (a semismooth Newton picks the active branch). Flexible
-    pulleys: ``dL/dtilt / (h + w/2)`` and ``min(mu, 1 - rho/h)``, both dimensionless.
+    Joints: ``locked_j (theta_j - theta_jm) + (1 - locked_j) min(gap_j, c_j / K_j)``, in rad, where
+    ``locked`` (0 or 1 per joint) holds joints the loading has locked for good and the min is the
+    limit's complementarity (a semismooth Newton picks the active branch). Flexible pulleys: the bar
+    balance and ``min(mu, 1 - rho/h)``, both dimensionless (:func:`equilibrium_rows`).
     """
     st = evaluate(layout, params, state, tension_N, fds_share)
-    out = []
-    for j in range(3):
-        limit = params[f"limit_{JOINTS[j]}_deg"] * RAD_PER_DEG
-        free = bk.fmin(limit - state[j], st.contact_moment_Nmm[j] / stiffness_Nmm_per_rad(params, j))
-        out.append(locked[j] * (state[j] - limit) + (1 - locked[j]) * free)
-    for k, i in enumerate(layout.flexible):
-        name = layout.pulleys[i].name
-        dL_dtilt, mu = st.flexible[k]
-        size = params[f"{name}.height_mm"] + params[f"{name}.width_mm"] / 2
-        out.append(dL_dtilt / size)
-        out.append(bk.fmin(mu, 1 - state[3 + 2 * k]))
+    joint_pairs, pulley_rows = equilibrium_rows(layout, params, state, st)
+    out = [locked[j] * (-gap) + (1 - locked[j]) * bk.fmin(gap, moment) for j, (gap, moment) in enumerate(joint_pairs)]
+    for balance, (gap, force) in pulley_rows:
+        out += [balance, bk.fmin(force, gap)]
     return out

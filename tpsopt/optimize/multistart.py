@@ -16,16 +16,41 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from tpsopt.design.problem import Problem, design_with
+from tpsopt.design.problem import Problem
 from tpsopt.design.schema import ConfigError, Design, with_stiffness
-from tpsopt.optimize.program import TIE_DEG, VERIFY_TOL, Program, Start
-from tpsopt.output.drawing import state_of
-from tpsopt.solvers.inputs import parameters_of
+from tpsopt.optimize.program import Program
+from tpsopt.optimize.space import DesignSpace
 from tpsopt.solvers.loading import LoadingResult, simulate
 
 SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+# A start verifies when the program and the loading from zero agree this closely.
+VERIFY_TOL = {"rof_deg": 0.5, "bowstringing_mm": 0.05, "pulley_stress_MPa": 0.05}
+TIE_DEG = 0.1
 CONSTRAINT_SLACK = {"bowstringing_mm_max": 1e-3, "pulley_stress_MPa_max": 1e-3, "rof_deg_min": 1e-3,
                     "tension_N_max": 1e-6}
+
+
+@dataclass
+class Start:
+    """One start of the multi-start and what became of it: the IPOPT status and iterations, the
+    program's and the verified metrics, the optimum design and its loading from zero."""
+
+    label: str
+    values: dict
+    status: str = "not run"
+    iterations: int = 0
+    objective: float = math.nan
+    program: dict = field(default_factory=dict)
+    verified: dict = field(default_factory=dict)
+    is_verified: bool = False
+    design: Design | None = None
+    solution: np.ndarray | None = None
+    complementarity: float = math.nan
+    note: str = ""
+    result: LoadingResult | None = None
+    scenarios: list = field(default_factory=list)
+    design_values: dict = field(default_factory=dict)
+    start_design: Design | None = None
 
 
 @dataclass
@@ -55,19 +80,22 @@ def grid_starts(problem: Problem) -> list[dict]:
             for combo in itertools.product("PCD", repeat=len(coded))]
 
 
-def random_starts(problem: Problem, tries: int = 50) -> list[dict]:
-    """Seeded uniform samples of the free values, redrawn (up to ``tries`` times) until valid."""
+def random_starts(space: DesignSpace, tries: int = 50) -> list[tuple[dict, Design | None]]:
+    """Seeded uniform samples of the free values, redrawn (up to ``tries`` times) until valid; each
+    with its design (None if no valid draw was found)."""
+    problem = space.problem
     rng = np.random.default_rng(problem.starts.get("seed", 0))
     out = []
     for _ in range(problem.starts.get("count", 4)):
+        design = None
         for _ in range(tries):
             values = {fv.path: float(rng.uniform(fv.low, fv.high)) for fv in problem.free}
             try:
-                design_with(problem, values)
+                design = space.design(values)
             except ConfigError:
                 continue
             break
-        out.append(values)
+        out.append((values, design))
     return out
 
 
@@ -100,22 +128,26 @@ def violations(c: dict, metrics: dict, tension: float) -> dict:
     return out
 
 
-def _run_start(program: Program, problem: Problem, start: Start, bounds=None) -> None:
+def run_start(program: Program, start: Start, bounds=None) -> None:
+    """Solve the program from one start (its design loaded from zero gives the initial state),
+    then verify the optimum (:func:`verify_start`). The outcome is recorded on ``start``."""
+    problem = program.problem
     try:
-        design = design_with(problem, start.values)
+        design = start.start_design or program.space.design(start.values)
     except ConfigError as exc:
         start.status, start.note = "invalid start", str(exc)
         return
     loaded = simulate(design)
-    if loaded.curve.empty:
-        start.status, start.note = "start not simulated", loaded.failure or ""
+    try:
+        x0 = loaded.state_at(design.loading.tension_N)
+    except LookupError:
+        start.status, start.note = "start not simulated", loaded.failure or "no state at the loading tension"
         return
-    x0 = state_of(design, loaded.curve[loaded.curve["event"] == "at"].iloc[-1].to_dict())
     m = verified_metrics(problem, loaded)
-    w0 = program.initial(program.u_of(_numeric_values(program, design)), x0, m["rof_deg"], m["bowstringing_mm"],
-                         m["pulley_stress_MPa"])
+    w0 = program.initial(program.space.scaled(program.space.values_of(design)), x0, m["rof_deg"],
+                         m["bowstringing_mm"], m["pulley_stress_MPa"])
     w, status, iterations = program.solve(w0, bounds)
-    _finish(program, problem, start, w, status, iterations, bounds)
+    verify_start(program, start, w, status, iterations, bounds)
 
 
 def worst_case(problem: Problem, metrics: list[dict]) -> dict:
@@ -125,14 +157,18 @@ def worst_case(problem: Problem, metrics: list[dict]) -> dict:
             "pulley_stress_MPa": max(m["pulley_stress_MPa"] for m in metrics)}
 
 
-def _finish(program, problem, start, w, status, iterations, bounds=None):
+def verify_start(program: Program, start: Start, w, status: str, iterations: int, bounds=None) -> None:
+    """Record a program solution on ``start`` and verify it: the optimum design is loaded from zero
+    on every stiffness scenario's finger, and counts only if program and loading agree
+    (``VERIFY_TOL``) and the loaded design meets the constraints (at ``bounds`` if given)."""
+    problem = program.problem
     u, _ = program.split(w)
     start.status, start.iterations, start.solution = status, iterations, w
     per_scenario = program.program_metrics(w)
     start.program = worst_case(problem, per_scenario)
     start.complementarity = float(program.comp_fn(u, w[program.nu: program.nu + program.nx * program.ns]))
     try:
-        design = design_with(problem, program.values_of(u))
+        design = program.space.design(program.space.unscaled(u))
     except ConfigError as exc:
         start.note = f"optimum not a valid design: {exc}"
         return
@@ -163,30 +199,17 @@ def _finish(program, problem, start, w, status, iterations, bounds=None):
         start.note = "verified design violates " + ", ".join(f"{k} by {v:.3g}" for k, v in broken.items())
 
 
-def _numeric_values(program: Program, design: Design) -> dict:
-    """The free values of a concrete design, in the free values' own units."""
-    params = parameters_of(design)
-    out = {}
-    for v in program.variables:
-        if v.target == "tension":
-            model = design.loading.tension_N
-        elif v.target == "fds_share":
-            model = design.loading.fds_share
-        else:
-            model = params[v.target]
-        out[v.path] = (model - v.base) / v.gain
-    return out
-
-
 def _better(problem: Problem, a: float, b: float) -> bool:
     return a > b if problem.objective[0] == "maximize" else a < b
 
 
-def start_specs(problem: Problem) -> list[Start]:
+def start_specs(space: DesignSpace) -> list[Start]:
     """The multi-start: the P/C/D grid of coded positions (or the file's start), then random starts."""
-    specs = [(f"grid {'-'.join(g.values())}", g) for g in grid_starts(problem)] or [("start", {})]
-    specs += [(f"random {k + 1}", r) for k, r in enumerate(random_starts(problem))]
-    return [Start(label, values) for label, values in specs]
+    problem = space.problem
+    specs = [Start(f"grid {'-'.join(g.values())}", g) for g in grid_starts(problem)] or [Start("start", {})]
+    specs += [Start(f"random {k + 1}", values, start_design=design)
+              for k, (values, design) in enumerate(random_starts(space))]
+    return specs
 
 
 def best_verified(problem: Problem, starts: list[Start]) -> Start | None:
@@ -197,11 +220,11 @@ def best_verified(problem: Problem, starts: list[Start]) -> Start | None:
     return best
 
 
-def multistart(program: Program, problem: Problem, bounds=None, progress=None) -> list[Start]:
+def multistart(program: Program, bounds=None, progress=None) -> list[Start]:
     """Every start of the multi-start, solved and verified, at the given constraint bounds."""
-    starts = start_specs(problem)
+    starts = start_specs(program.space)
     for i, start in enumerate(starts):
-        _run_start(program, problem, start, bounds)
+        run_start(program, start, bounds)
         if progress:
             progress(i + 1, len(starts), start)
     return starts
@@ -211,7 +234,7 @@ def solve(problem: Problem, progress=None) -> SolveResult:
     """Multi-start, verify, tie-break. ``progress(i, n, start)`` is called after each start."""
     t0 = time.perf_counter()
     program = Program(problem)
-    starts = multistart(program, problem, progress=progress)
+    starts = multistart(program, progress=progress)
     best, tie_note = best_verified(problem, starts), ""
     if best is not None:
         best, tie_note = _tie_break(program, problem, best, starts)
@@ -230,7 +253,7 @@ def _tie_break(program: Program, problem: Problem, best: Start, starts: list[Sta
     bound = best.verified["objective"] - tol if problem.objective[0] == "maximize" else best.verified["objective"] + tol
     w, status, iterations = program.solve_tie_break(best.solution, bound)
     tie = Start("tie-break", dict(best.values))
-    _finish(program, problem, tie, w, status, iterations)
+    verify_start(program, tie, w, status, iterations)
     starts.append(tie)
     held = (tie.is_verified and abs(tie.verified["objective"] - best.verified["objective"]) <= tol + 1e-6)
     if held and tie.verified["pulley_stress_MPa"] < best.verified["pulley_stress_MPa"] - 1e-4:

@@ -14,9 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from tpsopt.design.problem import Problem, design_with
-from tpsopt.optimize.multistart import _finish, best_verified, grid_starts, multistart, verified_metrics
-from tpsopt.optimize.program import Program, Start
+from tpsopt.design.problem import Problem
+from tpsopt.optimize.multistart import Start, best_verified, grid_starts, multistart, verified_metrics, verify_start
+from tpsopt.optimize.program import Program
+from tpsopt.optimize.space import DesignSpace
 from tpsopt.solvers.loading import simulate
 
 # Which verified quantity each swept bound limits, and whether less of it is better.
@@ -81,16 +82,16 @@ def pareto(problem: Problem, vary: dict, progress=None) -> ParetoResult:
         if previous is not None:
             start = Start("warm start", dict(previous.values))
             w, status, iterations = program.solve(previous.solution, bounds)
-            _finish(program, problem, start, w, status, iterations, bounds)
+            verify_start(program, start, w, status, iterations, bounds)
         if start is None or not start.is_verified:
-            starts = multistart(program, problem, bounds)
+            starts = multistart(program, bounds)
             best = best_verified(problem, starts)
             start = best or (start if start is not None else starts[0])
             if best is not None:
                 start.label = f"multi-start ({start.label})"
         if start.is_verified:
             previous = start
-            previous.values = program.values_of(program.split(start.solution)[0])
+            previous.values = program.space.unscaled(program.split(start.solution)[0])
         points.append((bounds, start))
         if progress:
             progress(i + 1, len(combos), start)
@@ -113,9 +114,9 @@ def pareto(problem: Problem, vary: dict, progress=None) -> ParetoResult:
 
 def grid_designs(problem: Problem) -> pd.DataFrame:
     """The paper's P/C/D grid of the problem's coded positions, each loaded from zero (for comparison)."""
-    rows = []
+    rows, space = [], DesignSpace(problem)
     for combo in grid_starts(problem):
-        design = design_with(problem, combo)
+        design = space.design(combo)
         m = verified_metrics(problem, simulate(design))
         rows.append({"design": "-".join(combo.values()), **m, "tension_N": design.loading.tension_N})
     return pd.DataFrame(rows)

@@ -1,4 +1,4 @@
-"""The paper's incremental loading with joint locking (its Fig. 5), as a pandas curve and a summary.
+"""The paper's incremental loading with joint locking (its Fig. 5): recorded states and a summary.
 
 Tensions rise in equal steps to the target in the more loaded tendon. Each step is a Newton solve
 with the exact Jacobian, warm-started by extrapolating the last two states. A joint that reaches
@@ -9,9 +9,9 @@ tension at which it reaches the limit is found exactly, in order, and that state
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
-import pandas as pd
 
 from tpsopt.design.schema import Design
 from tpsopt.model.geometry import finger_geometry
@@ -37,20 +37,73 @@ MAX_HALVINGS = 8
 
 @dataclass(frozen=True)
 class LoadingResult:
-    """A loading run: ``curve`` (one row per recorded state) and ``summary`` (a JSON-ready dict).
+    """A loading run: the recorded states as arrays, a JSON-ready ``summary``, and ``curve``.
 
-    ``failure`` is None when every step converged; otherwise it says at which step and tension the
-    solver failed, and ``curve`` holds the states up to there.
+    Arrays, one column per recorded state in order of tension: ``tensions_N`` (n,), ``states``
+    (state size x n; joint angles in rad, then per flexible pulley reach / height and tilt in rad),
+    ``locked`` (3 x n, joints the loading has locked), ``events`` ("start", "step", "lock PIP",
+    "at" for the exact states at requested tensions) and ``outputs`` (one row per name in
+    ``output_names``, units in the names). ``curve`` is the same as a pandas DataFrame, built on
+    first use. ``failure`` is None when every step converged; otherwise it says at which step and
+    tension the solver failed, and the arrays hold the states up to there.
     """
 
-    design: Design
-    curve: pd.DataFrame
+    design: object
+    tensions_N: np.ndarray
+    states: np.ndarray
+    locked: np.ndarray
+    events: tuple
+    outputs: np.ndarray
+    output_names: tuple
     summary: dict
     failure: str | None = None
 
     @property
     def converged(self) -> bool:
         return self.failure is None
+
+    def column(self, name: str) -> np.ndarray:
+        """One output over the recorded states (``rof_deg``, ``bowstringing_PIP_mm``, ...)."""
+        return self.outputs[self.output_names.index(name)]
+
+    def _exact_index(self, tension_N: float) -> int:
+        hits = [k for k, (e, t) in enumerate(zip(self.events, self.tensions_N, strict=True))
+                if e == "at" and abs(t - tension_N) <= 1e-9 * max(1.0, tension_N)]
+        if not hits:
+            exact = [f"{t:g}" for t, e in zip(self.tensions_N, self.events, strict=True) if e == "at"]
+            raise LookupError(f"no exact state at {tension_N:g} N (exact states at: {', '.join(exact) or 'none'} N)")
+        return hits[-1]
+
+    def state_at(self, tension_N: float) -> np.ndarray:
+        """The model state at a requested tension (one of ``at``), as solved exactly there."""
+        return self.states[:, self._exact_index(tension_N)].copy()
+
+    def rof_at(self, tension_N: float) -> float:
+        """Range of flexion at a requested tension, deg."""
+        return float(self.column("rof_deg")[self._exact_index(tension_N)])
+
+    def outputs_at(self, tension_N: float) -> dict[str, float]:
+        """Every named output at a requested tension, by name, with the lock flags."""
+        k = self._exact_index(tension_N)
+        out = {n: float(v) for n, v in zip(self.output_names, self.outputs[:, k], strict=True)}
+        out.update({f"locked_{j}": bool(self.locked[i, k]) for i, j in enumerate(JOINTS)})
+        return out
+
+    def to_json(self) -> dict:
+        """The summary, as documented for ``simulate --json`` (tension keys as strings)."""
+        return dict(self.summary)
+
+    @cached_property
+    def curve(self):
+        """The recorded states as a DataFrame: ``tension_N``, ``event``, every output, ``locked_*``."""
+        import pandas as pd
+
+        if not len(self.tensions_N):
+            return pd.DataFrame()
+        data = {"tension_N": self.tensions_N, "event": list(self.events)}
+        data.update(zip(self.output_names, self.outputs, strict=True))
+        data.update({f"locked_{joint}": self.locked[j].astype(bool) for j, joint in enumerate(JOINTS)})
+        return pd.DataFrame(data)
 
 
 @dataclass
@@ -168,11 +221,21 @@ def simulate(design: Design, tension_N: float | None = None, at=None) -> Loading
         rows += _exact_states(run, rows, sorted({*at, target}))
     rank = {"start": 0, "step": 2, "at": 3}
     rows.sort(key=lambda r: (r[0], rank.get(r[3], 1)))
-    curve = _frame(run, rows)
+    tensions_N, x, locked, events = _arrays(run, rows)
+    fn, names = outputs_function(layout)
+    y = np.asarray(fn(x, run.p, tensions_N[None, :], run.share))
     if failure:
-        failure = f"{failure}; the curve stops at {curve['tension_N'].max():.4g} N"
-    summary = summarize(design, layout, curve, target, at, failure)
-    return LoadingResult(design, curve, summary, failure)
+        failure = f"{failure}; the curve stops at {tensions_N.max():.4g} N"
+    result = LoadingResult(design, tensions_N, x, locked, events, y, names, {}, failure)
+    result.summary.update(summarize(result, layout, target, at))
+    return result
+
+
+def _arrays(run: _Run, rows):
+    tensions_N = np.array([r[0] for r in rows])
+    x = np.column_stack([r[1] for r in rows])
+    locked = np.column_stack([r[2] for r in rows]).astype(bool)
+    return tensions_N, x, locked, tuple(r[3] for r in rows)
 
 
 def _load(run: _Run, x0, tensions):
@@ -271,20 +334,10 @@ def _exact_states(run: _Run, rows, tensions):
     return out
 
 
-def _frame(run: _Run, rows) -> pd.DataFrame:
-    fn, names = outputs_function(run.layout)
-    x = np.column_stack([r[1] for r in rows])
-    t = np.array([r[0] for r in rows])
-    y = np.asarray(fn(x, run.p, t[None, :], run.share))
-    data = {"tension_N": t, "event": [r[3] for r in rows]}
-    data.update(zip(names, y, strict=True))
-    locks = np.array([r[2] for r in rows], dtype=bool)
-    data.update({f"locked_{joint}": locks[:, j] for j, joint in enumerate(JOINTS)})
-    return pd.DataFrame(data)
-
-
 def _failed(design, message):
-    return LoadingResult(design, pd.DataFrame(), {"name": design.name, "failure": message}, message)
+    empty = np.zeros((0, 0))
+    return LoadingResult(design, np.zeros(0), empty, empty, (), empty, (), {"name": design.name, "failure": message},
+                         message)
 
 
 def tension_key(t: float) -> str:
@@ -292,28 +345,32 @@ def tension_key(t: float) -> str:
     return f"{t:.1f}" if abs(t * 10 - round(t * 10)) < 1e-9 else f"{t:g}"
 
 
-def summarize(design: Design, layout, curve: pd.DataFrame, target: float, at, failure=None) -> dict:
-    """The JSON-ready summary of a loading curve: ROF at the requested tensions, lock tensions,
-    and the critical bowstringing and pulley stress at the final tension."""
-    events = curve["event"].to_numpy()
-    tension = curve["tension_N"].to_numpy()
-    exact = {float(tension[i]): i for i in np.flatnonzero(events == "at")}
-    rof = curve["rof_deg"].to_numpy()
-    final = curve.iloc[exact.get(target, len(curve) - 1)]
+def summarize(result: LoadingResult, layout, target: float, at) -> dict:
+    """The JSON-ready summary of a loading: ROF at the requested tensions, lock tensions, and the
+    critical bowstringing and pulley stress at the final tension."""
+    design, events, tension = result.design, result.events, result.tensions_N
+    exact = {float(tension[i]): i for i, e in enumerate(events) if e == "at"}
+    rof = result.column("rof_deg")
+    final = exact.get(target, len(tension) - 1)
+    names = result.output_names
+
+    def value(name):
+        return float(result.outputs[names.index(name), final])
+
     lock_tension = {e.split()[1]: float(t) for e, t in zip(events, tension, strict=True)
                     if e.startswith("lock") and t <= target + 1e-9}
-    bw = {j: float(final[f"bowstringing_{j}_mm"]) for j in JOINTS if f"bowstringing_{j}_mm" in curve}
-    stress = {p.name: float(final[f"stress_{p.name}_MPa"]) for p in layout.pulleys}
+    bw = {j: value(f"bowstringing_{j}_mm") for j in JOINTS if f"bowstringing_{j}_mm" in names}
+    stress = {p.name: value(f"stress_{p.name}_MPa") for p in layout.pulleys}
     bw_joint = max(bw, key=bw.get)
     return {
         "name": design.name,
         "tension_N": target,
         "fds_share": design.loading.fds_share,
-        "tensions_N": {t.name: float(final[f"tension_{t.name}_N"]) for t in layout.tendons},
+        "tensions_N": {t.name: value(f"tension_{t.name}_N") for t in layout.tendons},
         "stiffness_Nmm_per_deg": dict(zip(JOINTS, design.finger.stiffness_Nmm_per_deg, strict=True)),
         "stiffness_from": "flexures (K = E I / L)" if design.finger.flexures else "finger.stiffness_Nmm_per_deg",
         "rof_deg": {tension_key(t): float(rof[exact[t]]) for t in at if t in exact},
-        "theta_deg": {j: float(final[f"theta_{j}_deg"]) for j in JOINTS},
+        "theta_deg": {j: value(f"theta_{j}_deg") for j in JOINTS},
         "lock_tension_N": lock_tension,
         "bowstringing_mm": bw[bw_joint],
         "bowstringing_joint": bw_joint,
@@ -321,21 +378,21 @@ def summarize(design: Design, layout, curve: pd.DataFrame, target: float, at, fa
         "pulley_stress_MPa": max(stress.values()) if stress else 0.0,
         "pulley_stress_at": max(stress, key=stress.get) if stress else None,
         "stress_by_pulley_MPa": stress,
-        "taut": {layout.pulleys[i].name: bool(final[f"taut_{layout.pulleys[i].name}"]) for i in layout.flexible},
+        "taut": {layout.pulleys[i].name: bool(value(f"taut_{layout.pulleys[i].name}")) for i in layout.flexible},
         "steps": design.loading.steps,
-        "states": int(len(curve)),
-        "max_residual_Nmm": max_residual_Nmm(curve, design),
-        "converged": failure is None,
-        "failure": failure,
+        "states": int(len(tension)),
+        "max_residual_Nmm": max_residual_Nmm(result),
+        "converged": result.failure is None,
+        "failure": result.failure,
     }
 
 
-def max_residual_Nmm(curve: pd.DataFrame, design: Design) -> float:
+def max_residual_Nmm(result: LoadingResult) -> float:
     """Largest equilibrium error over the recorded states at joints off their limits, N mm."""
     worst = 0.0
     for j, joint in enumerate(JOINTS):
-        theta = curve[f"theta_{joint}_deg"].to_numpy()
-        free = theta < design.finger.limits_deg[j] - 1e-7
+        theta = result.column(f"theta_{joint}_deg")
+        free = theta < result.design.finger.limits_deg[j] - 1e-7
         if free.any():
-            worst = max(worst, float(np.abs(curve[f"contact_moment_{joint}_Nmm"].to_numpy()[free]).max()))
+            worst = max(worst, float(np.abs(result.column(f"contact_moment_{joint}_Nmm")[free]).max()))
     return worst

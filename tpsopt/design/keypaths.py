@@ -1,0 +1,42 @@
+"""YAML key paths such as ``pulleys[0].at`` or ``tendons.FDP.insertion.height_mm``: the one parser.
+
+A key path names a value in a design, problem or spec file; errors, free values and design
+changes all speak in them.
+"""
+
+from __future__ import annotations
+
+import re
+
+_PART = re.compile(r"([^.\[\]]+)|\[(\d+)\]")
+
+
+def parse(path: str) -> tuple[str | int, ...]:
+    """The keys of a path: ``pulleys[0].at`` -> ``("pulleys", 0, "at")``."""
+    parts = []
+    for match in _PART.finditer(path):
+        name, index = match.groups()
+        parts.append(int(index) if index is not None else name)
+    return tuple(parts)
+
+
+def join(path: str, key: str | int) -> str:
+    """The path of ``key`` below ``path``: ``join("pulleys", 0)`` is ``pulleys[0]``."""
+    if isinstance(key, int):
+        return f"{path}[{key}]"
+    return f"{path}.{key}" if path else str(key)
+
+
+def get(data, path: str):
+    """The value at ``path`` in parsed YAML data."""
+    for key in parse(path):
+        data = data[key]
+    return data
+
+
+def put(data, path: str, value) -> None:
+    """Set the value at ``path`` in parsed YAML data, in place."""
+    *parents, last = parse(path)
+    for key in parents:
+        data = data[key]
+    data[last] = value
