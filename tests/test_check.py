@@ -12,7 +12,8 @@ from tests.conftest import PROBLEMS
 from tpsopt import load_design, simulate
 from tpsopt.cli import main
 from tpsopt.design.schema import ConfigError
-from tpsopt.optimize.check import _changed, _design_values, check, read_spec
+from tpsopt.design.spec import read_spec
+from tpsopt.optimize.check import check
 
 ROW4 = PROBLEMS / "paper" / "table2" / "row04.yaml"    # CD~-CD~-C: ROF 176.9/255.7, Bw 9.01 MCP, PS 1.00 C1
 ROW10 = PROBLEMS / "paper" / "table2" / "row10.yaml"   # C-C-C: Bw 13.59 PIP, PS 2.44 A4
@@ -60,8 +61,7 @@ def test_posture_and_full_flexion(capsys):
 
 
 def _apply(design, suggestion):
-    path = next(p for _, param, p, _ in _design_values(design) if param == suggestion["parameter"])
-    return _changed(design, path, suggestion["to"])
+    return design.with_values({suggestion["parameter"]: suggestion["to"]})
 
 
 @pytest.mark.parametrize(("path", "requirement", "column"), [

@@ -168,8 +168,9 @@ def test_minimize_bowstringing_subject_to_rof(tmp_path):
                                   "starts": {"count": 1}})
     s = solve(problem).summary
     assert s["verified"] and s["rof_deg"] >= 230.0 - 1e-3
-    grid = [simulate(DesignSpace(problem).design(dict(zip(("pulleys[0].at", "pulleys[1].at", "tendons.FDP.insertion.at"),
-                                                    combo, strict=True)))).summary
+    space = DesignSpace(problem)
+    paths = ("pulleys[0].at", "pulleys[1].at", "tendons.FDP.insertion.at")
+    grid = [simulate(space.design(dict(zip(paths, combo, strict=True)))).summary
             for combo in itertools.product("PCD", repeat=3)]
     feasible = [max(g["bowstringing_by_joint_mm"][j] for j in ("PIP", "DIP")) for g in grid
                 if g["rof_deg"]["8.0"] >= 230.0]

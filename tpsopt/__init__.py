@@ -11,7 +11,8 @@ flexor tendon pulley system using a computational analysis"). Units: mm, N, degr
 
 from tpsopt.design.problem import Problem, load_problem
 from tpsopt.design.schema import ConfigError, Design, load_design
-from tpsopt.optimize.check import check, load_spec
+from tpsopt.design.spec import load_spec
+from tpsopt.optimize.check import check
 from tpsopt.optimize.multistart import SolveResult, solve
 from tpsopt.optimize.pareto import pareto
 from tpsopt.solvers.loading import LoadingResult, simulate

@@ -228,7 +228,8 @@ def _setup_check(p):
 
 
 def _run_check(args) -> int:
-    from tpsopt.optimize.check import check, load_spec
+    from tpsopt.design.spec import load_spec
+    from tpsopt.optimize.check import check
     from tpsopt.output.report import format_check
 
     spec = load_spec(args.spec)

@@ -11,87 +11,24 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
-from tpsopt.design.schema import (
-    JOINTS,
-    ConfigError,
-    Design,
-    check_keys,
-    number,
-    read_design,
-    read_finger,
-    read_yaml,
-    show,
-    stiffness_band_corners,
-    with_stiffness,
-)
-from tpsopt.output.drawing import state_of
+from tpsopt.design.schema import ConfigError, Design, finger_values, read_finger, stiffness_band_corners, with_stiffness
+from tpsopt.design.spec import Spec
+from tpsopt.names import JOINTS
 from tpsopt.solvers.compiled import sensitivity_function
 from tpsopt.solvers.inputs import layout_of, parameter_vector
 from tpsopt.solvers.loading import simulate, tension_key
-
-REQUIREMENT_KEYS = ("rof_deg_min", "bowstringing_mm_max", "bowstringing_joints", "pulley_stress_MPa_max",
-                    "full_flexion_tension_N_max", "posture")
-
-
-@dataclass(frozen=True)
-class Spec:
-    """What a design must deliver (units in the names); ``finger`` overrides the design's finger."""
-
-    name: str
-    tension_N: float
-    requirements: dict
-    finger: dict | None = None
-    source: str = ""
-
-
-def read_spec(data, *, name="spec", source="") -> Spec:
-    check_keys(data, "", ("name", "tension_N", "requirements", "finger"), required=("tension_N", "requirements"))
-    tension = number(data["tension_N"], "tension_N", positive=True)
-    req = data["requirements"]
-    check_keys(req, "requirements", REQUIREMENT_KEYS)
-    if not req:
-        raise ConfigError("requirements", f"needs at least one of {', '.join(REQUIREMENT_KEYS)}")
-    out = {}
-    for key in ("bowstringing_mm_max", "pulley_stress_MPa_max", "full_flexion_tension_N_max"):
-        if key in req:
-            out[key] = number(req[key], f"requirements.{key}", positive=True)
-    if "rof_deg_min" in req:
-        out["rof_deg_min"] = number(req["rof_deg_min"], "requirements.rof_deg_min", minimum=0.0, maximum=270.0)
-    joints = req.get("bowstringing_joints", list(JOINTS))
-    if not isinstance(joints, list) or not joints or any(j not in JOINTS for j in joints):
-        raise ConfigError("requirements.bowstringing_joints", f"must be a list from MCP, PIP, DIP; got {show(joints)}")
-    out["bowstringing_joints"] = tuple(joints)
-    if "posture" in req:
-        posture = req["posture"]
-        check_keys(posture, "requirements.posture", ("tension_N", "theta_deg_min"),
-                    required=("tension_N", "theta_deg_min"))
-        angles = posture["theta_deg_min"]
-        check_keys(angles, "requirements.posture.theta_deg_min", JOINTS)
-        out["posture"] = {"tension_N": number(posture["tension_N"], "requirements.posture.tension_N", positive=True),
-                          "theta_deg_min": {j: number(v, f"requirements.posture.theta_deg_min.{j}")
-                                            for j, v in angles.items()}}
-    finger = data.get("finger")
-    if finger is not None:
-        read_finger(finger)  # validated here, applied to the design in check()
-    return Spec(data.get("name", name), tension, out, finger, source)
-
-
-def load_spec(path) -> Spec:
-    return read_spec(read_yaml(path), name=Path(path).stem, source=str(path))
 
 
 def on_finger(design: Design, finger: dict | None) -> Design:
     """The design on the spec's finger (its keys override the design's)."""
     if not finger:
         return design
-    data = design.to_dict()
-    data["finger"] = {**data["finger"], **finger}
+    merged = read_finger({**design.to_dict()["finger"], **finger})
     try:
-        return read_design(data, name=design.name, source=design.source)
+        return design.with_values(finger_values(merged))
     except ConfigError as exc:
         raise ConfigError(f"finger ({exc.path})", f"the design does not fit the spec's finger: {exc}") from None
 
@@ -160,8 +97,7 @@ def _evaluate(spec: Spec, design: Design) -> list[Requirement]:
         value = max(locks.values()) if len(locks) == 3 else math.inf
         out.append(Requirement("tension for full flexion", "N", "max", limit, value, "", limit))
     if posture:
-        curve = run.curve
-        row = curve[(curve["event"] == "at") & np.isclose(curve["tension_N"], posture["tension_N"])].iloc[-1]
+        row = run.outputs_at(posture["tension_N"])
         for j, minimum in posture["theta_deg_min"].items():
             out.append(Requirement(f"{j} angle at {posture['tension_N']:g} N", "deg", "min", minimum,
                                    float(row[f"theta_{j}_deg"]), f"theta_{j}_deg", posture["tension_N"]))
@@ -202,31 +138,13 @@ def check(spec: Spec, design: Design, stiffness_band=None, suggest=True) -> Chec
 
 
 def _design_values(design: Design):
-    """The design values a single change may touch: (label, parameter name, YAML path, kind)."""
+    """The design values a single change may touch: (label, value name, kind)."""
     out = []
-    for i, p in enumerate(design.pulleys):
-        out += [(p.name, f"{p.name}.at_mm", ("pulleys", i, "at"), "position"),
-                (p.name, f"{p.name}.height_mm", ("pulleys", i, "height_mm"), "height"),
-                (p.name, f"{p.name}.width_mm", ("pulleys", i, "width_mm"), "width")]
-    for name, _ in design.tendons:
-        out.append((f"the {name} insertion", f"{name}.insertion.at_mm", ("tendons", name, "insertion", "at"),
-                    "position"))
+    for p in design.pulleys:
+        out += [(p.name, f"{p.name}.at_mm", "position"), (p.name, f"{p.name}.height_mm", "height"),
+                (p.name, f"{p.name}.width_mm", "width")]
+    out += [(f"the {name} insertion", f"{name}.insertion.at_mm", "position") for name, _ in design.tendons]
     return out
-
-
-def _value_at(data: dict, path) -> float:
-    for key in path:
-        data = data[key]
-    return float(data)
-
-
-def _changed(design: Design, path, value) -> Design:
-    data = design.to_dict()
-    node = data
-    for key in path[:-1]:
-        node = node[key]
-    node[path[-1]] = float(value)
-    return read_design(data, name=design.name, source=design.source)
 
 
 def _phrase(label, kind, delta) -> str:
@@ -245,8 +163,8 @@ def suggest_change(design: Design, requirement: Requirement, candidates: int = 4
     """
     layout = layout_of(design)
     run = simulate(design, tension_N=requirement.tension_N)
-    row = run.curve[run.curve["event"] == "at"].iloc[-1]
-    x = state_of(design, row.to_dict())
+    row = run.outputs_at(requirement.tension_N)
+    x = run.state_at(requirement.tension_N)
     locked = [float(row[f"locked_{j}"]) or float(row[f"theta_{j}_deg"] >= lim - 1e-7)
               for j, lim in zip(JOINTS, design.finger.limits_deg, strict=True)]
     fn, names = sensitivity_function(layout)
@@ -255,21 +173,21 @@ def suggest_change(design: Design, requirement: Requirement, candidates: int = 4
     bw_cols = [n for n in names if n.startswith("bowstringing_") and n.count("_") == 2]
     needed = -requirement.margin if requirement.sense == "min" else requirement.margin
     options = []
-    data = design.to_dict()
-    for label, param, path, kind in _design_values(design):
+    values = design.values()
+    for label, param, kind in _design_values(design):
         d = dy[names.index(requirement.quantity), pnames.index(param)]
         if abs(d) < 1e-9:
             continue
         delta = needed / d
-        options.append((abs(delta), label, param, path, kind, delta, _value_at(data, path)))
+        options.append((abs(delta), label, param, kind, delta, values[param]))
     options.sort()
-    for _, label, param, path, kind, delta, current in options[:candidates]:
+    for _, label, param, kind, delta, current in options[:candidates]:
         try:
-            changed = _changed(design, path, current + delta)
+            changed = design.with_values({param: current + delta})
         except ConfigError:
             continue
-        after = simulate(changed, tension_N=requirement.tension_N).curve
-        value = requirement.value_in(after[after["event"] == "at"].iloc[-1])
+        t = requirement.tension_N
+        value = requirement.value_in(simulate(changed, tension_N=t).outputs_at(t))
         improves = value > requirement.value if requirement.sense == "min" else value < requirement.value
         if not improves:
             continue
@@ -301,28 +219,28 @@ def _meets(requirement: Requirement, value: float) -> bool:
 def _search_change(design: Design, requirement: Requirement) -> dict:
     """Where the derivatives see no fix (a bowstringing chord clamped at a fixed corner has zero
     derivative), try single changes of each position and height in steps, smallest first."""
-    best, data = None, design.to_dict()
+    best, values = None, design.values()
     for step in SEARCH_STEPS_MM:
-        for label, _, path, kind in _design_values(design):
+        for label, param, kind in _design_values(design):
             if kind == "width":
                 continue
-            current = _value_at(data, path)
+            current = values[param]
             for delta in (-step, step):
                 try:
-                    changed = _changed(design, path, current + delta)
+                    changed = design.with_values({param: current + delta})
                 except ConfigError:
                     continue
                 run = simulate(changed, tension_N=requirement.tension_N)
                 if run.failure:
                     continue
-                value = requirement.value_in(run.curve[run.curve["event"] == "at"].iloc[-1])
+                value = requirement.value_in(run.outputs_at(requirement.tension_N))
                 gain = value - requirement.value if requirement.sense == "min" else requirement.value - value
                 if gain > 1e-6 and (best is None or gain > best[0]):
-                    best = (gain, label, path, kind, delta, current, value)
+                    best = (gain, label, param, kind, delta, current, value)
         if best is not None:
-            gain, label, path, kind, delta, current, value = best
+            gain, label, param, kind, delta, current, value = best
             fixes = _meets(requirement, value)
             return {"change": f"{_phrase(label, kind, delta)} (found by search: the derivatives are zero here)",
-                    "parameter": ".".join(str(k) for k in path), "from": current, "to": current + delta,
+                    "parameter": param, "from": current, "to": current + delta,
                     "predicted": {}, "simulated_value": value, "fixes": bool(fixes)}
     return {"change": "no single change of a position or height improves it", "parameter": None}

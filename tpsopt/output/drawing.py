@@ -7,8 +7,6 @@ touches the model.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from tpsopt.design.schema import Design
@@ -18,17 +16,9 @@ from tpsopt.names import JOINTS
 from tpsopt.solvers.inputs import layout_of, parameters_of
 
 
-def state_of(design: Design, row) -> np.ndarray:
-    """The model state of one curve row (a mapping with the curve's columns)."""
-    state = [math.radians(row[f"theta_{j}_deg"]) for j in JOINTS]
-    for p in design.pulleys:
-        if p.flexible:
-            state += [row[f"reach_{p.name}_mm"] / p.height_mm, math.radians(row[f"tilt_{p.name}_deg"])]
-    return np.array(state)
-
-
-def finger_shapes(design: Design, row) -> dict:
-    """Coordinates of everything a drawing shows, at the state of curve row ``row``.
+def finger_shapes(design: Design, state, row) -> dict:
+    """Coordinates of everything a drawing shows, at one model ``state`` whose outputs are ``row``
+    (a mapping with a loading curve's columns, for the labels).
 
     Returns a dict with ``bones`` (closed polygons), ``flexures`` (segments), ``joints`` (points),
     ``pulleys`` (dicts with base, tip corners, kind, taut), ``tendons`` (name to polyline),
@@ -36,7 +26,7 @@ def finger_shapes(design: Design, row) -> dict:
     """
     layout = layout_of(design)
     params = parameters_of(design)
-    geometry = finger_geometry(layout, params, state_of(design, row))
+    geometry = finger_geometry(layout, params, state)
     half = design.finger.bone_width_mm / 2
     flex = design.finger.flexure_length_mm / 2
     metacarpal = [(-30.0, -half), (-flex, -half), (-flex, half), (-30.0, half), (-30.0, -half)]
@@ -77,11 +67,13 @@ def finger_shapes(design: Design, row) -> dict:
 
 
 def shapes_at_tensions(result, tensions) -> list[dict]:
-    """Shapes at each requested tension, from the loading result's exact states (or nearest rows)."""
-    curve = result.curve
+    """Shapes at each requested tension, from the loading result's exact states (or nearest ones)."""
     out = []
     for t in tensions:
-        exact = curve[(curve["event"] == "at") & np.isclose(curve["tension_N"], t)]
-        row = exact.iloc[-1] if len(exact) else curve.iloc[int(np.argmin(np.abs(curve["tension_N"] - t)))]
-        out.append(finger_shapes(result.design, row.to_dict()))
+        try:
+            k = result.index_at(t)
+        except LookupError:
+            k = int(np.argmin(np.abs(result.tensions_N - t)))
+        row = dict(zip(result.output_names, result.outputs[:, k], strict=True), tension_N=result.tensions_N[k])
+        out.append(finger_shapes(result.design, result.states[:, k], row))
     return out

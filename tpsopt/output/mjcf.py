@@ -20,7 +20,6 @@ import numpy as np
 from tpsopt.design.schema import Design
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.names import JOINTS, PHALANGES
-from tpsopt.output.drawing import state_of
 from tpsopt.solvers.inputs import layout_of, parameters_of
 from tpsopt.solvers.loading import simulate
 
@@ -48,7 +47,7 @@ def local_sites(design: Design, tension_N: float | None = None):
         result = simulate(design, tension_N=tension)
         if result.failure:
             raise RuntimeError(f"cannot place the flexible pulleys: {result.failure}")
-        state = state_of(design, result.curve[result.curve["event"] == "at"].iloc[-1].to_dict())
+        state = result.state_at(tension)
         names = ", ".join(layout.pulleys[i].name for i in layout.flexible)
         note = (f"flexible pulleys ({names}) cannot be slack loops in MJCF: they are exported as fixed sites where "
                 f"they sit in tpsopt's equilibrium at {tension:g} N")

@@ -23,7 +23,7 @@ import casadi as ca
 import numpy as np
 import pandas as pd
 
-from tpsopt.design.schema import ConfigError, Design, read_design
+from tpsopt.design.schema import ConfigError, Design
 from tpsopt.model import backend as bk
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.tendon import tendon_path
@@ -189,9 +189,7 @@ def _breaks(start, end, extra):
 
 def with_flexure_thickness(design: Design, thickness_mm: float) -> Design:
     """The design with every flexure strip ``thickness_mm`` thick (its PRBM stiffness follows)."""
-    data = design.to_dict()
-    data["finger"]["flexures"] = [{**f, "thickness_mm": thickness_mm} for f in data["finger"]["flexures"]]
-    return read_design(data, name=design.name, source=design.source)
+    return design.with_values({"flexure_thickness_mm": thickness_mm})
 
 
 def finger_mesh(design: Design, elements_per_flexure: int = 20) -> FingerMesh:

@@ -66,7 +66,8 @@ class LoadingResult:
         """One output over the recorded states (``rof_deg``, ``bowstringing_PIP_mm``, ...)."""
         return self.outputs[self.output_names.index(name)]
 
-    def _exact_index(self, tension_N: float) -> int:
+    def index_at(self, tension_N: float) -> int:
+        """Index of the exact state at a requested tension; LookupError if there is none."""
         hits = [k for k, (e, t) in enumerate(zip(self.events, self.tensions_N, strict=True))
                 if e == "at" and abs(t - tension_N) <= 1e-9 * max(1.0, tension_N)]
         if not hits:
@@ -76,15 +77,15 @@ class LoadingResult:
 
     def state_at(self, tension_N: float) -> np.ndarray:
         """The model state at a requested tension (one of ``at``), as solved exactly there."""
-        return self.states[:, self._exact_index(tension_N)].copy()
+        return self.states[:, self.index_at(tension_N)].copy()
 
     def rof_at(self, tension_N: float) -> float:
         """Range of flexion at a requested tension, deg."""
-        return float(self.column("rof_deg")[self._exact_index(tension_N)])
+        return float(self.column("rof_deg")[self.index_at(tension_N)])
 
     def outputs_at(self, tension_N: float) -> dict[str, float]:
         """Every named output at a requested tension, by name, with the lock flags."""
-        k = self._exact_index(tension_N)
+        k = self.index_at(tension_N)
         out = {n: float(v) for n, v in zip(self.output_names, self.outputs[:, k], strict=True)}
         out.update({f"locked_{j}": bool(self.locked[i, k]) for i, j in enumerate(JOINTS)})
         return out
