@@ -11,7 +11,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from tpsopt.output.report import write_reproduction  # noqa: E402
+from tpsopt.output.folders import write_reproduction  # noqa: E402
 from tpsopt.studies.paper import read_reference, run_study  # noqa: E402
 
 

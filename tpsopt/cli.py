@@ -43,18 +43,20 @@ def _setup_simulate(p):
 
 
 def _run_simulate(args) -> int:
-    from tpsopt.output.report import format_summary, write_simulation
+    from tpsopt.output.text import format_summary
     from tpsopt.solvers.loading import simulate
 
     design = load_design(args.design)
     result = simulate(design, tension_N=args.tension, at=args.at)
-    if result.curve.empty:
+    if not len(result.tensions_N):
         print(f"error: {result.failure}", file=sys.stderr)
         return 1
     if args.out:
+        from tpsopt.output.folders import write_simulation
+
         write_simulation(result, args.out)
     if args.json:
-        print(json.dumps(result.summary))
+        print(json.dumps(result.to_json()))
     else:
         print(format_summary(result.summary))
         if args.out:
@@ -76,7 +78,7 @@ def _setup_reproduce(p):
 
 
 def _run_reproduce(args) -> int:
-    from tpsopt.output.report import write_reproduction
+    from tpsopt.output.folders import write_reproduction
     from tpsopt.studies.paper import read_reference, run_study
 
     reference = args.problems / "table2" / "paper-table2.csv"
@@ -99,7 +101,7 @@ def _setup_draw(p):
 
 
 def _run_draw(args) -> int:
-    from tpsopt.output.report import write_drawing
+    from tpsopt.output.folders import write_drawing
     from tpsopt.solvers.loading import simulate
 
     design = load_design(args.design)
@@ -110,7 +112,7 @@ def _run_draw(args) -> int:
     if result.failure:
         print(f"error: {result.failure}", file=sys.stderr)
         return 1
-    from tpsopt.output.folders import write_file_atomic
+    from tpsopt.output.atomic import write_file_atomic
 
     write_file_atomic(out, lambda tmp: write_drawing(result, args.tension, tmp))
     print(f"wrote {out}")
@@ -139,12 +141,14 @@ def _progress(i, n, start):
 def _run_solve(args) -> int:
     from tpsopt.design.problem import load_problem
     from tpsopt.optimize.multistart import solve
-    from tpsopt.output.report import format_solve, write_solve
+    from tpsopt.output.text import format_solve
 
     problem = load_problem(args.problem)
     result = solve(problem, progress=None if args.json else _progress)
     out = args.out or Path("results") / _folder_name(problem.name)
     if result.succeeded:
+        from tpsopt.output.folders import write_solve
+
         write_solve(result, out)
     if args.json:
         print(json.dumps(result.summary, default=float))
@@ -185,7 +189,7 @@ def _setup_pareto(p):
 def _run_pareto(args) -> int:
     from tpsopt.design.problem import load_problem, read_vary
     from tpsopt.optimize.pareto import pareto
-    from tpsopt.output.report import format_pareto, write_pareto
+    from tpsopt.output.text import format_pareto
 
     problem = load_problem(args.problem)
     if args.vary:
@@ -197,6 +201,8 @@ def _run_pareto(args) -> int:
     result = pareto(problem, vary, progress=_progress)
     out = args.out or Path("results") / _folder_name(problem.name) / "pareto"
     if result.table["verified"].any():
+        from tpsopt.output.folders import write_pareto
+
         write_pareto(result, out)
     print(format_pareto(result))
     if not result.table["verified"].any():
@@ -230,7 +236,7 @@ def _setup_check(p):
 def _run_check(args) -> int:
     from tpsopt.design.spec import load_spec
     from tpsopt.optimize.check import check
-    from tpsopt.output.report import format_check
+    from tpsopt.output.text import format_check
 
     spec = load_spec(args.spec)
     design = load_design(args.design)
@@ -256,7 +262,7 @@ def _setup_export(p):
 
 
 def _run_export(args) -> int:
-    from tpsopt.output.folders import write_file_atomic
+    from tpsopt.output.atomic import write_file_atomic
     from tpsopt.output.mjcf import to_mjcf
 
     design = load_design(args.design)
@@ -268,7 +274,7 @@ def _run_export(args) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 1
     if args.png:
-        from tpsopt.output.report import write_mujoco_check
+        from tpsopt.output.folders import write_mujoco_check
 
         try:
             write_file_atomic(args.png, lambda tmp: write_mujoco_check(design, text, args.tension, tmp))
@@ -305,7 +311,7 @@ def _band_mm(text):
 
 
 def _run_fem(args) -> int:
-    from tpsopt.output.report import format_fem, write_fem
+    from tpsopt.output.text import format_fem
     from tpsopt.solvers.fem import compare, with_flexure_thickness
 
     if args.elements < 1 or args.steps < 1:
@@ -329,6 +335,8 @@ def _run_fem(args) -> int:
         print(f"  strip {thickness:g} mm thick: " + format_fem(variant, *runs[f"t{thickness:g}"],
                                                             args.up_to_rof).split("\n", 1)[1].replace("\n", "\n  "))
     if args.out:
+        from tpsopt.output.folders import write_fem
+
         write_fem(design, runs, args.out)
         print(f"wrote {args.out}/")
     return 0

@@ -12,7 +12,6 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import pandas as pd
 
 from tpsopt.design.problem import Problem
 from tpsopt.optimize.multistart import Start, best_verified, grid_starts, multistart, verified_metrics, verify_start
@@ -32,9 +31,9 @@ OBJECTIVE_QUANTITY = {"rof": "rof_deg", "tension": "tension_N", "bowstringing": 
 class ParetoResult:
     problem: Problem
     vary: dict
-    table: pd.DataFrame
+    table: object  # pandas DataFrame
     points: list
-    grid: pd.DataFrame
+    grid: object  # pandas DataFrame
     seconds: float
 
 
@@ -73,6 +72,8 @@ def non_dominated(metrics: list[dict], senses: dict) -> list[bool]:
 
 def pareto(problem: Problem, vary: dict, progress=None) -> ParetoResult:
     """Sweep ``vary`` ({bound: (first, last, points)}) and keep the non-dominated verified points."""
+    import pandas as pd
+
     t0 = time.perf_counter()
     program = Program(problem, extra_bounds=tuple(vary))
     points, previous = [], None
@@ -112,8 +113,11 @@ def pareto(problem: Problem, vary: dict, progress=None) -> ParetoResult:
     return ParetoResult(problem, vary, pd.DataFrame(rows), points, grid_designs(problem), time.perf_counter() - t0)
 
 
-def grid_designs(problem: Problem) -> pd.DataFrame:
-    """The paper's P/C/D grid of the problem's coded positions, each loaded from zero (for comparison)."""
+def grid_designs(problem: Problem):
+    """The paper's P/C/D grid of the problem's coded positions, each loaded from zero (for comparison),
+    as a DataFrame."""
+    import pandas as pd
+
     rows, space = [], DesignSpace(problem)
     for combo in grid_starts(problem):
         design = space.design(combo)

@@ -1,59 +1,205 @@
-"""Writing results whole or not at all: every file goes to a temporary name, then is renamed."""
+"""What each command writes into its result folder: CSV tables, JSON summaries, figures, all or
+nothing (``tpsopt.output.atomic``). Imports matplotlib: only commands that write files use it."""
 
 from __future__ import annotations
 
-import json
+import multiprocessing
 import os
-import shutil
-import tempfile
-from contextlib import contextmanager
-from pathlib import Path
+from concurrent.futures import ProcessPoolExecutor
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+from tpsopt.names import JOINTS
+from tpsopt.output import plots
+from tpsopt.output.atomic import output_folder, write_json
+from tpsopt.output.text import table2_markdown
 
 
-@contextmanager
-def output_folder(path):
-    """Yield a fresh staging folder; on success its files replace those of ``path`` at once.
-
-    On any exception the staging folder is removed and ``path`` is left as it was.
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{path.name}-", dir=path.parent))
-    try:
-        yield staging
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
-    path.mkdir(parents=True, exist_ok=True)
-    for item in staging.rglob("*"):
-        if item.is_file():
-            target = path / item.relative_to(staging)
-            target.parent.mkdir(parents=True, exist_ok=True)
-            os.replace(item, target)
-    shutil.rmtree(staging, ignore_errors=True)
+def write_simulation(result, folder) -> None:
+    """``curve.csv``, ``summary.json`` and ``flexion.png`` into ``folder``, all or nothing."""
+    with output_folder(folder) as out:
+        curve = result.curve.copy()
+        curve.insert(2, "converged", result.failure is None)
+        curve.to_csv(out / "curve.csv", index=False)
+        write_json(out / "summary.json", result.summary)
+        fig, axes = plt.subplots(1, 2, figsize=(9, 3.4), layout="constrained")
+        plots.plot_curve(result.curve, ax=axes[0], label=result.design.name)
+        axes[0].set_title(result.design.name, fontsize="small")
+        plots.plot_joint_angles(result.curve, ax=axes[1])
+        plots.save(fig, out / "flexion.png")
+        write_drawing(result, [result.summary["tension_N"]], out / "finger.png")
 
 
-def write_json(path, data) -> None:
-    Path(path).write_text(json.dumps(data, indent=2, default=_plain) + "\n")
+def write_drawing(result, tensions, path) -> None:
+    """A drawing of the finger at the given tensions (overlaid) into ``path``."""
+    from tpsopt.output.drawing import shapes_at_tensions
+
+    ax = plots.draw_finger(shapes_at_tensions(result, tensions))
+    ax.set_title(result.design.name, fontsize="small")
+    plots.save(ax, path)
 
 
-def _plain(value):
-    if hasattr(value, "item"):
-        return value.item()
-    if isinstance(value, set | tuple):
-        return list(value)
-    raise TypeError(f"cannot write {type(value).__name__} as JSON")
+def _render(job) -> None:
+    from tpsopt.output import figures
+
+    name, args, path = job
+    fig = getattr(figures, name)(*args)
+    if path.stem in VECTOR_FIGURES:
+        fig.savefig(path.with_suffix(".svg"), metadata={"Date": None})
+    plots.save(fig, path)
 
 
-def write_file_atomic(path, write) -> None:
-    """Call ``write(tmp_path)`` and move the result onto ``path`` only if it succeeds."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}-", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+# Figures also written as SVG, for print: the paper's main comparison figures.
+VECTOR_FIGURES = ("fdp_flexion", "c_and_a_pulleys")
+
+
+def render_all(jobs) -> None:
+    """Draw and save figures (``(figures function, args, path)``) on every core: matplotlib is the
+    slow part of ``reproduce``. Falls back to one process where forking is not available."""
+    workers = min(len(jobs), os.cpu_count() or 1)
+    if workers > 1 and "fork" in multiprocessing.get_all_start_methods():
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork")) as pool:
+            list(pool.map(_render, jobs))
+    else:
+        for job in jobs:
+            _render(job)
+
+
+def write_reproduction(study, reference, folder) -> str:
+    """Everything ``reproduce`` writes, into ``folder`` all or nothing; returns the printed report."""
+    from tpsopt.studies import paper
+
+    table2 = paper.table2_comparison(study, reference)
+    configs = paper.configurations(study)
+    claims = paper.claims(study)
+    text = paper.summary_text(table2, claims, configs)
+    by_folder = {name: {stem: r.curve for stem, r in study.folder(name).items()} for name in paper.STUDIES}
+
+    def named(folder_name):
+        return {study.get(f"{folder_name}/{stem}.yaml").design.name: c for stem, c in by_folder[folder_name].items()}
+
+    with output_folder(folder) as out:
+        table2.to_csv(out / "table2.csv", index=False)
+        (out / "table2.md").write_text(table2_markdown(table2))
+        configs.to_csv(out / "configurations.csv", index=False)
+        claims.to_csv(out / "claims.csv", index=False)
+        (out / "report.txt").write_text(text + "\n")
+        jobs = [("fdp_grid", (by_folder["fdp-grid"], y), out / f"{name}.png")
+                for y, name in (("rof_deg", "fdp_flexion"), ("bowstringing_max_mm", "fdp_bowstringing"),
+                                ("stress_max_MPa", "fdp_stress"))]
+        jobs.append(("fds_grid", (by_folder["fds-grid"],), out / "fds.png"))
+        jobs.append(("studies", ({"C-pulley height (e = 4 mm)": named("c-pulley-height"),
+                                  "C-pulley location (h_c = 2 mm)": named("c-pulley-location"),
+                                  "A-pulley width": named("a-pulley-width"),
+                                  "A-pulley height": named("a-pulley-height")},), out / "c_and_a_pulleys.png"))
+        jobs.append(("studies", ({"combined actuation": named("combined"),
+                                  "literature designs": named("literature")},), out / "combined_and_literature.png"))
+        render_all(jobs)
+        recommended = study.get("combined/CD~=CD~=C-both.yaml")
+        write_drawing(recommended, [2.0, 4.0, 6.4], out / "finger_recommended.png")
+    return text
+
+
+def starts_table(result) -> pd.DataFrame:
+    """One row per start: IPOPT status, iterations, the program's and the verified objective."""
+    rows = []
+    for s in result.starts:
+        rows.append({"start": s.label, "ipopt_status": s.status, "iterations": s.iterations,
+                     "objective": s.objective, "verified_objective": s.verified.get("objective"),
+                     "verified": s.is_verified,
+                     **{f"program_{k}": v for k, v in s.program.items()},
+                     **{f"verified_{k}": v for k, v in s.verified.items() if k != "objective"},
+                     "complementarity_residual": s.complementarity, "note": s.note,
+                     **{f"start_{k}": v for k, v in s.values.items()}})
+    return pd.DataFrame(rows)
+
+
+def write_solve(result, folder) -> None:
+    """``design.yaml``, ``summary.json``, ``starts.csv``, the drawing and the curves, all or nothing."""
+    import yaml
+
+    best = result.best
+    with output_folder(folder) as out:
+        (out / "design.yaml").write_text(f"# The optimum of {result.problem.source or result.problem.name}, "
+                                         "as a plain design file.\n" + yaml.safe_dump(best.design.to_dict(),
+                                                                                     sort_keys=False))
+        write_json(out / "summary.json", result.summary)
+        starts_table(result).to_csv(out / "starts.csv", index=False)
+        write_drawing(best.result, [best.design.loading.tension_N], out / "finger.png")
+        fig, ax = plt.subplots(figsize=(5, 3.6), layout="constrained")
+        plots.plot_curve(result.start_result.curve, ax=ax, label="start design", ls="--", color="0.4")
+        plots.plot_curve(best.result.curve, ax=ax, label="optimum", color="tab:blue")
+        ax.legend(fontsize="small")
+        ax.set_title(result.problem.name, fontsize="small")
+        plots.save(fig, out / "flexion.png")
+
+
+def write_pareto(result, folder) -> None:
+    """``pareto.csv``, ``front.png`` (with the P/C/D grid where the problem has one), ``gallery.png``."""
+    from tpsopt.optimize.pareto import BOUND_QUANTITY, OBJECTIVE_QUANTITY
+    from tpsopt.output.drawing import shapes_at_tensions
+
+    table = result.table
+    objective = "verified_" + OBJECTIVE_QUANTITY[result.problem.objective[1]]
+    quantities = ["verified_" + BOUND_QUANTITY[k][0] for k in result.vary]
+    with output_folder(folder) as out:
+        table.to_csv(out / "pareto.csv", index=False)
+        if len(result.grid):
+            result.grid.to_csv(out / "grid.csv", index=False)
+        if len(quantities) == 1:
+            ax = plots.plot_front(table, quantities[0], objective, result.grid if len(result.grid) else None)
+        else:
+            ax = plots.plot_front_2d(table, quantities[0], quantities[1], objective)
+        ax.set_title(f"{result.problem.name}: {result.problem.objective[0]} {result.problem.objective[1]}",
+                     fontsize="small")
+        plots.save(ax, out / "front.png")
+        front = [s for (_, s), keep in zip(result.points, table["non_dominated"], strict=True) if keep]
+        picks = [front[i] for i in sorted({round(k) for k in np.linspace(0, len(front) - 1, min(4, len(front)))})]
+        if picks:
+            fig, axes = plt.subplots(1, len(picks), figsize=(3.6 * len(picks), 3.8), squeeze=False)
+            for ax, s in zip(axes[0], picks, strict=True):
+                plots.draw_finger(shapes_at_tensions(s.result, [s.design.loading.tension_N]), ax=ax, annotate=False)
+                ax.set_title(f"ROF {s.verified['rof_deg']:.0f} deg, Bw {s.verified['bowstringing_mm']:.1f} mm, "
+                             f"PS {s.verified['pulley_stress_MPa']:.1f} MPa", fontsize="x-small")
+                ax.legend().remove()
+            fig.tight_layout()
+            plots.save(fig, out / "gallery.png")
+
+
+def write_mujoco_check(design, text, tension_N, path) -> None:
+    """tpsopt's finger at its equilibrium with MuJoCo's sites and tendon paths at the same angles."""
+    from tpsopt.design.schema import passes
+    from tpsopt.output.drawing import shapes_at_tensions
+    from tpsopt.output.mjcf import mujoco_site_positions
+    from tpsopt.solvers.loading import simulate
+
+    tension = tension_N or design.loading.tension_N
+    result = simulate(design, tension_N=tension)
+    theta = [result.summary["theta_deg"][j] for j in JOINTS]
+    sites = mujoco_site_positions(text, theta)
+    paths = {}
+    for name, ins in design.tendons:
+        order = ["ground"] + [f"{p.name}_{c}" for p in design.pulleys if passes(p, ins) for c in ("Q", "S")]
+        paths[name] = order + [f"{name}_insertion"]
+    ax = plots.draw_finger(shapes_at_tensions(result, [tension]), annotate=False)
+    plots.draw_sites(sites, paths, ax)
+    ax.set_title(f"{design.name}\ntpsopt at {tension:g} N; MuJoCo's sites (+) at the same angles", fontsize="x-small")
+    plots.save(ax, path)
+
+
+def write_fem(design, runs: dict, folder) -> None:
+    """``fem_vs_prbm.csv`` per run and ``fem_vs_prbm.png``: ROF and joint angles against tension,
+    with bands over the runs when there are several (e.g. a tolerance band of strip thickness)."""
+    with output_folder(folder) as out:
+        for label, (table, fem) in runs.items():
+            suffix = "" if label == "nominal" else f"_{label}"
+            table.to_csv(out / f"fem_vs_prbm{suffix}.csv", index=False)
+            # every Newton-Raphson solve: its load, iterations, final residual, and whether the step was cut
+            pd.DataFrame(fem.log.steps).to_csv(out / f"fem_newton{suffix}.csv", index=False)
+        fig, axes = plt.subplots(1, 2, figsize=(9.5, 3.8))
+        fig.subplots_adjust(left=0.08, right=0.98, bottom=0.14, top=0.88, wspace=0.25)
+        plots.plot_fem_comparison({k: v[0] for k, v in runs.items()}, axes)
+        fig.suptitle(design.name, fontsize="small")
+        plots.save(fig, out / "fem_vs_prbm.png")

@@ -1,0 +1,137 @@
+"""Results as text for the terminal: readable summaries and tables, one function per command."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tpsopt.names import JOINTS
+
+
+def format_summary(summary: dict) -> str:
+    """A loading summary as a small readable table."""
+    lines = [summary["name"]]
+    tensions = ", ".join(f"{k} {v:.3g} N" for k, v in summary["tensions_N"].items())
+    lines.append(f"  loaded to {summary['tension_N']:g} N in the more loaded tendon ({tensions})")
+    if summary["stiffness_from"].startswith("flexures"):
+        k = "  ".join(f"{j} {v:.3f}" for j, v in summary["stiffness_Nmm_per_deg"].items())
+        lines.append(f"  joint stiffness     {k} N mm/deg, from the flexures: K = E I / L")
+    for t, rof in summary["rof_deg"].items():
+        lines.append(f"  ROF at {t:>5} N       {rof:7.1f} deg")
+    angles = "  ".join(f"{j} {a:.1f}" for j, a in summary["theta_deg"].items())
+    lines.append(f"  joint angles (deg)  {angles}")
+    if summary["lock_tension_N"]:
+        locks = "  ".join(f"{j} at {t:.2f} N" for j, t in summary["lock_tension_N"].items())
+        lines.append(f"  locked              {locks}")
+    by_joint = "  ".join(f"{j} {b:.2f}" for j, b in summary["bowstringing_by_joint_mm"].items())
+    lines.append(f"  bowstringing (mm)   {by_joint}   critical {summary['bowstringing_mm']:.2f} at "
+                 f"{summary['bowstringing_joint']}")
+    if summary["stress_by_pulley_MPa"]:
+        by_pulley = "  ".join(f"{p} {s:.2f}" for p, s in summary["stress_by_pulley_MPa"].items())
+        lines.append(f"  pulley stress (MPa) {by_pulley}   critical {summary['pulley_stress_MPa']:.2f} at "
+                     f"{summary['pulley_stress_at']}")
+    if summary["taut"]:
+        lines.append("  flexible pulleys    " + "  ".join(f"{p} {'taut' if t else 'slack'}"
+                                                      for p, t in summary["taut"].items()))
+    lines.append(f"  {summary['states']} states, largest equilibrium residual {summary['max_residual_Nmm']:.1e} N mm")
+    return "\n".join(lines)
+
+
+def table2_markdown(table2) -> str:
+    """Table 2 as "paper / tpsopt" per quantity, one line per row, in Markdown.
+
+    A flag marks a value outside tolerance (x) or not comparable (!, the paper's flexible-pulley stresses).
+    """
+    head = ("| row | design | ROF at 5 N (deg) | ROF at 8 N, rows 1-2 at 6.4 N (deg) | Bw (mm) | PS (MPa) |\n"
+            "|---|---|---|---|---|---|\n")
+    lines = []
+    for n, group in table2.groupby("row", sort=True):
+        cells = []
+        for q, digits in zip(group.itertuples(), (1, 1, 2, 2), strict=True):
+            unknown = q.within_tolerance is None or q.within_tolerance != q.within_tolerance  # None or NaN
+            flag = " !" if unknown else ("" if q.within_tolerance else " x")
+            where = q.quantity.split(" at ")[1].split(" (")[0] if q.quantity[:2] in ("Bw", "PS") else ""
+            cells.append(f"{q.paper:.{digits - 1}f} / {q.tpsopt:.{digits}f}{flag} {where}".rstrip())
+        lines.append(f"| {n} | {group['config'].iloc[0]} | " + " | ".join(cells) + " |")
+    return head + "\n".join(lines) + "\n"
+
+
+def format_solve(summary: dict) -> str:
+    """The final table of ``solve``: objective, constraints with margins, design values."""
+    if not summary["verified"]:
+        lines = [f"{summary['name']}: no verified optimum ({summary['starts']} starts)"]
+        worst = summary.get("least_infeasible")
+        if worst:
+            broken = ", ".join(f"{k} by {v:.3g}" for k, v in worst["violations"].items()) or "none"
+            lines.append(f"  least infeasible verified point ({worst['start']}): ROF {worst['rof_deg']:.1f} deg, "
+                         f"Bw {worst['bowstringing_mm']:.2f} mm, PS {worst['pulley_stress_MPa']:.2f} MPa; "
+                         f"violates {broken}")
+        return "\n".join(lines)
+    o = summary["objective"]
+    unit = {"rof": "deg", "tension": "N", "bowstringing": "mm", "pulley_stress": "MPa"}[o["quantity"]]
+    lines = [f"{summary['name']}: {o['sense']} {o['quantity']} = {o['value']:.2f} {unit} (verified by loading "
+             f"from zero; IPOPT {summary['ipopt_status']}, {summary['iterations']} iterations, complementarity "
+             f"residual {summary['complementarity_residual']:.1e})"]
+    if summary["tie_break"]:
+        lines.append(f"  {summary['tie_break']}")
+    lines.append(f"  ROF {summary['rof_deg']:.1f} deg at {summary['tension_N']:.3g} N, "
+                 f"Bw {summary['bowstringing_mm']:.2f} mm, PS {summary['pulley_stress_MPa']:.2f} MPa")
+    if summary["margins"]:
+        lines.append("  constraint margins: " + ", ".join(f"{k} {v:+.3f}" for k, v in summary["margins"].items()))
+    lines.append("  design: " + ", ".join(f"{k} = {v:.2f}" for k, v in summary["design"].items()))
+    lines.append(f"  {summary['verified_starts']} of {summary['starts']} starts verified, "
+                 f"{summary['solve_seconds']:.2f} s")
+    return "\n".join(lines)
+
+
+def format_pareto(result) -> str:
+    t = result.table
+    lines = [f"{result.problem.name}: {len(t)} points, {int(t['verified'].sum())} verified, "
+             f"{int(t['non_dominated'].sum())} on the front ({result.seconds:.1f} s)"]
+    cols = [c for c in t if c.startswith("bound_")] + ["objective", "verified_bowstringing_mm",
+                                                       "verified_pulley_stress_MPa", "non_dominated"]
+    lines.append(t[cols].to_string(index=False, float_format=lambda v: f"{v:.2f}"))
+    return "\n".join(lines)
+
+
+def format_check(result) -> str:
+    """A pass/fail table, one row per requirement, with the suggested change under each failure."""
+    band = f", worst case over stiffness x {result.band[0]:g}..{result.band[1]:g}" if result.band else ""
+    lines = [f"{result.design.name} against {result.spec.name}{band}: {'PASS' if result.passed else 'FAIL'}",
+             f"  {'requirement':44s} {'value':>9s} {'limit':>9s} {'margin':>9s}  result"]
+    for r in result.requirements:
+        value = "not reached" if r.value == float("inf") else f"{r.value:9.2f}"
+        margin = "" if r.value == float("inf") else f"{r.margin:+9.2f}"
+        lines.append(f"  {r.name + ' (' + r.unit + ')':44s} {value:>9s} {r.limit:9.2f} {margin:>9s}  "
+                     f"{'pass' if r.passed else 'FAIL'}")
+        if r.suggestion:
+            s = r.suggestion
+            outcome = ""
+            if s.get("parameter"):
+                outcome = (f"; simulated: {s['simulated_value']:.2f} {r.unit}"
+                           f"{', fixes it' if s['fixes'] else ', improves it'}")
+            lines.append(f"      suggestion: {s['change']}{outcome}")
+    return "\n".join(lines)
+
+
+def largest_difference(table, up_to_rof_deg: float) -> tuple[float, float]:
+    """Largest |PRBM - FEM| ROF difference (deg) while the FEM's ROF is at most ``up_to_rof_deg``, and where."""
+    part = table[table["fem_rof_deg"] <= up_to_rof_deg]
+    k = int(np.argmax(np.abs(part["difference_rof_deg"].to_numpy())))
+    return float(part["difference_rof_deg"].iloc[k]), float(part["tension_N"].iloc[k])
+
+
+def format_fem(design, table, fem, up_to_rof_deg: float) -> str:
+    f = design.finger
+    stiffness = ", ".join(f"{j} {k:.3f}" for j, k in zip(JOINTS, f.stiffness_Nmm_per_deg, strict=True))
+    steps = fem.log.steps
+    worst, at = largest_difference(table, up_to_rof_deg)
+    last = table.iloc[-1]
+    lines = [f"{design.name}: FEM ({len(steps)} Newton solves, {sum(s['cut'] for s in steps)} cut steps, "
+             f"at most {max(s['iterations'] for s in steps)} iterations, largest final residual "
+             f"{max(s['residual'] for s in steps if not s['cut']):.1e}); {fem.stopped}",
+             f"  PRBM stiffness K = E I / L (N mm/deg): {stiffness}",
+             f"  at {last['tension_N']:.3g} N: ROF FEM {last['fem_rof_deg']:.1f} deg, "
+             f"PRBM {last['prbm_rof_deg']:.1f} deg",
+             f"  largest PRBM - FEM difference up to {up_to_rof_deg:g} deg of FEM ROF: {worst:+.2f} deg "
+             f"(at {at:.3g} N)"]
+    return "\n".join(lines)
