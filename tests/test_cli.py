@@ -4,12 +4,10 @@ from __future__ import annotations
 
 import json
 
-import numpy as np
 import pandas as pd
 import pytest
 
-import tpsopt.solvers.loading as loading
-from tests.conftest import PROBLEMS
+from tests.conftest import DATA, PROBLEMS
 from tpsopt.cli import main
 from tpsopt.design.schema import read_yaml
 
@@ -50,27 +48,15 @@ def test_out_writes_curve_summary_and_plot(tmp_path, capsys):
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
 
 
-def test_solver_failure_keeps_the_partial_curve_and_exits_1(tmp_path, monkeypatch, capsys):
-    """A Newton failure from 4 N on: the curve up to there is written, marked, and the exit status is 1."""
-    original_load, original_solve = loading._load, loading._Run.solve
-
-    def failing_load(run, x0, tensions):
-        states, locks, residuals = original_load(run, x0, tensions)
-        residuals[tensions > 4.0] = 1.0
-        return states, locks, residuals
-
-    def failing_solve(self, x0, tension, locked):
-        x, r = original_solve(self, x0, tension, locked)
-        return x, (1.0 if tension > 4.0 else r)
-
-    monkeypatch.setattr(loading, "_load", failing_load)
-    monkeypatch.setattr(loading._Run, "solve", failing_solve)
+def test_solver_failure_keeps_the_partial_curve_and_exits_1(tmp_path, capsys):
+    """A design whose equilibrium path folds near 4.8 N (tests/data/folding-design.yaml): the curve
+    up to there is written, marked, and the exit status is 1."""
     out = tmp_path / "out"
-    assert main(["simulate", str(ROW4), "--out", str(out)]) == 1
+    assert main(["simulate", str(DATA / "folding-design.yaml"), "--out", str(out)]) == 1
     assert "no equilibrium found" in capsys.readouterr().err
     curve = pd.read_csv(out / "curve.csv")
     assert not curve["converged"].any()
-    assert np.isclose(curve["tension_N"].max(), 4.0)
+    assert 4.0 < curve["tension_N"].max() < 5.0
     assert json.loads((out / "summary.json").read_text())["converged"] is False
 
 

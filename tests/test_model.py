@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from tests.conftest import PROBLEMS, fdp_design
@@ -89,18 +93,15 @@ def test_slack_flexible_pulley_lies_on_the_straight_tendon(row4):
 
 
 @pytest.mark.slow
-def test_compiled_loading_step_gives_the_same_curve(monkeypatch):
-    """TPSOPT_JIT compiles the loading step with the C compiler; the curve must not change."""
-    from tpsopt.solvers import compiled as equilibrium
-
-    design = load_design(PROBLEMS / "paper" / "table2" / "row04.yaml")
-    plain = simulate(design).curve
-    monkeypatch.setattr(equilibrium, "JIT", True)
-    equilibrium.clear_caches()
-    try:
-        compiled = simulate(design).curve
-    finally:
-        monkeypatch.setattr(equilibrium, "JIT", False)
-        equilibrium.clear_caches()
+def test_compiled_loading_step_gives_the_same_curve(tmp_path):
+    """TPSOPT_JIT=1 compiles the loading step with the C compiler; the curve must not change (1e-10)."""
+    design = PROBLEMS / "paper" / "table2" / "row04.yaml"
+    curves = {}
+    for jit in ("0", "1"):
+        out = tmp_path / jit
+        subprocess.run([sys.executable, "-m", "tpsopt", "simulate", str(design), "--out", str(out)], check=True,
+                       env={**os.environ, "TPSOPT_JIT": jit}, capture_output=True)
+        curves[jit] = pd.read_csv(out / "curve.csv")
+    plain, compiled = curves["0"], curves["1"]
     numeric = [c for c in plain if plain[c].dtype.kind == "f"]
     np.testing.assert_allclose(compiled[numeric].to_numpy(), plain[numeric].to_numpy(), rtol=1e-10, atol=1e-10)

@@ -88,41 +88,43 @@ def draw_finger(shapes, ax=None, annotate=True, colors=None):
     states = shapes if isinstance(shapes, list) else [shapes]
     colors = colors or plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for k, sh in enumerate(states):
-        color = colors[k % len(colors)]
-        alpha = 1.0 if k == len(states) - 1 else 0.6
         final = k == len(states) - 1
-        for bone in sh["bones"]:
-            if final:
-                ax.fill(bone[:, 0], bone[:, 1], color="0.85", ec="0.5", lw=0.8, zorder=1)
-            else:
-                ax.plot(bone[:, 0], bone[:, 1], color="0.6", lw=0.6, ls=":", zorder=1)
-        for flexure in sh["flexures"]:
-            ax.plot(flexure[:, 0], flexure[:, 1], color="k", lw=2.5, alpha=alpha, zorder=2)
-        for z in sh["joints"]:
-            ax.plot(*z, "o", color="k", ms=3, zorder=4)
-        for p in sh["pulleys"]:
-            style = {"ls": "--" if p["flexible"] else "-", "alpha": alpha if p["taut"] else 0.35 * alpha}
-            pulley_color = "tab:green" if p["flexible"] else "tab:brown"
-            for corner in ("q", "s"):
-                ax.plot(*zip(p["base"], p[corner], strict=True), color=pulley_color, lw=1, zorder=3, **style)
-            ax.plot(*zip(p["q"], p["s"], strict=True), color=pulley_color, lw=2, zorder=3, **style)
-        for ins in sh["insertions"]:
-            ax.plot(ins[:2, 0], ins[:2, 1], color="k", lw=2, alpha=alpha, zorder=3)
-        for name, path in sh["tendons"].items():
-            ax.plot(path[:, 0], path[:, 1], color=color, lw=1.4, alpha=alpha, zorder=5,
-                    ls="-" if name == "FDP" else "-.",
-                    label=f"{sh['tension_N']:g} N: ROF {sh['rof_deg']:.0f}°" if name == next(iter(sh["tendons"]))
-                    else None)
-        ax.plot(*sh["ground"], "o", ms=7, mfc="white", mec="k", zorder=6)
-        if annotate:
-            for _, z, text in sh["labels"]:
-                ax.annotate(text, z, xytext=(6, 4 + 9 * k), textcoords="offset points", fontsize=7, color=color)
+        _draw_state(ax, sh, colors[k % len(colors)], 1.0 if final else 0.6, final, annotate, k)
     ax.set_aspect("equal")
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
     ax.legend(fontsize="small", loc="best")
     ax.grid(True, alpha=0.2)
     return ax
+
+
+def _draw_state(ax, sh, color, alpha, final, annotate, k):
+    """One state of :func:`draw_finger`: bones, flexures, joints, pulleys, insertions, tendons."""
+    for bone in sh["bones"]:
+        if final:
+            ax.fill(bone[:, 0], bone[:, 1], color="0.85", ec="0.5", lw=0.8, zorder=1)
+        else:
+            ax.plot(bone[:, 0], bone[:, 1], color="0.6", lw=0.6, ls=":", zorder=1)
+    for flexure in sh["flexures"]:
+        ax.plot(flexure[:, 0], flexure[:, 1], color="k", lw=2.5, alpha=alpha, zorder=2)
+    for z in sh["joints"]:
+        ax.plot(*z, "o", color="k", ms=3, zorder=4)
+    for p in sh["pulleys"]:
+        style = {"ls": "--" if p["flexible"] else "-", "alpha": alpha if p["taut"] else 0.35 * alpha}
+        pulley_color = "tab:green" if p["flexible"] else "tab:brown"
+        for corner in ("q", "s"):
+            ax.plot(*zip(p["base"], p[corner], strict=True), color=pulley_color, lw=1, zorder=3, **style)
+        ax.plot(*zip(p["q"], p["s"], strict=True), color=pulley_color, lw=2, zorder=3, **style)
+    for ins in sh["insertions"]:
+        ax.plot(ins[:2, 0], ins[:2, 1], color="k", lw=2, alpha=alpha, zorder=3)
+    first = next(iter(sh["tendons"]))
+    for name, path in sh["tendons"].items():
+        ax.plot(path[:, 0], path[:, 1], color=color, lw=1.4, alpha=alpha, zorder=5, ls="-" if name == "FDP" else "-.",
+                label=f"{sh['tension_N']:g} N: ROF {sh['rof_deg']:.0f}°" if name == first else None)
+    ax.plot(*sh["ground"], "o", ms=7, mfc="white", mec="k", zorder=6)
+    if annotate:
+        for _, z, text in sh["labels"]:
+            ax.annotate(text, z, xytext=(6, 4 + 9 * k), textcoords="offset points", fontsize=7, color=color)
 
 
 def plot_front(table: pd.DataFrame, x: str, y: str, grid: pd.DataFrame | None = None, ax=None):

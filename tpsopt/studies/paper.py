@@ -142,6 +142,12 @@ def _claim(text, paper, got, agrees, note=""):
 
 def claims(study: Study) -> pd.DataFrame:
     """Claims of the paper's text that the model can check, with both numbers."""
+    return pd.DataFrame([*_grid_claims(study), *_c_pulley_claims(study), *_combined_claims(study),
+                         *_fds_claims(study), *_literature_claims(study)])
+
+
+def _grid_claims(study: Study) -> list[dict]:
+    """The 27 one-pulley FDP designs: the best, and the orthosis example of the Discussion."""
     grid = {k.replace("-", ""): r.summary for k, r in study.folder("fdp-grid").items()}
     rof8 = {k: s["rof_deg"]["8.0"] for k, s in grid.items()}
     best = max(rof8.values())
@@ -163,7 +169,12 @@ def claims(study: Study) -> pd.DataFrame:
                     "Bw read to 0.1 mm as the paper does")
         out.append(_claim(f"orthosis: best P/C/D FDP design at 8 N with Bw <= {limit:g} mm", f"{paper} deg",
                           f"{v:.1f} deg ({k})", abs(v - paper) <= ROF_TOL_DEG, note))
+    return out
 
+
+def _c_pulley_claims(study: Study) -> list[dict]:
+    """Stiff against flexible C-pulleys of two heights (the paper's Fig. 8)."""
+    out = []
     c = study.folder("c-pulley-height")
     for tag, h, rof, bw, ps in (("stiff", 2, 222, 6.5, 6.3), ("stiff", 4.5, 235, 8.7, 14.3),
                                 ("flexible", 2, 238, None, None), ("flexible", 4.5, 256, None, None)):
@@ -184,7 +195,12 @@ def claims(study: Study) -> pd.DataFrame:
     bw_max = max(max(v for j, v in s["bowstringing_by_joint_mm"].items() if j != "MCP") for s in fl)
     out.append(_claim("flexible C-pulleys, h_c <= 4.5 mm: PS below 1.8 MPa and Bw below 9.8 mm", "< 1.8 MPa, < 9.8 mm",
                       f"{ps_max:.2f} MPa, {bw_max:.2f} mm", ps_max < 1.8 and bw_max < 9.85))
+    return out
 
+
+def _combined_claims(study: Study) -> list[dict]:
+    """The recommended CD~-CD~-C design with the FDP alone and with both tendons."""
+    out = []
     comb = study.folder("combined")
     fdp = comb["CD~-CD~-C-FDP"].summary
     both = comb["CD~=CD~=C-both"].summary
@@ -205,18 +221,26 @@ def claims(study: Study) -> pd.DataFrame:
     out.append(_claim("pulley stress: both tendons at 6.4 N each vs the FDP alone at 10.1 N", "2.8 vs 2.2 MPa",
                       f"{both_full['pulley_stress_MPa']:.2f} vs {fdp_full['pulley_stress_MPa']:.2f} MPa", False,
                       FLEXIBLE_STRESS_NOTE))
+    return out
 
+
+def _fds_claims(study: Study) -> list[dict]:
+    """The 9 one-pulley FDS designs."""
     fds = {k.replace("-", ""): r.summary for k, r in study.folder("fds-grid").items()}
     k = max(fds, key=lambda kk: fds[kk]["rof_deg"]["8.0"])
     s = fds["CC"]
-    out.append(_claim("FDS: C-C- gives the highest ROF of the 9, with Bw 13.6 mm and PS 0.8 MPa",
+    return [_claim("FDS: C-C- gives the highest ROF of the 9, with Bw 13.6 mm and PS 0.8 MPa",
                       "176 deg, 13.6 mm, 0.8 MPa",
                       f"{s['rof_deg']['8.0']:.1f} deg, {s['bowstringing_mm']:.2f} mm, {s['pulley_stress_MPa']:.2f} MPa "
                       f"(best: {k})",
                       abs(s["rof_deg"]["8.0"] - 176) <= ROF_TOL_DEG and abs(s["bowstringing_mm"] - 13.6) <= BW_TOL_MM
                       and abs(s["pulley_stress_MPa"] - 0.8) <= PS_TOL_MPA
-                      and abs(fds[k]["rof_deg"]["8.0"] - s["rof_deg"]["8.0"]) < 0.1))
+                      and abs(fds[k]["rof_deg"]["8.0"] - s["rof_deg"]["8.0"]) < 0.1)]
 
+
+def _literature_claims(study: Study) -> list[dict]:
+    """The literature designs of the paper's Fig. 13."""
+    out = []
     lit = study.folder("literature")
     s = lit["i-C-C-C-delph-nycz"].summary
     out.append(_claim("literature (i) C-C-C, w_a = 4 mm: Bw above the 9 mm limit by", "3.2 mm",
@@ -228,7 +252,7 @@ def claims(study: Study) -> pd.DataFrame:
     out.append(_claim("literature (iii) PD-PD-C: ROF at 10 N, lower than (ii)", "215 deg",
                       f"{s3['rof_deg']['10.0']:.1f} deg", abs(s3["rof_deg"]["10.0"] - 215) <= 3.0,
                       "the paper says its parameters for cases (i)-(iv) are estimates"))
-    return pd.DataFrame(out)
+    return out
 
 
 def summary_text(table2: pd.DataFrame, claim_table: pd.DataFrame, configurations_table: pd.DataFrame) -> str:

@@ -1,0 +1,133 @@
+"""The package's shape: layers in the order data flows, no cycles, small functions, the simulation
+path free of pandas and matplotlib, and one design build per start and per verification.
+
+Layers (lowest first): ``names``; ``design`` and ``model`` (independent of each other: the model
+never reads files, the design never computes physics); ``solvers``; ``optimize``; ``studies``;
+``output``; the command line and the package's public API. A module may import its own layer and
+those below, never one above.
+"""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from radon.complexity import cc_visit
+
+from tests.conftest import PROBLEMS, ROOT
+
+PACKAGE = ROOT / "tpsopt"
+LAYERS = {"names": 0, "design": 1, "model": 1, "solvers": 2, "optimize": 3, "studies": 4, "output": 5,
+          "cli": 6, "__init__": 6, "__main__": 6}
+# radon's cyclomatic complexity, the issue's limit
+MAX_COMPLEXITY = 20
+
+
+def _modules():
+    for path in sorted(PACKAGE.rglob("*.py")):
+        parts = path.relative_to(PACKAGE).with_suffix("").parts
+        yield ".".join(("tpsopt", *parts)).removesuffix(".__init__"), path
+
+
+def _layer(module: str) -> str:
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else "__init__"
+
+
+MODULES = dict(_modules())
+
+
+def _imports(path: Path) -> set[str]:
+    """Every tpsopt module a file imports, at module level or inside functions."""
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("tpsopt"):
+            out.add(node.module)
+            out.update(f"{node.module}.{a.name}" for a in node.names)  # ``from tpsopt.output import plots``
+        elif isinstance(node, ast.Import):
+            out.update(a.name for a in node.names if a.name.startswith("tpsopt"))
+    return {m for m in out if m in MODULES}
+
+
+@pytest.mark.parametrize("module", sorted(MODULES))
+def test_no_import_from_a_layer_above(module):
+    own = _layer(module)
+    for imported in _imports(MODULES[module]):
+        if imported == "tpsopt":
+            assert LAYERS[own] == 6, f"{module} imports the package's public API"
+            continue
+        layer = _layer(imported)
+        assert LAYERS[layer] <= LAYERS[own], f"{module} ({own}) imports {imported} ({layer}), a layer above"
+        if {own, layer} == {"design", "model"}:
+            pytest.fail(f"{module} imports {imported}: the design and the model are independent layers")
+
+
+def test_no_import_cycles():
+    graph = {m: _imports(p) for m, p in MODULES.items()}
+    state = {}
+
+    def visit(m, trail):
+        if state.get(m) == "done":
+            return
+        assert state.get(m) != "open", "import cycle: " + " -> ".join([*trail, m])
+        state[m] = "open"
+        for n in graph[m]:
+            if n != m and not (m.startswith(n + ".") or n == "tpsopt"):
+                visit(n, [*trail, m])
+        state[m] = "done"
+
+    for m in graph:
+        visit(m, [])
+
+
+def test_no_function_above_the_complexity_limit():
+    """Cyclomatic complexity (radon's measure) of every function and method in tpsopt/."""
+    too_complex = [f"{path.relative_to(ROOT)}:{block.lineno} {block.name} ({block.complexity})"
+                   for path in PACKAGE.rglob("*.py") for block in cc_visit(path.read_text())
+                   if block.complexity > MAX_COMPLEXITY]
+    assert not too_complex, "functions above complexity 20: " + ", ".join(too_complex)
+
+
+def _imported_modules(code: str) -> set[str]:
+    out = subprocess.run([sys.executable, "-X", "importtime", "-c", code], capture_output=True, text=True,
+                         cwd=ROOT, check=True)
+    return {line.split("|")[-1].strip() for line in out.stderr.splitlines() if line.startswith("import time:")}
+
+
+def test_import_tpsopt_loads_neither_pandas_nor_matplotlib():
+    loaded = _imported_modules("import tpsopt")
+    assert "tpsopt" in loaded and "casadi" in loaded
+    assert "pandas" not in loaded and "matplotlib" not in loaded
+
+
+def test_cli_simulate_loads_neither_pandas_nor_matplotlib():
+    design = PROBLEMS / "paper" / "table2" / "row04.yaml"
+    code = f"import sys; sys.argv = ['tpsopt', 'simulate', {str(design)!r}]; import runpy; " \
+           "runpy.run_module('tpsopt', run_name='__main__')"
+    loaded = _imported_modules(code)
+    assert "tpsopt.solvers.loading" in loaded
+    assert "pandas" not in loaded and "matplotlib" not in loaded
+
+
+def test_one_design_build_per_start_and_per_verification(monkeypatch):
+    """A solve builds a design (``Design.with_values``, the one way a design is changed) at most
+    once per start and once per verification, and never re-reads a design file."""
+    import tpsopt
+    from tpsopt import Design
+
+    calls = {"with_values": 0}
+    original = Design.with_values
+
+    def counting(self, values):
+        calls["with_values"] += 1
+        return original(self, values)
+
+    monkeypatch.setattr(Design, "with_values", counting)
+    problem = tpsopt.load_problem(PROBLEMS / "orthosis.yaml")
+    result = tpsopt.solve(problem)
+    verifications = sum(1 for s in result.starts if s.design is not None)
+    assert result.succeeded and len(result.starts) >= 30
+    assert calls["with_values"] <= len(result.starts) + verifications
