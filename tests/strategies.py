@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from hypothesis import strategies as st
 
-from tpsopt.design.schema import TABLE1
+from tpsopt.design.domain import TABLE1
 from tpsopt.names import PHALANGES
 
 LENGTHS = TABLE1["lengths_mm"]

@@ -11,7 +11,7 @@ import yaml
 from tests.conftest import PROBLEMS
 from tpsopt import load_design, simulate
 from tpsopt.cli import main
-from tpsopt.design.schema import ConfigError
+from tpsopt.design.errors import ConfigError
 from tpsopt.design.spec import read_spec
 from tpsopt.optimize.check import check
 
@@ -92,7 +92,7 @@ def test_stiffness_band_reports_the_worst_case():
     band = check(spec, load_design(ROW4), stiffness_band=(0.85, 1.15), suggest=False).requirements[0]
     assert band.value < nominal.value - 1.0
     # independently: the least ROF over the nominal finger and the band's eight corners
-    from tpsopt.design.schema import with_stiffness
+    from tpsopt.design.domain import with_stiffness
 
     corners = [(a, b, c) for a in (0.85, 1.15) for b in (0.85, 1.15) for c in (0.85, 1.15)]
     rofs = {m: simulate(with_stiffness(load_design(ROW4), m)).summary["rof_deg"]["8.0"] for m in corners}

@@ -10,7 +10,8 @@ import yaml
 
 from tests.conftest import PROBLEMS
 from tpsopt.cli import main
-from tpsopt.design.schema import ConfigError, load_design, read_design
+from tpsopt.design.errors import ConfigError
+from tpsopt.design.schema import load_design, read_design
 
 GOOD = yaml.safe_load((PROBLEMS / "paper" / "table2" / "row04.yaml").read_text())
 

@@ -13,7 +13,7 @@ from tests.conftest import PROBLEMS
 from tpsopt import load_design
 from tpsopt.cli import main
 from tpsopt.names import JOINTS
-from tpsopt.solvers.fem import Frame, compare, fem_loading, finger_mesh, newton_loading, tendon_length
+from tpsopt.solvers.fem import BeamStructure, compare, fem_loading, finger_mesh, newton_loading, tendon_length
 
 PROTOTYPE = PROBLEMS / "validation" / "prototype-fdp.yaml"
 E, W, T, L = 9.0, 11.6, 2.1, 5.0  # the prototype's neoprene strip: MPa, mm
@@ -22,7 +22,7 @@ EI, EA = E * W * T**3 / 12, E * W * T
 
 def _cantilever(n=20):
     nodes = np.column_stack([np.linspace(0, L, n + 1), np.zeros(n + 1)])
-    return Frame(nodes, [(k, k + 1, EA, EI) for k in range(n)], [0, 1, 2]), n
+    return BeamStructure(nodes, [(k, k + 1, EA, EI) for k in range(n)], [0, 1, 2]), n
 
 
 def _tip_load(frame, n, dof):

@@ -94,6 +94,6 @@ def test_robust_optimum_worst_case_is_the_worst_scenario(tmp_path, capsys):
 
 
 def _scaled(design, m):
-    from tpsopt.design.schema import with_stiffness
+    from tpsopt.design.domain import with_stiffness
 
     return with_stiffness(design, m)

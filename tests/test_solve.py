@@ -13,8 +13,9 @@ import yaml
 
 from tests.conftest import PROBLEMS
 from tpsopt.cli import main
+from tpsopt.design.errors import ConfigError
 from tpsopt.design.problem import load_problem, read_problem
-from tpsopt.design.schema import ConfigError, load_design, read_design
+from tpsopt.design.schema import load_design, read_design
 from tpsopt.optimize.multistart import solve
 from tpsopt.optimize.space import DesignSpace
 from tpsopt.solvers.loading import simulate

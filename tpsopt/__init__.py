@@ -9,8 +9,10 @@ flexor tendon pulley system using a computational analysis"). Units: mm, N, degr
     report = tpsopt.check(tpsopt.load_spec("problems/specs/orthosis-grasp.yaml"), design)
 """
 
+from tpsopt.design.domain import Design
+from tpsopt.design.errors import ConfigError
 from tpsopt.design.problem import Problem, load_problem
-from tpsopt.design.schema import ConfigError, Design, load_design
+from tpsopt.design.schema import load_design
 from tpsopt.design.spec import load_spec
 from tpsopt.optimize.check import check
 from tpsopt.optimize.multistart import SolveResult, solve

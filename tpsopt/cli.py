@@ -11,7 +11,8 @@ import json
 import sys
 from pathlib import Path
 
-from tpsopt.design.schema import ConfigError, load_design
+from tpsopt.design.errors import ConfigError
+from tpsopt.design.schema import load_design
 
 
 class UsageError(Exception):

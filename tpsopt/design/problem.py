@@ -8,16 +8,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from tpsopt.design import keypaths
-from tpsopt.design.schema import (
-    ConfigError,
-    Design,
-    check_keys,
-    number,
-    read_band,
-    read_design,
-    read_yaml,
-    show,
-)
+from tpsopt.design.domain import Design
+from tpsopt.design.errors import ConfigError, check_keys, number, show
+from tpsopt.design.schema import read_band, read_design, read_yaml
 from tpsopt.names import JOINTS
 
 OBJECTIVES = {"maximize": ("rof",), "minimize": ("tension", "bowstringing", "pulley_stress")}

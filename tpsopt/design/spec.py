@@ -5,7 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from tpsopt.design.schema import ConfigError, check_keys, number, read_finger, read_yaml, show
+from tpsopt.design.errors import ConfigError, check_keys, number, show
+from tpsopt.design.schema import read_finger, read_yaml
 from tpsopt.names import JOINTS
 
 REQUIREMENT_KEYS = ("rof_deg_min", "bowstringing_mm_max", "bowstringing_joints", "pulley_stress_MPa_max",

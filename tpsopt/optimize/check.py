@@ -14,7 +14,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from tpsopt.design.schema import ConfigError, Design, finger_values, read_finger, stiffness_band_corners, with_stiffness
+from tpsopt.design.domain import Design, finger_values, stiffness_band_corners, with_stiffness
+from tpsopt.design.errors import ConfigError
+from tpsopt.design.schema import read_finger
 from tpsopt.design.spec import Spec
 from tpsopt.names import JOINTS
 from tpsopt.solvers.compiled import sensitivity_function

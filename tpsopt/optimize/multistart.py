@@ -16,8 +16,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from tpsopt.design.domain import Design, with_stiffness
+from tpsopt.design.errors import ConfigError
 from tpsopt.design.problem import Problem
-from tpsopt.design.schema import ConfigError, Design, with_stiffness
 from tpsopt.optimize.program import Program
 from tpsopt.optimize.space import DesignSpace
 from tpsopt.solvers.loading import LoadingResult, simulate

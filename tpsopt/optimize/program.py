@@ -20,8 +20,8 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from tpsopt.design.domain import stiffness_band_corners
 from tpsopt.design.problem import BOUND_KEYS, Problem
-from tpsopt.design.schema import stiffness_band_corners
 from tpsopt.model.outputs import pulley_stress_MPa, state_outputs
 from tpsopt.model.statics import RAD_PER_DEG, equilibrium_rows, evaluate
 from tpsopt.names import JOINTS, PHALANGES, stiffness_parameter

@@ -14,8 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from tpsopt.design import keypaths
+from tpsopt.design.domain import INSERTION_DEFAULTS, PULLEY_DEFAULTS, Design
+from tpsopt.design.errors import ConfigError
 from tpsopt.design.problem import Problem
-from tpsopt.design.schema import INSERTION_DEFAULTS, PULLEY_DEFAULTS, ConfigError, Design, placement_mm
+from tpsopt.design.schema import placement_mm
 from tpsopt.names import PHALANGES
 
 

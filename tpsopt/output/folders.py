@@ -34,7 +34,7 @@ def write_simulation(result, folder) -> None:
 
 def write_drawing(result, tensions, path) -> None:
     """A drawing of the finger at the given tensions (overlaid) into ``path``."""
-    from tpsopt.output.drawing import shapes_at_tensions
+    from tpsopt.output.shapes import shapes_at_tensions
 
     ax = plots.draw_finger(shapes_at_tensions(result, tensions))
     ax.set_title(result.design.name, fontsize="small")
@@ -139,7 +139,7 @@ def write_solve(result, folder) -> None:
 def write_pareto(result, folder) -> None:
     """``pareto.csv``, ``front.png`` (with the P/C/D grid where the problem has one), ``gallery.png``."""
     from tpsopt.optimize.pareto import BOUND_QUANTITY, OBJECTIVE_QUANTITY
-    from tpsopt.output.drawing import shapes_at_tensions
+    from tpsopt.output.shapes import shapes_at_tensions
 
     table = result.table
     objective = "verified_" + OBJECTIVE_QUANTITY[result.problem.objective[1]]
@@ -170,9 +170,9 @@ def write_pareto(result, folder) -> None:
 
 def write_mujoco_check(design, text, tension_N, path) -> None:
     """tpsopt's finger at its equilibrium with MuJoCo's sites and tendon paths at the same angles."""
-    from tpsopt.design.schema import passes
-    from tpsopt.output.drawing import shapes_at_tensions
+    from tpsopt.design.domain import passes
     from tpsopt.output.mjcf import mujoco_site_positions
+    from tpsopt.output.shapes import shapes_at_tensions
     from tpsopt.solvers.loading import simulate
 
     tension = tension_N or design.loading.tension_N

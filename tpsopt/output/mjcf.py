@@ -17,7 +17,7 @@ from xml.sax.saxutils import escape
 
 import numpy as np
 
-from tpsopt.design.schema import Design
+from tpsopt.design.domain import Design
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.names import JOINTS, PHALANGES
 from tpsopt.solvers.inputs import layout_of, parameters_of

@@ -77,7 +77,7 @@ def save(ax_or_fig, path, **kw) -> None:
 
 
 def draw_finger(shapes, ax=None, annotate=True, colors=None):
-    """Draw the finger at one or more states (``tpsopt.output.drawing.finger_shapes`` output, or a list).
+    """Draw the finger at one or more states (``tpsopt.output.shapes.finger_shapes`` output, or a list).
 
     Bones grey, flexures black, stiff pulleys solid, flexible ones dashed (faint when slack),
     tendons coloured per state, ground pulley a circle; each state's joint angles and bowstringing

@@ -23,7 +23,8 @@ import casadi as ca
 import numpy as np
 import pandas as pd
 
-from tpsopt.design.schema import ConfigError, Design
+from tpsopt.design.domain import Design
+from tpsopt.design.errors import ConfigError
 from tpsopt.model import backend as bk
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.tendon import tendon_path
@@ -66,8 +67,8 @@ def element_forces(chord0, xi, xj, rotation_i, rotation_j, ea, ei):
 
 
 @dataclass
-class Frame:
-    """A planar frame: initial node positions (mm), elements (i, j, EA [N], EI [N mm^2]), fixed DOFs.
+class BeamStructure:
+    """A planar beam structure (a "frame" in structural terms): initial node positions (mm), elements (i, j, EA [N], EI [N mm^2]), fixed DOFs.
 
     DOFs per node: ux, uy (mm), rotation (rad, counter-clockwise).
     """
@@ -117,7 +118,7 @@ class NewtonLog:
         self.steps.append({"load": load, "iterations": iterations, "residual": residual, "cut": cut})
 
 
-def newton_loading(frame: Frame, residual, tangent, loads, stop=None, log=None):
+def newton_loading(frame: BeamStructure, residual, tangent, loads, stop=None, log=None):
     """Load stepping through ``loads`` with Newton-Raphson, halving a step that fails to converge.
 
     ``stop(u)`` may return True to end the loading early. Returns the converged (load, u) states at
@@ -173,7 +174,7 @@ def _newton(residual, tangent, u0, load, free):
 
 @dataclass
 class FingerMesh:
-    frame: Frame
+    frame: BeamStructure
     path_points: dict  # tendon name -> list of (node or None for ground, offset (dx, dy) or fixed point)
     bone_nodes: list   # node index at the middle of each bone (proximal, middle, distal)
 
@@ -227,7 +228,7 @@ def finger_mesh(design: Design, elements_per_flexure: int = 20) -> FingerMesh:
         kinds += [(f.bone_youngs_modulus_MPa * bone_a, f.bone_youngs_modulus_MPa * bone_i)] * len(bx)
     nodes = np.column_stack([xs, np.zeros(len(xs))])
     elements = [(k, k + 1, ea, ei) for k, (ea, ei) in enumerate(kinds)]
-    frame = Frame(nodes, elements, [0, 1, 2])
+    frame = BeamStructure(nodes, elements, [0, 1, 2])
 
     def node_at(x):
         k = int(np.argmin(np.abs(nodes[:, 0] - x)))

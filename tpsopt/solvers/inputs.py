@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from tpsopt.design.schema import Design, passes
+from tpsopt.design.domain import Design, passes
 from tpsopt.model.layout import Layout, PulleyLayout, TendonLayout
 
 

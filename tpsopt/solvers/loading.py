@@ -13,7 +13,7 @@ from functools import cached_property
 
 import numpy as np
 
-from tpsopt.design.schema import Design
+from tpsopt.design.domain import Design
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.tendon import tendon_path
 from tpsopt.names import JOINTS

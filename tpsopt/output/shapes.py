@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from tpsopt.design.schema import Design
+from tpsopt.design.domain import Design
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.tendon import tendon_path
 from tpsopt.names import JOINTS

@@ -1,0 +1,363 @@
+"""The domain model: a finger, its pulleys, tendons and loading as validated, immutable dataclasses,
+changed only through :meth:`Design.with_values` (which checks what a design file is checked for).
+Defaults are the paper's Table 1."""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, field, replace
+
+from tpsopt.design.errors import ConfigError, number
+from tpsopt.names import (
+    FINGER_PARAMETERS,
+    INSERTION_PARAMETERS,
+    JOINTS,
+    LOADING_VALUES,
+    PHALANGES,
+    PULLEY_PARAMETERS,
+    TENDONS,
+)
+
+KINDS = ("annular", "flexible")
+
+
+PLACEMENTS = ("P", "C", "D")
+
+
+# Table 1 of the paper.
+TABLE1 = {
+    "lengths_mm": (42.0, 27.0, 19.5),
+    "flexure_length_mm": 5.0,
+    "bone_width_mm": 7.0,
+    "stiffness_Nmm_per_deg": (0.95, 0.60, 0.60),
+    "neutral_deg": (0.0, 0.0, 0.0),
+    "limits_deg": (90.0, 100.0, 80.0),
+    "ground_pulley_mm": (-7.5, -5.0),
+}
+
+
+PULLEY_DEFAULTS = {"height_mm": 0.5, "width_mm": 1.0, "depth_mm": 10.0, "offset": 4.0}
+
+
+INSERTION_DEFAULTS = {"height_mm": 0.5, "width_mm": 1.0, "offset": 4.0}
+
+
+LOADING_DEFAULTS = {"tension_N": 8.0, "steps": 200}
+
+
+@dataclass(frozen=True)
+class Flexure:
+    """A rectangular flexure strip: length along the finger, width out of plane, thickness in plane
+    (mm), Young's modulus (MPa)."""
+
+    length_mm: float
+    width_mm: float
+    thickness_mm: float
+    youngs_modulus_MPa: float
+
+    @property
+    def second_moment_mm4(self) -> float:
+        return self.width_mm * self.thickness_mm**3 / 12
+
+    @property
+    def stiffness_Nmm_per_deg(self) -> float:
+        """The 1R pseudo-rigid-body stiffness K = E I / L, in N mm/deg."""
+        return self.youngs_modulus_MPa * self.second_moment_mm4 / self.length_mm * math.pi / 180
+
+
+@dataclass(frozen=True)
+class Finger:
+    """Finger data (Table 1 of the paper by default). Lengths mm, stiffness N mm/deg, angles deg."""
+
+    lengths_mm: tuple[float, float, float] = TABLE1["lengths_mm"]
+    flexure_length_mm: float = TABLE1["flexure_length_mm"]
+    bone_width_mm: float = TABLE1["bone_width_mm"]
+    stiffness_Nmm_per_deg: tuple[float, float, float] = TABLE1["stiffness_Nmm_per_deg"]
+    neutral_deg: tuple[float, float, float] = TABLE1["neutral_deg"]
+    limits_deg: tuple[float, float, float] = TABLE1["limits_deg"]
+    ground_pulley_mm: tuple[float, float] = TABLE1["ground_pulley_mm"]
+    flexures: tuple[Flexure, Flexure, Flexure] | None = None
+    bone_youngs_modulus_MPa: float = 2000.0
+    bone_depth_mm: float = 20.0
+
+    def bone_span_mm(self, phalanx: int) -> tuple[float, float]:
+        """Where bone is on a phalanx, between its flexures: mm from its proximal joint."""
+        half = self.flexure_length_mm / 2
+        return half, self.lengths_mm[phalanx] - half
+
+
+@dataclass(frozen=True)
+class Pulley:
+    """A pulley: its base ``at_mm`` from its phalanx's proximal joint; sizes in mm."""
+
+    name: str
+    phalanx: str
+    at_mm: float
+    kind: str = "annular"
+    height_mm: float = PULLEY_DEFAULTS["height_mm"]
+    width_mm: float = PULLEY_DEFAULTS["width_mm"]
+    depth_mm: float = PULLEY_DEFAULTS["depth_mm"]
+
+    @property
+    def phalanx_index(self) -> int:
+        return PHALANGES.index(self.phalanx)
+
+    @property
+    def flexible(self) -> bool:
+        return self.kind == "flexible"
+
+
+@dataclass(frozen=True)
+class Insertion:
+    """A tendon attachment point (TAP): a bar of ``width_mm`` at ``height_mm``; the tendon ends at
+    its proximal corner."""
+
+    phalanx: str
+    at_mm: float
+    height_mm: float = INSERTION_DEFAULTS["height_mm"]
+    width_mm: float = INSERTION_DEFAULTS["width_mm"]
+
+    @property
+    def phalanx_index(self) -> int:
+        return PHALANGES.index(self.phalanx)
+
+
+@dataclass(frozen=True)
+class Loading:
+    """Loading to ``tension_N`` in the more loaded tendon, in ``steps`` equal increments."""
+
+    tension_N: float = LOADING_DEFAULTS["tension_N"]
+    fds_share: float = 0.0
+    steps: int = LOADING_DEFAULTS["steps"]
+
+
+@dataclass(frozen=True)
+class Design:
+    """A validated design. ``pulleys`` are sorted along the tendon (by phalanx, then position)."""
+
+    name: str
+    finger: Finger
+    pulleys: tuple[Pulley, ...]
+    tendons: tuple[tuple[str, Insertion], ...]
+    loading: Loading
+    source: str = field(default="", compare=False)
+
+    @property
+    def insertions(self) -> dict[str, Insertion]:
+        return dict(self.tendons)
+
+    def values(self) -> dict[str, float]:
+        """Every numeric design value by name (the model's parameter names, units in the names),
+        plus ``tension_N`` and ``fds_share``: the keys :meth:`with_values` accepts."""
+        out = finger_values(self.finger)
+        for p in self.pulleys:
+            out.update({f"{p.name}.{k}": getattr(p, k) for k in PULLEY_PARAMETERS})
+        for name, ins in self.tendons:
+            out.update({f"{name}.insertion.{k}": getattr(ins, k) for k in INSERTION_PARAMETERS})
+        out.update(tension_N=self.loading.tension_N, fds_share=self.loading.fds_share)
+        return out
+
+    def with_values(self, values: dict[str, float]) -> Design:
+        """The design with some values changed, validated like a design file.
+
+        Parameters
+        ----------
+        values : mapping
+            New values by name, in the units of the names: any key of :meth:`values` (``A2.at_mm``,
+            ``FDP.insertion.height_mm``, ``stiffness_PIP_Nmm_per_deg``, ``tension_N``, ...), or
+            ``flexure_thickness_mm`` (every flexure strip; the joint stiffnesses follow).
+
+        Raises
+        ------
+        ConfigError
+            Naming the design value (or the key path it breaks) and what is allowed.
+        """
+        finger, pulleys, tendons, loading = _changed_parts(self, values)
+        check_design_values(finger, pulleys, tendons, loading)
+        ordered = tuple(sorted(pulleys, key=lambda p: (p.phalanx_index, p.at_mm)))
+        return replace(self, finger=finger, pulleys=ordered, tendons=tendons, loading=loading)
+
+    def to_dict(self) -> dict:
+        """The design as plain YAML-ready data that :func:`load_design` accepts back."""
+        f = self.finger
+        return {
+            "name": self.name,
+            "finger": {
+                "lengths_mm": list(f.lengths_mm),
+                "flexure_length_mm": f.flexure_length_mm,
+                "bone_width_mm": f.bone_width_mm,
+                **({} if f.flexures else {"stiffness_Nmm_per_deg": list(f.stiffness_Nmm_per_deg)}),
+                "neutral_deg": list(f.neutral_deg),
+                "limits_deg": list(f.limits_deg),
+                "ground_pulley_mm": list(f.ground_pulley_mm),
+                **({"flexures": [vars(x) for x in f.flexures], "bone_youngs_modulus_MPa": f.bone_youngs_modulus_MPa,
+                    "bone_depth_mm": f.bone_depth_mm} if f.flexures else {}),
+            },
+            "pulleys": [
+                {
+                    "name": p.name,
+                    "phalanx": p.phalanx,
+                    "at": _round(p.at_mm),
+                    "kind": p.kind,
+                    "height_mm": _round(p.height_mm),
+                    "width_mm": _round(p.width_mm),
+                    "depth_mm": _round(p.depth_mm),
+                }
+                for p in self.pulleys
+            ],
+            "tendons": {
+                name: {
+                    "insertion": {
+                        "phalanx": ins.phalanx,
+                        "at": _round(ins.at_mm),
+                        "height_mm": _round(ins.height_mm),
+                        "width_mm": _round(ins.width_mm),
+                    }
+                }
+                for name, ins in self.tendons
+            },
+            "loading": {
+                "tension_N": _round(self.loading.tension_N),
+                **({"fds_share": _round(self.loading.fds_share)} if len(self.tendons) == 2 else {}),
+                "steps": self.loading.steps,
+            },
+        }
+
+
+def _changed_parts(design: Design, values: dict):
+    """The finger, pulleys, tendons and loading of ``design`` with ``values`` set (not yet checked)."""
+    finger_values, pulleys = {}, {p.name: p for p in design.pulleys}
+    tendons, loading = dict(design.tendons), design.loading
+    for name, value in values.items():
+        value = number(value, name)
+        owner, _, key = name.rpartition(".")
+        if name in FINGER_PARAMETERS or name == "flexure_thickness_mm":
+            finger_values[name] = value
+        elif name in LOADING_VALUES:
+            loading = replace(loading, **{name: value})
+        elif owner in pulleys and key in PULLEY_PARAMETERS:
+            pulleys[owner] = replace(pulleys[owner], **{key: value})
+        elif owner.endswith(".insertion") and owner[: -len(".insertion")] in tendons and key in INSERTION_PARAMETERS:
+            tendon = owner[: -len(".insertion")]
+            tendons[tendon] = replace(tendons[tendon], **{key: value})
+        else:
+            raise ConfigError(name, "is not a value of this design; allowed: finger parameters "
+                              "(length_proximal_mm, stiffness_MCP_Nmm_per_deg, ...), PULLEY.at_mm/height_mm/"
+                              "width_mm/depth_mm, TENDON.insertion.at_mm/height_mm/width_mm, tension_N, fds_share")
+    finger = _changed_finger(design.finger, finger_values) if finger_values else design.finger
+    return finger, list(pulleys.values()), tuple((n, tendons[n]) for n, _ in design.tendons), loading
+
+
+def finger_values(finger: Finger) -> dict[str, float]:
+    """The finger's model parameters by name (``tpsopt.names.FINGER_PARAMETERS``)."""
+    return dict(zip(FINGER_PARAMETERS, (*finger.lengths_mm, finger.flexure_length_mm, finger.bone_width_mm,
+                                        *finger.stiffness_Nmm_per_deg, *finger.neutral_deg, *finger.limits_deg,
+                                        *finger.ground_pulley_mm), strict=True))
+
+
+def _changed_finger(finger: Finger, values: dict) -> Finger:
+    flexures = finger.flexures
+    if "flexure_thickness_mm" in values:
+        if flexures is None:
+            raise ConfigError("flexure_thickness_mm", "the finger has no flexures (finger.flexures) to thicken")
+        flexures = tuple(replace(f, thickness_mm=values.pop("flexure_thickness_mm")) for f in flexures)
+    current = finger_values(finger)
+    if flexures is not finger.flexures:
+        current.update({f"stiffness_{j}_Nmm_per_deg": f.stiffness_Nmm_per_deg for j, f in zip(JOINTS, flexures,
+                                                                                           strict=True)})
+    current.update(values)
+    v = [current[n] for n in FINGER_PARAMETERS]
+    return replace(finger, lengths_mm=tuple(v[0:3]), flexure_length_mm=v[3], bone_width_mm=v[4],
+                   stiffness_Nmm_per_deg=tuple(v[5:8]), neutral_deg=tuple(v[8:11]), limits_deg=tuple(v[11:14]),
+                   ground_pulley_mm=tuple(v[14:16]), flexures=flexures)
+
+
+def check_design_values(finger: Finger, pulleys, tendons, loading) -> None:
+    """The checks a design file gets, on values changed in Python: sizes, positions on bone,
+    arrangement and loading. Raises ConfigError naming the key path."""
+    sizes = {"finger.flexure_length_mm": finger.flexure_length_mm, "finger.bone_width_mm": finger.bone_width_mm}
+    for j in range(3):
+        sizes[f"finger.lengths_mm[{j}]"] = finger.lengths_mm[j]
+        sizes[f"finger.stiffness_Nmm_per_deg[{j}]"] = finger.stiffness_Nmm_per_deg[j]
+    for key, value in sizes.items():
+        number(value, key, positive=True)
+    if finger.flexure_length_mm >= min(finger.lengths_mm):
+        raise ConfigError("finger.flexure_length_mm", f"must be shorter than the shortest phalanx "
+                          f"({min(finger.lengths_mm):g} mm); got {finger.flexure_length_mm:g}")
+    for j in range(3):
+        if finger.neutral_deg[j] >= finger.limits_deg[j]:
+            raise ConfigError(f"finger.neutral_deg[{j}]", f"the {JOINTS[j]} neutral angle must be below its limit "
+                              f"({finger.limits_deg[j]:g} deg); got {finger.neutral_deg[j]:g}")
+    items = [(f"pulleys[{i}]", p, ("height_mm", "width_mm", "depth_mm")) for i, p in enumerate(pulleys)]
+    items += [(f"tendons.{n}.insertion", ins, ("height_mm", "width_mm")) for n, ins in tendons]
+    for path, item, sizes in items:
+        for key in sizes:
+            number(getattr(item, key), f"{path}.{key}", positive=True)
+        check_on_bone(item.at_mm, f"{path}.at", finger, item.phalanx_index)
+    check_arrangement(pulleys, tendons)
+    number(loading.tension_N, "loading.tension_N", positive=True)
+    number(loading.fds_share, "loading.fds_share", minimum=0.0, maximum=1.0)
+
+
+def with_stiffness(design: Design, multipliers) -> Design:
+    """The design on a finger whose joint stiffnesses are scaled by ``multipliers`` (MCP, PIP, DIP)."""
+    if all(m == 1.0 for m in multipliers):
+        return design
+    return design.with_values({f"stiffness_{j}_Nmm_per_deg": k * m for j, k, m in
+                               zip(JOINTS, design.finger.stiffness_Nmm_per_deg, multipliers, strict=True)})
+
+
+def stiffness_band_corners(band) -> list[tuple[float, float, float]]:
+    """The nominal finger's multipliers, then the eight corners of a stiffness band (low, high)."""
+    if not band:
+        return [(1.0, 1.0, 1.0)]
+    return [(1.0, 1.0, 1.0)] + [tuple(c) for c in itertools.product(band, repeat=3)]
+
+
+def _round(x: float) -> float:
+    return float(round(x, 9))
+
+
+def check_on_bone(x: float, path: str, finger: Finger, phalanx: int) -> float:
+    """A position in mm from the phalanx's proximal joint, if it lies on bone (outside the flexures)."""
+    low, high = finger.bone_span_mm(phalanx)
+    if not low <= x <= high:
+        raise ConfigError(path, f"puts it at {x:g} mm, off the bone of the {PHALANGES[phalanx]} "
+                          f"phalanx (outside the flexures): allowed {low:g} to {high:g} mm")
+    return x
+
+
+def check_arrangement(pulleys, tendons, path="pulleys"):
+    """Pulleys on one phalanx must not overlap, pulleys on the distal phalanx must be proximal to the
+    FDP insertion, and each pulley must be passed by some tendon."""
+    indexed = sorted(enumerate(pulleys), key=lambda ip: (ip[1].phalanx_index, ip[1].at_mm))
+    for (_, a), (ib, b) in zip(indexed[:-1], indexed[1:], strict=True):
+        if a.phalanx == b.phalanx and b.at_mm - a.at_mm < (a.width_mm + b.width_mm) / 2:
+            raise ConfigError(f"{path}[{ib}]", f"{b.name} overlaps {a.name} on the {a.phalanx} phalanx: their bars "
+                              f"need {(a.width_mm + b.width_mm) / 2:g} mm between centres, they have "
+                              f"{b.at_mm - a.at_mm:g}")
+    names = [p.name for p in pulleys]
+    for i, p in enumerate(pulleys):
+        if names.index(p.name) != i:
+            raise ConfigError(f"{path}[{i}].name", f"{p.name} names two pulleys; give each its own name")
+        if p.name in TENDONS:
+            raise ConfigError(f"{path}[{i}].name", "FDP and FDS name tendons; choose another pulley name")
+        if not any(passes(p, ins) for _, ins in tendons):
+            raise ConfigError(f"{path}[{i}].at", f"no tendon passes {p.name}: it lies distal to every insertion")
+    for name, ins in tendons:
+        for p in pulleys:
+            if passes(p, ins) and p.phalanx == ins.phalanx and p.at_mm + p.width_mm / 2 > ins.at_mm - ins.width_mm / 2:
+                raise ConfigError(f"tendons.{name}.insertion.at", f"the {name} attachment bar overlaps {p.name}, which "
+                                  f"the {name} passes: put it at {p.at_mm + (p.width_mm + ins.width_mm) / 2:g} mm "
+                                  "or further")
+    fdp = dict(tendons).get("FDP")
+    for i, p in enumerate(pulleys):
+        if p.phalanx == "distal" and fdp is not None and not passes(p, fdp):
+            raise ConfigError(f"{path}[{i}].at", f"pulleys on the distal phalanx must be proximal to the FDP "
+                              f"insertion ({fdp.at_mm:g} mm); got {p.at_mm:g}")
+
+
+def passes(pulley: Pulley, insertion: Insertion) -> bool:
+    """Whether a tendon with this insertion runs over the pulley (the pulley is proximal to it)."""
+    return (pulley.phalanx_index, pulley.at_mm) < (insertion.phalanx_index, insertion.at_mm)
