@@ -68,7 +68,8 @@ def element_forces(chord0, xi, xj, rotation_i, rotation_j, ea, ei):
 
 @dataclass
 class BeamStructure:
-    """A planar beam structure (a "frame" in structural terms): initial node positions (mm), elements (i, j, EA [N], EI [N mm^2]), fixed DOFs.
+    """A planar beam structure: initial node positions (mm), elements (i, j, EA [N], EI [N mm^2]),
+    fixed DOFs.
 
     DOFs per node: ux, uy (mm), rotation (rad, counter-clockwise).
     """
