@@ -131,3 +131,10 @@ def test_one_design_build_per_start_and_per_verification(monkeypatch):
     verifications = sum(1 for s in result.starts if s.design is not None)
     assert result.succeeded and len(result.starts) >= 30
     assert calls["with_values"] <= len(result.starts) + verifications
+
+
+def test_plots_import_only_pandas_matplotlib_and_numpy():
+    tree = ast.parse((PACKAGE / "output" / "plots.py").read_text())
+    roots = {a.name.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
+    roots |= {n.module.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
+    assert roots <= {"__future__", "matplotlib", "numpy", "pandas"}

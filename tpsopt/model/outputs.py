@@ -17,7 +17,7 @@ from tpsopt.model import backend as bk
 from tpsopt.model.pulley import is_taut, passing_tendons
 from tpsopt.model.statics import RAD_PER_DEG, evaluate
 from tpsopt.model.tendon import path_length, pulley_segments, spanning_index
-from tpsopt.names import JOINTS
+from tpsopt.names import JOINTS, bowstringing_column, stress_column, theta_column
 
 
 def clamped_distance(point, start, end):
@@ -80,7 +80,7 @@ def state_outputs(layout, params, state, tension_N, fds_share):
     st = evaluate(layout, params, state, tension_N, fds_share)
     out = {}
     for j, joint in enumerate(JOINTS):
-        out[f"theta_{joint}_deg"] = state[j] / RAD_PER_DEG
+        out[theta_column(joint)] = state[j] / RAD_PER_DEG
     out["rof_deg"] = (state[0] + state[1] + state[2]) / RAD_PER_DEG
     for t in layout.tendons:
         out[f"tension_{t.name}_N"] = st.tensions_N[t.name]
@@ -101,10 +101,10 @@ def state_outputs(layout, params, state, tension_N, fds_share):
                 out[f"bowstringing_{t.name}_{joint}_mm"] = b
                 worst = b if worst is None else bk.fmax(worst, b)
         if worst is not None:
-            out[f"bowstringing_{joint}_mm"] = worst
+            out[bowstringing_column(joint)] = worst
     for i, pulley in enumerate(layout.pulleys):
         axial, bending, net = pulley_stress_MPa(layout, st, params, i)
-        out[f"stress_{pulley.name}_MPa"] = net
+        out[stress_column(pulley.name)] = net
         out[f"axial_stress_{pulley.name}_MPa"] = axial
         out[f"bending_stress_{pulley.name}_MPa"] = bending
     for k, i in enumerate(layout.flexible):

@@ -18,7 +18,7 @@ from tpsopt.design.domain import Design, finger_values, stiffness_band_corners, 
 from tpsopt.design.errors import ConfigError
 from tpsopt.design.schema import read_finger
 from tpsopt.design.spec import Spec
-from tpsopt.names import JOINTS
+from tpsopt.names import JOINTS, bowstringing_column, locked_column, stress_column, theta_column
 from tpsopt.solvers.compiled import sensitivity_function
 from tpsopt.solvers.inputs import layout_of, parameter_vector
 from tpsopt.solvers.loading import simulate, tension_key
@@ -53,7 +53,7 @@ class Requirement:
     def value_in(self, row) -> float:
         """This requirement's value in a curve row (the worst of its joints for bowstringing)."""
         if self.joints:
-            return max(float(row[f"bowstringing_{j}_mm"]) for j in self.joints if f"bowstringing_{j}_mm" in row)
+            return max(float(row[bowstringing_column(j)]) for j in self.joints if bowstringing_column(j) in row)
         return float(row[self.quantity])
 
     @property
@@ -87,11 +87,11 @@ def _evaluate(spec: Spec, design: Design) -> list[Requirement]:
         bw = {j: v for j, v in s["bowstringing_by_joint_mm"].items() if j in req["bowstringing_joints"]}
         joint = max(bw, key=bw.get)
         out.append(Requirement(f"bowstringing at {t:g} N ({', '.join(req['bowstringing_joints'])})", "mm", "max",
-                               req["bowstringing_mm_max"], bw[joint], f"bowstringing_{joint}_mm", t,
+                               req["bowstringing_mm_max"], bw[joint], bowstringing_column(joint), t,
                                joints=tuple(req["bowstringing_joints"])))
     if "pulley_stress_MPa_max" in req and s["stress_by_pulley_MPa"]:
         out.append(Requirement(f"pulley stress at {t:g} N", "MPa", "max", req["pulley_stress_MPa_max"],
-                               s["pulley_stress_MPa"], f"stress_{s['pulley_stress_at']}_MPa", t))
+                               s["pulley_stress_MPa"], stress_column(s['pulley_stress_at']), t))
     if "full_flexion_tension_N_max" in req:
         limit = req["full_flexion_tension_N_max"]
         full = simulate(design, tension_N=limit)
@@ -102,7 +102,7 @@ def _evaluate(spec: Spec, design: Design) -> list[Requirement]:
         row = run.outputs_at(posture["tension_N"])
         for j, minimum in posture["theta_deg_min"].items():
             out.append(Requirement(f"{j} angle at {posture['tension_N']:g} N", "deg", "min", minimum,
-                                   float(row[f"theta_{j}_deg"]), f"theta_{j}_deg", posture["tension_N"]))
+                                   float(row[theta_column(j)]), theta_column(j), posture["tension_N"]))
     return out
 
 
@@ -167,7 +167,7 @@ def suggest_change(design: Design, requirement: Requirement, candidates: int = 4
     run = simulate(design, tension_N=requirement.tension_N)
     row = run.outputs_at(requirement.tension_N)
     x = run.state_at(requirement.tension_N)
-    locked = [float(row[f"locked_{j}"]) or float(row[f"theta_{j}_deg"] >= lim - 1e-7)
+    locked = [float(row[locked_column(j)]) or float(row[theta_column(j)] >= lim - 1e-7)
               for j, lim in zip(JOINTS, design.finger.limits_deg, strict=True)]
     fn, names = sensitivity_function(layout)
     dy = np.asarray(fn(x, parameter_vector(design, layout), requirement.tension_N, design.loading.fds_share, locked))

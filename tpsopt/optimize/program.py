@@ -24,7 +24,7 @@ from tpsopt.design.domain import stiffness_band_corners
 from tpsopt.design.problem import BOUND_KEYS, Problem
 from tpsopt.model.outputs import pulley_stress_MPa, state_outputs
 from tpsopt.model.statics import RAD_PER_DEG, equilibrium_rows, evaluate
-from tpsopt.names import JOINTS, PHALANGES, stiffness_parameter
+from tpsopt.names import JOINTS, PHALANGES, bowstringing_column, stiffness_parameter, stress_column
 from tpsopt.optimize.space import DesignSpace
 from tpsopt.solvers.inputs import layout_of, parameter_vector
 
@@ -288,8 +288,8 @@ class Program:
         out = []
         for x, m in zip(xs, self.scenarios, strict=True):
             y = dict(zip(self.output_names, np.asarray(self.outputs_fn(u, x, m)).ravel(), strict=True))
-            bw = [y[f"bowstringing_{j}_mm"] for j in joints if f"bowstringing_{j}_mm" in y]
-            ps = [y[f"stress_{p.name}_MPa"] for p in self.layout.pulleys]
+            bw = [y[bowstringing_column(j)] for j in joints if bowstringing_column(j) in y]
+            ps = [y[stress_column(p.name)] for p in self.layout.pulleys]
             out.append({"rof_deg": float(y["rof_deg"]), "bowstringing_mm": float(max(bw)),
                         "pulley_stress_MPa": float(max(ps)) if ps else 0.0})
         return out

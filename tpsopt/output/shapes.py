@@ -12,7 +12,7 @@ import numpy as np
 from tpsopt.design.domain import Design
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.tendon import tendon_path
-from tpsopt.names import JOINTS
+from tpsopt.names import JOINTS, bowstringing_column
 from tpsopt.solvers.inputs import layout_of, parameters_of
 
 
@@ -57,7 +57,7 @@ def finger_shapes(design: Design, state, row) -> dict:
     labels = []
     for j, joint in enumerate(JOINTS):
         text = f"{joint} {row[f'theta_{joint}_deg']:.0f}°"
-        if f"bowstringing_{joint}_mm" in row:
+        if bowstringing_column(joint) in row:
             text += f", Bw {row[f'bowstringing_{joint}_mm']:.1f} mm"
         labels.append((joint, np.array(geometry.joints[j]), text))
     return {"bones": bones, "flexures": flexures, "joints": [np.array(z) for z in geometry.joints],

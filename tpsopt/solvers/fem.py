@@ -28,7 +28,7 @@ from tpsopt.design.errors import ConfigError
 from tpsopt.model import backend as bk
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.tendon import tendon_path
-from tpsopt.names import JOINTS
+from tpsopt.names import JOINTS, theta_column
 from tpsopt.solvers.inputs import layout_of, parameters_of
 
 MAX_ELEMENT_MM = 4.0
@@ -316,7 +316,7 @@ def fem_loading(design: Design, tension_N: float, steps: int = 40, elements_per_
     rows = []
     for load, u in states:
         angles = joint_angles_deg(mesh, u)
-        rows.append({"tension_N": load, **{f"theta_{j}_deg": a for j, a in zip(JOINTS, angles, strict=True)},
+        rows.append({"tension_N": load, **{theta_column(j): a for j, a in zip(JOINTS, angles, strict=True)},
                      "rof_deg": float(angles.sum())})
     return FemResult(pd.DataFrame(rows), log, stopped)
 
@@ -334,7 +334,7 @@ def compare(design: Design, tension_N: float, steps: int = 40, elements_per_flex
         t = r["tension_N"]
         p = exact.loc[t] if t > 0 else None
         row = {"tension_N": t}
-        for q in [f"theta_{j}_deg" for j in JOINTS] + ["rof_deg"]:
+        for q in [theta_column(j) for j in JOINTS] + ["rof_deg"]:
             row[f"fem_{q}"] = r[q]
             row[f"prbm_{q}"] = float(p[q]) if p is not None else 0.0
             row[f"difference_{q}"] = row[f"prbm_{q}"] - row[f"fem_{q}"]

@@ -16,7 +16,7 @@ import numpy as np
 from tpsopt.design.domain import Design
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.tendon import tendon_path
-from tpsopt.names import JOINTS
+from tpsopt.names import JOINTS, bowstringing_column, locked_column, stress_column, theta_column
 from tpsopt.solvers.compiled import (
     LOCK_TOLERANCE_RAD,
     admissible_function,
@@ -87,7 +87,7 @@ class LoadingResult:
         """Every named output at a requested tension, by name, with the lock flags."""
         k = self.index_at(tension_N)
         out = {n: float(v) for n, v in zip(self.output_names, self.outputs[:, k], strict=True)}
-        out.update({f"locked_{j}": bool(self.locked[i, k]) for i, j in enumerate(JOINTS)})
+        out.update({locked_column(j): bool(self.locked[i, k]) for i, j in enumerate(JOINTS)})
         return out
 
     def to_json(self) -> dict:
@@ -103,7 +103,7 @@ class LoadingResult:
             return pd.DataFrame()
         data = {"tension_N": self.tensions_N, "event": list(self.events)}
         data.update(zip(self.output_names, self.outputs, strict=True))
-        data.update({f"locked_{joint}": self.locked[j].astype(bool) for j, joint in enumerate(JOINTS)})
+        data.update({locked_column(joint): self.locked[j].astype(bool) for j, joint in enumerate(JOINTS)})
         return pd.DataFrame(data)
 
 
@@ -360,8 +360,8 @@ def summarize(result: LoadingResult, layout, target: float, at) -> dict:
 
     lock_tension = {e.split()[1]: float(t) for e, t in zip(events, tension, strict=True)
                     if e.startswith("lock") and t <= target + 1e-9}
-    bw = {j: value(f"bowstringing_{j}_mm") for j in JOINTS if f"bowstringing_{j}_mm" in names}
-    stress = {p.name: value(f"stress_{p.name}_MPa") for p in layout.pulleys}
+    bw = {j: value(bowstringing_column(j)) for j in JOINTS if bowstringing_column(j) in names}
+    stress = {p.name: value(stress_column(p.name)) for p in layout.pulleys}
     bw_joint = max(bw, key=bw.get)
     return {
         "name": design.name,
@@ -371,7 +371,7 @@ def summarize(result: LoadingResult, layout, target: float, at) -> dict:
         "stiffness_Nmm_per_deg": dict(zip(JOINTS, design.finger.stiffness_Nmm_per_deg, strict=True)),
         "stiffness_from": "flexures (K = E I / L)" if design.finger.flexures else "finger.stiffness_Nmm_per_deg",
         "rof_deg": {tension_key(t): float(rof[exact[t]]) for t in at if t in exact},
-        "theta_deg": {j: value(f"theta_{j}_deg") for j in JOINTS},
+        "theta_deg": {j: value(theta_column(j)) for j in JOINTS},
         "lock_tension_N": lock_tension,
         "bowstringing_mm": bw[bw_joint],
         "bowstringing_joint": bw_joint,
@@ -392,7 +392,7 @@ def max_residual_Nmm(result: LoadingResult) -> float:
     """Largest equilibrium error over the recorded states at joints off their limits, N mm."""
     worst = 0.0
     for j, joint in enumerate(JOINTS):
-        theta = result.column(f"theta_{joint}_deg")
+        theta = result.column(theta_column(joint))
         free = theta < result.design.finger.limits_deg[j] - 1e-7
         if free.any():
             worst = max(worst, float(np.abs(result.column(f"contact_moment_{joint}_Nmm")[free]).max()))

@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 
 from tpsopt.design.schema import load_design, read_yaml
-from tpsopt.names import JOINTS
+from tpsopt.names import JOINTS, bowstringing_column
 from tpsopt.solvers.loading import LoadingResult, simulate, tension_key
 
 STUDIES = {
@@ -89,7 +89,7 @@ def configurations(study: Study) -> pd.DataFrame:
             "rof_at_tension_deg": s["rof_deg"].get(tension_key(s["tension_N"])),
             "bowstringing_mm": s["bowstringing_mm"],
             "bowstringing_joint": s["bowstringing_joint"],
-            **{f"bowstringing_{j}_mm": v for j, v in s["bowstringing_by_joint_mm"].items()},
+            **{bowstringing_column(j): v for j, v in s["bowstringing_by_joint_mm"].items()},
             "pulley_stress_MPa": s["pulley_stress_MPa"],
             "pulley_stress_at": s["pulley_stress_at"],
             **{f"lock_{j}_N": s["lock_tension_N"].get(j) for j in JOINTS},
