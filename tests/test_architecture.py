@@ -1,10 +1,10 @@
 """The package's shape: layers in the order data flows, no cycles, small functions, the simulation
 path free of pandas and matplotlib, and one design build per start and per verification.
 
-Layers (lowest first): ``names``; ``design`` and ``model`` (independent of each other: the model
-never reads files, the design never computes physics); ``solvers``; ``optimize``; ``studies``;
-``output``; the command line and the package's public API. A module may import its own layer and
-those below, never one above.
+Layers (lowest first): ``names`` and ``control`` (run control: interrupts); ``design`` and
+``model`` (independent of each other: the model never reads files, the design never computes
+physics); ``solvers``; ``optimize``; ``studies``; ``output``; the command line and the package's
+public API. A module may import its own layer and those below, never one above.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from radon.complexity import cc_visit
 from tests.conftest import PROBLEMS, ROOT
 
 PACKAGE = ROOT / "tpsopt"
-LAYERS = {"names": 0, "design": 1, "model": 1, "solvers": 2, "optimize": 3, "studies": 4, "output": 5,
+LAYERS = {"names": 0, "control": 0, "design": 1, "model": 1, "solvers": 2, "optimize": 3, "studies": 4, "output": 5,
           "cli": 6, "__init__": 6, "__main__": 6}
 # radon's cyclomatic complexity, the issue's limit
 MAX_COMPLEXITY = 20

@@ -38,8 +38,9 @@ CASES = [
     ("boolean as number", _with(["loading", "tension_N"], True), "loading.tension_N: must be a number"),
     ("outside its phalanx", _with(["pulleys", 0, "at"], 50.0), "pulleys[0].at: puts it at 50 mm, off the bone"),
     ("inside a flexure", _with(["pulleys", 2, "at"], 1.0), "allowed 2.5 to 24.5 mm"),
-    ("zero height", _with(["pulleys", 1, "height_mm"], 0.0), "pulleys[1].height_mm: must be greater than 0"),
-    ("negative width", _with(["pulleys", 0, "width_mm"], -1.0), "pulleys[0].width_mm: must be greater than 0"),
+    ("zero height", _with(["pulleys", 1, "height_mm"], 0.0), "pulleys[1].height_mm: must be from 0.05 to 20 mm; got 0"),
+    ("negative width", _with(["pulleys", 0, "width_mm"], -1.0),
+     "pulleys[0].width_mm: must be from 0.05 to 20 mm; got -1"),
     ("unknown phalanx", _with(["pulleys", 0, "phalanx"], "thumb"), "pulleys[0].phalanx: must be one of proximal"),
     ("unknown kind", _with(["pulleys", 0, "kind"], "stiff"), "pulleys[0].kind: must be one of annular, flexible"),
     ("bad placement", _with(["pulleys", 0, "at"], "X"), "pulleys[0].at: must be one of P, C, D"),
@@ -49,9 +50,9 @@ CASES = [
     ("overlapping bars", _with(["pulleys", 1], {"name": "C1", "phalanx": "proximal", "at": 21.5}),
      "pulleys[1]: C1 overlaps A2 on the proximal phalanx"),
     ("duplicate names", _with(["pulleys", 3, "name"], "A4"), "pulleys[3].name: A4 names two pulleys"),
-    ("zero tension", _with(["loading", "tension_N"], 0), "loading.tension_N: must be greater than 0"),
-    ("negative tension", _with(["loading", "tension_N"], -2.0), "loading.tension_N: must be greater than 0"),
-    ("no steps", _with(["loading", "steps"], 0), "loading.steps: must be a whole number of at least 1"),
+    ("zero tension", _with(["loading", "tension_N"], 0), "loading.tension_N: must be from 0.001 to 1000 N"),
+    ("negative tension", _with(["loading", "tension_N"], -2.0), "loading.tension_N: must be from 0.001 to 1000 N"),
+    ("no steps", _with(["loading", "steps"], 0), "loading.steps: must be a whole number from 1 to 10000"),
     ("fractional steps", _with(["loading", "steps"], 2.5), "loading.steps: must be a whole number"),
     ("share out of range", _with(["loading", "fds_share"], 0.4), "loading.fds_share: with the FDP alone"),
     ("no tendon", _with(["tendons"], {}), "tendons: needs at least one tendon"),
@@ -105,7 +106,7 @@ def test_not_a_mapping(tmp_path):
 
 def test_bad_command_line_tension(capsys):
     assert main(["simulate", str(PROBLEMS / "paper" / "table2" / "row04.yaml"), "--tension", "-1"]) == 2
-    assert "--tension: must be greater than 0" in capsys.readouterr().err
+    assert "--tension: must be a tension from 0.001 to 1000 N" in capsys.readouterr().err
 
 
 def test_placements_and_offsets():

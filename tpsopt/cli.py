@@ -7,12 +7,14 @@ Exit status: 0 success, 1 a solver failure (partial results kept and marked), 2 
 from __future__ import annotations
 
 import argparse
-import json
+import os
 import sys
 from pathlib import Path
 
-from tpsopt.design.errors import ConfigError
+from tpsopt.control import Interrupted, interruptible
+from tpsopt.design.errors import RANGES, ConfigError
 from tpsopt.design.schema import load_design
+from tpsopt.output.atomic import WriteError, json_text
 
 
 class UsageError(Exception):
@@ -20,16 +22,44 @@ class UsageError(Exception):
 
 
 def _positive():
+    low, high = RANGES["tension_N"]
+
     def parse(text):
         try:
             value = float(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"must be a number of newtons; got {text!r}") from None
-        if not value > 0:
-            raise argparse.ArgumentTypeError(f"must be greater than 0; got {text}")
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"must be a tension from {low:g} to {high:g} N; got {text}")
         return value
 
     return parse
+
+
+def _writable_folder(path: Path, option: str) -> Path:
+    """Check an output folder before any work: not a file, and creatable or writable."""
+    if path.exists() and not path.is_dir():
+        raise UsageError(f"{option}: {path} exists and is not a folder; give a folder (it is created if needed)")
+    _writable_parent(path if path.is_dir() else path.parent, option)
+    return path
+
+
+def _writable_file(path: Path, option: str) -> Path:
+    """Check an output file before any work: not a folder, and in a writable folder."""
+    if path.is_dir():
+        raise UsageError(f"{option}: {path} is a folder; give a file name")
+    _writable_parent(path.parent, option)
+    return path
+
+
+def _writable_parent(folder: Path, option: str) -> None:
+    existing = folder
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        raise UsageError(f"{option}: {existing} is a file, not a folder")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise UsageError(f"{option}: cannot write in {existing} (permission denied or a read-only file system)")
 
 
 # simulate
@@ -48,6 +78,8 @@ def _run_simulate(args) -> int:
     from tpsopt.solvers.loading import simulate
 
     design = load_design(args.design)
+    if args.out:
+        _writable_folder(args.out, "--out")
     result = simulate(design, tension_N=args.tension, at=args.at)
     if not len(result.tensions_N):
         print(f"error: {result.failure}", file=sys.stderr)
@@ -57,7 +89,7 @@ def _run_simulate(args) -> int:
 
         write_simulation(result, args.out)
     if args.json:
-        print(json.dumps(result.to_json()))
+        print(json_text(result.to_json()))
     else:
         print(format_summary(result.summary))
         if args.out:
@@ -85,6 +117,7 @@ def _run_reproduce(args) -> int:
     reference = args.problems / "table2" / "paper-table2.csv"
     if not reference.is_file():
         raise UsageError(f"--problems: {reference} not found (the paper's Table 2, shipped in problems/paper/table2/)")
+    _writable_folder(args.out, "--out")
     study = run_study(args.problems, args.literature)
     print(write_reproduction(study, read_reference(reference), args.out))
     print(f"wrote {args.out}/")
@@ -109,6 +142,7 @@ def _run_draw(args) -> int:
     out = args.out or Path(args.design).with_name(Path(args.design).stem + "-finger.png")
     if out.suffix.lower() not in (".png", ".svg", ".pdf"):
         raise UsageError(f"--out: must end in .png, .svg or .pdf; got {out.name}")
+    _writable_file(out, "--out")
     result = simulate(design, tension_N=max(args.tension), at=args.tension)
     if result.failure:
         print(f"error: {result.failure}", file=sys.stderr)
@@ -145,20 +179,21 @@ def _run_solve(args) -> int:
     from tpsopt.output.text import format_solve
 
     problem = load_problem(args.problem)
+    out = _writable_folder(args.out or Path("results") / _folder_name(problem.name), "--out")
     result = solve(problem, progress=None if args.json else _progress)
-    out = args.out or Path("results") / _folder_name(problem.name)
     if result.succeeded:
         from tpsopt.output.folders import write_solve
 
         write_solve(result, out)
     if args.json:
-        print(json.dumps(result.summary, default=float))
+        print(json_text(result.summary))
     else:
         print(format_solve(result.summary))
         if result.succeeded:
             print(f"wrote {out}/")
     if not result.succeeded:
-        print(f"error: {problem.name}: no verified optimum; earlier results in {out}/ are kept", file=sys.stderr)
+        kept = f"; earlier results in {out}/ are kept" if out.exists() else "; nothing was written"
+        print(f"error: {problem.name}: no verified optimum{kept}", file=sys.stderr)
         return 3
     return 0
 
@@ -199,8 +234,8 @@ def _run_pareto(args) -> int:
         vary = problem.pareto["vary"]
     else:
         raise UsageError("--vary: give a bound to sweep (or a pareto: {vary: ...} block in the problem file)")
+    out = _writable_folder(args.out or Path("results") / _folder_name(problem.name) / "pareto", "--out")
     result = pareto(problem, vary, progress=_progress)
-    out = args.out or Path("results") / _folder_name(problem.name) / "pareto"
     if result.table["verified"].any():
         from tpsopt.output.folders import write_pareto
 
@@ -246,7 +281,7 @@ def _run_check(args) -> int:
     except RuntimeError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
-    print(json.dumps(result.as_dict(), default=float) if args.json else format_check(result))
+    print(json_text(result.as_dict()) if args.json else format_check(result))
     return 0 if result.passed else 1
 
 
@@ -269,6 +304,9 @@ def _run_export(args) -> int:
     design = load_design(args.design)
     if args.mjcf.suffix.lower() != ".xml":
         raise UsageError(f"--mjcf: must end in .xml; got {args.mjcf.name}")
+    _writable_file(args.mjcf, "--mjcf")
+    if args.png:
+        _writable_file(args.png, "--png")
     try:
         text, note = to_mjcf(design, args.tension)
     except RuntimeError as exc:
@@ -318,6 +356,8 @@ def _run_fem(args) -> int:
     if args.elements < 1 or args.steps < 1:
         raise UsageError("--elements and --steps: must be at least 1")
     design = load_design(args.design)
+    if args.out:
+        _writable_folder(args.out, "--out")
     tension = args.tension or design.loading.tension_N
     try:
         table, fem = compare(design, tension, args.steps, args.elements)
@@ -369,9 +409,18 @@ class _Parser(argparse.ArgumentParser):
 
 
 def main(argv=None) -> int:
+    """Run one command; returns the exit status (0, 1 solver failure or failed write, 2 bad input,
+    3 no verified optimum, 130/143 interrupted by SIGINT/SIGTERM)."""
     try:
-        args = build_parser().parse_args(argv)
-        return COMMANDS[args.command][1](args)
+        with interruptible():
+            args = build_parser().parse_args(argv)
+            return COMMANDS[args.command][1](args)
     except (ConfigError, UsageError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except WriteError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    except Interrupted as exc:
+        print(f"error: interrupted by {exc}; nothing was written (earlier results are kept)", file=sys.stderr)
+        return exc.exit_status

@@ -32,11 +32,55 @@ def show(value):
     return text if len(text) <= 40 else text[:37] + "..."
 
 
-def number(value, path, *, positive=False, minimum=None, maximum=None):
-    """A finite real number (not a bool), optionally > 0 or within [minimum, maximum]."""
+# The physical range of each kind of number a file may hold (a finger is millimetres to
+# centimetres, not 1e300 mm), with its unit; values outside are rejected with the range named.
+RANGES = {
+    "length_mm": (5.0, 200.0),
+    "flexure_length_mm": (0.0, 50.0),
+    "bone_width_mm": (1.0, 50.0),
+    "stiffness_Nmm_per_deg": (1e-3, 100.0),
+    "neutral_deg": (-30.0, 180.0),   # hyperextension to 30 deg at most
+    "limits_deg": (0.0, 180.0),
+    "ground_pulley_mm": (-100.0, 100.0),
+    "height_mm": (0.05, 20.0),       # pulley and insertion bars
+    "width_mm": (0.05, 20.0),
+    "depth_mm": (0.1, 50.0),
+    "offset_mm": (0.0, 200.0),
+    "position_mm": (0.0, 200.0),     # from the phalanx's proximal joint
+    "strip_length_mm": (0.1, 50.0),
+    "tension_N": (1e-3, 1000.0),
+    "fds_share": (0.0, 1.0),
+    "flexure_width_mm": (0.1, 100.0),
+    "flexure_thickness_mm": (0.01, 20.0),
+    "youngs_modulus_MPa": (1e-3, 1e6),
+    "bone_depth_mm": (1.0, 100.0),
+    "stiffness_multiplier": (0.1, 10.0),
+    "bowstringing_mm_max": (0.1, 100.0),
+    "pulley_stress_MPa_max": (1e-3, 1000.0),
+    "rof_deg_min": (0.0, 270.0),
+    "tension_N_max": (1e-3, 1000.0),
+    "theta_deg_min": (-30.0, 180.0),
+}
+# Sizes of a run, so that a typo cannot ask for a week of computing or all the memory.
+LIMITS = {"steps": 10_000, "starts": 1_000, "sweep_points": 200, "name_length": 100, "tensions": 100,
+          "fem_elements": 200, "fem_steps": 2_000}
+_UNITS = {"_mm": " mm", "_deg": " deg", "_N": " N", "_MPa": " MPa", "_Nmm_per_deg": " N mm/deg"}
+
+
+def _unit(kind: str) -> str:
+    return next((u for suffix, u in _UNITS.items() if kind.endswith(suffix) or f"{suffix}_" in kind), "")
+
+
+def number(value, path, *, positive=False, minimum=None, maximum=None, within=None):
+    """A finite real number (not a bool), optionally > 0, within [minimum, maximum], or within the
+    physical range ``RANGES[within]``."""
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
         raise ConfigError(path, f"must be a number; got {show(value)}")
     value = float(value)
+    if within is not None:
+        low, high = RANGES[within]
+        if not low <= value <= high:
+            raise ConfigError(path, f"must be from {low:g} to {high:g}{_unit(within)}; got {value:g}")
     if positive and value <= 0:
         raise ConfigError(path, f"must be greater than 0; got {value:g}")
     if minimum is not None and value < minimum:
@@ -52,6 +96,20 @@ def numbers(value, path, count, **kw):
     if not isinstance(value, list | tuple) or len(value) != count:
         raise ConfigError(path, f"must be a list of {count} numbers; got {show(value)}")
     return tuple(number(v, f"{path}[{i}]", **kw) for i, v in enumerate(value))
+
+
+def whole(value, path, low: int, high: int) -> int:
+    """A whole number (not a bool) from low to high."""
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+        raise ConfigError(path, f"must be a whole number from {low} to {high}; got {show(value)}")
+    return value
+
+
+def name(value, path, what="a non-empty string") -> str:
+    """A name: a non-empty string of at most ``LIMITS['name_length']`` characters."""
+    if not isinstance(value, str) or not value.strip() or len(value) > LIMITS["name_length"]:
+        raise ConfigError(path, f"must be {what} of at most {LIMITS['name_length']} characters; got {show(value)}")
+    return value
 
 
 def choice(value, path, allowed):

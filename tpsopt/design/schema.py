@@ -27,8 +27,9 @@ from tpsopt.design.domain import (
     check_arrangement,
     check_on_bone,
 )
-from tpsopt.design.errors import ConfigError, check_keys, number, show
+from tpsopt.design.errors import LIMITS, ConfigError, check_keys, number, show, whole
 from tpsopt.design.errors import choice as _choice
+from tpsopt.design.errors import name as valid_name
 from tpsopt.design.errors import numbers as _numbers
 from tpsopt.names import JOINTS, PHALANGES, TENDONS
 
@@ -40,14 +41,16 @@ def read_band(value, path) -> tuple[float, float]:
     """A stiffness band [low, high] of multipliers of the nominal joint stiffnesses."""
     if not isinstance(value, list | tuple) or len(value) != 2:
         raise ConfigError(path, f"must be [low, high], multipliers of the stiffnesses; got {show(value)}")
-    low = number(value[0], f"{path}[0]", positive=True)
-    high = number(value[1], f"{path}[1]", positive=True)
+    low = number(value[0], f"{path}[0]", within="stiffness_multiplier")
+    high = number(value[1], f"{path}[1]", within="stiffness_multiplier")
     if not low <= 1.0 <= high or low == high:
         raise ConfigError(path, f"must bracket 1 with low < high, like [0.85, 1.15]; got [{low:g}, {high:g}]")
     return low, high
 
 
 FLEXURE_KEYS = ("length_mm", "width_mm", "thickness_mm", "youngs_modulus_MPa")
+FLEXURE_RANGES = {"length_mm": "strip_length_mm", "width_mm": "flexure_width_mm",
+                  "thickness_mm": "flexure_thickness_mm", "youngs_modulus_MPa": "youngs_modulus_MPa"}
 
 
 FINGER_KEYS = tuple(TABLE1) + ("flexures", "bone_youngs_modulus_MPa", "bone_depth_mm")
@@ -62,45 +65,48 @@ def read_flexures(data, path) -> tuple[Flexure, Flexure, Flexure]:
     flexures = []
     for i, item in enumerate(data):
         check_keys(item, f"{path}[{i}]", FLEXURE_KEYS, required=FLEXURE_KEYS)
-        flexures.append(Flexure(*(number(item[k], f"{path}[{i}].{k}", positive=True) for k in FLEXURE_KEYS)))
+        flexures.append(Flexure(*(number(item[k], f"{path}[{i}].{k}", within=FLEXURE_RANGES[k]) for k in FLEXURE_KEYS)))
     return tuple(flexures * 3 if len(flexures) == 1 else flexures)
 
 
 def read_finger(data, path="finger") -> Finger:
     data = {} if data is None else data
     check_keys(data, path, FINGER_KEYS)
-    lengths = _numbers(data.get("lengths_mm", TABLE1["lengths_mm"]), f"{path}.lengths_mm", 3, positive=True)
+    lengths = _numbers(data.get("lengths_mm", TABLE1["lengths_mm"]), f"{path}.lengths_mm", 3, within="length_mm")
     flexures = read_flexures(data["flexures"], f"{path}.flexures") if "flexures" in data else None
     default_flexure = flexures[0].length_mm if flexures else TABLE1["flexure_length_mm"]
     if flexures and len({f.length_mm for f in flexures}) > 1:
         raise ConfigError(f"{path}.flexures", "all flexures must have one length (the model has one flexure length)")
-    flexure = number(data.get("flexure_length_mm", default_flexure), f"{path}.flexure_length_mm", minimum=0.0)
+    flexure = number(data.get("flexure_length_mm", default_flexure), f"{path}.flexure_length_mm",
+                     within="flexure_length_mm")
     if flexures and flexure != default_flexure:
         raise ConfigError(f"{path}.flexure_length_mm", f"must equal the flexures' length ({default_flexure:g} mm) "
                           "or be left out")
     if flexure >= min(lengths):
         raise ConfigError(f"{path}.flexure_length_mm",
                           f"must be shorter than the shortest phalanx ({min(lengths):g} mm); got {flexure:g}")
-    bone = number(data.get("bone_width_mm", TABLE1["bone_width_mm"]), f"{path}.bone_width_mm", positive=True)
+    bone = number(data.get("bone_width_mm", TABLE1["bone_width_mm"]), f"{path}.bone_width_mm", within="bone_width_mm")
     if flexures and "stiffness_Nmm_per_deg" in data:
         raise ConfigError(f"{path}.stiffness_Nmm_per_deg", "give either stiffnesses or flexures, not both")
     if flexures:
         stiffness = tuple(f.stiffness_Nmm_per_deg for f in flexures)
     else:
         stiffness = _numbers(data.get("stiffness_Nmm_per_deg", TABLE1["stiffness_Nmm_per_deg"]),
-                             f"{path}.stiffness_Nmm_per_deg", 3, positive=True)
+                             f"{path}.stiffness_Nmm_per_deg", 3, within="stiffness_Nmm_per_deg")
     neutral = _numbers(data.get("neutral_deg", TABLE1["neutral_deg"]), f"{path}.neutral_deg", 3,
-                       minimum=-90.0, maximum=180.0)
+                       within="neutral_deg")
     limits = _numbers(data.get("limits_deg", TABLE1["limits_deg"]), f"{path}.limits_deg", 3,
-                      minimum=0.0, maximum=180.0)
+                      within="limits_deg")
     for j in range(3):
         if neutral[j] >= limits[j]:
             raise ConfigError(f"{path}.neutral_deg[{j}]",
                               f"the {JOINTS[j]} neutral angle must be below its limit ({limits[j]:g} deg); "
                               f"got {neutral[j]:g}")
-    ground = _numbers(data.get("ground_pulley_mm", TABLE1["ground_pulley_mm"]), f"{path}.ground_pulley_mm", 2)
-    bone_e = number(data.get("bone_youngs_modulus_MPa", 2000.0), f"{path}.bone_youngs_modulus_MPa", positive=True)
-    bone_depth = number(data.get("bone_depth_mm", 20.0), f"{path}.bone_depth_mm", positive=True)
+    ground = _numbers(data.get("ground_pulley_mm", TABLE1["ground_pulley_mm"]), f"{path}.ground_pulley_mm", 2,
+                      within="ground_pulley_mm")
+    bone_e = number(data.get("bone_youngs_modulus_MPa", 2000.0), f"{path}.bone_youngs_modulus_MPa",
+                    within="youngs_modulus_MPa")
+    bone_depth = number(data.get("bone_depth_mm", 20.0), f"{path}.bone_depth_mm", within="bone_depth_mm")
     return Finger(lengths, flexure, bone, stiffness, neutral, limits, ground, flexures, bone_e, bone_depth)
 
 
@@ -116,7 +122,7 @@ def read_offset(value, path, finger: Finger, phalanx: int) -> float:
             raise ConfigError(path, f"must be a distance in mm or a percentage like '10%'; got {show(value)}")
         share = float(match.group(1)) / 100
         return share * (finger.lengths_mm[phalanx] - finger.flexure_length_mm) + finger.flexure_length_mm / 2
-    return number(value, path, positive=True)
+    return number(value, path, within="offset_mm")
 
 
 def read_position(data, path, finger: Finger, phalanx: int, default_offset: float) -> float:
@@ -127,7 +133,7 @@ def read_position(data, path, finger: Finger, phalanx: int, default_offset: floa
     else:
         if "offset" in data:
             raise ConfigError(f"{path}.offset", "applies only to P and D placements; remove it or use at: P/D")
-        x = number(at, f"{path}.at")
+        x = number(at, f"{path}.at", within="position_mm")
     return check_on_bone(x, f"{path}.at", finger, phalanx)
 
 
@@ -148,13 +154,14 @@ INSERTION_KEYS = ("phalanx", "at", "offset", "height_mm", "width_mm")
 def read_pulley(data, path, finger: Finger) -> Pulley:
     check_keys(data, path, PULLEY_KEYS, required=("name", "phalanx", "at"))
     name = data["name"]
-    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", name):
-        raise ConfigError(f"{path}.name", f"must be a word of letters, digits and _ (like A2); got {show(name)}")
+    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]{0,31}", name):
+        raise ConfigError(f"{path}.name", f"must be a word of up to 32 letters, digits and _ (like A2); "
+                          f"got {show(name)}")
     phalanx = _choice(data["phalanx"], f"{path}.phalanx", PHALANGES)
     j = PHALANGES.index(phalanx)
     x = read_position(data, path, finger, j, PULLEY_DEFAULTS["offset"])
     kind = _choice(data.get("kind", "annular"), f"{path}.kind", KINDS)
-    sizes = {k: number(data.get(k, PULLEY_DEFAULTS[k]), f"{path}.{k}", positive=True)
+    sizes = {k: number(data.get(k, PULLEY_DEFAULTS[k]), f"{path}.{k}", within=k)
              for k in ("height_mm", "width_mm", "depth_mm")}
     return Pulley(name, phalanx, x, kind, **sizes)
 
@@ -167,7 +174,7 @@ def read_insertion(data, path, finger: Finger, tendon: str) -> Insertion:
         raise ConfigError(f"{path}.phalanx", f"the {tendon} inserts on the {allowed[0]} phalanx; got {show(phalanx)}")
     j = PHALANGES.index(phalanx)
     x = read_position(data, path, finger, j, INSERTION_DEFAULTS["offset"])
-    sizes = {k: number(data.get(k, INSERTION_DEFAULTS[k]), f"{path}.{k}", positive=True)
+    sizes = {k: number(data.get(k, INSERTION_DEFAULTS[k]), f"{path}.{k}", within=k)
              for k in ("height_mm", "width_mm")}
     return Insertion(phalanx, x, **sizes)
 
@@ -187,10 +194,8 @@ def read_tendons(data, path, finger: Finger):
 def read_loading(data, path, tendons) -> Loading:
     data = {} if data is None else data
     check_keys(data, path, ("tension_N", "fds_share", "steps"))
-    tension = number(data.get("tension_N", LOADING_DEFAULTS["tension_N"]), f"{path}.tension_N", positive=True)
-    steps = data.get("steps", LOADING_DEFAULTS["steps"])
-    if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
-        raise ConfigError(f"{path}.steps", f"must be a whole number of at least 1; got {show(steps)}")
+    tension = number(data.get("tension_N", LOADING_DEFAULTS["tension_N"]), f"{path}.tension_N", within="tension_N")
+    steps = whole(data.get("steps", LOADING_DEFAULTS["steps"]), f"{path}.steps", 1, LIMITS["steps"])
     names = [t for t, _ in tendons]
     if len(names) == 2:
         share = number(data.get("fds_share", 0.5), f"{path}.fds_share", minimum=0.0, maximum=1.0)
@@ -207,9 +212,7 @@ DESIGN_KEYS = ("name", "finger", "pulleys", "tendons", "loading")
 def read_design(data, *, name="design", source="", extra_keys=()) -> Design:
     """Validate a design from parsed YAML data; ``extra_keys`` are top-level keys left to the caller."""
     check_keys(data, "", DESIGN_KEYS + tuple(extra_keys), required=("tendons",))
-    design_name = data.get("name", name)
-    if not isinstance(design_name, str) or not design_name.strip():
-        raise ConfigError("name", f"must be a non-empty string; got {show(design_name)}")
+    design_name = valid_name(data.get("name", name[: LIMITS["name_length"]]), "name")
     finger = read_finger(data.get("finger"))
     raw_pulleys = data.get("pulleys", [])
     if raw_pulleys is None:

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from tpsopt.control import checkpoint, solver_output_to_stderr
 from tpsopt.design.domain import stiffness_band_corners
 from tpsopt.design.problem import BOUND_KEYS, Problem
 from tpsopt.model.outputs import pulley_stress_MPa, state_outputs
@@ -327,7 +328,9 @@ def _relaxed(solver, w0, lbw, ubw, lbg, ubg, parameters, epsilons=EPSILONS):
     """Solve with the complementarity relaxation eps driven down, each solve warm-started."""
     w, lam_x, lam_g, iterations, status = np.asarray(w0, float), 0.0, 0.0, 0, "not run"
     for eps in epsilons:
-        sol = solver(x0=w, p=parameters(eps), lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg, lam_x0=lam_x, lam_g0=lam_g)
+        with solver_output_to_stderr():
+            sol = solver(x0=w, p=parameters(eps), lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg, lam_x0=lam_x, lam_g0=lam_g)
+        checkpoint()  # IPOPT swallows an interrupt: stop here instead
         stats = solver.stats()
         iterations += int(stats.get("iter_count", 0))
         status = stats.get("return_status", "unknown")

@@ -1,13 +1,30 @@
-"""Writing results whole or not at all: every file goes to a temporary name, then is renamed."""
+"""Writing results whole or not at all: every file goes to a temporary name, then is renamed.
+
+An interrupt (``tpsopt.control``) or a failed write leaves the destination as it was and no
+staging files behind; a failed write is raised as :class:`WriteError` with a one-line message.
+"""
 
 from __future__ import annotations
 
 import json
+import math
 import os
 import shutil
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
+
+from tpsopt.control import checkpoint
+
+
+class WriteError(Exception):
+    """A result could not be written (disk full, read-only file system, ...); nothing was written."""
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 @contextmanager
@@ -17,24 +34,52 @@ def output_folder(path):
     On any exception the staging folder is removed and ``path`` is left as it was.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{path.name}-", dir=path.parent))
     try:
-        yield staging
-    except BaseException:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        staging = Path(tempfile.mkdtemp(prefix=f".{path.name}-", dir=path.parent))
+    except OSError as exc:
+        raise WriteError(f"cannot write {path}: {exc.strerror or exc}") from None
+    try:
+        try:
+            yield staging
+        except OSError as exc:
+            raise WriteError(f"cannot write {path}: {exc.strerror or exc}; nothing was written") from None
+        checkpoint()
+        _commit(staging, path)
+    finally:
         shutil.rmtree(staging, ignore_errors=True)
-        raise
-    path.mkdir(parents=True, exist_ok=True)
-    for item in staging.rglob("*"):
-        if item.is_file():
-            target = path / item.relative_to(staging)
-            target.parent.mkdir(parents=True, exist_ok=True)
-            os.replace(item, target)
-    shutil.rmtree(staging, ignore_errors=True)
+
+
+def _commit(staging: Path, path: Path) -> None:
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        for item in sorted(staging.rglob("*")):
+            if item.is_file():
+                target = path / item.relative_to(staging)
+                target.parent.mkdir(parents=True, exist_ok=True)
+                os.replace(item, target)
+    except OSError as exc:
+        raise WriteError(f"cannot write {path}: {exc.strerror or exc}") from None
+
+
+def _finite(value):
+    """JSON has no NaN or infinity: a value that is not a finite number is written as null."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite(v) for v in value]
+    return value
+
+
+def json_text(data, **kw) -> str:
+    """Strict JSON of ``data`` (numpy scalars as numbers, NaN and infinity as null)."""
+    return json.dumps(_finite(json.loads(json.dumps(data, default=_plain))), allow_nan=False, **kw)
 
 
 def write_json(path, data) -> None:
-    Path(path).write_text(json.dumps(data, indent=2, default=_plain) + "\n")
+    Path(path).write_text(json_text(data, indent=2) + "\n")
 
 
 def _plain(value):
@@ -46,14 +91,21 @@ def _plain(value):
 
 
 def write_file_atomic(path, write) -> None:
-    """Call ``write(tmp_path)`` and move the result onto ``path`` only if it succeeds."""
+    """Call ``write(tmp_path)`` and move the result onto ``path`` only if it succeeds; the file
+    gets the usual permissions (those the umask gives a new file)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}-", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}-", suffix=path.suffix, dir=path.parent)
+        os.close(fd)
+    except OSError as exc:
+        raise WriteError(f"cannot write {path}: {exc.strerror or exc}") from None
     try:
         write(tmp)
+        checkpoint()
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
-    except BaseException:
+    except OSError as exc:
+        raise WriteError(f"cannot write {path}: {exc.strerror or exc}; nothing was written") from None
+    finally:
         Path(tmp).unlink(missing_ok=True)
-        raise

@@ -5,12 +5,12 @@ from __future__ import annotations
 
 import multiprocessing
 import os
-from concurrent.futures import ProcessPoolExecutor
 
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
+from tpsopt.control import checkpoint, worker_signals
 from tpsopt.names import JOINTS
 from tpsopt.output import plots
 from tpsopt.output.atomic import output_folder, write_json
@@ -60,8 +60,17 @@ def render_all(jobs) -> None:
     slow part of ``reproduce``. Falls back to one process where forking is not available."""
     workers = min(len(jobs), os.cpu_count() or 1)
     if workers > 1 and "fork" in multiprocessing.get_all_start_methods():
-        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork")) as pool:
-            list(pool.map(_render, jobs))
+        pool = multiprocessing.get_context("fork").Pool(workers, initializer=worker_signals)
+        try:
+            pending = pool.map_async(_render, jobs)
+            while not pending.ready():
+                pending.wait(0.05)
+                checkpoint()  # an interrupt ends the workers too
+            pending.get()
+            pool.close()
+        finally:
+            pool.terminate()
+            pool.join()
     else:
         for job in jobs:
             _render(job)

@@ -23,6 +23,7 @@ import casadi as ca
 import numpy as np
 import pandas as pd
 
+from tpsopt.control import checkpoint
 from tpsopt.design.domain import Design
 from tpsopt.design.errors import ConfigError
 from tpsopt.model import backend as bk
@@ -132,6 +133,7 @@ def newton_loading(frame: BeamStructure, residual, tangent, loads, stop=None, lo
     for target in loads:
         step, cuts = target - done, 0
         while done < target - 1e-15:
+            checkpoint()
             trial_load = min(done + step, target)
             trial, iterations, r = _newton(residual, tangent, u, trial_load, free)
             if r > NEWTON_TOL:

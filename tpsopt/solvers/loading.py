@@ -13,6 +13,7 @@ from functools import cached_property
 
 import numpy as np
 
+from tpsopt.control import checkpoint
 from tpsopt.design.domain import Design
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.tendon import tendon_path
@@ -194,6 +195,7 @@ def simulate(design: Design, tension_N: float | None = None, at=None) -> Loading
     -------
     LoadingResult
     """
+    checkpoint()
     target = float(tension_N if tension_N is not None else design.loading.tension_N)
     at = sorted({float(t) for t in (at if at is not None and len(at) else [target])})
     if target <= 0 or any(t < 0 for t in at):

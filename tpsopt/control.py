@@ -1,0 +1,77 @@
+"""Run control: an interrupt (Ctrl-C, SIGTERM) stops a run cleanly at the next safe point, and
+solver logs stay off standard output.
+
+IPOPT and CasADi swallow a Python exception raised inside them (the solve then reports
+``NonIpopt_Exception_Thrown`` and the run would go on). So the command line installs handlers
+that only record the signal; :func:`checkpoint`, called between solver calls, raises
+:class:`Interrupted` there, and every result folder is written whole or not at all. A second
+signal stops at once.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+from contextlib import contextmanager
+
+_pending: list[int] = []
+
+
+class Interrupted(BaseException):
+    """The run was interrupted by a signal; ``exit_status`` is 128 + the signal number."""
+
+    def __init__(self, signum: int):
+        self.signum = signum
+        self.exit_status = 128 + signum
+        super().__init__(signal.Signals(signum).name)
+
+
+def _record(signum, frame):
+    if _pending:  # the second signal: stop now
+        raise Interrupted(signum)
+    _pending.append(signum)
+
+
+@contextmanager
+def interruptible():
+    """Within this block SIGINT and SIGTERM are recorded and raised at the next checkpoint."""
+    previous = {s: signal.signal(s, _record) for s in (signal.SIGINT, signal.SIGTERM)}
+    _pending.clear()
+    try:
+        yield
+        checkpoint()
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+        _pending.clear()
+
+
+def checkpoint() -> None:
+    """Raise :class:`Interrupted` if a signal arrived since the run started."""
+    if _pending:
+        raise Interrupted(_pending[0])
+
+
+def worker_signals() -> None:
+    """For worker processes: leave SIGINT to the parent, die on SIGTERM."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+@contextmanager
+def solver_output_to_stderr():
+    """Send what compiled solvers print (IPOPT's log) to standard error, so that standard output
+    holds only tpsopt's own output (``--json`` stays parseable)."""
+    sys.stdout.flush()
+    try:
+        saved = os.dup(1)
+    except OSError:  # no file descriptor 1 (an embedded interpreter): nothing to redirect
+        yield
+        return
+    os.dup2(2, 1)
+    try:
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
