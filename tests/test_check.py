@@ -123,7 +123,7 @@ def test_literature_designs_against_the_9_mm_spec(path, capsys):
 @pytest.mark.parametrize(("data", "message"), [
     ({"requirements": {"rof_deg_min": 200}}, "tension_N: is required"),
     ({"tension_N": 8, "requirements": {"rof_min": 200}}, "requirements.rof_min: unknown key"),
-    ({"tension_N": 8, "requirements": {"rof_deg_min": 300}}, "requirements.rof_deg_min: must be at most 270"),
+    ({"tension_N": 8, "requirements": {"rof_deg_min": 300}}, "requirements.rof_deg_min: must be from 0 to 270 deg"),
     ({"tension_N": 8, "requirements": {"posture": {"tension_N": 5, "theta_deg_min": {"knee": 3}}}},
      "requirements.posture.theta_deg_min.knee: unknown key"),
 ])

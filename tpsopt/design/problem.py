@@ -4,14 +4,15 @@ constraints, solver options and a multi-start. Validated into an immutable :clas
 from __future__ import annotations
 
 import copy
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from tpsopt.design import keypaths
-from tpsopt.design.domain import Design
-from tpsopt.design.errors import ConfigError, check_keys, number, show
-from tpsopt.design.schema import read_band, read_design, read_yaml
-from tpsopt.names import JOINTS
+from tpsopt.design.domain import INSERTION_DEFAULTS, PULLEY_DEFAULTS, Design, check_on_bone
+from tpsopt.design.errors import LIMITS, ConfigError, check_keys, choice, number, show, whole
+from tpsopt.design.schema import placement_mm, read_band, read_design, read_yaml
+from tpsopt.names import JOINTS, PHALANGES
 
 OBJECTIVES = {"maximize": ("rof",), "minimize": ("tension", "bowstringing", "pulley_stress")}
 # The constraint bounds (each also a sweepable bound for ``pareto``), then the other constraint keys.
@@ -23,6 +24,22 @@ FREE_KEYS = ("free", "start")
 FREE_PULLEY_KEYS = ("at", "offset", "height_mm", "width_mm", "depth_mm")
 FREE_INSERTION_KEYS = ("at", "offset", "height_mm", "width_mm")
 FREE_LOADING_KEYS = ("fds_share", "tension_N")
+# The physical range (``tpsopt.design.errors.RANGES``) that bounds each kind of free value.
+FREE_RANGES = {"at": "position_mm", "offset": "offset_mm", "height_mm": "height_mm", "width_mm": "width_mm",
+               "depth_mm": "depth_mm", "tension_N": "tension_N", "fds_share": "fds_share"}
+# IPOPT options a problem may set under ``solver:``: (type, low, high) or (str, choices).
+IPOPT_OPTIONS = {
+    "tol": (float, 1e-14, 1e-2), "acceptable_tol": (float, 1e-14, 1.0), "constr_viol_tol": (float, 1e-14, 1.0),
+    "dual_inf_tol": (float, 1e-14, 1e3), "compl_inf_tol": (float, 1e-14, 1.0), "acceptable_iter": (int, 0, 1000),
+    "max_iter": (int, 0, 100_000), "max_cpu_time": (float, 1e-3, 1e6), "max_wall_time": (float, 1e-3, 1e6),
+    "print_level": (int, 0, 12), "mu_init": (float, 1e-12, 1e3), "bound_push": (float, 1e-12, 1.0),
+    "bound_frac": (float, 1e-12, 0.5), "max_soc": (int, 0, 100),
+    "mu_strategy": (str, ("monotone", "adaptive")),
+    "hessian_approximation": (str, ("exact", "limited-memory")),
+    "nlp_scaling_method": (str, ("none", "gradient-based", "equilibration-based")),
+    "linear_solver": (str, ("mumps",)),
+    "warm_start_init_point": (str, ("yes", "no")),
+}
 
 
 @dataclass(frozen=True)
@@ -61,8 +78,9 @@ def _free_value(node, path) -> FreeValue:
     bounds = node["free"]
     if not isinstance(bounds, list | tuple) or len(bounds) != 2:
         raise ConfigError(f"{path}.free", f"must be [low, high]; got {show(bounds)}")
-    low = number(bounds[0], f"{path}.free[0]")
-    high = number(bounds[1], f"{path}.free[1]")
+    kind = FREE_RANGES[keypaths.parse(path)[-1]]
+    low = number(bounds[0], f"{path}.free[0]", within=kind)
+    high = number(bounds[1], f"{path}.free[1]", within=kind)
     if not low < high:
         raise ConfigError(f"{path}.free", f"needs low < high; got [{low:g}, {high:g}]")
     start = node.get("start")
@@ -119,12 +137,7 @@ def read_objective(data, path="objective") -> tuple[str, str]:
 def read_constraints(data, path="constraints") -> dict:
     data = {} if data is None else data
     check_keys(data, path, CONSTRAINT_KEYS)
-    out = {}
-    for key in ("bowstringing_mm_max", "pulley_stress_MPa_max", "tension_N_max"):
-        if key in data:
-            out[key] = number(data[key], f"{path}.{key}", positive=True)
-    if "rof_deg_min" in data:
-        out["rof_deg_min"] = number(data["rof_deg_min"], f"{path}.rof_deg_min", minimum=0.0)
+    out = {key: number(data[key], f"{path}.{key}", within=key) for key in BOUND_KEYS if key in data}
     joints = data.get("bowstringing_joints", list(JOINTS))
     if not isinstance(joints, list) or not joints or any(j not in JOINTS for j in joints):
         raise ConfigError(f"{path}.bowstringing_joints", f"must be a list from MCP, PIP, DIP; got {show(joints)}")
@@ -135,11 +148,8 @@ def read_constraints(data, path="constraints") -> dict:
 def read_starts(data, path="starts") -> dict:
     data = {} if data is None else data
     check_keys(data, path, ("count", "seed", "grid"))
-    count = data.get("count", 4)
-    seed = data.get("seed", 0)
-    for key, value in (("count", count), ("seed", seed)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-            raise ConfigError(f"{path}.{key}", f"must be a whole number of at least 0; got {show(value)}")
+    count = whole(data.get("count", 4), f"{path}.count", 0, LIMITS["starts"])
+    seed = whole(data.get("seed", 0), f"{path}.seed", 0, 2**32 - 1)
     grid = data.get("grid", True)
     if not isinstance(grid, bool):
         raise ConfigError(f"{path}.grid", f"must be true or false; got {show(grid)}")
@@ -156,12 +166,62 @@ def read_vary(data, path) -> dict:
             raise ConfigError(f"{path}.{key}", f"must be {', '.join(BOUND_KEYS[:-1])} or {BOUND_KEYS[-1]}")
         if not isinstance(value, list) or len(value) != 3:
             raise ConfigError(f"{path}.{key}", f"must be [first, last, points]; got {show(value)}")
-        first, last = number(value[0], f"{path}.{key}[0]"), number(value[1], f"{path}.{key}[1]")
-        points = value[2]
-        if isinstance(points, bool) or not isinstance(points, int) or points < 2:
-            raise ConfigError(f"{path}.{key}[2]", f"must be a whole number of at least 2; got {show(points)}")
-        out[key] = (first, last, points)
+        first = number(value[0], f"{path}.{key}[0]", within=key)
+        last = number(value[1], f"{path}.{key}[1]", within=key)
+        out[key] = (first, last, whole(value[2], f"{path}.{key}[2]", 2, LIMITS["sweep_points"]))
+    total = math.prod(points for _, _, points in out.values())
+    if total > LIMITS["sweep_points"] * 5:
+        raise ConfigError(path, f"asks for {total} points; at most {LIMITS['sweep_points'] * 5} in all")
     return out
+
+
+def read_solver(data, path="solver") -> dict:
+    """IPOPT options, each checked for its name, type and range."""
+    data = {} if data is None else data
+    if not isinstance(data, dict):
+        raise ConfigError(path, f"must be a mapping of IPOPT options; got {show(data)}")
+    out = {}
+    for key, value in data.items():
+        where = keypaths.join(path, str(key))
+        if key not in IPOPT_OPTIONS:
+            raise ConfigError(where, f"is not an IPOPT option tpsopt passes on; allowed: {', '.join(IPOPT_OPTIONS)}")
+        kind, *allowed = IPOPT_OPTIONS[key]
+        if kind is str:
+            out[key] = choice(value, where, allowed[0])
+        elif kind is int:
+            out[key] = whole(value, where, *allowed)
+        else:
+            out[key] = number(value, where, minimum=allowed[0], maximum=allowed[1])
+    return out
+
+
+def _check_free_positions(problem_data, design, free) -> None:
+    """Free positions and offsets keep their pulley or insertion on bone at both bounds, and a
+    start given as P, C or D lies within the bounds."""
+    finger = design.finger
+    for fv in free:
+        parts = keypaths.parse(fv.path)
+        key = parts[-1]
+        if parts[0] == "loading" or key not in ("at", "offset"):
+            continue
+        node = problem_data
+        for part in parts[:-1]:
+            node = node[part]
+        phalanx = PHALANGES.index(node["phalanx"])
+        if key == "offset":
+            if node.get("at") not in ("P", "D"):
+                raise ConfigError(fv.path, "a free offset needs at: P or D")
+            positions = [placement_mm(node["at"], e, finger, phalanx, fv.path) for e in (fv.low, fv.high)]
+        else:
+            positions = [fv.low, fv.high]
+        for x in positions:
+            check_on_bone(x, f"{fv.path}.free", finger, phalanx)
+        if key == "at" and isinstance(fv.start, str):
+            defaults = INSERTION_DEFAULTS if parts[0] == "tendons" else PULLEY_DEFAULTS
+            x = placement_mm(fv.start, node.get("offset", defaults["offset"]), finger, phalanx, fv.path)
+            if not fv.low <= x <= fv.high:
+                raise ConfigError(f"{fv.path}.start", f"{fv.start} puts it at {x:g} mm, outside the free bounds "
+                                  f"[{fv.low:g}, {fv.high:g}]")
 
 
 def read_problem(data, *, name="problem", source="") -> Problem:
@@ -177,11 +237,14 @@ def read_problem(data, *, name="problem", source="") -> Problem:
         raise ConfigError("loading.tension_N", "must be free ({free: [low, high]}) to minimize the tension")
     if objective == ("minimize", "tension") and "rof_deg_min" not in constraints:
         raise ConfigError("constraints.rof_deg_min", "is required to minimize the tension")
+    _check_free_positions(data, design, free)
+    if "bowstringing_joints" in (data.get("constraints") or {}) and "bowstringing_mm_max" not in constraints \
+            and objective[1] != "bowstringing":
+        raise ConfigError("constraints.bowstringing_joints", "limits nothing without bowstringing_mm_max (or "
+                          "minimize: bowstringing); add the limit or remove the key")
     if "loading.fds_share" in paths and len(design.tendons) != 2:
         raise ConfigError("loading.fds_share", "can be free only with both tendons")
-    solver = data.get("solver") or {}
-    if not isinstance(solver, dict):
-        raise ConfigError("solver", f"must be a mapping of IPOPT options; got {show(solver)}")
+    solver = read_solver(data.get("solver"))
     if not free:
         raise ConfigError("", "no free value: mark at least one design value as {free: [low, high]}")
     robust = data.get("robust") or {}
@@ -196,4 +259,4 @@ def read_problem(data, *, name="problem", source="") -> Problem:
 
 def load_problem(path) -> Problem:
     """Read and validate a problem file (see the README's schema)."""
-    return read_problem(read_yaml(path), name=Path(path).stem, source=str(path))
+    return read_problem(read_yaml(path, "problem"), name=Path(path).stem, source=str(path))

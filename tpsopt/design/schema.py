@@ -227,19 +227,53 @@ def read_design(data, *, name="design", source="", extra_keys=()) -> Design:
     return Design(design_name, finger, ordered, tendons, loading, source)
 
 
-def read_yaml(path) -> dict:
-    """Parse a YAML file into a mapping, with one-line errors for a missing or malformed file."""
+class _Loader(yaml.SafeLoader):
+    """Safe YAML that reads the numbers a user writes (YAML 1.2's ``1e-9``, ``1.0e6``; PyYAML's
+    YAML 1.1 reads them as strings) and refuses aliases (``*a``: a few lines of nested aliases
+    expand to billions of nodes)."""
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()
+            raise yaml.YAMLError(f"line {event.start_mark.line + 1}: YAML aliases (*{event.anchor}) are not "
+                                 "accepted; write the values out")
+        return super().compose_node(parent, index)
+
+
+_Loader.yaml_implicit_resolvers = {k: list(v) for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+_Loader.add_implicit_resolver("tag:yaml.org,2002:float",
+                              re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+                              list("-+0123456789."))
+MAX_FILE_BYTES = 1_000_000
+
+
+def read_yaml(path, kind: str = "design") -> dict:
+    """Parse a YAML file into a mapping, with one-line errors for a missing, unreadable or
+    malformed file. ``kind`` (design, problem, spec) names the file in messages."""
     path = Path(path)
+    if path.is_dir():
+        raise ConfigError("", f"{path}: is a folder, not a {kind} file")
     if not path.is_file():
         raise ConfigError("", f"{path}: no such file")
     try:
-        data = yaml.safe_load(path.read_text())
+        if path.stat().st_size > MAX_FILE_BYTES:
+            raise ConfigError("", f"{path}: larger than {MAX_FILE_BYTES // 1000} kB, too large for a {kind} file")
+        data = yaml.load(path.read_text(encoding="utf-8"), Loader=_Loader)  # noqa: S506 (a safe loader)
+    except UnicodeDecodeError:
+        raise ConfigError("", f"{path}: not UTF-8 text (a {kind} file is YAML text)") from None
+    except OSError as exc:
+        raise ConfigError("", f"{path}: cannot be read ({exc.strerror or exc})") from None
+    except RecursionError:
+        raise ConfigError("", f"{path}: nested too deeply to be a {kind} file") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
-        raise ConfigError("", f"{path}: not valid YAML{where}") from None
+        detail = "" if mark or not str(exc) else f": {exc}"
+        raise ConfigError("", f"{path}: not valid YAML{where}{detail}") from None
+    if data is None:
+        raise ConfigError("", f"{path}: is empty; a {kind} file holds a mapping of keys")
     if not isinstance(data, dict):
-        raise ConfigError("", f"{path}: must hold a mapping of design keys ({', '.join(DESIGN_KEYS)})")
+        raise ConfigError("", f"{path}: must hold a mapping of {kind} keys")
     return data
 
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from tpsopt.design.errors import ConfigError, check_keys, number, show
+from tpsopt.design.errors import LIMITS, ConfigError, check_keys, number, show
+from tpsopt.design.errors import name as valid_name
 from tpsopt.design.schema import read_finger, read_yaml
 from tpsopt.names import JOINTS
 
@@ -25,35 +26,48 @@ class Spec:
 
 
 def read_spec(data, *, name="spec", source="") -> Spec:
+    """Validate a spec from parsed YAML; a spec with nothing to check is bad input."""
+    if "tendons" in data or "pulleys" in data:
+        raise ConfigError("", "this is a design file, not a spec: the command is `check SPEC.yaml DESIGN.yaml`, "
+                          "the spec first")
     check_keys(data, "", ("name", "tension_N", "requirements", "finger"), required=("tension_N", "requirements"))
-    tension = number(data["tension_N"], "tension_N", positive=True)
+    tension = number(data["tension_N"], "tension_N", within="tension_N")
     req = data["requirements"]
     check_keys(req, "requirements", REQUIREMENT_KEYS)
-    if not req:
-        raise ConfigError("requirements", f"needs at least one of {', '.join(REQUIREMENT_KEYS)}")
     out = {}
-    for key in ("bowstringing_mm_max", "pulley_stress_MPa_max", "full_flexion_tension_N_max"):
+    for key in ("bowstringing_mm_max", "pulley_stress_MPa_max", "rof_deg_min"):
         if key in req:
-            out[key] = number(req[key], f"requirements.{key}", positive=True)
-    if "rof_deg_min" in req:
-        out["rof_deg_min"] = number(req["rof_deg_min"], "requirements.rof_deg_min", minimum=0.0, maximum=270.0)
+            out[key] = number(req[key], f"requirements.{key}", within=key)
+    if "full_flexion_tension_N_max" in req:
+        out["full_flexion_tension_N_max"] = number(req["full_flexion_tension_N_max"],
+                                                   "requirements.full_flexion_tension_N_max", within="tension_N")
+    if "bowstringing_joints" in req and "bowstringing_mm_max" not in req:
+        raise ConfigError("requirements.bowstringing_joints", "limits nothing without bowstringing_mm_max; add the "
+                          "limit or remove the key")
     joints = req.get("bowstringing_joints", list(JOINTS))
     if not isinstance(joints, list) or not joints or any(j not in JOINTS for j in joints):
         raise ConfigError("requirements.bowstringing_joints", f"must be a list from MCP, PIP, DIP; got {show(joints)}")
     out["bowstringing_joints"] = tuple(joints)
     if "posture" in req:
-        posture = req["posture"]
-        check_keys(posture, "requirements.posture", ("tension_N", "theta_deg_min"),
-                    required=("tension_N", "theta_deg_min"))
-        angles = posture["theta_deg_min"]
-        check_keys(angles, "requirements.posture.theta_deg_min", JOINTS)
-        out["posture"] = {"tension_N": number(posture["tension_N"], "requirements.posture.tension_N", positive=True),
-                          "theta_deg_min": {j: number(v, f"requirements.posture.theta_deg_min.{j}")
-                                            for j, v in angles.items()}}
+        out["posture"] = _read_posture(req["posture"], "requirements.posture")
+    if len(out) == 1:  # only the joints' default: nothing to check
+        limits = ", ".join(k for k in REQUIREMENT_KEYS if k != "bowstringing_joints")
+        raise ConfigError("requirements", f"needs at least one of {limits}")
     finger = data.get("finger")
     if finger is not None:
         read_finger(finger)  # validated here, applied to the design in check()
-    return Spec(data.get("name", name), tension, out, finger, source)
+    return Spec(valid_name(data.get("name", name[: LIMITS["name_length"]]), "name"), tension, out, finger, source)
+
+
+def _read_posture(posture, path) -> dict:
+    check_keys(posture, path, ("tension_N", "theta_deg_min"), required=("tension_N", "theta_deg_min"))
+    angles = posture["theta_deg_min"]
+    check_keys(angles, f"{path}.theta_deg_min", JOINTS)
+    if not angles:
+        raise ConfigError(f"{path}.theta_deg_min", "needs at least one of MCP, PIP, DIP with its least angle in deg")
+    return {"tension_N": number(posture["tension_N"], f"{path}.tension_N", within="tension_N"),
+            "theta_deg_min": {j: number(v, f"{path}.theta_deg_min.{j}", within="theta_deg_min")
+                              for j, v in angles.items()}}
 
 
 def load_spec(path) -> Spec:
@@ -64,4 +78,4 @@ def load_spec(path) -> Spec:
     ConfigError
         With a one-line message naming the key path and what is allowed.
     """
-    return read_spec(read_yaml(path), name=Path(path).stem, source=str(path))
+    return read_spec(read_yaml(path, "spec"), name=Path(path).stem, source=str(path))

@@ -15,7 +15,6 @@ import numpy as np
 
 from tpsopt.design import keypaths
 from tpsopt.design.domain import INSERTION_DEFAULTS, PULLEY_DEFAULTS, Design
-from tpsopt.design.errors import ConfigError
 from tpsopt.design.problem import Problem
 from tpsopt.design.schema import placement_mm
 from tpsopt.names import PHALANGES
@@ -104,9 +103,7 @@ def _variable(problem: Problem, fv) -> Variable:
         prefix, key, defaults = f"{parts[1]}.insertion", parts[3], INSERTION_DEFAULTS
     phalanx = PHALANGES.index(node["phalanx"])
     if key == "offset":
-        code = node.get("at")
-        if code not in ("P", "D"):
-            raise ConfigError(fv.path, "a free offset needs at: P or D")
+        code = node["at"]  # P or D, checked when the problem was read
         length = problem.design.finger.lengths_mm[phalanx]
         base, gain = (0.0, 1.0) if code == "P" else (length, -1.0)
         return Variable(fv.path, f"{prefix}.at_mm", base, gain, fv.low, fv.high, fv.start, phalanx)
