@@ -105,3 +105,27 @@ def test_compiled_loading_step_gives_the_same_curve(tmp_path):
     plain, compiled = curves["0"], curves["1"]
     numeric = [c for c in plain if plain[c].dtype.kind == "f"]
     np.testing.assert_allclose(compiled[numeric].to_numpy(), plain[numeric].to_numpy(), rtol=1e-10, atol=1e-10)
+
+
+def test_pulleys_that_meet_across_a_joint_lock_it():
+    """tests/data/pulleys-that-meet.yaml: P1 (end of the proximal phalanx) and M0 (start of the
+    middle one) meet across the PIP near 8.4 N. The PIP locks there, like at a limit, at the angle
+    reached (below its 100 deg limit); the tendon between the two stays at most CONTACT_MM long and
+    does not collapse (P1's loop still tilts a little as the MCP flexes: 0.0928 to 0.0926 mm), and
+    the loading reaches its final tension."""
+    from tests.conftest import DATA
+    from tpsopt.solvers.loading import CONTACT_MM
+
+    result = simulate(load_design(DATA / "pulleys-that-meet.yaml"))
+    s = result.summary
+    assert s["converged"] and s["rof_deg"]
+    contact = s["pulley_contacts"]["PIP"]
+    assert contact["pulleys"] == ["P1", "M0"] and 8.3 < contact["tension_N"] < 8.6
+    assert s["lock_tension_N"]["PIP"] == pytest.approx(contact["tension_N"], abs=1e-12)
+    pip = result.column("theta_PIP_deg")
+    after = result.tensions_N >= contact["tension_N"]
+    np.testing.assert_allclose(pip[after], contact["theta_deg"], atol=1e-9)
+    assert contact["theta_deg"] < 100.0
+    gap = result.column("pulley_gap_PIP_mm")
+    assert gap[after].max() <= CONTACT_MM and gap[after].min() > 0.9 * gap[after].max()
+    assert s["max_residual_Nmm"] < 1e-9

@@ -116,4 +116,28 @@ def state_outputs(layout, params, state, tension_N, fds_share):
         out[f"contact_moment_{joint}_Nmm"] = st.contact_moment_Nmm[j]
     for t in layout.tendons:
         out[f"path_length_{t.name}_mm"] = path_length(st.paths[t.name])
+    out.update(pulley_gaps(layout, st.paths))
     return out
+
+
+def pulley_gaps(layout, paths) -> dict:
+    """``pulley_gap_{joint}_mm``: the shortest tendon between two pulleys across each joint
+    (:func:`pulley_gap`), for the joints where there is one."""
+    out = {}
+    for j, joint in enumerate(JOINTS):
+        gaps = [gap for t in layout.tendons if layout.spans(t, j)
+                for gap in [pulley_gap(paths[t.name], j)] if gap is not None]
+        if gaps:
+            out[f"pulley_gap_{joint}_mm"] = gaps[0] if len(gaps) == 1 else bk.fmin(gaps[0], gaps[1])
+    return out
+
+
+def pulley_gap(path, joint):
+    """Length of the tendon between two pulleys on either side of a joint, mm: where it reaches
+    zero the pulleys' bars meet and block the joint. None where the segment spanning the joint
+    does not run from a pulley to a pulley on the next phalanx."""
+    k = spanning_index(path, joint)
+    a, b = path[k], path[k + 1]
+    if a.pulley is None or b.pulley is None or b.body != a.body + 1:
+        return None
+    return bk.norm(bk.sub(b.position, a.position))

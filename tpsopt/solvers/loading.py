@@ -8,7 +8,7 @@ tension at which it reaches the limit is found exactly, in order, and that state
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
@@ -34,6 +34,9 @@ from tpsopt.solvers.inputs import layout_of, parameter_vector, parameters_of
 # with joint stiffnesses of O(50 N mm/rad) this is below 1e-9 N mm.
 RESIDUAL_TOLERANCE = 1e-11
 MAX_HALVINGS = 8
+# Two pulleys' bars this close across a joint are in contact: the joint can flex no further.
+# (Detected on the step states; the bars have no thickness in the model.)
+CONTACT_MM = 0.1
 
 
 @dataclass(frozen=True)
@@ -114,14 +117,27 @@ class _Run:
     p: np.ndarray
     share: float
     limits_rad: np.ndarray
+    contacts: dict = field(default_factory=dict)
+    contact_states: dict = field(default_factory=dict)
 
     def solve(self, x0, tension, locked):
-        """Newton from x0; if it does not converge, a damped Newton with backtracking on |r|."""
+        """Newton from x0; if it does not converge, a damped Newton with backtracking on |r|.
+
+        Returns the state and its residual (inf-norm), to be compared with ``RESIDUAL_TOLERANCE``."""
         x, r = newton_function(self.layout)(x0, self.p, tension, self.share, locked)
         x, r = np.asarray(x).ravel(), float(r)
         if r <= RESIDUAL_TOLERANCE:
             return x, r
         return self.damped(np.asarray(x0, dtype=float), tension, locked)
+
+    def relative(self, x, r, tension, locked) -> float:
+        """The residual over the scale of the equations at x (the Jacobian's row-sum norm, at
+        least 1). Where two corners of the tendon nearly meet, the rows are large and Newton
+        stalls just above the absolute tolerance; the last resort before a step is given up."""
+        if r <= RESIDUAL_TOLERANCE or not np.isfinite(r) or r > 1e-6:
+            return r
+        jac = np.asarray(jacobian_function(self.layout)(x, self.p, tension, self.share, locked))
+        return r / max(1.0, float(np.abs(jac).sum(axis=1).max()))
 
     def damped(self, x, tension, locked, iterations=100):
         res, jac = residual_function(self.layout), jacobian_function(self.layout)
@@ -146,6 +162,35 @@ class _Run:
                 break
         admissible = np.asarray(admissible_function(self.layout)(x)).item() > 0
         return x, float(np.abs(r).max()) if admissible else np.inf
+
+    def contact(self, x):
+        """Two pulleys on either side of a joint whose corners have met (the tendon between them
+        shorter than ``CONTACT_MM``): (joint index, pulley names, length mm), or None."""
+        params = dict(zip(self.layout.parameter_names(), self.p, strict=True))
+        geometry = finger_geometry(self.layout, params, x)
+        for t in self.layout.tendons:
+            path = tendon_path(t, geometry)
+            for a, b in zip(path[:-1], path[1:], strict=True):
+                if b.body != a.body + 1 or a.pulley is None or b.pulley is None:
+                    continue
+                length = float(np.hypot(b.position[0] - a.position[0], b.position[1] - a.position[1]))
+                if length <= CONTACT_MM:
+                    return a.body, (self.layout.pulleys[a.pulley].name, self.layout.pulleys[b.pulley].name), length
+        return None
+
+    def lock_at_contact(self, x, locked, tension, j) -> None:
+        """Two pulleys have met across joint j: their bars block it, so it locks here, like at its
+        limit (this run's limit of the joint becomes the angle reached); the contact is recorded."""
+        found = self.contact(x)
+        names = list(found[1]) if found and found[0] == j else []
+        self.limits_rad = self.limits_rad.copy()
+        self.limits_rad[j] = x[j]
+        self.p = self.p.copy()
+        self.p[self.layout.parameter_names().index(f"limit_{JOINTS[j]}_deg")] = np.degrees(x[j])
+        self.contacts[JOINTS[j]] = {"tension_N": float(tension), "pulleys": names, "theta_deg": float(np.degrees(x[j]))}
+        lock = np.array(locked, dtype=float)
+        lock[j] = 1.0
+        self.contact_states[JOINTS[j]] = (float(tension), np.array(x), lock)
 
     def newly_locked(self, x, locked):
         return np.maximum(locked, (x[:3] >= self.limits_rad - LOCK_TOLERANCE_RAD).astype(float))
@@ -179,6 +224,42 @@ def initial_state(design: Design, layout) -> np.ndarray:
     return x
 
 
+def unloaded_state(run: _Run, design: Design, continuation_steps: int = 10):
+    """The equilibrium at zero tension: Newton from :func:`initial_state`, and where that fails
+    (several flexible pulleys side by side, whose guesses ignore each other), continuation from
+    a stiff-like finger whose flexible loops are a tenth as long, all taut, to the real loops."""
+    layout = run.layout
+    x, r = run.solve(initial_state(design, layout), 0.0, np.zeros(3))
+    if r <= RESIDUAL_TOLERANCE or not layout.flexible:
+        return x, r
+    names = layout.parameter_names()
+    heights = [names.index(f"{layout.pulleys[i].name}.height_mm") for i in layout.flexible]
+
+    def solve_with_loops(scale, x_start):
+        p = run.p.copy()
+        p[heights] = run.p[heights] * scale
+        return _Run(layout, p, run.share, run.limits_rad).solve(x_start, 0.0, np.zeros(3))
+
+    taut = np.zeros(layout.state_size)
+    taut[:3] = np.radians(design.finger.neutral_deg)
+    taut[3::2] = 1.0
+    for reached in (0.1, 0.2, 0.05, 0.3):  # loops short enough that all are taut, like stiff pulleys
+        x, r = solve_with_loops(reached, taut)
+        if r <= RESIDUAL_TOLERANCE:
+            break
+    step = (1.0 - reached) / continuation_steps
+    while r <= RESIDUAL_TOLERANCE and reached < 1.0:
+        scale = min(1.0, reached + step)
+        trial, r_trial = solve_with_loops(scale, x)
+        if r_trial <= RESIDUAL_TOLERANCE:
+            x, r, reached = trial, r_trial, scale
+        elif step > 1e-3:
+            step /= 2
+        else:
+            r = r_trial
+    return x, r
+
+
 def simulate(design: Design, tension_N: float | None = None, at=None) -> LoadingResult:
     """Load a design from zero and record its equilibrium states.
 
@@ -205,13 +286,12 @@ def simulate(design: Design, tension_N: float | None = None, at=None) -> Loading
     run = _Run(layout, parameter_vector(design, layout), design.loading.fds_share,
                np.radians(design.finger.limits_deg))
 
-    x0, r0 = run.solve(initial_state(design, layout), 0.0, np.zeros(3))
+    x0, r0 = unloaded_state(run, design)
     if r0 > RESIDUAL_TOLERANCE:
         return _failed(design, f"no unloaded equilibrium found (residual {r0:.1e})")
     steps = design.loading.steps
     tensions = end * np.arange(1, steps + 1) / steps
-    states, locks, residuals = _load(run, x0, tensions)
-    states, locks, tensions, failure = _polish(run, x0, tensions, states, locks, residuals)
+    states, locks, tensions, failure = _settle(run, x0, tensions)
 
     rows = [(0.0, x0, np.zeros(3), "start")]
     rows += [(tensions[k], states[:, k], locks[:, k], "step") for k in range(states.shape[1])]
@@ -220,6 +300,9 @@ def simulate(design: Design, tension_N: float | None = None, at=None) -> Loading
         x_prev = x0 if k == 0 else states[:, k - 1]
         rows += _lock_events(run, x_prev, before[:, k], tensions[k - 1] if k else 0.0, locks[:, k], tensions[k])
 
+    recorded = {r[3] for r in rows}
+    rows += [(t, x, lock, f"lock {joint}") for joint, (t, x, lock) in run.contact_states.items()
+             if f"lock {joint}" not in recorded]
     if not failure:
         rows += _exact_states(run, rows, sorted({*at, target}))
     rank = {"start": 0, "step": 2, "at": 3}
@@ -230,7 +313,7 @@ def simulate(design: Design, tension_N: float | None = None, at=None) -> Loading
     if failure:
         failure = f"{failure}; the curve stops at {tensions_N.max():.4g} N"
     result = LoadingResult(design, tensions_N, x, locked, events, y, names, {}, failure)
-    result.summary.update(summarize(result, layout, target, at))
+    result.summary.update(summarize(result, layout, target, at, run.contacts))
     return result
 
 
@@ -239,6 +322,47 @@ def _arrays(run: _Run, rows):
     x = np.column_stack([r[1] for r in rows])
     locked = np.column_stack([r[2] for r in rows]).astype(bool)
     return tensions_N, x, locked, tuple(r[3] for r in rows)
+
+
+def _settle(run: _Run, x0, tensions):
+    """The loading's step states: all steps in one call, the unconverged ones re-solved, and
+    where two pulleys meet across a joint, that joint locked there and the rest redone."""
+    states, locks, residuals = _load(run, x0, tensions)
+    converged = int(np.argmax(residuals > RESIDUAL_TOLERANCE)) if (residuals > RESIDUAL_TOLERANCE).any() \
+        else len(tensions)
+    hit = _first_contact(run, states[:, :converged], tensions, locks)
+    if hit is None:
+        states, locks, done, failure = _polish(run, x0, tensions, states, locks, residuals)
+        hit = _first_contact(run, states, done, locks)
+        if hit is None:
+            return states, locks, done, failure
+    for _ in range(3):  # at most one contact per joint
+        k, j = hit
+        x, lock = states[:, k], locks[:, k].copy()
+        run.lock_at_contact(x, lock, tensions[k], j)
+        lock[j] = 1.0
+        tail, tail_locks, failure = _stepwise(run, x, lock, tensions[k], tensions[k + 1:], first_step=k + 2,
+                                              steps=len(tensions))
+        states = np.hstack([states[:, :k + 1], tail])
+        locks = np.hstack([locks[:, :k], lock[:, None], tail_locks])
+        hit = _first_contact(run, states, tensions, locks)
+        if hit is None:
+            break
+    return states, locks, tensions[: states.shape[1]], failure
+
+
+def _first_contact(run: _Run, states, tensions, locks):
+    """(step, joint) of the first step state in which two pulleys meet across a joint that is
+    not locked (``pulley_gap_*_mm`` at most ``CONTACT_MM``), or None."""
+    fn, names = outputs_function(run.layout)
+    rows = {j: names.index(f"pulley_gap_{joint}_mm") for j, joint in enumerate(JOINTS)
+            if f"pulley_gap_{joint}_mm" in names}
+    if not rows or not states.shape[1]:
+        return None
+    y = np.asarray(fn(states, run.p, tensions[None, : states.shape[1]], run.share))
+    hits = [(int(np.flatnonzero(met)[0]), j) for j, row in rows.items()
+            for met in [(y[row] <= CONTACT_MM) & (locks[j, : states.shape[1]] < 0.5)] if met.any()]
+    return min(hits) if hits else None
 
 
 def _load(run: _Run, x0, tensions):
@@ -280,6 +404,8 @@ def _stepwise(run: _Run, x, lock, t_prev, tensions, first_step=1, steps=None):
         while reached < t - 1e-12:
             step = min(dt, t - reached)
             trial, r = run.solve(x, reached + step, lock)
+            if r > RESIDUAL_TOLERANCE and halvings == MAX_HALVINGS:
+                r = run.relative(trial, r, reached + step, lock)
             if r > RESIDUAL_TOLERANCE:
                 halvings += 1
                 if halvings > MAX_HALVINGS:
@@ -288,7 +414,7 @@ def _stepwise(run: _Run, x, lock, t_prev, tensions, first_step=1, steps=None):
                             f"step {first_step + len(states)} of {steps or len(tensions)}: "
                             f"no equilibrium found next to the last state beyond {reached:.4g} N "
                             f"(Newton residual {r:.1e} at {reached + step:.4g} N, even with steps "
-                            f"{2 ** MAX_HALVINGS} times smaller): the equilibrium path may fold there")
+                            f"{2 ** MAX_HALVINGS} times smaller): {_why_stuck(run, x)}")
                 dt = step / 2
                 continue
             reached, x = reached + step, trial
@@ -296,7 +422,17 @@ def _stepwise(run: _Run, x, lock, t_prev, tensions, first_step=1, steps=None):
         states.append(x)
         locks.append(lock)
         t_prev = t
-    return np.array(states).T, np.array(locks).T, None
+    n = len(states)
+    return np.array(states).T.reshape(run.layout.state_size, n), np.array(locks).T.reshape(3, n), None
+
+
+def _why_stuck(run: _Run, x) -> str:
+    found = run.contact(x)
+    if found is None:
+        return "the equilibrium path may fold there"
+    j, (a, b), length = found
+    return (f"pulleys {a} and {b} meet across the {JOINTS[j]} (the tendon between them is {length:.2f} mm long); "
+            "the model has no contact between pulley bars, so the loading stops there")
 
 
 def _lock_events(run: _Run, x_prev, lock_prev, t_prev, lock_now, t_now):
@@ -348,9 +484,10 @@ def tension_key(t: float) -> str:
     return f"{t:.1f}" if abs(t * 10 - round(t * 10)) < 1e-9 else f"{t:g}"
 
 
-def summarize(result: LoadingResult, layout, target: float, at) -> dict:
+def summarize(result: LoadingResult, layout, target: float, at, contacts=None) -> dict:
     """The JSON-ready summary of a loading: ROF at the requested tensions, lock tensions, and the
-    critical bowstringing and pulley stress at the final tension."""
+    critical bowstringing and pulley stress at the final tension; ``pulley_contacts`` (only when
+    two pulleys met across a joint and locked it) gives where and at what tension."""
     design, events, tension = result.design, result.events, result.tensions_N
     exact = {float(tension[i]): i for i, e in enumerate(events) if e == "at"}
     rof = result.column("rof_deg")
@@ -384,18 +521,21 @@ def summarize(result: LoadingResult, layout, target: float, at) -> dict:
         "taut": {layout.pulleys[i].name: bool(value(f"taut_{layout.pulleys[i].name}")) for i in layout.flexible},
         "steps": design.loading.steps,
         "states": int(len(tension)),
-        "max_residual_Nmm": max_residual_Nmm(result),
+        "max_residual_Nmm": max_residual_Nmm(result, contacts),
         "converged": result.failure is None,
         "failure": result.failure,
+        **({"pulley_contacts": contacts} if contacts else {}),
     }
 
 
-def max_residual_Nmm(result: LoadingResult) -> float:
-    """Largest equilibrium error over the recorded states at joints off their limits, N mm."""
+def max_residual_Nmm(result: LoadingResult, contacts=None) -> float:
+    """Largest equilibrium error over the recorded states at joints off their limits (or off the
+    angle where pulleys met across them), N mm."""
     worst = 0.0
     for j, joint in enumerate(JOINTS):
         theta = result.column(theta_column(joint))
-        free = theta < result.design.finger.limits_deg[j] - 1e-7
+        limit = (contacts or {}).get(joint, {}).get("theta_deg", result.design.finger.limits_deg[j])
+        free = theta < limit - 1e-7
         if free.any():
             worst = max(worst, float(np.abs(result.column(f"contact_moment_{joint}_Nmm")[free]).max()))
     return worst
