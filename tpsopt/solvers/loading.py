@@ -293,28 +293,45 @@ def simulate(design: Design, tension_N: float | None = None, at=None) -> Loading
     tensions = end * np.arange(1, steps + 1) / steps
     states, locks, tensions, failure = _settle(run, x0, tensions)
 
+    rows = _recorded_states(run, x0, tensions, states, locks)
+    if not failure:
+        exact, missing = _exact_states(run, rows, sorted({*at, target}))
+        rows += exact
+        if missing:
+            failure = f"no equilibrium found exactly at {', '.join(f'{t:g}' for t in missing)} N"
+    rank = {"start": 0, "step": 2, "at": 3}
+    rows.sort(key=lambda r: (r[0], rank.get(r[3], 1)))
+    tensions_N, x, locked, events = _arrays(run, rows)
+    fn, names = outputs_function(layout)
+    y = np.asarray(fn(x, run.p, tensions_N[None, :], run.share))
+    bad = ~np.isfinite(y).all(axis=0)
+    if bad.any():  # never a non-finite number as a result: a solver failure from there on
+        first = int(np.argmax(bad))
+        if not first:
+            return _failed(design, f"a non-finite result at {tensions_N[0]:.4g} N (the design's numbers overflow)")
+        failure = failure or f"a non-finite result at {tensions_N[first]:.4g} N (the design's numbers overflow)"
+        tensions_N, x, locked, events, y = tensions_N[:first], x[:, :first], locked[:, :first], events[:first], \
+            y[:, :first]
+    if failure:
+        failure = f"{failure}; the curve stops at {tensions_N.max():.4g} N"
+    result = LoadingResult(design, tensions_N, x, locked, events, y, names, {}, failure)
+    result.summary.update(summarize(result, layout, target, at, run.contacts))
+    return result
+
+
+def _recorded_states(run: _Run, x0, tensions, states, locks) -> list:
+    """Rows (tension, state, locks, event) of the unloaded state, the steps, and the exact states
+    at which joints locked (at their limits or where pulleys met)."""
     rows = [(0.0, x0, np.zeros(3), "start")]
     rows += [(tensions[k], states[:, k], locks[:, k], "step") for k in range(states.shape[1])]
     before = np.hstack([np.zeros((3, 1)), locks[:, :-1]]) if locks.size else locks
     for k in np.flatnonzero((locks > before).any(axis=0)):  # steps in which joints locked
         x_prev = x0 if k == 0 else states[:, k - 1]
         rows += _lock_events(run, x_prev, before[:, k], tensions[k - 1] if k else 0.0, locks[:, k], tensions[k])
-
     recorded = {r[3] for r in rows}
     rows += [(t, x, lock, f"lock {joint}") for joint, (t, x, lock) in run.contact_states.items()
              if f"lock {joint}" not in recorded]
-    if not failure:
-        rows += _exact_states(run, rows, sorted({*at, target}))
-    rank = {"start": 0, "step": 2, "at": 3}
-    rows.sort(key=lambda r: (r[0], rank.get(r[3], 1)))
-    tensions_N, x, locked, events = _arrays(run, rows)
-    fn, names = outputs_function(layout)
-    y = np.asarray(fn(x, run.p, tensions_N[None, :], run.share))
-    if failure:
-        failure = f"{failure}; the curve stops at {tensions_N.max():.4g} N"
-    result = LoadingResult(design, tensions_N, x, locked, events, y, names, {}, failure)
-    result.summary.update(summarize(result, layout, target, at, run.contacts))
-    return result
+    return rows
 
 
 def _arrays(run: _Run, rows):
@@ -463,14 +480,19 @@ def _lock_events(run: _Run, x_prev, lock_prev, t_prev, lock_now, t_now):
 
 
 def _exact_states(run: _Run, rows, tensions):
-    """Equilibria exactly at the requested tensions, each from the last recorded state below it."""
-    out = []
+    """Equilibria exactly at the requested tensions, each from the recorded state of highest
+    tension below it (rows are not in order of tension: lock events come after the steps).
+    Returns the rows found and the tensions at which none was found."""
+    out, missing = [], []
     for t in tensions:
-        _, x, lock, _ = [r for r in rows if r[0] <= t + 1e-12][-1]
+        below = [r for r in rows if r[0] <= t + 1e-12]
+        _, x, lock, _ = max(below, key=lambda r: (r[0], r[3] != "step"))
         x_t, r = run.solve(x, t, lock)
         if r <= RESIDUAL_TOLERANCE:
             out.append((t, x_t, run.newly_locked(x_t, lock), "at"))
-    return out
+        else:
+            missing.append(t)
+    return out, missing
 
 
 def _failed(design, message):
