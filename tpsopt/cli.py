@@ -424,3 +424,12 @@ def main(argv=None) -> int:
     except Interrupted as exc:
         print(f"error: interrupted by {exc}; nothing was written (earlier results are kept)", file=sys.stderr)
         return exc.exit_status
+    except BrokenPipeError:  # the reader went away (``... --json | head``): stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
+    except Exception as exc:  # a bug: one line, not a traceback (TPSOPT_DEBUG=1 shows it)
+        if os.environ.get("TPSOPT_DEBUG") == "1":
+            raise
+        print(f"error: internal error ({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}); "
+              "please report it with the input file (TPSOPT_DEBUG=1 shows the traceback)", file=sys.stderr)
+        return 1
