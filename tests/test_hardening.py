@@ -439,3 +439,10 @@ def test_random_valid_designs_load_to_their_final_tension():
 
     failed = [d for d in random_designs(300, seed=0) if simulate(d).failure]
     assert len(failed) <= 1
+
+
+def test_command_line_size_limits(tmp_path):
+    code, _, err = cli("simulate", ROW4, "--at", *["1"] * 101)
+    assert code == 2 and "--at: at most 100 tensions; got 101" in one_line_error(err)
+    code, _, err = cli("fem", PROBLEMS / "validation" / "prototype-fdp.yaml", "--elements", "100000")
+    assert code == 2 and "--elements and --steps: must be from 1 to 200" in one_line_error(err)

@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from tpsopt.control import Interrupted, interruptible
-from tpsopt.design.errors import RANGES, ConfigError
+from tpsopt.design.errors import LIMITS, RANGES, ConfigError
 from tpsopt.design.schema import load_design
 from tpsopt.output.atomic import WriteError, json_text
 
@@ -34,6 +34,11 @@ def _positive():
         return value
 
     return parse
+
+
+def _at_most(values, option: str, limit: int) -> None:
+    if values and len(values) > limit:
+        raise UsageError(f"{option}: at most {limit} tensions; got {len(values)}")
 
 
 def _writable_folder(path: Path, option: str) -> Path:
@@ -77,6 +82,7 @@ def _run_simulate(args) -> int:
     from tpsopt.output.text import format_summary
     from tpsopt.solvers.loading import simulate
 
+    _at_most(args.at, "--at", LIMITS["tensions"])
     design = load_design(args.design)
     if args.out:
         _writable_folder(args.out, "--out")
@@ -138,6 +144,7 @@ def _run_draw(args) -> int:
     from tpsopt.output.folders import write_drawing
     from tpsopt.solvers.loading import simulate
 
+    _at_most(args.tension, "--tension", LIMITS["tensions"])
     design = load_design(args.design)
     out = args.out or Path(args.design).with_name(Path(args.design).stem + "-finger.png")
     if out.suffix.lower() not in (".png", ".svg", ".pdf"):
@@ -353,8 +360,9 @@ def _run_fem(args) -> int:
     from tpsopt.output.text import format_fem
     from tpsopt.solvers.fem import compare, with_flexure_thickness
 
-    if args.elements < 1 or args.steps < 1:
-        raise UsageError("--elements and --steps: must be at least 1")
+    if not 1 <= args.elements <= LIMITS["fem_elements"] or not 1 <= args.steps <= LIMITS["fem_steps"]:
+        raise UsageError(f"--elements and --steps: must be from 1 to {LIMITS['fem_elements']} and from 1 to "
+                         f"{LIMITS['fem_steps']}")
     design = load_design(args.design)
     if args.out:
         _writable_folder(args.out, "--out")
