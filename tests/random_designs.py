@@ -16,16 +16,17 @@ LENGTHS = TABLE1["lengths_mm"]
 HALF_FLEXURE = TABLE1["flexure_length_mm"] / 2
 
 
-def _pulleys_on(rng, phalanx, prefix):
+def _pulleys_on(rng, phalanx, prefix, kinds):
     low, high = HALF_FLEXURE, LENGTHS[phalanx] - HALF_FLEXURE
     fractions = [rng.uniform(0.1, 0.9)] if rng.random() < 0.5 else [rng.uniform(0.05, 0.42), rng.uniform(0.58, 0.95)]
     return [{"name": f"{prefix}{k}", "phalanx": PHALANGES[phalanx], "at": round(low + u * (high - low), 3),
-             "kind": "flexible" if rng.random() < 0.5 else "annular", "height_mm": float(rng.uniform(0.3, 3.5)),
+             "kind": ("flexible" if rng.random() < 0.5 else "annular") if len(kinds) == 2 else kinds[0],
+             "height_mm": float(rng.uniform(0.3, 3.5)),
              "width_mm": float(rng.uniform(0.5, 2.0))} for k, u in enumerate(fractions)]
 
 
-def random_design(rng: np.random.Generator) -> dict:
-    pulleys = _pulleys_on(rng, 0, "P") + _pulleys_on(rng, 1, "M")
+def random_design(rng: np.random.Generator, kinds=("annular", "flexible")) -> dict:
+    pulleys = _pulleys_on(rng, 0, "P", kinds) + _pulleys_on(rng, 1, "M", kinds)
     at = rng.uniform(HALF_FLEXURE + 0.5, LENGTHS[2] - HALF_FLEXURE)
     tendons = {"FDP": {"insertion": {"phalanx": "distal", "at": round(float(at), 3)}}}
     loading = {"tension_N": float(rng.uniform(3.0, 10.0)), "steps": 200}
@@ -39,13 +40,13 @@ def random_design(rng: np.random.Generator) -> dict:
     return {"name": "random", "finger": finger, "pulleys": pulleys, "tendons": tendons, "loading": loading}
 
 
-def random_designs(count: int, seed: int = 0):
+def random_designs(count: int, seed: int = 0, kinds=("annular", "flexible")):
     """``count`` valid designs (Design objects), reproducibly from ``seed``; invalid draws redrawn."""
     rng = np.random.default_rng(seed)
     out = []
     while len(out) < count:
         try:
-            out.append(read_design(random_design(rng)))
+            out.append(read_design(random_design(rng, kinds)))
         except ConfigError:
             continue
     return out

@@ -297,38 +297,60 @@ def _run_check(args) -> int:
 
 def _setup_export(p):
     p.add_argument("design", help="design file (YAML)")
-    p.add_argument("--mjcf", type=Path, required=True, help="MuJoCo model file to write (.xml)")
+    p.add_argument("--mjcf", type=Path, help="MuJoCo model file to write (.xml)")
+    p.add_argument("--osim", type=Path, help="OpenSim model file to write (.osim)")
     p.add_argument("--tension", type=_positive(), help="tension at which flexible pulleys are placed, N "
                    "(default: the design's)")
-    p.add_argument("--png", type=Path, help="also draw MuJoCo's sites at tpsopt's equilibrium over tpsopt's finger "
-                   "(needs the mujoco package)")
+    p.add_argument("--png", type=Path, help="also draw the engine's own site positions at tpsopt's equilibrium over "
+                   "tpsopt's finger (needs the mujoco or opensim package)")
 
 
 def _run_export(args) -> int:
     from tpsopt.output.atomic import write_file_atomic
-    from tpsopt.output.mjcf import to_mjcf
 
     design = load_design(args.design)
-    if args.mjcf.suffix.lower() != ".xml":
-        raise UsageError(f"--mjcf: must end in .xml; got {args.mjcf.name}")
-    _writable_file(args.mjcf, "--mjcf")
+    targets = [(option, path, suffix) for option, path, suffix in (("--mjcf", args.mjcf, ".xml"),
+                                                                    ("--osim", args.osim, ".osim")) if path]
+    if not targets:
+        raise UsageError("give --mjcf FILE.xml (MuJoCo) or --osim FILE.osim (OpenSim), or both")
+    for option, path, suffix in targets:
+        if path.suffix.lower() != suffix:
+            raise UsageError(f"{option}: must end in {suffix}; got {path.name}")
+        _writable_file(path, option)
     if args.png:
+        if len(targets) > 1:
+            raise UsageError("--png: draws one engine's sites; give it with --mjcf or with --osim, not both")
         _writable_file(args.png, "--png")
     try:
-        text, note = to_mjcf(design, args.tension)
+        texts = {path: _export_text(option, design, args.tension) for option, path, _ in targets}
     except RuntimeError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
     if args.png:
-        from tpsopt.output.folders import write_mujoco_check
+        from tpsopt.output.folders import write_engine_check
 
+        (option, path, _), = targets
         try:
-            write_file_atomic(args.png, lambda tmp: write_mujoco_check(design, text, args.tension, tmp))
+            write_file_atomic(args.png, lambda tmp: write_engine_check(design, option[2:], texts[path][0],
+                                                                        args.tension, tmp))
         except RuntimeError as exc:
             raise UsageError(f"--png: {exc}") from None
-    write_file_atomic(args.mjcf, lambda tmp: Path(tmp).write_text(text))
-    print(f"wrote {args.mjcf}" + (f" and {args.png}" if args.png else "") + (f"\nnote: {note}" if note else ""))
+    for path, (text, _) in texts.items():
+        write_file_atomic(path, lambda tmp, text=text: Path(tmp).write_text(text))
+    notes = {note for _, note in texts.values() if note}
+    print(f"wrote {' and '.join(str(p) for p in [*texts, *([args.png] if args.png else [])])}"
+          + "".join(f"\nnote: {n}" for n in notes))
     return 0
+
+
+def _export_text(option, design, tension):
+    if option == "--mjcf":
+        from tpsopt.output.mjcf import to_mjcf
+
+        return to_mjcf(design, tension)
+    from tpsopt.output.osim import to_osim
+
+    return to_osim(design, tension)
 
 
 # fem
@@ -395,7 +417,7 @@ COMMANDS = {
     "solve": (_setup_solve, _run_solve, "optimise a design with IPOPT and verify it by loading simulation"),
     "pareto": (_setup_pareto, _run_pareto, "trade-off fronts: sweep constraint bounds, each point solved and verified"),
     "check": (_setup_check, _run_check, "check a design against a spec; suggest a fix for each failure"),
-    "export": (_setup_export, _run_export, "write a MuJoCo model (MJCF) of a design"),
+    "export": (_setup_export, _run_export, "write a MuJoCo (MJCF) or OpenSim (.osim) model of a design"),
     "fem": (_setup_fem, _run_fem, "check the pseudo-rigid-body model against a nonlinear FEM of the flexures"),
     "simulate": (_setup_simulate, _run_simulate, "load a design from zero tension and report its flexion"),
     "reproduce": (_setup_reproduce, _run_reproduce, "rerun the reference paper's study: Table 2, claims, figures"),

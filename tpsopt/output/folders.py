@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -177,24 +178,36 @@ def write_pareto(result, folder) -> None:
             plots.save(fig, out / "gallery.png")
 
 
-def write_mujoco_check(design, text, tension_N, path) -> None:
-    """tpsopt's finger at its equilibrium with MuJoCo's sites and tendon paths at the same angles."""
-    from tpsopt.design.domain import passes
+def write_engine_check(design, engine: str, text: str, tension_N, path) -> None:
+    """tpsopt's finger at its equilibrium with the exported model's sites (``engine`` "mjcf": MuJoCo
+    computes them; "osim": OpenSim does, in a process of its own) at the same joint angles."""
+    import tempfile
+
     from tpsopt.output.mjcf import mujoco_site_positions
+    from tpsopt.output.osim import run_opensim
     from tpsopt.output.shapes import shapes_at_tensions
+    from tpsopt.output.sites import tendon_site_names
+    from tpsopt.solvers.inputs import layout_of
     from tpsopt.solvers.loading import simulate
 
     tension = tension_N or design.loading.tension_N
     result = simulate(design, tension_N=tension)
     theta = [result.summary["theta_deg"][j] for j in JOINTS]
-    sites = mujoco_site_positions(text, theta)
-    paths = {}
-    for name, ins in design.tendons:
-        order = ["ground"] + [f"{p.name}_{c}" for p in design.pulleys if passes(p, ins) for c in ("Q", "S")]
-        paths[name] = order + [f"{name}_insertion"]
+    layout = layout_of(design)
+    paths = {t.name: tendon_site_names(layout, t) for t in layout.tendons}
+    if engine == "mjcf":
+        sites, name, engine_name = mujoco_site_positions(text, theta), "MuJoCo's sites", "MuJoCo"
+    else:
+        with tempfile.TemporaryDirectory() as tmp:
+            model = Path(tmp) / "model.osim"
+            model.write_text(text)
+            answer = run_opensim({"model": str(model), "poses_deg": [theta]})
+        sites = {site: np.array(p[:2]) * 1e3 for tendon in answer["paths"].values()
+                 for key, p in tendon["points_m"][0].items() for site in [key.split("-", 1)[1]]}
+        name, engine_name = "OpenSim's path points", "OpenSim"
     ax = plots.draw_finger(shapes_at_tensions(result, [tension]), annotate=False)
-    plots.draw_sites(sites, paths, ax)
-    ax.set_title(f"{design.name}\ntpsopt at {tension:g} N; MuJoCo's sites (+) at the same angles", fontsize="x-small")
+    plots.draw_sites(sites, paths, ax, label=name, engine=engine_name)
+    ax.set_title(f"{design.name}\ntpsopt at {tension:g} N; {name} (+) at the same angles", fontsize="x-small")
     plots.save(ax, path)
 
 

@@ -18,53 +18,11 @@ from xml.sax.saxutils import escape
 import numpy as np
 
 from tpsopt.design.domain import Design
-from tpsopt.model.geometry import finger_geometry
 from tpsopt.names import JOINTS, PHALANGES
-from tpsopt.solvers.inputs import layout_of, parameters_of
-from tpsopt.solvers.loading import simulate
+from tpsopt.output.sites import MM, local_sites, stiffness_Nm_per_rad, tendon_site_names
+from tpsopt.solvers.inputs import layout_of
 
-MM = 1e-3
 BODY_NAMES = PHALANGES
-
-
-def stiffness_Nm_per_rad(k_Nmm_per_deg: float) -> float:
-    """N mm/deg to N m/rad: x 180/pi x 1e-3."""
-    return k_Nmm_per_deg * 180 / math.pi * 1e-3
-
-
-def local_sites(design: Design, tension_N: float | None = None):
-    """Every site in its body's frame (m), with the flexible pulleys where they sit at equilibrium.
-
-    Returns ``(sites, note)``: ``sites`` maps a site name to (body index 0-3, x, y) and ``note``
-    says how the flexible pulleys were placed.
-    """
-    layout = layout_of(design)
-    params = parameters_of(design)
-    tension = design.loading.tension_N if tension_N is None else tension_N
-    state = np.zeros(layout.state_size)
-    note = ""
-    if layout.flexible:
-        result = simulate(design, tension_N=tension)
-        if result.failure:
-            raise RuntimeError(f"cannot place the flexible pulleys: {result.failure}")
-        state = result.state_at(tension)
-        names = ", ".join(layout.pulleys[i].name for i in layout.flexible)
-        note = (f"flexible pulleys ({names}) cannot be slack loops in MJCF: they are exported as fixed sites where "
-                f"they sit in tpsopt's equilibrium at {tension:g} N")
-    # local coordinates do not depend on the joint angles; evaluate them at the straight finger
-    state[:3] = 0.0
-    geometry = finger_geometry(layout, params, state)
-    sites = {"ground": (0, geometry.ground[0] * MM, geometry.ground[1] * MM)}
-    origin_x = [0.0, 0.0, params["length_proximal_mm"], params["length_proximal_mm"] + params["length_middle_mm"]]
-    for i, p in enumerate(layout.pulleys):
-        g = geometry.pulleys[i]
-        for corner, point in (("Q", g.q), ("S", g.s)):
-            sites[f"{p.name}_{corner}"] = (g.body, (point[0] - origin_x[g.body]) * MM, point[1] * MM)
-    for t in layout.tendons:
-        body = t.insertion_phalanx + 1
-        point = geometry.insertions[t.name]
-        sites[f"{t.name}_insertion"] = (body, (point[0] - origin_x[body]) * MM, point[1] * MM)
-    return sites, note
 
 
 def to_mjcf(design: Design, tension_N: float | None = None) -> tuple[str, str]:
@@ -114,8 +72,7 @@ def to_mjcf(design: Design, tension_N: float | None = None) -> tuple[str, str]:
     lines.append("  </worldbody>")
     lines.append("  <tendon>")
     for t in layout.tendons:
-        path = ["ground"] + [f"{layout.pulleys[i].name}_{c}" for i in t.pulleys for c in ("Q", "S")]
-        path.append(f"{t.name}_insertion")
+        path = tendon_site_names(layout, t)
         lines.append(f'    <spatial name="{t.name}">' + "".join(f'<site site="{s}"/>' for s in path) + "</spatial>")
     lines.append("  </tendon>")
     lines.append("  <actuator>")

@@ -174,13 +174,13 @@ def plot_front_2d(table: pd.DataFrame, x: str, y: str, color: str, ax=None):
     return ax
 
 
-def draw_sites(sites: dict, paths: dict, ax, label="MuJoCo sites"):
+def draw_sites(sites: dict, paths: dict, ax, label="MuJoCo sites", engine="MuJoCo"):
     """Points (mm) by name, with polylines through named points (``paths``: name to site names)."""
     xy = list(sites.values())
     ax.plot([p[0] for p in xy], [p[1] for p in xy], "+", color="tab:red", ms=8, mew=1.2, zorder=8, label=label)
     for name, order in paths.items():
         ax.plot([sites[s][0] for s in order], [sites[s][1] for s in order], ":", color="tab:red", lw=1, zorder=8,
-                label=f"MuJoCo {name} tendon")
+                label=f"{engine} {name} tendon")
     ax.legend(fontsize="x-small")
     return ax
 

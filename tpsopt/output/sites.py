@@ -1,0 +1,64 @@
+"""Where an exported model's sites sit: the tendon's path points in each body's frame, for the
+MuJoCo and OpenSim exports. Flexible pulleys cannot be slack loops there: they are fixed where
+they sit in tpsopt's equilibrium at the export tension."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from tpsopt.design.domain import Design
+from tpsopt.model.geometry import finger_geometry
+from tpsopt.solvers.inputs import layout_of, parameters_of
+from tpsopt.solvers.loading import simulate
+
+MM = 1e-3
+
+
+def stiffness_Nm_per_rad(k_Nmm_per_deg: float) -> float:
+    """N mm/deg to N m/rad: x 180/pi x 1e-3."""
+    return k_Nmm_per_deg * 180 / math.pi * 1e-3
+
+
+def local_sites(design: Design, tension_N: float | None = None, target: str = "MJCF"):
+    """Every site in its body's frame (m), with the flexible pulleys where they sit at equilibrium.
+
+    Returns ``(sites, note)``: ``sites`` maps a site name to (body index 0-3, x, y) and ``note``
+    says how the flexible pulleys were placed.
+    """
+    layout = layout_of(design)
+    params = parameters_of(design)
+    tension = design.loading.tension_N if tension_N is None else tension_N
+    state = np.zeros(layout.state_size)
+    note = ""
+    if layout.flexible:
+        result = simulate(design, tension_N=tension)
+        if result.failure:
+            raise RuntimeError(f"cannot place the flexible pulleys: {result.failure}")
+        state = result.state_at(tension)
+        names = ", ".join(layout.pulleys[i].name for i in layout.flexible)
+        note = (f"flexible pulleys ({names}) cannot be slack loops in {target}: they are exported as fixed "
+                f"sites where they sit in tpsopt's equilibrium at {tension:g} N")
+    # local coordinates do not depend on the joint angles; evaluate them at the straight finger
+    state[:3] = 0.0
+    geometry = finger_geometry(layout, params, state)
+    sites = {"ground": (0, geometry.ground[0] * MM, geometry.ground[1] * MM)}
+    origin_x = [0.0, 0.0, params["length_proximal_mm"], params["length_proximal_mm"] + params["length_middle_mm"]]
+    for i, p in enumerate(layout.pulleys):
+        g = geometry.pulleys[i]
+        for corner, point in (("Q", g.q), ("S", g.s)):
+            sites[f"{p.name}_{corner}"] = (g.body, (point[0] - origin_x[g.body]) * MM, point[1] * MM)
+    for t in layout.tendons:
+        body = t.insertion_phalanx + 1
+        point = geometry.insertions[t.name]
+        sites[f"{t.name}_insertion"] = (body, (point[0] - origin_x[body]) * MM, point[1] * MM)
+    return sites, note
+
+
+
+
+def tendon_site_names(layout, tendon) -> list[str]:
+    """A tendon's sites in path order: the ground pulley, each pulley's Q and S, the insertion."""
+    return ["ground"] + [f"{layout.pulleys[i].name}_{c}" for i in tendon.pulleys for c in ("Q", "S")] + \
+        [f"{tendon.name}_insertion"]
