@@ -63,8 +63,11 @@ def pareto_case(out_dir) -> dict:
     code, _ = run_cli(["pareto", str(PROBLEMS / PARETO)], out_dir)
     with open(Path(out_dir) / "pareto.csv") as f:
         rows = list(csv.DictReader(f))
-    keep = ("bound_bowstringing_mm_max", "verified", "non_dominated", "objective", "verified_bowstringing_mm")
-    return {"exit": code, "points": [{k: row[k] for k in keep} for row in rows]}
+    keep = ("bound_bowstringing_mm_max", "verified", "non_dominated", "verified_bowstringing_mm")
+    # the objective column is objective_rof_deg since the table names its unit (it was objective)
+    return {"exit": code, "points": [{**{k: row[k] for k in keep},
+                                      "objective": row.get("objective_rof_deg", row.get("objective"))}
+                                     for row in rows]}
 
 
 def paper_designs() -> list[Path]:

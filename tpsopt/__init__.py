@@ -19,5 +19,18 @@ from tpsopt.optimize.multistart import SolveResult, solve
 from tpsopt.optimize.pareto import pareto
 from tpsopt.solvers.loading import LoadingResult, simulate
 
-__all__ = ["ConfigError", "Design", "LoadingResult", "Problem", "SolveResult", "check", "load_design",
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("tpsopt")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+
+__version__ = _version()
+
+__all__ = ["__version__", "ConfigError", "Design", "LoadingResult", "Problem", "SolveResult", "check", "load_design",
            "load_problem", "load_spec", "pareto", "simulate", "solve"]

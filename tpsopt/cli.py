@@ -137,7 +137,7 @@ def _setup_draw(p):
     p.add_argument("design", help="design file (YAML)")
     p.add_argument("--tension", type=_positive(), nargs="+", metavar="T", required=True,
                    help="tension(s) of the more loaded tendon, N; several are overlaid")
-    p.add_argument("--out", type=Path, help="PNG or SVG file (default: DESIGN-finger.png beside the design)")
+    p.add_argument("--out", type=Path, help="PNG, SVG or PDF file (default: DESIGN-finger.png in the current folder)")
 
 
 def _run_draw(args) -> int:
@@ -146,7 +146,7 @@ def _run_draw(args) -> int:
 
     _at_most(args.tension, "--tension", LIMITS["tensions"])
     design = load_design(args.design)
-    out = args.out or Path(args.design).with_name(Path(args.design).stem + "-finger.png")
+    out = args.out or Path(Path(args.design).stem + "-finger.png")
     if out.suffix.lower() not in (".png", ".svg", ".pdf"):
         raise UsageError(f"--out: must end in .png, .svg or .pdf; got {out.name}")
     _writable_file(out, "--out")
@@ -170,14 +170,24 @@ def _setup_solve(p):
     p.add_argument("--json", action="store_true", help="print only the summary, as one JSON object")
 
 
-def _progress(i, n, start):
-    width = 30
-    done = int(width * i / n)
-    mark = "ok" if start.is_verified else "--"
-    print(f"\r  starts [{'#' * done}{'.' * (width - done)}] {i}/{n} {mark} {start.label:<18}", end="",
-          file=sys.stderr, flush=True)
-    if i == n:
-        print(file=sys.stderr)
+class _Progress:
+    """A progress bar on standard error (tqdm) while a terminal watches; nothing otherwise, so
+    that logs stay readable. ``what`` names the items: starts of a solve, points of a sweep."""
+
+    def __init__(self, what: str):
+        self.what, self.bar, self.verified = what, None, 0
+
+    def __call__(self, i, n, item):
+        if self.bar is None:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=n, desc=f"  {self.what}", unit=self.what.rstrip("s"), leave=False,
+                            disable=not sys.stderr.isatty(), file=sys.stderr)
+        self.verified += bool(item.is_verified)
+        self.bar.set_postfix_str(f"verified {self.verified} of {i}", refresh=False)
+        self.bar.update(1)
+        if i == n:
+            self.bar.close()
 
 
 def _run_solve(args) -> int:
@@ -187,13 +197,15 @@ def _run_solve(args) -> int:
 
     problem = load_problem(args.problem)
     out = _writable_folder(args.out or Path("results") / _folder_name(problem.name), "--out")
-    result = solve(problem, progress=None if args.json else _progress)
+    result = solve(problem, progress=None if args.json else _Progress("starts"))
     if result.succeeded:
         from tpsopt.output.folders import write_solve
 
         write_solve(result, out)
     if args.json:
         print(json_text(result.summary))
+        if result.succeeded:
+            print(f"wrote {out}/", file=sys.stderr)
     else:
         print(format_solve(result.summary))
         if result.succeeded:
@@ -242,7 +254,7 @@ def _run_pareto(args) -> int:
     else:
         raise UsageError("--vary: give a bound to sweep (or a pareto: {vary: ...} block in the problem file)")
     out = _writable_folder(args.out or Path("results") / _folder_name(problem.name) / "pareto", "--out")
-    result = pareto(problem, vary, progress=_progress)
+    result = pareto(problem, vary, progress=_Progress("points"))
     if result.table["verified"].any():
         from tpsopt.output.folders import write_pareto
 
@@ -426,8 +438,13 @@ COMMANDS = {
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="tpsopt", description="Design the flexor tendon-pulley system of a finger.")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    parser = _Parser(prog="tpsopt", description="Design the flexor tendon-pulley system of a finger.",
+                     epilog="Run `python -m tpsopt COMMAND --help` for a command's options. Exit status: 0 success, "
+                     "1 solver failure, 2 bad input, 3 no verified optimum, 130/143 interrupted.")
+    from tpsopt import __version__
+
+    parser.add_argument("--version", action="version", version=f"tpsopt {__version__}")
+    sub = parser.add_subparsers(dest="command", title="commands", metavar="COMMAND", parser_class=_Parser)
     for name, (setup, _, help_text) in COMMANDS.items():
         setup(sub.add_parser(name, help=help_text, description=help_text))
     return parser
@@ -443,7 +460,11 @@ def main(argv=None) -> int:
     3 no verified optimum, 130/143 interrupted by SIGINT/SIGTERM)."""
     try:
         with interruptible():
-            args = build_parser().parse_args(argv)
+            parser = build_parser()
+            args = parser.parse_args(argv)
+            if args.command is None:  # no command: the command table, as git and pip print it
+                parser.print_help()
+                return 2
             return COMMANDS[args.command][1](args)
     except (ConfigError, UsageError) as exc:
         print(f"error: {exc}", file=sys.stderr)

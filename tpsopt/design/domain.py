@@ -134,7 +134,11 @@ class Loading:
 
 @dataclass(frozen=True)
 class Design:
-    """A validated design. ``pulleys`` are sorted along the tendon (by phalanx, then position)."""
+    """A validated design: constructing one (directly, with ``dataclasses.replace`` or
+    :meth:`with_values`) checks it as a design file is checked, raising the same one-line
+    :class:`~tpsopt.design.errors.ConfigError`. ``pulleys`` are sorted along the tendon (by
+    phalanx, then position). Build one from YAML-like data with :meth:`from_dict`, write it with
+    :meth:`to_yaml`."""
 
     name: str
     finger: Finger
@@ -142,6 +146,32 @@ class Design:
     tendons: tuple[tuple[str, Insertion], ...]
     loading: Loading
     source: str = field(default="", compare=False)
+
+    def __post_init__(self):
+        pulleys, tendons = tuple(self.pulleys), tuple(self.tendons)
+        check_design_values(self.finger, pulleys, tendons, self.loading)
+        object.__setattr__(self, "pulleys", tuple(sorted(pulleys, key=lambda p: (p.phalanx_index, p.at_mm))))
+        object.__setattr__(self, "tendons", tendons)
+
+    @classmethod
+    def from_dict(cls, data: dict, name: str = "design") -> Design:
+        """A design from YAML-like data (the schema of a design file), validated like a file.
+
+        Raises
+        ------
+        ConfigError
+            With a one-line message naming the key path and what is allowed.
+        """
+        from tpsopt.design.schema import read_design
+
+        return read_design(data, name=name)
+
+    def to_yaml(self, path) -> None:
+        """Write the design as a design file that :func:`~tpsopt.load_design` reads back
+        (whole or not at all)."""
+        from tpsopt.design.schema import write_design
+
+        write_design(self, path)
 
     @property
     def insertions(self) -> dict[str, Insertion]:
@@ -174,9 +204,7 @@ class Design:
             Naming the design value (or the key path it breaks) and what is allowed.
         """
         finger, pulleys, tendons, loading = _changed_parts(self, values)
-        check_design_values(finger, pulleys, tendons, loading)
-        ordered = tuple(sorted(pulleys, key=lambda p: (p.phalanx_index, p.at_mm)))
-        return replace(self, finger=finger, pulleys=ordered, tendons=tendons, loading=loading)
+        return replace(self, finger=finger, pulleys=tuple(pulleys), tendons=tendons, loading=loading)
 
     def to_dict(self) -> dict:
         """The design as plain YAML-ready data that :func:`load_design` accepts back."""
@@ -289,6 +317,14 @@ def check_design_values(finger: Finger, pulleys, tendons, loading) -> None:
         if finger.neutral_deg[j] >= finger.limits_deg[j]:
             raise ConfigError(f"finger.neutral_deg[{j}]", f"the {JOINTS[j]} neutral angle must be below its limit "
                               f"({finger.limits_deg[j]:g} deg); got {finger.neutral_deg[j]:g}")
+    for i, p in enumerate(pulleys):
+        if p.phalanx not in PHALANGES or p.kind not in KINDS:
+            raise ConfigError(f"pulleys[{i}]", f"phalanx must be one of {', '.join(PHALANGES)} and kind one of "
+                              f"{', '.join(KINDS)}; got {p.phalanx!r}, {p.kind!r}")
+    for name, ins in tendons:
+        if ins.phalanx != {"FDP": "distal", "FDS": "middle"}.get(name):
+            raise ConfigError(f"tendons.{name}.insertion.phalanx", f"the {name} inserts on the "
+                              f"{'distal' if name == 'FDP' else 'middle'} phalanx; got {ins.phalanx!r}")
     items = [(f"pulleys[{i}]", p, ("height_mm", "width_mm", "depth_mm")) for i, p in enumerate(pulleys)]
     items += [(f"tendons.{n}.insertion", ins, ("height_mm", "width_mm")) for n, ins in tendons]
     for path, item, sizes in items:

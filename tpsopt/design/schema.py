@@ -277,6 +277,26 @@ def read_yaml(path, kind: str = "design") -> dict:
     return data
 
 
+def write_design(design: Design, path) -> None:
+    """Write a design file that :func:`load_design` reads back, whole or not at all."""
+    import os
+    import tempfile
+
+    path = Path(path)
+    text = f"# {design.name}: a tpsopt design file (mm, N, deg, MPa)\n" + yaml.safe_dump(design.to_dict(),
+                                                                                       sort_keys=False)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}-", dir=path.parent if str(path.parent) else ".")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        mask = os.umask(0)
+        os.umask(mask)
+        os.chmod(tmp, 0o666 & ~mask)
+        os.replace(tmp, path)
+    finally:
+        Path(tmp).unlink(missing_ok=True)
+
+
 def load_design(path) -> Design:
     """Read and validate a design file.
 

@@ -39,7 +39,8 @@ class ParetoResult:
 
 def sweep_values(vary: dict) -> list[dict]:
     """Bound combinations in serpentine order, so each point's neighbour is the one before it."""
-    axes = [(key, np.linspace(first, last, n)) for key, (first, last, n) in vary.items()]
+    # rounded to 12 significant digits, so that 0.1 steps read 0.3, not 0.30000000000000004
+    axes = [(key, [float(f"{v:.12g}") for v in np.linspace(first, last, n)]) for key, (first, last, n) in vary.items()]
     if len(axes) == 1:
         key, values = axes[0]
         return [{key: float(v)} for v in values]
@@ -106,7 +107,7 @@ def pareto(problem: Problem, vary: dict, progress=None) -> ParetoResult:
     for bounds, s in points:
         row = {**{f"bound_{k}": v for k, v in bounds.items()}, "status": s.status, "start": s.label,
                "verified": s.is_verified, "non_dominated": bool(kept.get(id(s), False)),
-               "objective": s.verified.get("objective"), "iterations": s.iterations, "note": s.note}
+               f"objective_{objective}": s.verified.get("objective"), "iterations": s.iterations, "note": s.note}
         row.update({f"verified_{k}": v for k, v in _metrics(s).items() if k != "objective"})
         row.update({f"design_{k}": v for k, v in s.design_values.items()})
         rows.append(row)

@@ -135,7 +135,8 @@ def write_solve(result, folder) -> None:
         (out / "design.yaml").write_text(f"# The optimum of {result.problem.source or result.problem.name}, "
                                          "as a plain design file.\n" + yaml.safe_dump(best.design.to_dict(),
                                                                                      sort_keys=False))
-        write_json(out / "summary.json", result.summary)
+        # timings vary from run to run: in the terminal and --json, not in the committed file
+        write_json(out / "summary.json", {k: v for k, v in result.summary.items() if k != "solve_seconds"})
         starts_table(result).to_csv(out / "starts.csv", index=False)
         write_drawing(best.result, [best.design.loading.tension_N], out / "finger.png")
         fig, ax = plt.subplots(figsize=(5, 3.6), layout="constrained")

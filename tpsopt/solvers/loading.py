@@ -269,8 +269,8 @@ def simulate(design: Design, tension_N: float | None = None, at=None) -> Loading
     tension_N : float, optional
         Final tension of the more loaded tendon, N; default the design's ``loading.tension_N``.
     at : sequence of float, optional
-        Tensions (N) at which to report the ROF exactly; default the final tension. Loading goes
-        on past the final tension if any is higher.
+        Tensions (N) at which to report the ROF exactly, besides the final tension (always
+        reported). Loading goes on past the final tension if any is higher.
 
     Returns
     -------
@@ -278,7 +278,7 @@ def simulate(design: Design, tension_N: float | None = None, at=None) -> Loading
     """
     checkpoint()
     target = float(tension_N if tension_N is not None else design.loading.tension_N)
-    at = sorted({float(t) for t in (at if at is not None and len(at) else [target])})
+    at = sorted({target, *(float(t) for t in (at if at is not None else []))})
     if target <= 0 or any(t < 0 for t in at):
         raise ValueError("tensions must be positive")
     end = max([target, *at])
