@@ -8,6 +8,7 @@ import copy
 import pytest
 import yaml
 
+import tpsopt
 from tests.conftest import PROBLEMS
 from tpsopt.cli import main
 from tpsopt.design.errors import ConfigError
@@ -122,3 +123,35 @@ def test_design_round_trips_through_to_dict():
     design = load_design(PROBLEMS / "paper" / "table2" / "row01.yaml")
     again = read_design(yaml.safe_load(yaml.safe_dump(design.to_dict())))
     assert again == design
+
+
+def test_with_values_changes_flexure_thickness_and_the_stiffness_follows():
+    """Thicker strips: K = E I / L with I = w t^3 / 12, so 2.2 mm gives (2.2/2.1)^3 times the
+    stiffness of the prototype's 2.1 mm strip (problems/validation/prototype-fdp.yaml)."""
+    design = load_design(PROBLEMS / "validation" / "prototype-fdp.yaml")
+    thicker = design.with_values({"flexure_thickness_mm": 2.2})
+    assert all(f.thickness_mm == 2.2 for f in thicker.finger.flexures)
+    for k_new, k_old in zip(thicker.finger.stiffness_Nmm_per_deg, design.finger.stiffness_Nmm_per_deg, strict=True):
+        assert k_new == pytest.approx(k_old * (2.2 / design.finger.flexures[0].thickness_mm) ** 3, rel=1e-12)
+
+
+def test_designs_are_validated_when_built_in_python():
+    """A Design built or changed in Python gets the file loader's checks and message."""
+    import dataclasses
+
+    design = load_design(PROBLEMS / "paper" / "table2" / "row10.yaml")
+    moved = dataclasses.replace(design.pulleys[0], at_mm=60.0)
+    with pytest.raises(ConfigError, match=r"pulleys\[0\]\.at: puts it at 60 mm, off the bone of the proximal"):
+        dataclasses.replace(design, pulleys=(moved, *design.pulleys[1:]))
+    with pytest.raises(ConfigError, match=r"A2\.at_mm: must be a number"):
+        design.with_values({"A2.at_mm": float("nan")})
+    with pytest.raises(ConfigError, match="is not a value of this design"):
+        design.with_values({"A9.at_mm": 3.0})
+
+
+def test_design_round_trip_through_yaml(tmp_path):
+    design = load_design(PROBLEMS / "paper" / "table2" / "row04.yaml")
+    design.to_yaml(tmp_path / "d.yaml")
+    again = load_design(tmp_path / "d.yaml")
+    assert again == design
+    assert tpsopt.Design.from_dict(design.to_dict(), name=design.name) == design

@@ -72,21 +72,17 @@ def _child(args, cwd):
 
 
 def _interrupt(proc, delay, sig):
-    """Wait for the child to start working (its first progress output), then signal its group."""
-    os.set_blocking(proc.stderr.fileno(), False)
-    started, seen = time.monotonic(), b""
-    while time.monotonic() - started < 60 and not seen and proc.poll() is None:
-        seen = proc.stderr.read(1) or b""
-        time.sleep(0.01)
+    """Signal the child's process group ``delay`` seconds after it started, while it works."""
     time.sleep(delay)
+    assert proc.poll() is None, "the run ended before the signal: the test would check nothing"
     os.killpg(proc.pid, sig)
     _, err = proc.communicate(timeout=60)
-    return proc.returncode, (seen + err).decode()
+    return proc.returncode, err.decode()
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize(("sig", "status"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
-@pytest.mark.parametrize("delay", [0.05, 0.4, 0.8])
+@pytest.mark.parametrize("delay", [0.6, 1.0, 1.4])  # imports take about 0.5 s, the solve about 1.5 s
 def test_interrupted_solve_writes_nothing(tmp_path, sig, status, delay):
     out = tmp_path / "results" / "orthosis"
     out.mkdir(parents=True)
@@ -103,7 +99,7 @@ def test_interrupted_solve_writes_nothing(tmp_path, sig, status, delay):
 def test_interrupted_pareto_writes_nothing(tmp_path, sig):
     out = tmp_path / "front"
     code, err = _interrupt(_child(["pareto", PROBLEMS / "pareto" / "orthosis-front.yaml", "--out", out], tmp_path),
-                           0.3, sig)
+                           1.0, sig)
     assert code == 128 + sig and "Traceback" not in err
     assert not out.exists() and no_hidden(tmp_path)
 

@@ -32,5 +32,15 @@ def _version() -> str:
 
 __version__ = _version()
 
-__all__ = ["__version__", "ConfigError", "Design", "LoadingResult", "Problem", "SolveResult", "check", "load_design",
-           "load_problem", "load_spec", "pareto", "simulate", "solve"]
+__all__ = ["__version__", "ConfigError", "Design", "LoadingResult", "Problem", "SolveResult", "check", "draw_finger",
+           "load_design", "load_problem", "load_spec", "pareto", "plot_flexion", "plot_front", "simulate", "solve"]
+_VIEWS = ("draw_finger", "plot_flexion", "plot_front")
+
+
+def __getattr__(name):
+    """The plotting functions, imported on first use (they load matplotlib)."""
+    if name in _VIEWS:
+        from tpsopt.output import views
+
+        return getattr(views, name)
+    raise AttributeError(f"module 'tpsopt' has no attribute {name!r}")

@@ -289,7 +289,8 @@ def _changed_finger(finger: Finger, values: dict) -> Finger:
     if "flexure_thickness_mm" in values:
         if flexures is None:
             raise ConfigError("flexure_thickness_mm", "the finger has no flexures (finger.flexures) to thicken")
-        flexures = tuple(replace(f, thickness_mm=values.pop("flexure_thickness_mm")) for f in flexures)
+        thickness = values.pop("flexure_thickness_mm")
+        flexures = tuple(replace(f, thickness_mm=thickness) for f in flexures)
     current = finger_values(finger)
     if flexures is not finger.flexures:
         current.update({f"stiffness_{j}_Nmm_per_deg": f.stiffness_Nmm_per_deg for j, f in zip(JOINTS, flexures,

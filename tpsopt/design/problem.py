@@ -258,5 +258,16 @@ def read_problem(data, *, name="problem", source="") -> Problem:
 
 
 def load_problem(path) -> Problem:
-    """Read and validate a problem file (see the README's schema)."""
+    """Read and validate a problem file (see the README's schema).
+
+    Returns
+    -------
+    Problem
+        The start design, free values (key paths, bounds, starts), objective, constraints.
+
+    Raises
+    ------
+    ConfigError
+        With a one-line message naming the key path and what is allowed.
+    """
     return read_problem(read_yaml(path, "problem"), name=Path(path).stem, source=str(path))

@@ -300,6 +300,10 @@ def write_design(design: Design, path) -> None:
 def load_design(path) -> Design:
     """Read and validate a design file.
 
+    Returns
+    -------
+    Design
+
     Raises
     ------
     ConfigError

@@ -73,6 +73,11 @@ def _read_posture(posture, path) -> dict:
 def load_spec(path) -> Spec:
     """Read and validate a spec file (see the README's schema).
 
+    Returns
+    -------
+    Spec
+        The tension (N), the requirements (units in their names), the patient's finger if given.
+
     Raises
     ------
     ConfigError

@@ -124,7 +124,24 @@ class CheckResult:
 
 
 def check(spec: Spec, design: Design, stiffness_band=None, suggest=True) -> CheckResult:
-    """Check a design against a spec, on the spec's finger, at the worst case over a stiffness band."""
+    """Check a design against a spec, on the spec's finger, at the worst case over a stiffness band.
+
+    Parameters
+    ----------
+    spec : Spec
+        From :func:`tpsopt.load_spec`.
+    design : Design
+    stiffness_band : (low, high), optional
+        Multipliers of the joint stiffnesses (0.1 to 10); the nominal finger and the band's eight
+        corners are checked and each requirement reported at its worst.
+    suggest : bool
+        Suggest, for each failing requirement, the single design change that fixes it.
+
+    Returns
+    -------
+    CheckResult
+        ``passed``, and per requirement its value, limit, margin (units in its name) and suggestion.
+    """
     base = on_finger(design, spec.finger)
     worst: list[Requirement] | None = None
     for m in stiffness_band_corners(stiffness_band):

@@ -232,7 +232,22 @@ def multistart(program: Program, bounds=None, progress=None) -> list[Start]:
 
 
 def solve(problem: Problem, progress=None) -> SolveResult:
-    """Multi-start, verify, tie-break. ``progress(i, n, start)`` is called after each start."""
+    """Optimise a problem: multi-start IPOPT, every optimum verified by loading it from zero, then a
+    tie-break for the least pulley stress among designs as good as the best.
+
+    Parameters
+    ----------
+    problem : Problem
+        From :func:`tpsopt.load_problem`.
+    progress : callable, optional
+        ``progress(i, n, start)``, called after each start.
+
+    Returns
+    -------
+    SolveResult
+        ``best`` (the verified optimum's start, or None), every start, the verified loading
+        (``best_result``) and the JSON-ready ``summary`` (objective and constraints in their units).
+    """
     t0 = time.perf_counter()
     program = Program(problem)
     starts = multistart(program, progress=progress)

@@ -72,7 +72,22 @@ def non_dominated(metrics: list[dict], senses: dict) -> list[bool]:
 
 
 def pareto(problem: Problem, vary: dict, progress=None) -> ParetoResult:
-    """Sweep ``vary`` ({bound: (first, last, points)}) and keep the non-dominated verified points."""
+    """Trade-off fronts by epsilon-constraint sweeps of one or two constraint bounds.
+
+    Parameters
+    ----------
+    problem : Problem
+    vary : dict
+        ``{bound: (first, last, points)}``, bounds such as ``bowstringing_mm_max`` in their units.
+    progress : callable, optional
+        ``progress(i, n, point)``, called after each point.
+
+    Returns
+    -------
+    ParetoResult
+        ``table`` (a DataFrame, one row per point: bounds, status, verified values, non-dominated
+        flag, design values), the points' starts and the P/C/D ``grid`` for comparison.
+    """
     import pandas as pd
 
     t0 = time.perf_counter()
@@ -107,7 +122,8 @@ def pareto(problem: Problem, vary: dict, progress=None) -> ParetoResult:
     for bounds, s in points:
         row = {**{f"bound_{k}": v for k, v in bounds.items()}, "status": s.status, "start": s.label,
                "verified": s.is_verified, "non_dominated": bool(kept.get(id(s), False)),
-               f"objective_{objective}": s.verified.get("objective"), "iterations": s.iterations, "note": s.note}
+               f"objective_{objective}": s.verified.get("objective"), "program_objective": s.objective,
+               "iterations": s.iterations, "note": s.note}
         row.update({f"verified_{k}": v for k, v in _metrics(s).items() if k != "objective"})
         row.update({f"design_{k}": v for k, v in s.design_values.items()})
         rows.append(row)

@@ -8,10 +8,17 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import pandas as pd
 
-from tpsopt.output.plots import plot_curve
+from tpsopt.output.plots import lock_key, plot_curve
 
 PLACE_COLORS = {"P": "tab:red", "C": "tab:blue", "D": "tab:orange"}
 PLACE_MARKERS = {"P": "^", "C": "s", "D": "o"}
+PLACE_STYLES = {"P": "-", "C": "--", "D": ":"}  # curves that coincide still show each other's dashes
+BW_LIMIT_MM = 9.0  # the limit the paper's claims and its orthosis example are about
+
+
+def _bowstringing_limit(ax, y):
+    if y == "bowstringing_max_mm":
+        ax.axhline(BW_LIMIT_MM, color="tab:red", lw=0.8, ls="--", label=f"{BW_LIMIT_MM:g} mm (the paper's limit)")
 QUANTITIES = {
     "rof_deg": "range of flexion (deg)",
     "bowstringing_max_mm": "critical bowstringing Bw (mm)",
@@ -38,11 +45,17 @@ def fdp_grid(curves: dict, y: str = "rof_deg") -> plt.Figure:
             for tap in "PCD":
                 curve = with_critical_columns(curves[f"{a2}-{a4}-{tap}"])
                 plot_curve(curve, y, ax=ax, label=f"A4 {a4}, TAP {tap}", color=PLACE_COLORS[a4],
-                           marker=PLACE_MARKERS[tap], markevery=25, ms=4, lw=1)
+                           marker=PLACE_MARKERS[tap], markevery=25, ms=4, lw=1, ls=PLACE_STYLES[tap])
+        _bowstringing_limit(ax, y)
         ax.set_title(f"A2 at {a2}", fontsize="medium")
         ax.set_ylabel(QUANTITIES[y] if a2 == "P" else "")
-    axes[-1].legend(fontsize="x-small", ncol=1, loc="center left", bbox_to_anchor=(1.0, 0.5))
-    fig.suptitle("FDP, one pulley per phalanx, 27 designs (lock points: star PIP, diamond DIP)", fontsize="medium")
+    lock_key(axes[-1])
+    handles, labels = axes[-1].get_legend_handles_labels()
+    axes[-1].legend(handles, labels, fontsize="x-small", ncol=1, loc="center left", bbox_to_anchor=(1.0, 0.5))
+    for ax in axes[:-1]:  # one key for the three panels: the same designs in each
+        for line in ax.get_lines():
+            line.set_label("_" + line.get_label())
+    fig.suptitle("FDP, one pulley per phalanx, 27 designs", fontsize="medium")
     return fig
 
 
@@ -55,28 +68,46 @@ def fds_grid(curves: dict) -> plt.Figure:
             for tap in "PCD":
                 curve = with_critical_columns(curves[f"{a2}-{tap}-"])
                 plot_curve(curve, y, ax=ax, label=f"A2 {a2}, TAP {tap}", color=PLACE_COLORS[a2],
-                           marker=PLACE_MARKERS[tap], markevery=25, ms=4, lw=1)
+                           marker=PLACE_MARKERS[tap], markevery=25, ms=4, lw=1, ls=PLACE_STYLES[tap])
+        _bowstringing_limit(ax, y)
         ax.set_ylabel(QUANTITIES[y])
-    axes[-1].legend(fontsize="x-small", loc="center left", bbox_to_anchor=(1.0, 0.5))
+    lock_key(axes[-1])
+    limit = [h for h, lab in zip(*axes[1].get_legend_handles_labels(), strict=True) if "limit" in lab]
+    for ax in axes[:-1]:  # one key for the three panels: the same designs in each
+        for line in ax.get_lines():
+            line.set_label("_" + line.get_label())
+    handles, labels = axes[-1].get_legend_handles_labels()
+    axes[-1].legend(handles + limit, labels + [h.get_label().lstrip("_") for h in limit], fontsize="x-small",
+                    loc="center left", bbox_to_anchor=(1.0, 0.5))
     fig.suptitle("FDS, one pulley: 9 designs", fontsize="medium")
     return fig
 
 
 def studies(panels: dict) -> plt.Figure:
     """Several studies side by side, each ``{title: {label: curve}}``, ROF/Bw/PS in rows."""
-    fig, axes = plt.subplots(3, len(panels), figsize=(3.3 * len(panels), 8.4), sharex="col", squeeze=False)
-    fig.subplots_adjust(left=0.22 / len(panels), right=0.98, bottom=0.06, top=0.96, wspace=0.3, hspace=0.08)
+    fig, axes = plt.subplots(3, len(panels), figsize=(3.6 * len(panels), 10.0), sharex="col", sharey="row",
+                             squeeze=False)
+    fig.subplots_adjust(left=0.25 / len(panels), right=0.98, bottom=0.22, top=0.96, wspace=0.12, hspace=0.12)
     for col, (title, curves) in enumerate(panels.items()):
         for row, y in enumerate(QUANTITIES):
             ax = axes[row, col]
-            for label, curve in curves.items():
-                plot_curve(with_critical_columns(curve), y, ax=ax, label=label, lw=1.2)
-            if col == 0:
-                ax.set_ylabel(QUANTITIES[y])
-            else:
-                ax.set_ylabel("")
+            for k, (label, curve) in enumerate(curves.items()):
+                plot_curve(with_critical_columns(curve), y, ax=ax, label=label if row == 0 else f"_{label}", lw=1.2,
+                           ls=list(PLACE_STYLES.values())[k % 3])
+            ax.set_ylabel(QUANTITIES[y] if col == 0 else "")
+            if y == "bowstringing_max_mm":
+                ax.axhline(BW_LIMIT_MM, color="tab:red", lw=0.8, ls="--",
+                           label=f"{BW_LIMIT_MM:g} mm (the paper's limit)" if col == 0 else None)
             if row < 2:
                 ax.set_xlabel("")
         axes[0, col].set_title(title, fontsize="small")
-        axes[0, col].legend(fontsize="xx-small")
+        handles, labels = axes[0, col].get_legend_handles_labels()
+        if col == 0:
+            lock_key(axes[0, 0])
+            handles, labels = axes[0, col].get_legend_handles_labels()
+            bw = axes[1, 0].get_legend_handles_labels()
+            handles, labels = handles + bw[0], labels + bw[1]
+        # the column's key below its plots, so that it covers no curve
+        axes[2, col].legend(handles, labels, fontsize="x-small", loc="upper left", frameon=False,
+                            bbox_to_anchor=(0.0, -0.22), borderaxespad=0)
     return fig

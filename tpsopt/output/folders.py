@@ -25,20 +25,24 @@ def write_simulation(result, folder) -> None:
         curve.insert(2, "converged", result.failure is None)
         curve.to_csv(out / "curve.csv", index=False)
         write_json(out / "summary.json", result.summary)
-        fig, axes = plt.subplots(1, 2, figsize=(9, 3.4), layout="constrained")
-        plots.plot_curve(result.curve, ax=axes[0], label=result.design.name)
-        axes[0].set_title(result.design.name, fontsize="small")
-        plots.plot_joint_angles(result.curve, ax=axes[1])
+        fig, axes = plt.subplots(1, 3, figsize=(11, 3.4), layout="constrained")
+        at = [float(t) for t in result.summary["rof_deg"]]
+        plots.plot_loading(result.curve, axes, at=at, bowstringing_limit_mm=PAPER_BW_LIMIT_MM)
+        fig.suptitle(f"{result.design.name} (dotted: the requested tensions; dashed: the paper's 9 mm limit)",
+                     fontsize="small")
         plots.save(fig, out / "flexion.png")
         write_drawing(result, [result.summary["tension_N"]], out / "finger.png")
+
+
+# The bowstringing limit the paper's orthosis discussion uses: a reference line where a design has none.
+PAPER_BW_LIMIT_MM = 9.0
 
 
 def write_drawing(result, tensions, path) -> None:
     """A drawing of the finger at the given tensions (overlaid) into ``path``."""
     from tpsopt.output.shapes import shapes_at_tensions
 
-    ax = plots.draw_finger(shapes_at_tensions(result, tensions))
-    ax.set_title(result.design.name, fontsize="small")
+    ax = plots.draw_finger(shapes_at_tensions(result, tensions), title=result.design.name)
     plots.save(ax, path)
 
 
@@ -139,12 +143,33 @@ def write_solve(result, folder) -> None:
         write_json(out / "summary.json", {k: v for k, v in result.summary.items() if k != "solve_seconds"})
         starts_table(result).to_csv(out / "starts.csv", index=False)
         write_drawing(best.result, [best.design.loading.tension_N], out / "finger.png")
-        fig, ax = plt.subplots(figsize=(5, 3.6), layout="constrained")
-        plots.plot_curve(result.start_result.curve, ax=ax, label="start design", ls="--", color="0.4")
-        plots.plot_curve(best.result.curve, ax=ax, label="optimum", color="tab:blue")
-        ax.legend(fontsize="small")
+        fig, ax = plt.subplots(figsize=(5.6, 3.8), layout="constrained")
+        if len(result.start_result.tensions_N):
+            plots.plot_curve(result.start_result.curve, ax=ax, label=_start_label(result), ls="--", color="0.4")
+        plots.plot_curve(best.result.curve, ax=ax, label="optimum (verified)", color="tab:blue")
+        plots.lock_key(ax)
+        ax.legend(fontsize="x-small")
         ax.set_title(result.problem.name, fontsize="small")
         plots.save(fig, out / "flexion.png")
+
+
+def _start_label(result) -> str:
+    """"start design", saying which constraints it breaks: an infeasible start is not a rival."""
+    from tpsopt.optimize.multistart import verified_metrics, violations
+
+    start = result.start_result
+    if start.failure:
+        return "start design (its loading failed)"
+    broken = violations(result.problem.constraints, verified_metrics(result.problem, start),
+                        result.problem.design.loading.tension_N)
+    units = {"bowstringing_mm_max": ("Bw", "mm", "bowstringing_mm"), "pulley_stress_MPa_max": ("PS", "MPa",
+             "pulley_stress_MPa"), "rof_deg_min": ("ROF", "deg", "rof_deg"), "tension_N_max": ("T", "N", None)}
+    if not broken:
+        return "start design (feasible)"
+    metrics = verified_metrics(result.problem, start)
+    parts = [f"{units[k][0]} {metrics[units[k][2]]:.1f} {units[k][1]} vs {result.problem.constraints[k]:g}"
+             for k in broken if units[k][2]]
+    return "start design, infeasible: " + ", ".join(parts or broken)
 
 
 def write_pareto(result, folder) -> None:
@@ -160,7 +185,9 @@ def write_pareto(result, folder) -> None:
         if len(result.grid):
             result.grid.to_csv(out / "grid.csv", index=False)
         if len(quantities) == 1:
-            ax = plots.plot_front(table, quantities[0], objective, result.grid if len(result.grid) else None)
+            from tpsopt.output.views import plot_front
+
+            ax = plot_front(result)
         else:
             ax = plots.plot_front_2d(table, quantities[0], quantities[1], objective)
         ax.set_title(f"{result.problem.name}: {result.problem.objective[0]} {result.problem.objective[1]}",
@@ -168,14 +195,15 @@ def write_pareto(result, folder) -> None:
         plots.save(ax, out / "front.png")
         front = [s for (_, s), keep in zip(result.points, table["non_dominated"], strict=True) if keep]
         picks = [front[i] for i in sorted({round(k) for k in np.linspace(0, len(front) - 1, min(4, len(front)))})]
-        if picks:
-            fig, axes = plt.subplots(1, len(picks), figsize=(3.6 * len(picks), 3.8), squeeze=False)
-            for ax, s in zip(axes[0], picks, strict=True):
-                plots.draw_finger(shapes_at_tensions(s.result, [s.design.loading.tension_N]), ax=ax, annotate=False)
-                ax.set_title(f"ROF {s.verified['rof_deg']:.0f} deg, Bw {s.verified['bowstringing_mm']:.1f} mm, "
-                             f"PS {s.verified['pulley_stress_MPa']:.1f} MPa", fontsize="x-small")
-                ax.legend().remove()
-            fig.tight_layout()
+        if picks:  # the front's designs on one scale, each named by its values
+            shapes = [shapes_at_tensions(s.result, [s.design.loading.tension_N]) for s in picks]
+            limits = plots.finger_extent(shapes)
+            fig, axes = plt.subplots(1, len(picks), figsize=(3.9 * len(picks), 3.9), squeeze=False,
+                                     layout="constrained")
+            for ax, s, shape in zip(axes[0], picks, shapes, strict=True):
+                plots.draw_finger(shape, ax=ax, annotate=False, key=False, limits=limits,
+                                  title=f"ROF {s.verified['rof_deg']:.0f} deg, Bw {s.verified['bowstringing_mm']:.2f} "
+                                        f"mm, PS {s.verified['pulley_stress_MPa']:.1f} MPa")
             plots.save(fig, out / "gallery.png")
 
 
@@ -206,9 +234,9 @@ def write_engine_check(design, engine: str, text: str, tension_N, path) -> None:
         sites = {site: np.array(p[:2]) * 1e3 for tendon in answer["paths"].values()
                  for key, p in tendon["points_m"][0].items() for site in [key.split("-", 1)[1]]}
         name, engine_name = "OpenSim's path points", "OpenSim"
-    ax = plots.draw_finger(shapes_at_tensions(result, [tension]), annotate=False)
+    ax = plots.draw_finger(shapes_at_tensions(result, [tension]), annotate=False, key=False,
+                           title=f"{design.name}\ntpsopt at {tension:g} N; {name} (+) at the same angles")
     plots.draw_sites(sites, paths, ax, label=name, engine=engine_name)
-    ax.set_title(f"{design.name}\ntpsopt at {tension:g} N; {name} (+) at the same angles", fontsize="x-small")
     plots.save(ax, path)
 
 
@@ -221,8 +249,7 @@ def write_fem(design, runs: dict, folder) -> None:
             table.to_csv(out / f"fem_vs_prbm{suffix}.csv", index=False)
             # every Newton-Raphson solve: its load, iterations, final residual, and whether the step was cut
             pd.DataFrame(fem.log.steps).to_csv(out / f"fem_newton{suffix}.csv", index=False)
-        fig, axes = plt.subplots(1, 2, figsize=(9.5, 3.8))
-        fig.subplots_adjust(left=0.08, right=0.98, bottom=0.14, top=0.88, wspace=0.25)
-        plots.plot_fem_comparison({k: v[0] for k, v in runs.items()}, axes)
+        fig, axes = plt.subplots(1, 3, figsize=(13, 3.9), layout="constrained")
+        plots.plot_fem_comparison({k: v[0] for k, v in runs.items()}, axes, design.finger.limits_deg)
         fig.suptitle(design.name, fontsize="small")
         plots.save(fig, out / "fem_vs_prbm.png")

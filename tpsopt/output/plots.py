@@ -14,6 +14,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 LOCK_MARKERS = {"MCP": "p", "PIP": "*", "DIP": "D"}
+JOINT_NAMES = tuple(LOCK_MARKERS)
 
 
 def _axes(ax):
@@ -46,6 +47,13 @@ def plot_curve(curve: pd.DataFrame, y: str = "rof_deg", ax=None, label=None, mar
     return ax
 
 
+def lock_key(ax):
+    """Legend entries for the lock markers that :func:`plot_curve` draws (open symbols)."""
+    for joint, marker in LOCK_MARKERS.items():
+        ax.plot([], [], marker, color="0.3", mfc="none", ms=7, ls="none", label=f"{joint} locks")
+    return ax
+
+
 def plot_joint_angles(curve: pd.DataFrame, ax=None):
     """MCP, PIP and DIP angles and their sum (ROF) against tension."""
     ax = _axes(ax)
@@ -58,6 +66,36 @@ def plot_joint_angles(curve: pd.DataFrame, ax=None):
     ax.legend(fontsize="small")
     ax.grid(True, alpha=0.3)
     return ax
+
+
+def plot_loading(curve: pd.DataFrame, axes, at=(), bowstringing_limit_mm=None):
+    """A loading in three panels: joint angles and ROF; bowstringing per joint (with a limit line
+    if given); stress per pulley. Requested tensions ``at`` (N) are marked. Returns the axes."""
+    rows = curve[curve["event"] != "at"]
+    exact = curve[curve["event"] == "at"]
+    plot_joint_angles(curve, ax=axes[0])
+    panels = ((axes[1], [c for c in curve if c.startswith("bowstringing_") and c.count("_") == 2], "Bw {} (mm)"),
+              (axes[2], [c for c in curve if c.startswith("stress_") and c.endswith("_MPa")], "{} (MPa)"))
+    for ax, columns, _ in panels:
+        for c in columns:
+            ax.plot(rows["tension_N"], rows[c], label=c.split("_")[1])
+        ax.set_xlabel("tendon tension (N)")
+        ax.grid(True, alpha=0.3)
+    axes[1].set_ylabel("bowstringing (mm)")
+    axes[2].set_ylabel("pulley stress (MPa)")
+    if bowstringing_limit_mm is not None:
+        axes[1].axhline(bowstringing_limit_mm, color="tab:red", ls="--", lw=1,
+                        label=f"{bowstringing_limit_mm:g} mm limit")
+    for t in at:
+        for ax in axes:
+            ax.axvline(t, color="0.5", lw=0.8, ls=":")
+    if len(at):
+        axes[0].plot(exact["tension_N"], exact["rof_deg"], "kD", ms=4, label="requested tensions")
+        axes[0].legend(fontsize="x-small")
+    for ax, columns, _ in panels:
+        if columns:
+            ax.legend(fontsize="x-small")
+    return axes
 
 
 def _label(column: str) -> str:
@@ -76,33 +114,77 @@ def save(ax_or_fig, path, **kw) -> None:
     plt.close(fig)
 
 
-def draw_finger(shapes, ax=None, annotate=True, colors=None):
-    """Draw the finger at one or more states (``tpsopt.output.shapes.finger_shapes`` output, or a list).
+PULLEY_COLORS = {False: "tab:brown", True: "tab:green"}
+MIN_BAR_PT = 2.5  # a pulley bar is drawn at least this thick, whatever the scale
 
-    Bones grey, flexures black, stiff pulleys solid, flexible ones dashed (faint when slack),
-    tendons coloured per state, ground pulley a circle; each state's joint angles and bowstringing
-    annotated at the joints when ``annotate``.
+
+def draw_finger(shapes, ax=None, annotate=True, colors=None, key=True, limits=None, title=None):
+    """Draw the finger at one or more states (``tpsopt.output.shapes.finger_shapes`` output, or a
+    list, the last drawn solid).
+
+    Bones grey; flexures black; each pulley as its post and bar, to scale (stiff brown, flexible
+    green and dashed, faint when slack) and named; the FDP solid and the FDS dash-dotted, one
+    colour per state; the ground pulley a circle. With ``annotate`` each state's joint angles
+    and bowstringing are listed beside the drawing; with ``key`` a legend explains the symbols.
+    ``limits`` ((xmin, xmax), (ymin, ymax)) in mm gives several drawings one scale (a gallery).
+    Returns the Axes (titled ``title``, with a note where the bones overlap).
     """
-    if ax is None:
-        _, ax = plt.subplots(figsize=(5.5, 5.5), layout="constrained")
+    if ax is None:  # the drawing on the left, its key and values on the right
+        ax = plt.figure(figsize=(7.6, 5.0)).add_axes((0.08, 0.1, 0.56, 0.8))
     states = shapes if isinstance(shapes, list) else [shapes]
     colors = colors or plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for k, sh in enumerate(states):
         final = k == len(states) - 1
-        _draw_state(ax, sh, colors[k % len(colors)], 1.0 if final else 0.6, final, annotate, k)
-    ax.set_aspect("equal")
+        _draw_state(ax, sh, colors[k % len(colors)], 1.0 if final else 0.55, final)
+    ax.set_aspect("equal", adjustable="box")
+    (x0, x1), (y0, y1) = limits or _extent(states)
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
-    ax.legend(fontsize="small", loc="best")
     ax.grid(True, alpha=0.2)
+    _name_pulleys(ax, states[-1])
+    if annotate:
+        ax.text(1.03, 0.0, "\n".join(["joint angles; Bw at MCP / PIP / DIP", *(_state_lines(sh) for sh in states)]),
+                transform=ax.transAxes, fontsize=6.5, va="bottom", ha="left", family="monospace")
+    note = "\n(bones overlap: no phalanx contact in the model)" if _bones_overlap(states[-1]) \
+        else ""
+    if title or note:
+        ax.set_title(f"{title or ''}{note}", fontsize="x-small", loc="left")
+    if key:
+        _finger_key(ax, states, colors)
     return ax
 
 
-def _draw_state(ax, sh, color, alpha, final, annotate, k):
+def _state_lines(sh) -> str:
+    """A state's joint angles and bowstringing, two short lines (``shapes`` labels: joint, point, text)."""
+    angles = "  ".join(text.split(",")[0] for _, _, text in sh["labels"])
+    bw = " / ".join(text.split("Bw ")[1].replace(" mm", "") for _, _, text in sh["labels"] if "Bw " in text)
+    return f"{sh['tension_N']:.3g} N: {angles}\n      Bw {bw} mm"
+
+
+def finger_extent(shapes_list) -> tuple:
+    """One set of limits ((xmin, xmax), (ymin, ymax)) in mm for several drawings (a gallery)."""
+    return _extent([sh for shapes in shapes_list for sh in (shapes if isinstance(shapes, list) else [shapes])])
+
+
+def _extent(states, margin=3.0):
+    xy = np.vstack([np.vstack([*sh["bones"], *sh["tendons"].values(), sh["ground"][None, :]]) for sh in states])
+    return ((xy[:, 0].min() - margin, xy[:, 0].max() + margin), (xy[:, 1].min() - margin, xy[:, 1].max() + margin))
+
+
+def _bones_overlap(sh) -> bool:
+    from matplotlib.path import Path as Polygon
+
+    bones = sh["bones"][1:]
+    return any(Polygon(a).contains_points(b).any() for a, b in zip(bones[:-1], bones[1:], strict=True))
+
+
+def _draw_state(ax, sh, color, alpha, final):
     """One state of :func:`draw_finger`: bones, flexures, joints, pulleys, insertions, tendons."""
     for bone in sh["bones"]:
         if final:
-            ax.fill(bone[:, 0], bone[:, 1], color="0.85", ec="0.5", lw=0.8, zorder=1)
+            ax.fill(bone[:, 0], bone[:, 1], color="0.88", ec="0.55", lw=0.8, zorder=1)
         else:
             ax.plot(bone[:, 0], bone[:, 1], color="0.6", lw=0.6, ls=":", zorder=1)
     for flexure in sh["flexures"]:
@@ -111,50 +193,101 @@ def _draw_state(ax, sh, color, alpha, final, annotate, k):
         ax.plot(*z, "o", color="k", ms=3, zorder=4)
     for p in sh["pulleys"]:
         style = {"ls": "--" if p["flexible"] else "-", "alpha": alpha if p["taut"] else 0.35 * alpha}
-        pulley_color = "tab:green" if p["flexible"] else "tab:brown"
-        for corner in ("q", "s"):
-            ax.plot(*zip(p["base"], p[corner], strict=True), color=pulley_color, lw=1, zorder=3, **style)
-        ax.plot(*zip(p["q"], p["s"], strict=True), color=pulley_color, lw=2, zorder=3, **style)
+        colour = PULLEY_COLORS[p["flexible"]]
+        middle = (p["q"] + p["s"]) / 2
+        ax.plot(*zip(p["base"], middle, strict=True), color=colour, lw=1.2, zorder=3, **style)
+        ax.plot(*zip(p["q"], p["s"], strict=True), color=colour, lw=MIN_BAR_PT, solid_capstyle="butt", zorder=3,
+                **style)
     for ins in sh["insertions"]:
-        ax.plot(ins[:2, 0], ins[:2, 1], color="k", lw=2, alpha=alpha, zorder=3)
-    first = next(iter(sh["tendons"]))
+        ax.plot(ins[:2, 0], ins[:2, 1], color="k", lw=MIN_BAR_PT, alpha=alpha, zorder=3)
     for name, path in sh["tendons"].items():
-        ax.plot(path[:, 0], path[:, 1], color=color, lw=1.4, alpha=alpha, zorder=5, ls="-" if name == "FDP" else "-.",
-                label=f"{sh['tension_N']:g} N: ROF {sh['rof_deg']:.0f}°" if name == first else None)
+        ax.plot(path[:, 0], path[:, 1], color=color, lw=1.3, alpha=alpha, zorder=5, ls="-" if name == "FDP" else "-.")
     ax.plot(*sh["ground"], "o", ms=7, mfc="white", mec="k", zorder=6)
-    if annotate:
-        for _, z, text in sh["labels"]:
-            ax.annotate(text, z, xytext=(6, 4 + 9 * k), textcoords="offset points", fontsize=7, color=color)
 
 
-def plot_front(table: pd.DataFrame, x: str, y: str, grid: pd.DataFrame | None = None, ax=None):
-    """A one-bound trade-off front: non-dominated verified points joined, dominated and failed apart.
+def _name_pulleys(ax, sh):
+    """Each pulley's name beside its bar, away from the bone, moved on until it collides with no
+    other name (matplotlib's own text extents)."""
+    renderer = ax.figure.canvas.get_renderer()
+    placed = []
+    for p in sh["pulleys"]:
+        outward = p["s"] + p["q"] - 2 * p["base"]
+        outward = outward / (np.linalg.norm(outward) or 1.0)
+        for step in (1.6, 3.2, 4.8, 6.4, 8.0):
+            text = ax.text(*((p["q"] + p["s"]) / 2 + outward * step), p["name"], fontsize=6, ha="center",
+                           va="center", color=PULLEY_COLORS[p["flexible"]], zorder=7)
+            box = text.get_window_extent(renderer)
+            if not any(box.overlaps(other) for other in placed):
+                placed.append(box)
+                break
+            text.remove()
 
-    ``table`` has ``verified``, ``non_dominated`` and the columns ``x`` and ``y`` (verified values);
-    ``grid`` optional reference designs (columns ``design``, and the same two quantities without the
-    ``verified_`` prefix) are drawn as labelled grey points.
+
+def _finger_key(ax, states, colors):
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    handles = [Patch(facecolor="0.88", edgecolor="0.55", label="bone"),
+               Line2D([], [], color="k", lw=2.5, label="flexure (joint)"),
+               Line2D([], [], color=PULLEY_COLORS[False], lw=MIN_BAR_PT, label="stiff pulley"),
+               Line2D([], [], color=PULLEY_COLORS[True], lw=MIN_BAR_PT, ls="--",
+                      label="flexible pulley (faint: slack)"),
+               Line2D([], [], ls="none", marker="o", ms=7, mfc="white", mec="k", label="ground pulley")]
+    if any("FDS" in sh["tendons"] for sh in states):
+        handles += [Line2D([], [], color="0.3", ls="-", label="FDP"), Line2D([], [], color="0.3", ls="-.", label="FDS")]
+    handles += [Line2D([], [], color=colors[k % len(colors)], lw=1.3,
+                       label=f"{sh['tension_N']:.3g} N: ROF {sh['rof_deg']:.0f}°") for k, sh in enumerate(states)]
+    ax.legend(handles=handles, fontsize=6.5, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
+
+
+def plot_front(table: pd.DataFrame, x: str, y: str, grid: pd.DataFrame | None = None, ax=None, limit=None,
+               limit_label="limit"):
+    """A one-bound trade-off front: non-dominated verified points joined, dominated ones open,
+    unverified ones (not results) as crosses at the bound and the program's value; the P/C/D
+    grid of the free positions, if given, as grey squares at their own values, its own front named.
+
+    ``table`` has ``verified``, ``non_dominated``, ``program_objective``, a ``bound_*`` column and
+    the columns ``x`` and ``y`` (verified values); ``grid`` has ``design`` and the two quantities
+    without the ``verified_`` prefix. ``limit`` draws a vertical line (the problem's own bound).
+    Returns the Axes.
     """
-    ax = _axes(ax)
+    if ax is None:
+        ax = plt.figure(figsize=(7.4, 4.2)).add_axes((0.1, 0.12, 0.58, 0.8))
     front = table[table["non_dominated"]].sort_values(x)
     dominated = table[table["verified"] & ~table["non_dominated"]]
     failed = table[~table["verified"]]
-    ax.plot(front[x], front[y], "o-", color="tab:blue", label="front (verified, non-dominated)")
+    ax.plot(front[x], front[y], "o-", color="tab:blue", ms=5, label="front: verified, non-dominated")
     if len(dominated):
-        ax.plot(dominated[x], dominated[y], "o", mfc="none", color="tab:blue", label="dominated")
+        ax.plot(dominated[x], dominated[y], "o", mfc="none", ms=5, color="tab:blue", label="verified, dominated")
     if len(failed):
-        xs = [bx for bx in failed.filter(like="bound_").iloc[:, 0]]
-        ax.plot(xs, [ax.get_ylim()[0]] * len(xs), "x", color="tab:red", label="no verified optimum (at its bound)")
+        ax.plot(failed.filter(like="bound_").iloc[:, 0], failed["program_objective"], "x", color="tab:red",
+                label="unverified (not a result): at its bound, the program's value")
     if grid is not None and len(grid):
-        gx, gy = x.replace("verified_", ""), y.replace("verified_", "")
-        ax.plot(grid[gx], grid[gy], "s", color="0.6", ms=4, label="paper's P/C/D grid")
-        for _, row in grid.iterrows():
-            ax.annotate(row["design"], (row[gx], row[gy]), fontsize=5, color="0.4", xytext=(2, 2),
-                        textcoords="offset points")
+        _plot_grid(ax, grid, x.replace("verified_", ""), y.replace("verified_", ""), maximize=y.endswith("rof_deg"))
+    if limit is not None:
+        ax.axvline(limit, color="0.4", ls="--", lw=0.8, label=f"{limit_label} ({limit:g})")
     ax.set_xlabel(_label(x.replace("verified_", "")))
     ax.set_ylabel(_label(y.replace("verified_", "")))
-    ax.legend(fontsize="x-small")
+    ax.legend(fontsize="x-small", loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
     ax.grid(True, alpha=0.3)
     return ax
+
+
+def _plot_grid(ax, grid, gx, gy, maximize):
+    """The P/C/D grid designs; only the grid's own front is named (27 names would collide)."""
+    ax.plot(grid[gx], grid[gy], "s", color="0.6", ms=4, label="P/C/D grid of the free positions")
+    best = -np.inf if maximize else np.inf
+    renderer, placed = ax.figure.canvas.get_renderer(), []
+    for _, row in grid.sort_values(gx).iterrows():
+        if (row[gy] > best) if maximize else (row[gy] < best):
+            best = row[gy]
+            text = ax.annotate(row["design"], (row[gx], row[gy]), fontsize=6, color="0.35", xytext=(3, -9),
+                               textcoords="offset points")
+            box = text.get_window_extent(renderer)
+            if any(box.overlaps(other) for other in placed):
+                text.remove()
+            else:
+                placed.append(box)
 
 
 def plot_front_2d(table: pd.DataFrame, x: str, y: str, color: str, ax=None):
@@ -185,28 +318,43 @@ def draw_sites(sites: dict, paths: dict, ax, label="MuJoCo sites", engine="MuJoC
     return ax
 
 
-def plot_fem_comparison(tables: dict, axes):
-    """ROF (left) and joint angles (right) against tension for PRBM and FEM; with several tables
-    (a tolerance band) the band between the extremes is shaded and the ``nominal`` one drawn."""
+def plot_fem_comparison(tables: dict, axes, limits_deg=(90.0, 100.0, 80.0)):
+    """PRBM against FEM in three panels: ROF against tension (each strip of a tolerance band as a
+    thin line, the FEM's stop marked); the nominal joint angles; PRBM - FEM against the FEM's ROF,
+    where every strip gives the same curve (both models scale with T / EI), with the tension at
+    which a PRBM joint locks marked. ``tables`` maps a run's label (``nominal``, ``t2``, ...) to
+    its ``fem_vs_prbm`` table. Returns the axes."""
     nominal = tables.get("nominal", next(iter(tables.values())))
-    for model, color in (("prbm", "tab:blue"), ("fem", "tab:orange")):
-        label = {"prbm": "PRBM (tpsopt)", "fem": "FEM (co-rotational beams)"}[model]
-        if len(tables) > 1:
-            t = nominal["tension_N"].to_numpy()
-            stack = []
-            for tb in tables.values():
-                values = np.interp(t, tb["tension_N"], tb[f"{model}_rof_deg"], right=np.nan)
-                stack.append(values)
-            axes[0].fill_between(t, np.nanmin(stack, axis=0), np.nanmax(stack, axis=0), color=color, alpha=0.25,
-                                 lw=0, label=f"{label}, tolerance band")
-        axes[0].plot(nominal["tension_N"], nominal[f"{model}_rof_deg"], color=color, label=label)
+    colors = {"prbm": "tab:blue", "fem": "tab:orange"}
+    names = {"prbm": "PRBM (tpsopt)", "fem": "FEM (co-rotational beams)"}
+    for label, table in tables.items():
+        main = label == "nominal"
+        for model in ("prbm", "fem"):
+            axes[0].plot(table["tension_N"], table[f"{model}_rof_deg"], color=colors[model], lw=1.6 if main else 0.7,
+                         ls="-" if main else "--", label=names[model] if main else None)
+        axes[0].plot(table["tension_N"].iloc[-1], table["fem_rof_deg"].iloc[-1], "x", color="tab:orange", ms=6)
+        axes[2].plot(table["fem_rof_deg"], table["difference_rof_deg"], color="k", lw=1.6 if main else 0.7,
+                     ls="-" if main else "--")
+        for j, joint in enumerate(JOINT_NAMES):
+            locked = table[table[f"prbm_theta_{joint}_deg"] >= limits_deg[j] - 1e-6]
+            if len(locked):
+                axes[2].plot(locked["fem_rof_deg"].iloc[0], locked["difference_rof_deg"].iloc[0],
+                             LOCK_MARKERS[joint], mfc="none", color="k", ms=7)
+    for model in ("prbm", "fem"):
         for joint, ls in (("MCP", "-"), ("PIP", "--"), ("DIP", ":")):
-            axes[1].plot(nominal["tension_N"], nominal[f"{model}_theta_{joint}_deg"], color=color, ls=ls,
+            axes[1].plot(nominal["tension_N"], nominal[f"{model}_theta_{joint}_deg"], color=colors[model], ls=ls,
                          label=f"{joint}, {model.upper()}")
-    axes[0].set_xlabel("tendon tension (N)")
+    axes[0].plot([], [], color="0.4", lw=0.7, ls="--", label="other strips of the band")
+    axes[0].plot([], [], "x", color="tab:orange", label="FEM stops (a joint at its limit)")
+    axes[2].plot([], [], color="k", lw=1.6, label="nominal strip (others dashed)")
+    for joint, marker in LOCK_MARKERS.items():
+        axes[2].plot([], [], marker, mfc="none", color="k", ls="none", label=f"PRBM {joint} locks")
     axes[0].set_ylabel("range of flexion (deg)")
-    axes[1].set_xlabel("tendon tension (N)")
     axes[1].set_ylabel("joint angle (deg)")
+    axes[2].set_ylabel("PRBM - FEM, ROF (deg)")
+    axes[2].set_xlabel("FEM range of flexion (deg)")
+    for ax in axes[:2]:
+        ax.set_xlabel("tendon tension (N)")
     for ax in axes:
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize="x-small")
