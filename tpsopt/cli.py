@@ -174,17 +174,18 @@ class _Progress:
     """A progress bar on standard error (tqdm) while a terminal watches; nothing otherwise, so
     that logs stay readable. ``what`` names the items: starts of a solve, points of a sweep."""
 
-    def __init__(self, what: str):
-        self.what, self.bar, self.verified = what, None, 0
+    def __init__(self, what: str, unit: str = "start"):
+        self.what, self.unit, self.bar, self.verified = what, unit, None, 0
 
-    def __call__(self, i, n, item):
+    def __call__(self, i, n, item=None):
         if self.bar is None:
             from tqdm import tqdm
 
-            self.bar = tqdm(total=n, desc=f"  {self.what}", unit=self.what.rstrip("s"), leave=False,
+            self.bar = tqdm(total=n, desc=f"  {self.what}", unit=self.unit, leave=False,
                             disable=not sys.stderr.isatty(), file=sys.stderr)
-        self.verified += bool(item.is_verified)
-        self.bar.set_postfix_str(f"verified {self.verified} of {i}", refresh=False)
+        if item is not None:
+            self.verified += bool(item.is_verified)
+            self.bar.set_postfix_str(f"verified {self.verified} of {i}", refresh=False)
         self.bar.update(1)
         if i == n:
             self.bar.close()
@@ -254,7 +255,7 @@ def _run_pareto(args) -> int:
     else:
         raise UsageError("--vary: give a bound to sweep (or a pareto: {vary: ...} block in the problem file)")
     out = _writable_folder(args.out or Path("results") / _folder_name(problem.name) / "pareto", "--out")
-    result = pareto(problem, vary, progress=_Progress("points"))
+    result = pareto(problem, vary, progress=_Progress("points", "point"))
     if result.table["verified"].any():
         from tpsopt.output.folders import write_pareto
 
@@ -402,7 +403,7 @@ def _run_fem(args) -> int:
         _writable_folder(args.out, "--out")
     tension = args.tension or design.loading.tension_N
     try:
-        table, fem = compare(design, tension, args.steps, args.elements)
+        table, fem = compare(design, tension, args.steps, args.elements, _Progress("FEM load steps", "step"))
     except RuntimeError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
@@ -411,7 +412,8 @@ def _run_fem(args) -> int:
     for thickness in args.thickness_band or ():
         variant = with_flexure_thickness(design, thickness)
         try:
-            runs[f"t{thickness:g}"] = compare(variant, tension, args.steps, args.elements)
+            runs[f"t{thickness:g}"] = compare(variant, tension, args.steps, args.elements,
+                                              _Progress(f"FEM, {thickness:g} mm strip", "step"))
         except RuntimeError as exc:
             print(f"error: thickness {thickness:g} mm: {exc}", file=sys.stderr)
             return 1

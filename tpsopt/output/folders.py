@@ -198,7 +198,7 @@ def write_pareto(result, folder) -> None:
         if picks:  # the front's designs on one scale, each named by its values
             shapes = [shapes_at_tensions(s.result, [s.design.loading.tension_N]) for s in picks]
             limits = plots.finger_extent(shapes)
-            fig, axes = plt.subplots(1, len(picks), figsize=(3.9 * len(picks), 3.9), squeeze=False,
+            fig, axes = plt.subplots(1, len(picks), figsize=(3.9 * len(picks), 4.5), squeeze=False,
                                      layout="constrained")
             for ax, s, shape in zip(axes[0], picks, shapes, strict=True):
                 plots.draw_finger(shape, ax=ax, annotate=False, key=False, limits=limits,

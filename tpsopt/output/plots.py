@@ -252,7 +252,7 @@ def plot_front(table: pd.DataFrame, x: str, y: str, grid: pd.DataFrame | None = 
     Returns the Axes.
     """
     if ax is None:
-        ax = plt.figure(figsize=(7.4, 4.2)).add_axes((0.1, 0.12, 0.58, 0.8))
+        ax = plt.figure(figsize=(8.6, 4.2)).add_axes((0.09, 0.12, 0.52, 0.8))
     front = table[table["non_dominated"]].sort_values(x)
     dominated = table[table["verified"] & ~table["non_dominated"]]
     failed = table[~table["verified"]]
@@ -262,26 +262,30 @@ def plot_front(table: pd.DataFrame, x: str, y: str, grid: pd.DataFrame | None = 
     if len(failed):
         ax.plot(failed.filter(like="bound_").iloc[:, 0], failed["program_objective"], "x", color="tab:red",
                 label="unverified (not a result): at its bound, the program's value")
+    gx, gy = x.replace("verified_", ""), y.replace("verified_", "")
     if grid is not None and len(grid):
-        _plot_grid(ax, grid, x.replace("verified_", ""), y.replace("verified_", ""), maximize=y.endswith("rof_deg"))
+        ax.plot(grid[gx], grid[gy], "s", color="0.6", ms=4, label="P/C/D grid of the free positions (named: its front)")
     if limit is not None:
         ax.axvline(limit, color="0.4", ls="--", lw=0.8, label=f"{limit_label} ({limit:g})")
-    ax.set_xlabel(_label(x.replace("verified_", "")))
-    ax.set_ylabel(_label(y.replace("verified_", "")))
+    ax.set_xlabel(_label(gx))
+    ax.set_ylabel(_label(gy))
     ax.legend(fontsize="x-small", loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
     ax.grid(True, alpha=0.3)
+    if grid is not None and len(grid):
+        ax.autoscale_view()  # the names are placed where the points will be drawn
+        _name_grid_front(ax, grid, gx, gy, maximize=y.endswith("rof_deg"))
     return ax
 
 
-def _plot_grid(ax, grid, gx, gy, maximize):
-    """The P/C/D grid designs; only the grid's own front is named (27 names would collide)."""
-    ax.plot(grid[gx], grid[gy], "s", color="0.6", ms=4, label="P/C/D grid of the free positions")
+def _name_grid_front(ax, grid, gx, gy, maximize):
+    """Name the grid designs on the grid's own front (27 names would collide), skipping a name that
+    would collide with one already placed."""
     best = -np.inf if maximize else np.inf
     renderer, placed = ax.figure.canvas.get_renderer(), []
-    for _, row in grid.sort_values(gx).iterrows():
+    for _, row in grid.sort_values([gx, gy], ascending=[True, not maximize]).iterrows():
         if (row[gy] > best) if maximize else (row[gy] < best):
             best = row[gy]
-            text = ax.annotate(row["design"], (row[gx], row[gy]), fontsize=6, color="0.35", xytext=(3, -9),
+            text = ax.annotate(row["design"], (row[gx], row[gy]), fontsize=6, color="0.35", xytext=(4, -10),
                                textcoords="offset points")
             box = text.get_window_extent(renderer)
             if any(box.overlaps(other) for other in placed):

@@ -120,10 +120,11 @@ class NewtonLog:
         self.steps.append({"load": load, "iterations": iterations, "residual": residual, "cut": cut})
 
 
-def newton_loading(frame: BeamStructure, residual, tangent, loads, stop=None, log=None):
+def newton_loading(frame: BeamStructure, residual, tangent, loads, stop=None, log=None, progress=None):
     """Load stepping through ``loads`` with Newton-Raphson, halving a step that fails to converge.
 
-    ``stop(u)`` may return True to end the loading early. Returns the converged (load, u) states at
+    ``stop(u)`` may return True to end the loading early; ``progress(i, n)`` is called after each
+    load of ``loads``. Returns the converged (load, u) states at
     each load of ``loads`` (from 0) and the log of every Newton solve, cut steps included.
     """
     log = log or NewtonLog()
@@ -147,6 +148,8 @@ def newton_loading(frame: BeamStructure, residual, tangent, loads, stop=None, lo
             log.add(trial_load, iterations, r)
             u, done = trial, trial_load
         states.append((done, u.copy()))
+        if progress:
+            progress(len(states) - 1, len(loads))
         if stop is not None and stop(u):
             break
     return states, log
@@ -282,7 +285,8 @@ class FemResult:
     stopped: str
 
 
-def fem_loading(design: Design, tension_N: float, steps: int = 40, elements_per_flexure: int = 20) -> FemResult:
+def fem_loading(design: Design, tension_N: float, steps: int = 40, elements_per_flexure: int = 20,
+                progress=None) -> FemResult:
     """Load the flexure finger to ``tension_N`` (more loaded tendon) in ``steps``; stop at the first joint limit."""
     mesh = finger_mesh(design, elements_per_flexure)
     frame = mesh.frame
@@ -298,7 +302,7 @@ def fem_loading(design: Design, tension_N: float, steps: int = 40, elements_per_
     residual, tangent = frame.functions(external)
     limits = np.array(design.finger.limits_deg)
     loads = list(np.linspace(0, tension_N, steps + 1)[1:])
-    states, log = newton_loading(frame, residual, tangent, loads,
+    states, log = newton_loading(frame, residual, tangent, loads, progress=progress,
                                  stop=lambda u: bool((joint_angles_deg(mesh, u) > limits).any()))
     stopped = f"reached {tension_N:g} N"
     last_load, last_u = states[-1]
@@ -323,11 +327,11 @@ def fem_loading(design: Design, tension_N: float, steps: int = 40, elements_per_
     return FemResult(pd.DataFrame(rows), log, stopped)
 
 
-def compare(design: Design, tension_N: float, steps: int = 40, elements_per_flexure: int = 20):
+def compare(design: Design, tension_N: float, steps: int = 40, elements_per_flexure: int = 20, progress=None):
     """FEM and PRBM (``tpsopt.simulate``) at the FEM's tensions: joint angles, ROF and differences."""
     from tpsopt.solvers.loading import simulate
 
-    fem = fem_loading(design, tension_N, steps, elements_per_flexure)
+    fem = fem_loading(design, tension_N, steps, elements_per_flexure, progress)
     tensions = [t for t in fem.curve["tension_N"] if t > 0]
     prbm = simulate(design, tension_N=max(tensions), at=tensions)
     exact = prbm.curve[prbm.curve["event"] == "at"].drop_duplicates("tension_N").set_index("tension_N")
