@@ -36,6 +36,20 @@ def with_critical_columns(curve: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
+def _shared_key(axes):
+    """One key, beside the last panel, for panels that show the same designs: their curves, the
+    lock markers and the 9 mm line (from whichever panel has it)."""
+    lock_key(axes[-1])
+    handles, labels = axes[-1].get_legend_handles_labels()
+    for ax in axes[:-1]:
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            if "limit" in label and label not in labels:
+                handles, labels = [*handles, handle], [*labels, label]
+        for line in ax.get_lines():
+            line.set_label("_" + line.get_label())
+    axes[-1].legend(handles, labels, fontsize="x-small", loc="center left", bbox_to_anchor=(1.0, 0.5))
+
+
 def fdp_grid(curves: dict, y: str = "rof_deg") -> plt.Figure:
     """The paper's Figs. 7-9: three panels by A2 location; colour = A4 location, marker = TAP location."""
     fig, axes = plt.subplots(1, 3, figsize=(11, 3.6), sharey=True)
@@ -49,12 +63,7 @@ def fdp_grid(curves: dict, y: str = "rof_deg") -> plt.Figure:
         _bowstringing_limit(ax, y)
         ax.set_title(f"A2 at {a2}", fontsize="medium")
         ax.set_ylabel(QUANTITIES[y] if a2 == "P" else "")
-    lock_key(axes[-1])
-    handles, labels = axes[-1].get_legend_handles_labels()
-    axes[-1].legend(handles, labels, fontsize="x-small", ncol=1, loc="center left", bbox_to_anchor=(1.0, 0.5))
-    for ax in axes[:-1]:  # one key for the three panels: the same designs in each
-        for line in ax.get_lines():
-            line.set_label("_" + line.get_label())
+    _shared_key(axes)
     fig.suptitle("FDP, one pulley per phalanx, 27 designs", fontsize="medium")
     return fig
 
@@ -71,14 +80,7 @@ def fds_grid(curves: dict) -> plt.Figure:
                            marker=PLACE_MARKERS[tap], markevery=25, ms=4, lw=1, ls=PLACE_STYLES[tap])
         _bowstringing_limit(ax, y)
         ax.set_ylabel(QUANTITIES[y])
-    lock_key(axes[-1])
-    limit = [h for h, lab in zip(*axes[1].get_legend_handles_labels(), strict=True) if "limit" in lab]
-    for ax in axes[:-1]:  # one key for the three panels: the same designs in each
-        for line in ax.get_lines():
-            line.set_label("_" + line.get_label())
-    handles, labels = axes[-1].get_legend_handles_labels()
-    axes[-1].legend(handles + limit, labels + [h.get_label().lstrip("_") for h in limit], fontsize="x-small",
-                    loc="center left", bbox_to_anchor=(1.0, 0.5))
+    _shared_key(axes)
     fig.suptitle("FDS, one pulley: 9 designs", fontsize="medium")
     return fig
 
