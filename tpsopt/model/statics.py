@@ -123,3 +123,29 @@ def residual(layout, params, state, tension_N, fds_share, locked):
     for balance, (gap, force) in pulley_rows:
         out += [balance, bk.fmin(force, gap)]
     return out
+
+
+def unloaded_guess(layout, params) -> list:
+    """Guess of the unloaded state: neutral angles, each flexible pulley's bar on the straight line
+    between the nearest stiff corners around it (its slack shape), or reaching toward it if taut.
+    Numbers or CasADi symbols (``params`` by name), so that a batch computes it compiled."""
+    x = [params[f"neutral_{j}_deg"] * (RAD_PER_DEG) for j in JOINTS]
+    if not layout.flexible:
+        return x
+    geometry = finger_geometry(layout, params, [*x, *([0.5, 0.0] * len(layout.flexible))])
+    for i in layout.flexible:
+        tendon = next(t for t in layout.tendons if i in t.pulleys)
+        path = tendon_path(tendon, geometry)
+        at = next(n for n, p in enumerate(path) if p.pulley == i)
+        fixed = [n for n, p in enumerate(path) if p.pulley not in layout.flexible]
+        a = path[max(n for n in fixed if n < at)].position
+        b = path[min(n for n in fixed if n > at)].position
+        frame = geometry.frames[layout.pulleys[i].phalanx + 1]
+        base = geometry.pulleys[i].base
+        chord = bk.sub(b, a)
+        foot = bk.add(a, bk.scale(chord, bk.dot(bk.sub(base, a), chord) / bk.dot(chord, chord)))
+        toward = bk.sub(foot, base)
+        local = (bk.dot(toward, frame.axis), bk.dot(toward, frame.palmar))
+        height = params[f"{layout.pulleys[i].name}.height_mm"]
+        x += [bk.clip(bk.norm(local) / height, 0.05, 1.0), bk.clip(bk.atan2(local[0], local[1]), -1.2, 1.2)]
+    return x

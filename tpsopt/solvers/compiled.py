@@ -16,7 +16,7 @@ import casadi as ca
 
 from tpsopt.model.layout import Layout
 from tpsopt.model.outputs import state_outputs
-from tpsopt.model.statics import RAD_PER_DEG, evaluate, residual
+from tpsopt.model.statics import RAD_PER_DEG, evaluate, residual, unloaded_guess
 from tpsopt.names import JOINTS
 
 # Newton iterations unrolled in one loading step. The extrapolated start is second-order accurate,
@@ -148,6 +148,21 @@ def loading_function(layout: Layout, steps: int) -> ca.Function:
     return step_function(layout).mapaccum("loading", steps, 3)
 
 
+@lru_cache(maxsize=64)
+def design_loading_function(layout: Layout, steps: int) -> ca.Function:
+    """One design's loading, for mapping over designs: (x0, tensions[1 x steps], p, fds_share) ->
+    (states[n x steps], residuals[1 x steps], locked[3 x steps]); the parameters are held for every
+    step (``loading_function`` takes them per step)."""
+    x0 = ca.MX.sym("x0", layout.state_size)
+    tensions = ca.MX.sym("tensions_N", 1, steps)
+    p = ca.MX.sym("p", len(layout.parameter_names()))
+    share = ca.MX.sym("fds_share")
+    out = loading_function(layout, steps)(x0, x0, ca.DM.zeros(3), tensions, ca.repmat(p, 1, steps),
+                                          ca.repmat(share, 1, steps))
+    return ca.Function("design_loading", [x0, tensions, p, share], [out[3], out[4], out[5]],
+                       ["x0", "tensions_N", "p", "fds_share"], ["states", "residuals", "locked"])
+
+
 @lru_cache(maxsize=256)
 def lock_function(layout: Layout, iterations: int = 10) -> ca.Function:
     """Tension at which joint ``which`` (one-hot) reaches its limit, other joints as in ``locked``.
@@ -192,10 +207,18 @@ def outputs_function(layout: Layout) -> tuple[ca.Function, tuple[str, ...]]:
     return f, names
 
 
+@lru_cache(maxsize=256)
+def guess_function(layout: Layout) -> ca.Function:
+    """p -> x: the guess of the unloaded state (``tpsopt.model.statics.unloaded_guess``)."""
+    s = Symbols(layout)
+    return ca.Function("guess", [s.p], [ca.vertcat(*unloaded_guess(layout, s.params))], ["p"], ["x"])
+
+
 def clear_caches() -> None:
     """Forget every built function (for benchmarks that time the first call)."""
     for fn in (residual_function, jacobian_function, admissible_function, newton_function, step_function,
-               loading_function, lock_function, outputs_function, sensitivity_function):
+               loading_function, lock_function, outputs_function, sensitivity_function, guess_function,
+               design_loading_function):
         fn.cache_clear()
 
 

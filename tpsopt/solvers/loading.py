@@ -16,6 +16,7 @@ import numpy as np
 from tpsopt.control import checkpoint
 from tpsopt.design.domain import Design
 from tpsopt.model.geometry import finger_geometry
+from tpsopt.model.statics import unloaded_guess
 from tpsopt.model.tendon import tendon_path
 from tpsopt.names import JOINTS, bowstringing_column, locked_column, stress_column, theta_column
 from tpsopt.solvers.compiled import (
@@ -197,31 +198,8 @@ class _Run:
 
 
 def initial_state(design: Design, layout) -> np.ndarray:
-    """Guess of the unloaded state: neutral angles, each flexible pulley's bar on the straight line
-    between the nearest stiff corners around it (its slack shape), or reaching toward it if taut."""
-    x = np.zeros(layout.state_size)
-    x[:3] = np.radians(design.finger.neutral_deg)
-    x[3::2] = 0.5
-    if not layout.flexible:
-        return x
-    params = parameters_of(design)
-    geometry = finger_geometry(layout, params, x)
-    for k, i in enumerate(layout.flexible):
-        tendon = next(t for t in layout.tendons if i in t.pulleys)
-        path = tendon_path(tendon, geometry)
-        at = next(n for n, p in enumerate(path) if p.pulley == i)
-        fixed = [n for n, p in enumerate(path) if p.pulley not in layout.flexible]
-        a = np.array(path[max(n for n in fixed if n < at)].position)
-        b = np.array(path[min(n for n in fixed if n > at)].position)
-        frame = geometry.frames[layout.pulleys[i].phalanx + 1]
-        base = np.array(geometry.pulleys[i].base)
-        foot = a + np.dot(base - a, b - a) / np.dot(b - a, b - a) * (b - a)
-        toward = foot - base
-        local = (np.dot(toward, frame.axis), np.dot(toward, frame.palmar))
-        height = params[f"{layout.pulleys[i].name}.height_mm"]
-        x[3 + 2 * k] = float(np.clip(np.hypot(*local) / height, 0.05, 1.0))
-        x[4 + 2 * k] = float(np.clip(np.arctan2(local[0], local[1]), -1.2, 1.2))
-    return x
+    """Guess of the unloaded state (``tpsopt.model.statics.unloaded_guess``)."""
+    return np.array(unloaded_guess(layout, parameters_of(design)), dtype=float)
 
 
 def unloaded_state(run: _Run, design: Design, continuation_steps: int = 10):
@@ -277,6 +255,27 @@ def simulate(design: Design, tension_N: float | None = None, at=None) -> Loading
     LoadingResult
     """
     checkpoint()
+    plan = plan_loading(design, tension_N, at)
+    x0, r0 = unloaded_state(plan.run, design)
+    if r0 > RESIDUAL_TOLERANCE:
+        return _failed(design, f"no unloaded equilibrium found (residual {r0:.1e})")
+    return finish_loading(plan, x0, settle(plan.run, x0, plan.tensions))
+
+
+@dataclass
+class LoadingPlan:
+    """What a loading needs before it starts: the run (layout, parameters), the final tension,
+    the requested tensions (N) and the step tensions."""
+
+    design: Design
+    run: _Run
+    target: float
+    at: list
+    tensions: np.ndarray
+
+
+def plan_loading(design: Design, tension_N: float | None = None, at=None) -> LoadingPlan:
+    """The loading of :func:`simulate`, planned: tensions and the model's inputs."""
     target = float(tension_N if tension_N is not None else design.loading.tension_N)
     at = sorted({target, *(float(t) for t in (at if at is not None else []))})
     if target <= 0 or any(t < 0 for t in at):
@@ -285,14 +284,18 @@ def simulate(design: Design, tension_N: float | None = None, at=None) -> Loading
     layout = layout_of(design)
     run = _Run(layout, parameter_vector(design, layout), design.loading.fds_share,
                np.radians(design.finger.limits_deg))
-
-    x0, r0 = unloaded_state(run, design)
-    if r0 > RESIDUAL_TOLERANCE:
-        return _failed(design, f"no unloaded equilibrium found (residual {r0:.1e})")
     steps = design.loading.steps
-    tensions = end * np.arange(1, steps + 1) / steps
-    states, locks, tensions, failure = _settle(run, x0, tensions)
+    return LoadingPlan(design, run, target, at, end * np.arange(1, steps + 1) / steps)
 
+
+def finish_loading(plan: LoadingPlan, x0, settled, steps_recorded: bool = True) -> LoadingResult:
+    """From the unloaded state and the settled steps (states, locks, tensions, failure): the lock
+    events, the exact states at the requested tensions, the outputs and the summary. A batch
+    that wants the summary only passes ``steps_recorded=False``: the result then holds the
+    unloaded, lock and exact states, not every step (the summary's values are the same)."""
+    design, run, target, at = plan.design, plan.run, plan.target, plan.at
+    layout = run.layout
+    states, locks, tensions, failure = settled
     rows = _recorded_states(run, x0, tensions, states, locks)
     if not failure:
         exact, missing = _exact_states(run, rows, sorted({*at, target}))
@@ -301,6 +304,8 @@ def simulate(design: Design, tension_N: float | None = None, at=None) -> Loading
             failure = f"no equilibrium found exactly at {', '.join(f'{t:g}' for t in missing)} N"
     rank = {"start": 0, "step": 2, "at": 3}
     rows.sort(key=lambda r: (r[0], rank.get(r[3], 1)))
+    if not steps_recorded:
+        rows = [r for r in rows if r[3] != "step"] or rows[:1]
     tensions_N, x, locked, events = _arrays(run, rows)
     fn, names = outputs_function(layout)
     y = np.asarray(fn(x, run.p, tensions_N[None, :], run.share))
@@ -341,10 +346,11 @@ def _arrays(run: _Run, rows):
     return tensions_N, x, locked, tuple(r[3] for r in rows)
 
 
-def _settle(run: _Run, x0, tensions):
-    """The loading's step states: all steps in one call, the unconverged ones re-solved, and
-    where two pulleys meet across a joint, that joint locked there and the rest redone."""
-    states, locks, residuals = _load(run, x0, tensions)
+def settle(run: _Run, x0, tensions, loaded=None):
+    """The loading's step states: all steps in one call (or ``loaded``: (states, locks, residuals)
+    computed already, as a batch does), the unconverged ones re-solved, and where two pulleys
+    meet across a joint, that joint locked there and the rest redone."""
+    states, locks, residuals = loaded if loaded is not None else _load(run, x0, tensions)
     converged = int(np.argmax(residuals > RESIDUAL_TOLERANCE)) if (residuals > RESIDUAL_TOLERANCE).any() \
         else len(tensions)
     hit = _first_contact(run, states[:, :converged], tensions, locks)
