@@ -427,6 +427,45 @@ def _run_fem(args) -> int:
     return 0
 
 
+# sweep
+
+
+def _setup_sweep(p):
+    p.add_argument("sweep", help="sweep file (YAML): a design whose values may be ranges, with samples")
+    p.add_argument("--out", type=Path, help="results folder (default results/sweeps/<name>/); a second run resumes")
+    p.add_argument("--workers", type=int, help="local processes (default one per core)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="run the chunks on a Dask cluster: tcp://host:port, or "
+                   "'local' for a LocalCluster on this machine")
+    p.add_argument("--samples", type=int, help="draw this many samples instead of the file's count (a trial run)")
+    p.add_argument("--chunk-size", type=int, default=1000, help="designs per chunk, the unit of work and of resuming "
+                   "(default 1000)")
+    p.add_argument("--json", action="store_true", help="print only the summary, as one JSON object")
+
+
+def _run_sweep(args) -> int:
+    import dataclasses
+
+    from tpsopt.output.sweep_runs import run_sweep
+    from tpsopt.output.text import format_sweep
+    from tpsopt.studies.sweep import MAX_DESIGNS, load_sweep
+
+    sweep = load_sweep(args.sweep)
+    if args.samples is not None:
+        if not 1 <= args.samples <= MAX_DESIGNS:
+            raise UsageError(f"--samples: must be from 1 to {MAX_DESIGNS}; got {args.samples}")
+        sweep = dataclasses.replace(sweep, count=args.samples)
+    if not 1 <= args.chunk_size <= 100_000:
+        raise UsageError(f"--chunk-size: must be from 1 to 100000; got {args.chunk_size}")
+    if args.workers is not None and not 1 <= args.workers <= 1024:
+        raise UsageError(f"--workers: must be from 1 to 1024; got {args.workers}")
+    out = _writable_folder(args.out or Path("results") / "sweeps" / _folder_name(sweep.name), "--out")
+    summary = run_sweep(sweep, out, args.workers, args.scheduler, args.chunk_size,
+                        progress=_Progress("chunks", "chunk"))
+    print(json_text(summary) if args.json else format_sweep(summary))
+    print(f"wrote {out}/", file=sys.stderr if args.json else sys.stdout)
+    return 0
+
+
 COMMANDS = {
     "solve": (_setup_solve, _run_solve, "optimise a design with IPOPT and verify it by loading simulation"),
     "pareto": (_setup_pareto, _run_pareto, "trade-off fronts: sweep constraint bounds, each point solved and verified"),
@@ -436,6 +475,7 @@ COMMANDS = {
     "simulate": (_setup_simulate, _run_simulate, "load a design from zero tension and report its flexion"),
     "reproduce": (_setup_reproduce, _run_reproduce, "rerun the reference paper's study: Table 2, claims, figures"),
     "draw": (_setup_draw, _run_draw, "draw the finger at one or more tensions"),
+    "sweep": (_setup_sweep, _run_sweep, "evaluate a design space or a patient population in compiled batches"),
 }
 
 

@@ -137,3 +137,26 @@ def format_fem(design, table, fem, up_to_rof_deg: float) -> str:
              f"  largest PRBM - FEM difference up to {up_to_rof_deg:g} deg of FEM ROF: {worst:+.2f} deg "
              f"(at {at:.3g} N)"]
     return "\n".join(lines)
+
+
+def format_sweep(summary: dict) -> str:
+    """A sweep's counts, reasons and best designs."""
+    lines = [f"{summary['name']}: {summary['designs']:,} designs, {summary['evaluated']:,} evaluated, "
+             f"{summary['invalid']:,} invalid, {summary['failed']:,} failed, {summary['feasible']:,} within the "
+             f"constraints ({summary['seconds']:.1f} s; {summary['resumed_chunks']} chunks were on disk already)"]
+    for reason, count in list(summary["invalid_by_reason"].items())[:5]:
+        lines.append(f"  invalid {count:>7,}: {reason}")
+    for reason, count in list(summary["failed_by_reason"].items())[:5]:
+        lines.append(f"  failed  {count:>7,}: {reason}")
+    rof = summary.get("rof_column")
+    for name, row in summary.get("best", {}).items():
+        values = ", ".join(f"{k[len('value:'):]} = {v:.2f}" for k, v in row.items()
+                           if k.startswith("value:") and isinstance(v, float))
+        lines.append(f"  {name:18s} ROF {row[rof]:.1f} deg, Bw {row['bowstringing_mm']:.2f} mm, "
+                     f"PS {row['pulley_stress_MPa']:.2f} MPa ({values})")
+    if "non_dominated" in summary:
+        lines.append(f"  non-dominated (ROF, Bw, PS): {summary['non_dominated']['count']} designs")
+    if "rof_percentiles_deg" in summary:
+        lines.append("  ROF percentiles " + ", ".join(f"{k[1:]}th {v:.1f} deg"
+                                                     for k, v in summary["rof_percentiles_deg"].items()))
+    return "\n".join(lines)

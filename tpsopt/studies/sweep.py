@@ -1,0 +1,272 @@
+"""Sweeps of the design space: ``python -m tpsopt sweep SWEEP.yaml``.
+
+A sweep file is a design file whose values may be ranges: ``{grid: [low, high, n]}``,
+``{uniform: [low, high]}``, ``{normal: [mean, sd]}`` (patient populations) or ``{choice: [...]}``
+(a pulley's kind), with ``samples: {count, method: sobol | latin | random, seed}`` for the drawn
+ones (the grid is crossed with the samples), ``tensions_N`` at which to report the ROF, and
+``constraints`` (``bowstringing_mm_max``, ``pulley_stress_MPa_max``) for the best designs and
+the non-dominated set. Samples are evaluated in chunks (``tpsopt.solvers.batch.evaluate``); each
+finished chunk is written whole, so an interrupted sweep resumes where it stopped. Values that
+break a design rule are counted by reason, not fatal.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from tpsopt.design import keypaths
+from tpsopt.design.errors import LIMITS, ConfigError, check_keys, number, show, whole
+from tpsopt.design.schema import read_design, read_yaml
+from tpsopt.names import JOINTS, PHALANGES
+
+RANGE_KINDS = ("grid", "uniform", "normal", "choice")
+SWEEP_KEYS = ("samples", "tensions_N", "constraints")
+METHODS = ("sobol", "latin", "random")
+MAX_DESIGNS = 10_000_000
+CHUNK = 1_000
+
+
+@dataclass(frozen=True)
+class Range:
+    """One swept value: its key path, kind and arguments (in the key's units)."""
+
+    path: str
+    kind: str
+    args: tuple
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A validated sweep: the base data (ranges replaced by a representative value), the ranges,
+    the sampling and what to report."""
+
+    name: str
+    data: dict
+    ranges: tuple[Range, ...]
+    count: int
+    method: str
+    seed: int
+    tensions_N: tuple[float, ...]
+    constraints: dict = field(default_factory=dict)
+    source: str = ""
+
+    @property
+    def grid(self) -> list[Range]:
+        return [r for r in self.ranges if r.kind == "grid"]
+
+    @property
+    def drawn(self) -> list[Range]:
+        return [r for r in self.ranges if r.kind != "grid"]
+
+    @property
+    def size(self) -> int:
+        """How many designs the sweep evaluates."""
+        return math.prod(int(r.args[2]) for r in self.grid) * (self.count if self.drawn else 1)
+
+
+def _range(node, path) -> Range:
+    check_keys(node, path, RANGE_KINDS)
+    (kind, args), = node.items()
+    where = keypaths.join(path, kind)
+    if kind == "choice":
+        if not isinstance(args, list) or not args:
+            raise ConfigError(where, f"must be a non-empty list of values; got {show(args)}")
+        return Range(path, kind, tuple(args))
+    count = 3 if kind == "grid" else 2
+    if not isinstance(args, list) or len(args) != count:
+        form = {"grid": "[low, high, points]", "uniform": "[low, high]", "normal": "[mean, sd]"}[kind]
+        raise ConfigError(where, f"must be {form}; got {show(args)}")
+    values = [number(a, f"{where}[{i}]") for i, a in enumerate(args[:2])]
+    if kind == "grid":
+        values.append(whole(args[2], f"{where}[2]", 1, 10_000))
+    if kind in ("grid", "uniform") and not values[0] <= values[1]:
+        raise ConfigError(where, f"needs low <= high; got [{values[0]:g}, {values[1]:g}]")
+    if kind == "normal" and values[1] < 0:
+        raise ConfigError(f"{where}[1]", f"a standard deviation must be at least 0; got {values[1]:g}")
+    return Range(path, kind, tuple(values))
+
+
+def _representative(r: Range):
+    return r.args[0] if r.kind == "choice" else (r.args[0] + r.args[1]) / 2 if r.kind != "normal" else r.args[0]
+
+
+def read_sweep(data, *, name="sweep", source="") -> Sweep:
+    """Validate a sweep from parsed YAML; errors name the key path."""
+    check_keys(data, "", ("name", "finger", "pulleys", "tendons", "loading") + SWEEP_KEYS, required=("tendons",))
+    base = copy.deepcopy(data)
+    ranges = []
+
+    def visit(node, path):
+        items = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else []
+        for key, value in list(items):
+            sub = keypaths.join(path, key)
+            if isinstance(value, dict) and value and set(value) <= set(RANGE_KINDS):
+                r = _range(value, sub)
+                _target(data, r.path)  # a path tpsopt can sweep
+                ranges.append(r)
+                node[key] = _representative(r)
+            elif not (path == "" and key in SWEEP_KEYS):
+                visit(value, sub)
+
+    visit(base, "")
+    if not ranges:
+        raise ConfigError("", "no range: mark at least one value as {grid: ...}, {uniform: ...}, {normal: ...} or "
+                          "{choice: [...]}")
+    samples = data.get("samples") or {}
+    check_keys(samples, "samples", ("count", "method", "seed"))
+    method = samples.get("method", "sobol")
+    if method not in METHODS:
+        raise ConfigError("samples.method", f"must be one of {', '.join(METHODS)}; got {show(method)}")
+    count = whole(samples.get("count", 1000), "samples.count", 1, MAX_DESIGNS)
+    seed = whole(samples.get("seed", 0), "samples.seed", 0, 2**32 - 1)
+    tensions = data.get("tensions_N", [])
+    if not isinstance(tensions, list) or len(tensions) > LIMITS["tensions"]:
+        raise ConfigError("tensions_N", f"must be a list of at most {LIMITS['tensions']} tensions in N")
+    tensions = tuple(number(t, f"tensions_N[{i}]", within="tension_N") for i, t in enumerate(tensions))
+    constraints = data.get("constraints") or {}
+    check_keys(constraints, "constraints", ("bowstringing_mm_max", "pulley_stress_MPa_max"))
+    constraints = {k: number(v, f"constraints.{k}", within=k) for k, v in constraints.items()}
+    design_data = {k: v for k, v in base.items() if k not in SWEEP_KEYS}
+    read_design(design_data, name=name, source=source)  # the representative design must be valid
+    sweep = Sweep(design_data.get("name", name), design_data, tuple(ranges), count, method, seed, tensions,
+                  constraints, source)
+    if sweep.size > MAX_DESIGNS:
+        raise ConfigError("samples.count", f"the sweep has {sweep.size} designs; at most {MAX_DESIGNS}")
+    return sweep
+
+
+def load_sweep(path) -> Sweep:
+    """Read and validate a sweep file (see the README's schema).
+
+    Raises
+    ------
+    ConfigError
+        With a one-line message naming the key path and what is allowed.
+    """
+    return read_sweep(read_yaml(path, "sweep"), name=Path(path).stem, source=str(path))
+
+
+def _target(data, path) -> str:
+    """The design value (``Design.with_values`` name, or ``kind:`` for a pulley's kind) a path sets."""
+    parts = keypaths.parse(path)
+    if parts[0] == "pulleys" and len(parts) == 3:
+        node = data["pulleys"][parts[1]]
+        if parts[2] == "kind":
+            return f"kind:{parts[1]}"
+        key = {"at": "at_mm", "height_mm": "height_mm", "width_mm": "width_mm", "depth_mm": "depth_mm"}.get(parts[2])
+        if key:
+            return f"{node['name']}.{key}"
+    if parts[0] == "tendons" and len(parts) == 4 and parts[2] == "insertion":
+        key = {"at": "at_mm", "height_mm": "height_mm", "width_mm": "width_mm"}.get(parts[3])
+        if key:
+            return f"{parts[1]}.insertion.{key}"
+    if parts[0] == "loading" and len(parts) == 2 and parts[1] in ("tension_N", "fds_share"):
+        return parts[1]
+    if parts[0] == "finger" and len(parts) == 3 and isinstance(parts[2], int) and parts[2] < 3:
+        names = {"lengths_mm": [f"length_{p}_mm" for p in PHALANGES],
+                 "stiffness_Nmm_per_deg": [f"stiffness_{j}_Nmm_per_deg" for j in JOINTS],
+                 "neutral_deg": [f"neutral_{j}_deg" for j in JOINTS]}.get(parts[1])
+        if names:
+            return names[parts[2]]
+    raise ConfigError(path, "cannot be swept; sweep pulley at/height_mm/width_mm/depth_mm/kind, insertion "
+                      "at/height_mm/width_mm, finger.lengths_mm[i]/stiffness_Nmm_per_deg[i]/neutral_deg[i], "
+                      "loading.tension_N/fds_share")
+
+
+def samples(sweep: Sweep, start: int = 0, stop: int | None = None) -> list[dict]:
+    """Values (by key path) of the sweep's designs ``start`` to ``stop``, reproducibly: the grid
+    crossed with the drawn samples (the same for every chunk and worker)."""
+    stop = sweep.size if stop is None else min(stop, sweep.size)
+    grids = [np.linspace(r.args[0], r.args[1], int(r.args[2])) for r in sweep.grid]
+    draws = _unit_samples(sweep) if sweep.drawn else None
+    per_grid = sweep.count if sweep.drawn else 1
+    out = []
+    for k in range(start, stop):
+        g, d = divmod(k, per_grid)
+        values = {}
+        for r, axis in zip(sweep.grid, grids, strict=True):
+            g, index = divmod(g, len(axis))
+            values[r.path] = float(axis[index])
+        for r, u in zip(sweep.drawn, draws[d] if draws is not None else [], strict=False):
+            values[r.path] = _from_unit(r, u)
+        out.append(values)
+    return out
+
+
+def _unit_samples(sweep: Sweep) -> np.ndarray:
+    """``count`` points in the unit cube, one coordinate per drawn range."""
+    dims = len(sweep.drawn)
+    if sweep.method == "random":
+        return np.random.default_rng(sweep.seed).random((sweep.count, dims))
+    from scipy.stats import qmc
+
+    if sweep.method == "latin":
+        return qmc.LatinHypercube(d=dims, seed=sweep.seed).random(sweep.count)
+    m = max(0, math.ceil(math.log2(sweep.count)))  # Sobol' points keep their balance in powers of two
+    return qmc.Sobol(d=dims, scramble=True, seed=sweep.seed).random_base2(m)[: sweep.count]
+
+
+def _from_unit(r: Range, u: float):
+    if r.kind == "uniform":
+        return float(r.args[0] + u * (r.args[1] - r.args[0]))
+    if r.kind == "normal":
+        from scipy.stats import norm
+
+        return float(r.args[0] + r.args[1] * norm.ppf(min(max(u, 1e-12), 1 - 1e-12)))
+    return r.args[min(int(u * len(r.args)), len(r.args) - 1)]
+
+
+# the numbers of a message (not those of names and key paths: A2, pulleys[0]), so that reasons group
+_NUMBER = re.compile(r"(?<![\w\[.])-?\d+(\.\d+)?(e[-+]?\d+)?")
+
+
+def designs(sweep: Sweep, values_list: list[dict]):
+    """The designs of sampled values, and the reasons (one line each) of those that break a
+    design rule: ``(designs, reasons)`` with None in ``designs`` where a reason is given."""
+    base = read_design(sweep.data, name=sweep.name, source=sweep.source)
+    targets = {r.path: _target(sweep.data, r.path) for r in sweep.ranges}
+    out, reasons = [], []
+    for values in values_list:
+        try:
+            kinds = {targets[p]: v for p, v in values.items() if targets[p].startswith("kind:")}
+            design = base
+            if kinds:
+                data = copy.deepcopy(sweep.data)
+                for target, kind in kinds.items():
+                    data["pulleys"][int(target.split(":")[1])]["kind"] = kind
+                design = read_design(data, name=sweep.name, source=sweep.source)
+            design = design.with_values({targets[p]: v for p, v in values.items()
+                                         if not targets[p].startswith("kind:")})
+            out.append(design)
+            reasons.append(None)
+        except ConfigError as exc:
+            out.append(None)
+            reasons.append(_NUMBER.sub("#", str(exc)).split(";")[0])
+    return out, reasons
+
+
+def evaluate_chunk(sweep: Sweep, chunk: int, chunk_size: int = CHUNK):
+    """One chunk's table: the sampled values, then each design's summary (or its reason)."""
+    import pandas as pd
+
+    from tpsopt.solvers.batch import evaluate
+
+    start = chunk * chunk_size
+    values = samples(sweep, start, start + chunk_size)
+    built, reasons = designs(sweep, values)
+    valid = [d for d in built if d is not None]
+    table = evaluate(valid, at=sweep.tensions_N) if valid else pd.DataFrame()
+    rows, k = [], 0
+    for i, (v, design, reason) in enumerate(zip(values, built, reasons, strict=True)):
+        row = {"sample": start + i, **{f"value:{p}": x for p, x in v.items()}, "invalid": reason}
+        if design is not None:
+            row.update(table.iloc[k].to_dict())
+            k += 1
+        rows.append(row)
+    return pd.DataFrame(rows)
