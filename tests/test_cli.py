@@ -12,9 +12,14 @@ from tpsopt.cli import main
 from tpsopt.design.schema import read_yaml
 
 SHIPPED = sorted(PROBLEMS.rglob("*.yaml"))
-DESIGNS = [p for p in SHIPPED if not {"objective", "requirements"} & set(read_yaml(p))]
+DESIGNS = [p for p in SHIPPED if not {"objective", "requirements", "samples"} & set(read_yaml(p))]
 SPECS = [p for p in SHIPPED if "requirements" in read_yaml(p)]
 ROW4 = PROBLEMS / "paper" / "table2" / "row04.yaml"
+
+
+def test_a_sweep_file_given_as_a_design(capsys):
+    assert main(["simulate", str(PROBLEMS / "sweeps" / "orthosis-positions.yaml")]) == 2
+    assert "this is a sweep file, for `python -m tpsopt sweep SWEEP.yaml`" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("path", DESIGNS, ids=[str(p.relative_to(PROBLEMS)) for p in DESIGNS])

@@ -133,3 +133,11 @@ def test_fem_and_export_figures(tmp_path, saved):
                  "--thickness-band", "2.0:2.2", "--out", str(tmp_path / "fem")]) == 0
     assert main(["export", str(ROW4), "--mjcf", str(tmp_path / "m.xml"), "--png", str(tmp_path / "m.png")]) == 0
     _assert_readable(saved, 2)
+
+
+@pytest.mark.slow
+def test_sweep_figures(tmp_path, saved):
+    for name in ("orthosis-positions", "patient-population"):
+        assert main(["sweep", str(PROBLEMS / "sweeps" / f"{name}.yaml"), "--samples", "64", "--workers", "1",
+                     "--out", str(tmp_path / name)]) == 0
+    _assert_readable(saved, 3)

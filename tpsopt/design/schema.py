@@ -316,4 +316,7 @@ def load_design(path) -> Design:
     if "requirements" in data:
         raise ConfigError("requirements", "a design file has no requirements: this is a spec file, for "
                           "`python -m tpsopt check SPEC.yaml DESIGN.yaml`")
+    if "samples" in data:
+        raise ConfigError("samples", "a design file has no samples: this is a sweep file, for "
+                          "`python -m tpsopt sweep SWEEP.yaml`")
     return read_design(data, name=Path(path).stem, source=str(path))

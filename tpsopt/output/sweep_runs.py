@@ -20,7 +20,7 @@ import numpy as np
 
 from tpsopt.control import checkpoint, worker_signals
 from tpsopt.output.atomic import output_folder, write_file_atomic, write_json
-from tpsopt.studies.sweep import CHUNK, Sweep, evaluate_chunk
+from tpsopt.studies.sweep import CHUNK, Sweep, evaluate_chunk, reason
 
 CSV_UP_TO = 20_000
 THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
@@ -204,7 +204,7 @@ def summarize(sweep: Sweep, table) -> dict:
     rof = _rof_column(sweep, table) if any(c.startswith("rof_") for c in table) else None
     invalid = table["invalid"].dropna().value_counts().to_dict()
     evaluated = table[table["invalid"].isna()]
-    failed = evaluated[~evaluated["converged"].astype(bool)]["failure"].fillna("").astype(str).str.split(";").str[0]
+    failed = evaluated[~evaluated["converged"].astype(bool)]["failure"].fillna("").astype(str).map(reason)
     ok = feasible(sweep, evaluated) if rof else evaluated.iloc[:0]
     summary = {"name": sweep.name, "designs": int(len(table)), "invalid": int(sum(invalid.values())),
                "invalid_by_reason": {str(k): int(v) for k, v in invalid.items()},

@@ -14,9 +14,11 @@ from functools import lru_cache
 
 import casadi as ca
 
+from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.layout import Layout
 from tpsopt.model.outputs import state_outputs
 from tpsopt.model.statics import RAD_PER_DEG, evaluate, residual, unloaded_guess
+from tpsopt.model.tendon import tendon_path
 from tpsopt.names import JOINTS
 
 # Newton iterations unrolled in one loading step. The extrapolated start is second-order accurate,
@@ -208,6 +210,19 @@ def outputs_function(layout: Layout) -> tuple[ca.Function, tuple[str, ...]]:
 
 
 @lru_cache(maxsize=256)
+def gap_function(layout: Layout) -> tuple[ca.Function, tuple[int, ...]]:
+    """(x, p) -> the tendon's length between pulleys across each joint, mm (``pulley_gap_*_mm`` of
+    ``tpsopt.model.outputs``, alone: geometry only), and the joints (0-2) it has rows for."""
+    from tpsopt.model.outputs import pulley_gaps
+
+    s = Symbols(layout)
+    geometry = finger_geometry(layout, s.params, s.state)
+    gaps = pulley_gaps(layout, {t.name: tendon_path(t, geometry) for t in layout.tendons})
+    joints = tuple(JOINTS.index(name.split("_")[2]) for name in gaps)
+    return ca.Function("gaps", [s.x, s.p], [ca.vertcat(*gaps.values()) if gaps else ca.SX(0, 1)]), joints
+
+
+@lru_cache(maxsize=256)
 def guess_function(layout: Layout) -> ca.Function:
     """p -> x: the guess of the unloaded state (``tpsopt.model.statics.unloaded_guess``)."""
     s = Symbols(layout)
@@ -218,7 +233,7 @@ def clear_caches() -> None:
     """Forget every built function (for benchmarks that time the first call)."""
     for fn in (residual_function, jacobian_function, admissible_function, newton_function, step_function,
                loading_function, lock_function, outputs_function, sensitivity_function, guess_function,
-               design_loading_function):
+               design_loading_function, gap_function):
         fn.cache_clear()
 
 

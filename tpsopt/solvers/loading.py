@@ -22,6 +22,7 @@ from tpsopt.names import JOINTS, bowstringing_column, locked_column, stress_colu
 from tpsopt.solvers.compiled import (
     LOCK_TOLERANCE_RAD,
     admissible_function,
+    gap_function,
     jacobian_function,
     loading_function,
     lock_function,
@@ -355,10 +356,13 @@ def settle(run: _Run, x0, tensions, loaded=None):
         else len(tensions)
     hit = _first_contact(run, states[:, :converged], tensions, locks)
     if hit is None:
+        if converged == len(tensions):  # every step converged and none met a contact: done
+            return states, locks, tensions, None
         states, locks, done, failure = _polish(run, x0, tensions, states, locks, residuals)
-        hit = _first_contact(run, states, done, locks)
+        hit = _first_contact(run, states[:, converged:], done[converged:], locks[:, converged:])
         if hit is None:
             return states, locks, done, failure
+        hit = (hit[0] + converged, hit[1])
     for _ in range(3):  # at most one contact per joint
         k, j = hit
         x, lock = states[:, k], locks[:, k].copy()
@@ -377,13 +381,11 @@ def settle(run: _Run, x0, tensions, loaded=None):
 def _first_contact(run: _Run, states, tensions, locks):
     """(step, joint) of the first step state in which two pulleys meet across a joint that is
     not locked (``pulley_gap_*_mm`` at most ``CONTACT_MM``), or None."""
-    fn, names = outputs_function(run.layout)
-    rows = {j: names.index(f"pulley_gap_{joint}_mm") for j, joint in enumerate(JOINTS)
-            if f"pulley_gap_{joint}_mm" in names}
-    if not rows or not states.shape[1]:
+    fn, joints = gap_function(run.layout)
+    if not joints or not states.shape[1]:
         return None
-    y = np.asarray(fn(states, run.p, tensions[None, : states.shape[1]], run.share))
-    hits = [(int(np.flatnonzero(met)[0]), j) for j, row in rows.items()
+    y = np.asarray(fn(states, run.p))
+    hits = [(int(np.flatnonzero(met)[0]), j) for row, j in enumerate(joints)
             for met in [(y[row] <= CONTACT_MM) & (locks[j, : states.shape[1]] < 0.5)] if met.any()]
     return min(hits) if hits else None
 

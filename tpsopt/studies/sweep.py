@@ -226,6 +226,12 @@ def _from_unit(r: Range, u: float):
 _NUMBER = re.compile(r"(?<![\w\[.])-?\d+(\.\d+)?(e[-+]?\d+)?")
 
 
+def reason(message: str) -> str:
+    """A message with its numbers replaced by #, up to its first ';': messages that differ only in
+    their numbers count as one reason."""
+    return _NUMBER.sub("#", message).split(";")[0]
+
+
 def designs(sweep: Sweep, values_list: list[dict]):
     """The designs of sampled values, and the reasons (one line each) of those that break a
     design rule: ``(designs, reasons)`` with None in ``designs`` where a reason is given."""
@@ -247,7 +253,7 @@ def designs(sweep: Sweep, values_list: list[dict]):
             reasons.append(None)
         except ConfigError as exc:
             out.append(None)
-            reasons.append(_NUMBER.sub("#", str(exc)).split(";")[0])
+            reasons.append(reason(str(exc)))
     return out, reasons
 
 
