@@ -21,10 +21,11 @@ from tpsopt.model.statics import RAD_PER_DEG, evaluate, residual, unloaded_guess
 from tpsopt.model.tendon import tendon_path
 from tpsopt.names import JOINTS
 
-# Newton iterations unrolled in one loading step. The extrapolated start is second-order accurate,
-# so two iterations reach 1e-11 on nearly every step of a 200-step loading; the few that do not (a
-# pulley turning taut) are re-solved by ``tpsopt.solvers.loading``.
-STEP_ITERATIONS = 2
+# Newton iterations unrolled in one loading step. The extrapolated start is second-order accurate;
+# with two iterations 26 of 94 random flexible-pulley designs (tests/random_designs.py, seed 5) had
+# a step above 1e-11 (a pulley turning taut), re-solved in Python; with three, none: the loading
+# costs 5-10% more and the re-solves, which cost far more, are gone.
+STEP_ITERATIONS = 3
 SOLVE_ITERATIONS = 6  # from a nearby state; a solve that needs more falls back to damped Newton
 LOCK_TOLERANCE_RAD = 1e-9
 # Common-subexpression elimination for the hot loading step: the residual, its Jacobian and the
