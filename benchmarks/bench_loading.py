@@ -1,6 +1,7 @@
 """Speed of the loading simulation (run by hand: python benchmarks/bench_loading.py).
 
-Measures, plotting excluded:
+Measures, plotting excluded (with TPSOPT_JIT=1 the "cold" first call includes compiling the
+layout's functions, or loading them from the disk cache when an earlier run compiled them):
 - one 200-step loading of CD~-CD~-C (Table 2 row 4) and of C-C-C (row 10), warm (CasADi functions
   already built for the layout) and cold (first call, building them);
 - all 28 Table 2 rows together, cold and warm.
@@ -8,6 +9,7 @@ Measures, plotting excluded:
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from pathlib import Path
@@ -16,7 +18,6 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from tpsopt import load_design, simulate  # noqa: E402
-from tpsopt.solvers import compiled as equilibrium  # noqa: E402
 from tpsopt.solvers.compiled import clear_caches  # noqa: E402
 
 
@@ -30,9 +31,10 @@ def best_of(fn, repeat=30):
 
 
 def main():
-    for jit in (False, True):
-        equilibrium.JIT = jit
-        print(f"-- loading step {'compiled (TPSOPT_JIT=1)' if jit else 'in CasADi virtual machine (default)'}")
+    for jit in ("0", "1"):
+        os.environ["TPSOPT_JIT"] = jit
+        clear_caches()
+        print("-- compiled, from the disk cache (TPSOPT_JIT=1)" if jit == "1" else "-- CasADi virtual machine")
         run()
 
 

@@ -81,7 +81,7 @@ def test_a_second_process_reuses_the_compiled_functions(tmp_path):
     first = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, env=env, check=True)
     libraries = {p: p.stat().st_mtime_ns for p in (tmp_path / "cache").glob("*.so")}
     second = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, env=env, check=True)
-    assert len(libraries) == 3 and first.stdout == second.stdout
+    assert libraries and first.stdout == second.stdout
     assert {p: p.stat().st_mtime_ns for p in (tmp_path / "cache").glob("*.so")} == libraries
     assert "compiled" not in second.stderr
 

@@ -466,6 +466,34 @@ def _run_sweep(args) -> int:
     return 0
 
 
+# compile
+
+
+def _setup_compile(p):
+    p.add_argument("designs", nargs="+", help="design or sweep files (YAML) whose layouts to compile")
+
+
+def _run_compile(args) -> int:
+    from tpsopt.design.schema import read_design, read_yaml
+    from tpsopt.solvers.compiled import cache_folder, evaluators
+    from tpsopt.solvers.inputs import layout_of
+    from tpsopt.studies.sweep import load_sweep
+
+    designs = []
+    for path in args.designs:
+        if "samples" in read_yaml(path):  # a sweep: its representative design has the sweep's layout
+            sweep = load_sweep(path)
+            designs.append(read_design(sweep.data, name=sweep.name))
+        else:
+            designs.append(load_design(path))
+    for design in designs:
+        fns = evaluators(layout_of(design), compiled=True)
+        fns.loading(design.loading.steps)
+        print(f"{design.name}: compiled for its layout ({'ok' if fns.compiled else 'no C compiler'})")
+    print(f"cache: {cache_folder()}")
+    return 0
+
+
 COMMANDS = {
     "solve": (_setup_solve, _run_solve, "optimise a design with IPOPT and verify it by loading simulation"),
     "pareto": (_setup_pareto, _run_pareto, "trade-off fronts: sweep constraint bounds, each point solved and verified"),
@@ -476,6 +504,7 @@ COMMANDS = {
     "reproduce": (_setup_reproduce, _run_reproduce, "rerun the reference paper's study: Table 2, claims, figures"),
     "draw": (_setup_draw, _run_draw, "draw the finger at one or more tensions"),
     "sweep": (_setup_sweep, _run_sweep, "evaluate a design space or a patient population in compiled batches"),
+    "compile": (_setup_compile, _run_compile, "compile the loading of designs' layouts ahead of time (cached on disk)"),
 }
 
 

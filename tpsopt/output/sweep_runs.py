@@ -65,6 +65,18 @@ def _claim_chunks(sweep: Sweep, out: Path, chunk_size: int) -> None:
         write_file_atomic(marker, lambda tmp: Path(tmp).write_text(key + "\n"))
 
 
+CHUNK_COMPILE_FROM = 200
+
+
+def _compile_first(sweep: Sweep) -> None:
+    from tpsopt.design.schema import read_design
+    from tpsopt.solvers.compiled import evaluators
+    from tpsopt.solvers.inputs import layout_of
+
+    design = read_design(sweep.data, name=sweep.name)
+    evaluators(layout_of(design), compiled=True).loading(design.loading.steps)
+
+
 def _worker_setup():
     worker_signals()
     for name in THREAD_VARIABLES:  # one BLAS thread per worker: the cores are the workers'
@@ -84,6 +96,8 @@ def run_sweep(sweep: Sweep, out, workers: int | None = None, scheduler: str | No
     chunks = range(-(-sweep.size // chunk_size))
     todo = [c for c in chunks if not chunk_path(out, c).is_file()]
     started, designs = time.perf_counter(), 0
+    if todo and sweep.size > CHUNK_COMPILE_FROM:
+        _compile_first(sweep)  # once here, not in every worker at once
     if todo:
         runner = _dask if scheduler else _processes
         for done, (_, n, _) in enumerate(runner(sweep, todo, chunk_size, out, workers, scheduler), 1):

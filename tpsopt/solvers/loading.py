@@ -21,13 +21,10 @@ from tpsopt.model.tendon import tendon_path
 from tpsopt.names import JOINTS, bowstringing_column, locked_column, stress_column, theta_column
 from tpsopt.solvers.compiled import (
     LOCK_TOLERANCE_RAD,
+    Evaluators,
     admissible_function,
-    gap_function,
+    evaluators,
     jacobian_function,
-    loading_function,
-    lock_function,
-    newton_function,
-    outputs_function,
     residual_function,
 )
 from tpsopt.solvers.inputs import layout_of, parameter_vector, parameters_of
@@ -121,12 +118,17 @@ class _Run:
     limits_rad: np.ndarray
     contacts: dict = field(default_factory=dict)
     contact_states: dict = field(default_factory=dict)
+    evaluators: Evaluators | None = None
+
+    def __post_init__(self):
+        if self.evaluators is None:
+            self.evaluators = evaluators(self.layout)
 
     def solve(self, x0, tension, locked):
         """Newton from x0; if it does not converge, a damped Newton with backtracking on |r|.
 
         Returns the state and its residual (inf-norm), to be compared with ``RESIDUAL_TOLERANCE``."""
-        x, r = newton_function(self.layout)(x0, self.p, tension, self.share, locked)
+        x, r = self.evaluators.newton(x0, self.p, tension, self.share, locked)
         x, r = np.asarray(x).ravel(), float(r)
         if r <= RESIDUAL_TOLERANCE:
             return x, r
@@ -308,7 +310,7 @@ def finish_loading(plan: LoadingPlan, x0, settled, steps_recorded: bool = True) 
     if not steps_recorded:
         rows = [r for r in rows if r[3] != "step"] or rows[:1]
     tensions_N, x, locked, events = _arrays(run, rows)
-    fn, names = outputs_function(layout)
+    fn, names = run.evaluators.outputs, run.evaluators.output_names
     y = np.asarray(fn(x, run.p, tensions_N[None, :], run.share))
     bad = ~np.isfinite(y).all(axis=0)
     if bad.any():  # never a non-finite number as a result: a solver failure from there on
@@ -381,7 +383,7 @@ def settle(run: _Run, x0, tensions, loaded=None):
 def _first_contact(run: _Run, states, tensions, locks):
     """(step, joint) of the first step state in which two pulleys meet across a joint that is
     not locked (``pulley_gap_*_mm`` at most ``CONTACT_MM``), or None."""
-    fn, joints = gap_function(run.layout)
+    fn, joints = run.evaluators.gaps, run.evaluators.gap_joints
     if not joints or not states.shape[1]:
         return None
     y = np.asarray(fn(states, run.p))
@@ -391,9 +393,8 @@ def _first_contact(run: _Run, states, tensions, locks):
 
 
 def _load(run: _Run, x0, tensions):
-    fn = loading_function(run.layout, len(tensions))
-    out = fn(x0, x0, np.zeros(3), tensions[None, :], run.p, run.share)
-    return np.asarray(out[3]), np.asarray(out[5]), np.asarray(out[4]).ravel()
+    states, residuals, locks = run.evaluators.loading(len(tensions))(x0, tensions[None, :], run.p, run.share)
+    return np.asarray(states), np.asarray(locks), np.asarray(residuals).ravel()
 
 
 def _polish(run: _Run, x0, tensions, states, locks, residuals):
@@ -472,7 +473,7 @@ def _lock_events(run: _Run, x_prev, lock_prev, t_prev, lock_now, t_now):
             which = np.eye(3)[j]
             gap = (run.limits_rad[j] - x_start[j])
             guess = t_start + (t_now - t_start) * 0.5 if gap > 0 else t_start
-            z, r = lock_function(run.layout)(np.append(x_start, guess), run.p, run.share, lock, which)
+            z, r = run.evaluators.lock(np.append(x_start, guess), run.p, run.share, lock, which)
             z = np.asarray(z).ravel()
             if float(r) <= RESIDUAL_TOLERANCE and t_start - 1e-9 <= z[-1] <= t_now + 1e-9:
                 found.append((z[-1], j, z[:-1]))
