@@ -186,7 +186,7 @@ class _Progress:
         if item is not None:
             self.verified += bool(item.is_verified)
             self.bar.set_postfix_str(f"verified {self.verified} of {i}", refresh=False)
-        self.bar.update(1)
+        self.bar.update(i - self.bar.n)  # i items done so far (a sweep reports designs, by chunks)
         if i == n:
             self.bar.close()
 
@@ -460,7 +460,7 @@ def _run_sweep(args) -> int:
         raise UsageError(f"--workers: must be from 1 to 1024; got {args.workers}")
     out = _writable_folder(args.out or Path("results") / "sweeps" / _folder_name(sweep.name), "--out")
     summary = run_sweep(sweep, out, args.workers, args.scheduler, args.chunk_size,
-                        progress=_Progress("chunks", "chunk"))
+                        progress=_Progress("designs", "design"))
     print(json_text(summary) if args.json else format_sweep(summary))
     print(f"wrote {out}/", file=sys.stderr if args.json else sys.stdout)
     return 0

@@ -32,21 +32,21 @@ pulleys:
   depth_mm: 10.0
 - name: C1
   phalanx: proximal
-  at: 35.764244584
+  at: 35.763851914
   kind: flexible
   height_mm: 2.0
   width_mm: 1.0
   depth_mm: 10.0
 - name: A4
   phalanx: middle
-  at: 8.268075266
+  at: 8.268102705
   kind: annular
   height_mm: 0.5
   width_mm: 2.0
   depth_mm: 10.0
 - name: C3
   phalanx: middle
-  at: 21.652045725
+  at: 21.652046131
   kind: flexible
   height_mm: 2.0
   width_mm: 1.0
@@ -55,7 +55,7 @@ tendons:
   FDP:
     insertion:
       phalanx: distal
-      at: 10.060915198
+      at: 10.060915381
       height_mm: 0.5
       width_mm: 1.0
 loading:

@@ -32,7 +32,7 @@ pulleys:
   depth_mm: 10.0
 - name: A4
   phalanx: middle
-  at: 8.277529667
+  at: 8.277529541
   kind: annular
   height_mm: 0.5
   width_mm: 1.0
@@ -41,7 +41,7 @@ tendons:
   FDP:
     insertion:
       phalanx: distal
-      at: 6.4233339
+      at: 6.423089456
       height_mm: 0.5
       width_mm: 1.0
 loading:

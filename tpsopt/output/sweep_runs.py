@@ -89,7 +89,7 @@ def run_sweep(sweep: Sweep, out, workers: int | None = None, scheduler: str | No
 
     ``scheduler``: None for local processes (``workers``, default one per core), ``"local"`` for
     a Dask LocalCluster, or the address of a running Dask scheduler (``tcp://host:8786``).
-    ``progress(done, total)`` is called as chunks finish. Returns the summary.
+    ``progress(designs_done, designs_to_do)`` is called as chunks finish. Returns the summary.
     """
     out = Path(out)
     _claim_chunks(sweep, out, chunk_size)
@@ -100,10 +100,11 @@ def run_sweep(sweep: Sweep, out, workers: int | None = None, scheduler: str | No
         _compile_first(sweep)  # once here, not in every worker at once
     if todo:
         runner = _dask if scheduler else _processes
-        for done, (_, n, _) in enumerate(runner(sweep, todo, chunk_size, out, workers, scheduler), 1):
+        total = sum(min(chunk_size, sweep.size - c * chunk_size) for c in todo)
+        for _, n, _ in runner(sweep, todo, chunk_size, out, workers, scheduler):
             designs += n
             if progress:
-                progress(done, len(todo))
+                progress(designs, total)
     summary = merge(sweep, out, chunk_size)
     summary["resumed_chunks"] = len(chunks) - len(todo)
     summary["seconds"] = time.perf_counter() - started
