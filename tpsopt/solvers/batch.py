@@ -18,6 +18,7 @@ from tpsopt.control import checkpoint
 from tpsopt.names import JOINTS
 from tpsopt.solvers.compiled import evaluators
 from tpsopt.solvers.loading import (
+    CONTACT_MM,
     RESIDUAL_TOLERANCE,
     finish_loading,
     plan_loading,
@@ -75,13 +76,17 @@ def _evaluate_group(plans, layout, steps, compile_code):
     n = len(plans)
     p = np.column_stack([plan.run.p for plan in plans])
     share = np.array([[plan.run.share for plan in plans]])
-    x0, r0 = (np.asarray(a) for a in newton.map(n)(guess.map(n)(p), p, np.zeros((1, n)), share, np.zeros((3, n))))
+    x0, r0 = (np.asarray(a) for a in _map(newton, n)(_map(guess, n)(p), p, np.zeros((1, n)), share, np.zeros((3, n))))
     tensions = np.hstack([plan.tensions[None, :] for plan in plans])
-    states, residuals, locks = (np.asarray(a) for a in loading.map(n)(x0, tensions, p, share))
+    states, residuals, locks, gaps = (np.asarray(a) for a in _map(loading, n)(x0, tensions, p, share))
     residuals = residuals.ravel()
+    fast = _finish_together(plans, fns, steps, x0, r0, states, locks, residuals, gaps, p, share)
     rows = []
     for i, plan in enumerate(plans):
         checkpoint()
+        if fast[i] is not None:
+            rows.append(_row(plan, fast[i], fast[i].failure))
+            continue
         block = slice(i * steps, (i + 1) * steps)
         x_start, r_start = x0[:, i], float(r0[0, i])
         if r_start > RESIDUAL_TOLERANCE:  # the batch's plain Newton did not do: simulate's own way
@@ -94,6 +99,121 @@ def _evaluate_group(plans, layout, steps, compile_code):
         result = finish_loading(plan, x_start, settle(plan.run, x_start, plan.tensions, loaded), steps_recorded=False)
         rows.append(_row(plan, result, result.failure))
     return rows
+
+
+_MAPS: dict = {}
+
+
+def _map(fn, n: int):
+    """``fn.map(n)``, kept: building a map of thousands is not free, and chunks repeat sizes."""
+    key = (id(fn), n)
+    if key not in _MAPS:
+        if len(_MAPS) > 256:
+            _MAPS.clear()
+        _MAPS[key] = (fn, fn.map(n))
+    return _MAPS[key][1]
+
+
+def _mapped(fn, *columns):
+    """``fn`` on many argument sets at once: each argument a list of columns (one per set)."""
+    if not columns[0]:
+        return []
+    args = [np.column_stack(c) if np.ndim(c[0]) else np.array([c]) for c in columns]
+    out = _map(fn, len(columns[0]))(*args)
+    return [np.asarray(o) for o in (out if isinstance(out, tuple | list) else [out])]
+
+
+def _finish_together(plans, fns, steps, x0, r0, states, locks, residuals, gaps, p, share):
+    """What ``finish_loading`` does, for all designs of a group at once: their lock tensions,
+    exact states and outputs each in one mapped call, by the same rules as ``simulate``. A design
+    that needs anything else (a step to re-solve, pulleys that meet, two joints locking in one
+    step, an exact state Newton alone does not find, a non-finite output) gets None: it takes
+    ``simulate``'s own path."""
+    n = len(plans)
+    ok = [float(r0[0, i]) <= RESIDUAL_TOLERANCE and
+          not (residuals[i * steps:(i + 1) * steps] > RESIDUAL_TOLERANCE).any() for i in range(n)]
+    if fns.gap_joints:  # the loading computed the gaps at every step
+        for i in range(n):
+            block = slice(i * steps, (i + 1) * steps)
+            met = (gaps[:, block] <= CONTACT_MM) & (locks[list(fns.gap_joints), block] < 0.5)
+            ok[i] = ok[i] and not met.any()
+    blocks = {i: (states[:, i * steps:(i + 1) * steps], locks[:, i * steps:(i + 1) * steps]) for i in range(n) if ok[i]}
+    events = _lock_events_together(plans, fns, blocks, ok, x0, p, share)
+    rows, exact = {}, []  # rows kept per design (not the steps); exact: (design, tension, state, lock)
+    for i, (S, L) in blocks.items():
+        if not ok[i]:
+            continue
+        rows[i] = [(0.0, x0[:, i], np.zeros(3), "start"), *events.get(i, [])]
+        tensions = plans[i].tensions
+        for t in sorted({*plans[i].at, plans[i].target}):
+            k = int(np.searchsorted(tensions, t + 1e-12, side="right")) - 1
+            candidates = [rows[i][0]] + ([(tensions[k], S[:, k], L[:, k], "step")] if k >= 0 else []) + \
+                [e for e in events.get(i, []) if e[0] <= t + 1e-12]
+            _, x, lock, _ = max(candidates, key=lambda r: (r[0], r[3] != "step"))  # as simulate picks
+            exact.append((i, t, x, lock))
+    solved = _mapped(fns.newton, [e[2] for e in exact], [p[:, e[0]] for e in exact], [e[1] for e in exact],
+                     [share[0, e[0]] for e in exact], [e[3] for e in exact])
+    for m, (i, t, _, lock) in enumerate(exact):
+        x_t, r = solved[0][:, m], float(solved[1].ravel()[m])
+        if r > RESIDUAL_TOLERANCE:
+            ok[i] = False
+        elif ok[i]:
+            rows[i].append((t, x_t, plans[i].run.newly_locked(x_t, lock), "at"))
+    return _outputs_together(plans, fns, rows, ok, p, share)
+
+
+def _lock_events_together(plans, fns, blocks, ok, x0, p, share) -> dict:
+    """The exact lock states of every design's lock events, in one mapped call of the lock solve:
+    {design: [(tension, state, locks, "lock PIP"), ...]}."""
+    requests = []  # (design, joint, z0, locks before, which, t_start, t_now)
+    for i, (S, L) in blocks.items():
+        run, tensions = plans[i].run, plans[i].tensions
+        before = np.hstack([np.zeros((3, 1)), L[:, :-1]])
+        for k in np.flatnonzero((before < L).any(axis=0)):
+            pending = np.flatnonzero(L[:, k] > before[:, k])
+            if len(pending) > 1:  # two joints in one step: their order matters; simulate's own way
+                ok[i] = False
+                break
+            j = int(pending[0])
+            x_start = x0[:, i] if k == 0 else S[:, k - 1]
+            t_start, t_now = (tensions[k - 1] if k else 0.0), tensions[k]
+            guess = t_start + (t_now - t_start) * 0.5 if run.limits_rad[j] - x_start[j] > 0 else t_start
+            requests.append((i, j, np.append(x_start, guess), before[:, k], np.eye(3)[j], t_start, t_now))
+    solved = _mapped(fns.lock, [r[2] for r in requests], [p[:, r[0]] for r in requests],
+                     [share[0, r[0]] for r in requests], [r[3] for r in requests], [r[4] for r in requests])
+    events = {}
+    for m, (i, j, _, lock_before, _, t_start, t_now) in enumerate(requests):
+        z, r = solved[0][:, m], float(solved[1].ravel()[m])
+        if ok[i] and r <= RESIDUAL_TOLERANCE and t_start - 1e-9 <= z[-1] <= t_now + 1e-9:
+            lock = lock_before.copy()
+            lock[j] = 1.0
+            events.setdefault(i, []).append((float(z[-1]), z[:-1], lock, f"lock {JOINTS[j]}"))
+    return events
+
+
+def _outputs_together(plans, fns, rows, ok, p, share):
+    """Every kept row's outputs in one mapped call; each design's result and summary."""
+    from tpsopt.solvers.loading import LoadingResult, summarize
+
+    rank = {"start": 0, "step": 2, "at": 3}
+    kept = {i: sorted(design_rows, key=lambda r: (r[0], rank.get(r[3], 1))) for i, design_rows in rows.items() if ok[i]}
+    columns = [(i, r) for i, design_rows in kept.items() for r in design_rows]
+    y = _mapped(fns.outputs, [r[1] for _, r in columns], [p[:, i] for i, _ in columns], [r[0] for _, r in columns],
+                [share[0, i] for i, _ in columns])
+    results, start = [None] * len(plans), 0
+    for i, design_rows in kept.items():
+        block = y[0][:, start:start + len(design_rows)]
+        start += len(design_rows)
+        if not np.isfinite(block).all():
+            continue
+        plan = plans[i]
+        result = LoadingResult(plan.design, np.array([r[0] for r in design_rows]),
+                               np.column_stack([r[1] for r in design_rows]),
+                               np.column_stack([r[2] for r in design_rows]).astype(bool),
+                               tuple(r[3] for r in design_rows), block, fns.output_names, {}, None)
+        result.summary.update(summarize(result, plan.run.layout, plan.target, plan.at, {}))
+        results[i] = result
+    return results
 
 
 def _row(plan, result, failure) -> dict:

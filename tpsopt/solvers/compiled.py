@@ -119,7 +119,8 @@ def _limits(layout: Layout, s: Symbols):
 def step_function(layout: Layout) -> ca.Function:
     """One loading step: predict from the last two states, Newton-solve, then lock joints at a limit.
 
-    (x_prev, x_before, locked, tension_N, p, fds_share) -> (x, x_prev, locked_new, x, |r|)
+    (x_prev, x_before, locked, tension_N, p, fds_share) -> (x, x_prev, locked_new, x, |r|, locked_new,
+    pulley gaps at x in mm, one row per joint of ``gap_function``: for the contact check)
     """
     inner = newton_function(layout, STEP_ITERATIONS)
     s = Symbols(layout)
@@ -128,8 +129,9 @@ def step_function(layout: Layout) -> ca.Function:
     x, rnorm = inner(predicted, s.p, s.tension, s.share, s.locked)
     at_limit = x[:3] >= _limits(layout, s) - LOCK_TOLERANCE_RAD
     locked = ca.fmax(s.locked, ca.if_else(at_limit, 1, 0))
-    return ca.Function("step", [s.x, x_before, s.locked, s.tension, s.p, s.share], [x, s.x, locked, x, rnorm, locked],
-                       STEP_OPTIONS)
+    gaps, _ = gap_function(layout)
+    return ca.Function("step", [s.x, x_before, s.locked, s.tension, s.p, s.share],
+                       [x, s.x, locked, x, rnorm, locked, gaps(x, s.p)], STEP_OPTIONS)
 
 
 @lru_cache(maxsize=64)
@@ -137,7 +139,7 @@ def loading_function(layout: Layout, steps: int) -> ca.Function:
     """The whole loading in one call: ``steps`` chained :func:`step_function` evaluations.
 
     (x0, x0, locked0, tensions[1 x steps], p, fds_share) ->
-    (.., .., .., states[n x steps], residuals[1 x steps], locked[3 x steps])
+    (.., .., .., states[n x steps], residuals[1 x steps], locked[3 x steps], gaps[k x steps])
     """
     return step_function(layout).mapaccum("loading", steps, 3)
 
@@ -145,16 +147,16 @@ def loading_function(layout: Layout, steps: int) -> ca.Function:
 @lru_cache(maxsize=64)
 def design_loading_function(layout: Layout, steps: int) -> ca.Function:
     """One design's loading, for mapping over designs: (x0, tensions[1 x steps], p, fds_share) ->
-    (states[n x steps], residuals[1 x steps], locked[3 x steps]); the parameters are held for every
-    step (``loading_function`` takes them per step)."""
+    (states[n x steps], residuals[1 x steps], locked[3 x steps], pulley gaps[k x steps], mm); the
+    parameters are held for every step (``loading_function`` takes them per step)."""
     x0 = ca.MX.sym("x0", layout.state_size)
     tensions = ca.MX.sym("tensions_N", 1, steps)
     p = ca.MX.sym("p", len(layout.parameter_names()))
     share = ca.MX.sym("fds_share")
     out = loading_function(layout, steps)(x0, x0, ca.DM.zeros(3), tensions, ca.repmat(p, 1, steps),
                                           ca.repmat(share, 1, steps))
-    return ca.Function("design_loading", [x0, tensions, p, share], [out[3], out[4], out[5]],
-                       ["x0", "tensions_N", "p", "fds_share"], ["states", "residuals", "locked"])
+    return ca.Function("design_loading", [x0, tensions, p, share], [out[3], out[4], out[5], out[6]],
+                       ["x0", "tensions_N", "p", "fds_share"], ["states", "residuals", "locked", "gaps"])
 
 
 @lru_cache(maxsize=256)

@@ -393,7 +393,7 @@ def _first_contact(run: _Run, states, tensions, locks):
 
 
 def _load(run: _Run, x0, tensions):
-    states, residuals, locks = run.evaluators.loading(len(tensions))(x0, tensions[None, :], run.p, run.share)
+    states, residuals, locks, _ = run.evaluators.loading(len(tensions))(x0, tensions[None, :], run.p, run.share)
     return np.asarray(states), np.asarray(locks), np.asarray(residuals).ravel()
 
 
