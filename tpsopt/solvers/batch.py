@@ -130,27 +130,12 @@ def _finish_together(plans, fns, steps, x0, r0, states, locks, residuals, gaps, 
     step, an exact state Newton alone does not find, a non-finite output) gets None: it takes
     ``simulate``'s own path."""
     n = len(plans)
-    ok = [float(r0[0, i]) <= RESIDUAL_TOLERANCE and
-          not (residuals[i * steps:(i + 1) * steps] > RESIDUAL_TOLERANCE).any() for i in range(n)]
-    if fns.gap_joints:  # the loading computed the gaps at every step
-        for i in range(n):
-            block = slice(i * steps, (i + 1) * steps)
-            met = (gaps[:, block] <= CONTACT_MM) & (locks[list(fns.gap_joints), block] < 0.5)
-            ok[i] = ok[i] and not met.any()
+    ok = _plainly_loaded(fns, steps, n, r0, residuals, locks, gaps)
     blocks = {i: (states[:, i * steps:(i + 1) * steps], locks[:, i * steps:(i + 1) * steps]) for i in range(n) if ok[i]}
     events = _lock_events_together(plans, fns, blocks, ok, x0, p, share)
-    rows, exact = {}, []  # rows kept per design (not the steps); exact: (design, tension, state, lock)
-    for i, (S, L) in blocks.items():
-        if not ok[i]:
-            continue
-        rows[i] = [(0.0, x0[:, i], np.zeros(3), "start"), *events.get(i, [])]
-        tensions = plans[i].tensions
-        for t in sorted({*plans[i].at, plans[i].target}):
-            k = int(np.searchsorted(tensions, t + 1e-12, side="right")) - 1
-            candidates = [rows[i][0]] + ([(tensions[k], S[:, k], L[:, k], "step")] if k >= 0 else []) + \
-                [e for e in events.get(i, []) if e[0] <= t + 1e-12]
-            _, x, lock, _ = max(candidates, key=lambda r: (r[0], r[3] != "step"))  # as simulate picks
-            exact.append((i, t, x, lock))
+    rows = {i: [(0.0, x0[:, i], np.zeros(3), "start"), *events.get(i, [])] for i in blocks if ok[i]}
+    exact = [(i, t, *_exact_start(plans[i].tensions, *blocks[i], rows[i], events.get(i, []), t))
+             for i in rows for t in sorted({*plans[i].at, plans[i].target})]
     solved = _mapped(fns.newton, [e[2] for e in exact], [p[:, e[0]] for e in exact], [e[1] for e in exact],
                      [share[0, e[0]] for e in exact], [e[3] for e in exact])
     for m, (i, t, _, lock) in enumerate(exact):
@@ -160,6 +145,28 @@ def _finish_together(plans, fns, steps, x0, r0, states, locks, residuals, gaps, 
         elif ok[i]:
             rows[i].append((t, x_t, plans[i].run.newly_locked(x_t, lock), "at"))
     return _outputs_together(plans, fns, rows, ok, p, share)
+
+
+def _plainly_loaded(fns, steps, n, r0, residuals, locks, gaps) -> list[bool]:
+    """Designs whose unloaded state and every step converged and whose pulleys met nowhere."""
+    ok = [float(r0[0, i]) <= RESIDUAL_TOLERANCE and
+          not (residuals[i * steps:(i + 1) * steps] > RESIDUAL_TOLERANCE).any() for i in range(n)]
+    if fns.gap_joints:  # the loading computed the gaps at every step
+        for i in range(n):
+            block = slice(i * steps, (i + 1) * steps)
+            met = (gaps[:, block] <= CONTACT_MM) & (locks[list(fns.gap_joints), block] < 0.5)
+            ok[i] = ok[i] and not met.any()
+    return ok
+
+
+def _exact_start(tensions, S, L, rows, events, t):
+    """(state, locks) from which ``simulate`` solves the exact state at ``t``: the recorded state of
+    highest tension at most t (the unloaded state, the last step, a lock event), a non-step first."""
+    k = int(np.searchsorted(tensions, t + 1e-12, side="right")) - 1
+    candidates = [rows[0]] + ([(tensions[k], S[:, k], L[:, k], "step")] if k >= 0 else []) + \
+        [e for e in events if e[0] <= t + 1e-12]
+    _, x, lock, _ = max(candidates, key=lambda r: (r[0], r[3] != "step"))
+    return x, lock
 
 
 def _lock_events_together(plans, fns, blocks, ok, x0, p, share) -> dict:
