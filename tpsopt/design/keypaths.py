@@ -40,3 +40,24 @@ def put(data, path: str, value) -> None:
     for key in parents:
         data = data[key]
     data[last] = value
+
+
+def replace_nodes(data, match, replace, skip=()):
+    """A deep copy of parsed YAML data in which every node ``match(node)`` accepts is replaced by
+    ``replace(node, path)``; top-level keys in ``skip`` are left as they are. (How free values of
+    a problem and ranges of a sweep become a design's plain values.)"""
+    import copy
+
+    data = copy.deepcopy(data)
+
+    def visit(node, path):
+        items = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else []
+        for key, value in list(items):
+            sub = join(path, key)
+            if match(value):
+                node[key] = replace(value, sub)
+            elif not (path == "" and key in skip):
+                visit(value, sub)
+
+    visit(data, "")
+    return data

@@ -3,7 +3,6 @@ constraints, solver options and a multi-start. Validated into an immutable :clas
 
 from __future__ import annotations
 
-import copy
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -93,23 +92,14 @@ def _free_value(node, path) -> FreeValue:
 
 def _substitute(data) -> tuple[dict, list[FreeValue]]:
     """Replace each ``{free: ...}`` by its start value; return the data and the free values found."""
-    data = copy.deepcopy(data)
     found = []
 
-    def visit(node, path):
-        items = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else []
-        for key, value in list(items):
-            sub = keypaths.join(path, key)
-            if _is_free(value):
-                _check_free_allowed(sub)
-                fv = _free_value(value, sub)
-                found.append(fv)
-                node[key] = fv.start
-            else:
-                visit(value, sub)
+    def start(node, path):
+        _check_free_allowed(path)
+        found.append(_free_value(node, path))
+        return found[-1].start
 
-    visit(data, "")
-    return data, found
+    return keypaths.replace_nodes(data, _is_free, start), found
 
 
 def _check_free_allowed(path: str) -> None:

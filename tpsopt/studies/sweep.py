@@ -99,22 +99,16 @@ def _representative(r: Range):
 def read_sweep(data, *, name="sweep", source="") -> Sweep:
     """Validate a sweep from parsed YAML; errors name the key path."""
     check_keys(data, "", ("name", "finger", "pulleys", "tendons", "loading") + SWEEP_KEYS, required=("tendons",))
-    base = copy.deepcopy(data)
     ranges = []
 
-    def visit(node, path):
-        items = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else []
-        for key, value in list(items):
-            sub = keypaths.join(path, key)
-            if isinstance(value, dict) and value and set(value) <= set(RANGE_KINDS):
-                r = _range(value, sub)
-                _target(data, r.path)  # a path tpsopt can sweep
-                ranges.append(r)
-                node[key] = _representative(r)
-            elif not (path == "" and key in SWEEP_KEYS):
-                visit(value, sub)
+    def representative(node, path):
+        r = _range(node, path)
+        _target(data, r.path)  # a path tpsopt can sweep
+        ranges.append(r)
+        return _representative(r)
 
-    visit(base, "")
+    base = keypaths.replace_nodes(data, lambda v: isinstance(v, dict) and v and set(v) <= set(RANGE_KINDS),
+                                  representative, skip=SWEEP_KEYS)
     if not ranges:
         raise ConfigError("", "no range: mark at least one value as {grid: ...}, {uniform: ...}, {normal: ...} or "
                           "{choice: [...]}")
