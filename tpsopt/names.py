@@ -24,16 +24,6 @@ INSERTION_PARAMETERS = ("at_mm", "height_mm", "width_mm")
 LOADING_VALUES = ("tension_N", "fds_share")
 
 
-def pulley_parameter(pulley: str, key: str) -> str:
-    """``A2.at_mm``: a pulley's parameter (key from ``PULLEY_PARAMETERS``)."""
-    return f"{pulley}.{key}"
-
-
-def insertion_parameter(tendon: str, key: str) -> str:
-    """``FDP.insertion.at_mm``: a tendon insertion's parameter (key from ``INSERTION_PARAMETERS``)."""
-    return f"{tendon}.insertion.{key}"
-
-
 def stiffness_parameter(joint: str) -> str:
     return f"stiffness_{joint}_Nmm_per_deg"
 

@@ -27,21 +27,6 @@ def join(path: str, key: str | int) -> str:
     return f"{path}.{key}" if path else str(key)
 
 
-def get(data, path: str):
-    """The value at ``path`` in parsed YAML data."""
-    for key in parse(path):
-        data = data[key]
-    return data
-
-
-def put(data, path: str, value) -> None:
-    """Set the value at ``path`` in parsed YAML data, in place."""
-    *parents, last = parse(path)
-    for key in parents:
-        data = data[key]
-    data[last] = value
-
-
 def replace_nodes(data, match, replace, skip=()):
     """A deep copy of parsed YAML data in which every node ``match(node)`` accepts is replaced by
     ``replace(node, path)``; top-level keys in ``skip`` are left as they are. (How free values of
