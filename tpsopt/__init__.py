@@ -17,6 +17,7 @@ from tpsopt.design.spec import load_spec
 from tpsopt.optimize.check import check
 from tpsopt.optimize.multistart import SolveResult, solve
 from tpsopt.optimize.pareto import pareto
+from tpsopt.solvers.batch import evaluate
 from tpsopt.solvers.loading import LoadingResult, simulate
 
 
@@ -33,7 +34,8 @@ def _version() -> str:
 __version__ = _version()
 
 __all__ = ["__version__", "ConfigError", "Design", "LoadingResult", "Problem", "SolveResult", "check", "draw_finger",
-           "load_design", "load_problem", "load_spec", "pareto", "plot_flexion", "plot_front", "simulate", "solve"]
+           "evaluate", "load_design", "load_problem", "load_spec", "pareto", "plot_flexion", "plot_front", "simulate",
+           "solve"]
 _VIEWS = ("draw_finger", "plot_flexion", "plot_front")
 
 
