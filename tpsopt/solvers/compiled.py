@@ -18,6 +18,7 @@ from functools import lru_cache
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.layout import Layout
@@ -320,3 +321,72 @@ def evaluators(layout: Layout, compiled: bool | None = None) -> Evaluators:
     """The layout's :class:`Evaluators`; ``compiled`` None follows ``TPSOPT_JIT`` (``1``: compiled,
     cached on disk; default: the virtual machine, so a one-off run never waits for a compiler)."""
     return Evaluators(layout, os.environ.get("TPSOPT_JIT") == "1" if compiled is None else compiled)
+
+
+@lru_cache(maxsize=64)
+def summary_function(layout: Layout, steps: int, tensions_requested: int, tolerance: float, contact_mm: float):
+    """A design's whole loading and its summary as one function, for batches (mapped over the
+    designs of a layout, compiled once): the guess and Newton solve of the unloaded state, the
+    steps, each joint's exact lock state, the exact states at the requested tensions and the
+    outputs, by the same rules as ``tpsopt.solvers.loading.simulate``.
+
+    (p, fds_share, tensions[1 x steps], requested[1 x m], target) ->
+    (ok, rof at each requested tension [m], lock tension per joint [3] (NaN: none up to the target),
+    outputs at the target [the names of ``outputs_function``])
+
+    ``ok`` is 0 where the design needs what only ``simulate`` does (a step to re-solve, pulleys
+    that meet, two joints locking in one step, an exact state plain Newton does not find).
+    """
+    p = ca.MX.sym("p", len(layout.parameter_names()))
+    share = ca.MX.sym("fds_share")
+    tensions = ca.MX.sym("tensions_N", 1, steps)
+    requested = ca.MX.sym("requested_N", 1, tensions_requested)
+    target = ca.MX.sym("target_N")
+    zeros3 = ca.DM.zeros(3)
+    x0, r0 = newton_function(layout)(guess_function(layout)(p), p, 0, share, zeros3)
+    S, residuals, L, gaps = design_loading_function(layout, steps)(x0, tensions, p, share)
+    ok = ca.logic_and(r0 <= tolerance, ca.mmax(residuals) <= tolerance)
+    _, gap_joints = gap_function(layout)
+    for row, j in enumerate(gap_joints):
+        ok = ca.logic_and(ok, ca.mmax(ca.if_else(L[j, :] < 0.5, contact_mm - gaps[row, :], -1)) < 0)
+    S_prev = ca.horzcat(x0, S[:, :-1])
+    L_prev = ca.horzcat(zeros3, L[:, :-1])
+    T_prev = ca.horzcat(ca.DM(0), tensions[:, :-1])
+    first = L - L_prev  # 1 in the step where a joint locks
+    ok = ca.logic_and(ok, ca.mmax(ca.sum1(first)) <= 1)  # one joint per step
+    limits = ca.vertcat(*[p[layout.parameter_names().index(f"limit_{j}_deg")] * RAD_PER_DEG for j in JOINTS])
+    events = []  # per joint: (found, tension, state, locks after)
+    for j in range(3):
+        e = first[j, :].T
+        x_start, t_start, t_now = ca.mtimes(S_prev, e), ca.mtimes(T_prev, e), ca.mtimes(tensions, e)
+        before = ca.mtimes(L_prev, e)
+        guess = ca.if_else(limits[j] - x_start[j] > 0, t_start + (t_now - t_start) * 0.5, t_start)
+        z, r = lock_function(layout)(ca.vertcat(x_start, guess), p, share, before, ca.DM(np.eye(3)[j]))
+        found = ca.logic_and(ca.logic_and(ca.sum1(e) > 0.5, r <= tolerance),
+                             ca.logic_and(t_start - 1e-9 <= z[-1], z[-1] <= t_now + 1e-9))
+        events.append((found, z[-1], z[:-1], before + ca.DM(np.eye(3)[j])))
+    locks = ca.vertcat(*[ca.if_else(ca.logic_and(f, t <= target + 1e-9), t, np.nan) for f, t, _, _ in events])
+    outputs, names = outputs_function(layout)
+    rofs, final = [], None
+    for m in range(tensions_requested):
+        t = requested[m]
+        mask = tensions <= t + 1e-12
+        last = mask - ca.horzcat(mask[:, 1:], ca.DM(0))
+        has_step = ca.sum2(last) > 0.5
+        # the recorded state of highest tension up to t, a non-step before a step of equal tension
+        best_t, best_x, best_lock, best_step = ca.MX(0), x0, ca.MX(zeros3), ca.MX(0)
+        candidates = [(has_step, ca.mtimes(tensions, last.T), ca.mtimes(S, last.T), ca.mtimes(L, last.T), 1)]
+        candidates += [(ca.logic_and(f, te <= t + 1e-12), te, xe, le, 0) for f, te, xe, le in events]
+        for exists, tc, xc, lc, is_step in candidates:
+            better = ca.logic_and(exists, ca.logic_or(tc > best_t, ca.logic_and(tc == best_t,
+                                                                                 (1 - is_step) > (1 - best_step))))
+            best_t, best_x = ca.if_else(better, tc, best_t), ca.if_else(better, xc, best_x)
+            best_lock, best_step = ca.if_else(better, lc, best_lock), ca.if_else(better, is_step, best_step)
+        x_t, r_t = newton_function(layout)(best_x, p, t, share, best_lock)
+        ok = ca.logic_and(ok, r_t <= tolerance)
+        y = outputs(x_t, p, t, share)
+        rofs.append(y[names.index("rof_deg")])
+        final = ca.if_else(t == target, y, final) if final is not None else y
+    return ca.Function("summary", [p, share, tensions, requested, target], [ok, ca.vertcat(*rofs), locks, final],
+                       ["p", "fds_share", "tensions_N", "requested_N", "target_N"],
+                       ["ok", "rof_deg", "lock_tension_N", "outputs"]), names
