@@ -63,7 +63,10 @@ def _commit(staging: Path, path: Path) -> None:
 
 
 def _finite(value):
-    """JSON has no NaN or infinity: a value that is not a finite number is written as null."""
+    """JSON has no NaN or infinity: a value that is not a finite number is written as null
+    (numpy scalars first become Python numbers)."""
+    if hasattr(value, "item") and not hasattr(value, "__len__"):
+        value = value.item()
     if isinstance(value, float) and not math.isfinite(value):
         return None
     if isinstance(value, dict):
@@ -75,7 +78,7 @@ def _finite(value):
 
 def json_text(data, **kw) -> str:
     """Strict JSON of ``data`` (numpy scalars as numbers, NaN and infinity as null)."""
-    return json.dumps(_finite(json.loads(json.dumps(data, default=_plain))), allow_nan=False, **kw)
+    return json.dumps(_finite(data), allow_nan=False, default=_plain, **kw)
 
 
 def write_json(path, data) -> None:

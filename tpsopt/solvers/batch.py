@@ -27,6 +27,8 @@ from tpsopt.solvers.loading import (
     unloaded_state,
 )
 
+COMPILE_FROM = 200  # designs of one layout from which a batch compiles by default
+
 
 def evaluate(designs, tension_N: float | None = None, at=(), compile_code: bool | None = None):
     """Load many designs from zero and tabulate their summaries, one row per design.
@@ -63,9 +65,6 @@ def evaluate(designs, tension_N: float | None = None, at=(), compile_code: bool 
                           strict=True):
             rows[k] = row
     return pd.DataFrame(rows)
-
-
-COMPILE_FROM = 200
 
 
 def _evaluate_group(plans, layout, steps, compile_code):

@@ -302,7 +302,7 @@ def compiled_function(fn: ca.Function, log=sys.stderr) -> ca.Function:
 class Evaluators:
     """The functions a loading calls for one layout, in CasADi's virtual machine or compiled to
     machine code (``compiled_function``, cached on disk): ``newton``, ``lock``, ``outputs`` (with
-    ``output_names``), ``gaps`` (with ``gap_joints``), ``guess`` and ``loading(steps)``."""
+    ``output_names``), ``gaps`` (with ``gap_joints``) and ``loading(steps)``."""
 
     def __init__(self, layout: Layout, compiled: bool):
         self.layout, self.compiled = layout, compiled
@@ -313,7 +313,6 @@ class Evaluators:
         self.outputs = build(outputs)
         gaps, self.gap_joints = gap_function(layout)
         self.gaps = build(gaps) if self.gap_joints else gaps
-        self.guess = build(guess_function(layout))
         self._build, self._loading = build, {}
 
     def loading(self, steps: int) -> ca.Function:

@@ -349,19 +349,18 @@ def _arrays(run: _Run, rows):
     return tensions_N, x, locked, tuple(r[3] for r in rows)
 
 
-def settle(run: _Run, x0, tensions, loaded=None):
-    """The loading's step states: all steps in one call (or ``loaded``: (states, locks, residuals)
-    computed already, as a batch does), the unconverged ones re-solved, and where two pulleys
-    meet across a joint, that joint locked there and the rest redone."""
-    states, locks, residuals = loaded if loaded is not None else _load(run, x0, tensions)
+def settle(run: _Run, x0, tensions):
+    """The loading's step states: all steps in one call, the unconverged ones re-solved, and
+    where two pulleys meet across a joint, that joint locked there and the rest redone."""
+    states, locks, residuals, gaps = _load(run, x0, tensions)
     converged = int(np.argmax(residuals > RESIDUAL_TOLERANCE)) if (residuals > RESIDUAL_TOLERANCE).any() \
         else len(tensions)
-    hit = _first_contact(run, states[:, :converged], tensions, locks)
+    hit = _first_contact(run, states[:, :converged], locks, gaps)  # the gaps the loading computed
     if hit is None:
         if converged == len(tensions):  # every step converged and none met a contact: done
             return states, locks, tensions, None
         states, locks, done, failure = _polish(run, x0, tensions, states, locks, residuals)
-        hit = _first_contact(run, states[:, converged:], done[converged:], locks[:, converged:])
+        hit = _first_contact(run, states[:, converged:], locks[:, converged:])
         if hit is None:
             return states, locks, done, failure
         hit = (hit[0] + converged, hit[1])
@@ -374,27 +373,29 @@ def settle(run: _Run, x0, tensions, loaded=None):
                                               steps=len(tensions))
         states = np.hstack([states[:, :k + 1], tail])
         locks = np.hstack([locks[:, :k], lock[:, None], tail_locks])
-        hit = _first_contact(run, states, tensions, locks)
+        hit = _first_contact(run, states, locks)
         if hit is None:
             break
     return states, locks, tensions[: states.shape[1]], failure
 
 
-def _first_contact(run: _Run, states, tensions, locks):
+def _first_contact(run: _Run, states, locks, gaps=None):
     """(step, joint) of the first step state in which two pulleys meet across a joint that is
-    not locked (``pulley_gap_*_mm`` at most ``CONTACT_MM``), or None."""
-    fn, joints = run.evaluators.gaps, run.evaluators.gap_joints
+    not locked (``pulley_gap_*_mm`` at most ``CONTACT_MM``; ``gaps`` computed already, or from
+    the states), or None."""
+    joints = run.evaluators.gap_joints
     if not joints or not states.shape[1]:
         return None
-    y = np.asarray(fn(states, run.p))
+    y = np.asarray(run.evaluators.gaps(states, run.p)) if gaps is None else gaps[:, : states.shape[1]]
     hits = [(int(np.flatnonzero(met)[0]), j) for row, j in enumerate(joints)
             for met in [(y[row] <= CONTACT_MM) & (locks[j, : states.shape[1]] < 0.5)] if met.any()]
     return min(hits) if hits else None
 
 
 def _load(run: _Run, x0, tensions):
-    states, residuals, locks, _ = run.evaluators.loading(len(tensions))(x0, tensions[None, :], run.p, run.share)
-    return np.asarray(states), np.asarray(locks), np.asarray(residuals).ravel()
+    """All steps in one call: states, locks, residuals and the pulley gaps at each step."""
+    states, residuals, locks, gaps = run.evaluators.loading(len(tensions))(x0, tensions[None, :], run.p, run.share)
+    return np.asarray(states), np.asarray(locks), np.asarray(residuals).ravel(), np.asarray(gaps)
 
 
 def _polish(run: _Run, x0, tensions, states, locks, residuals):

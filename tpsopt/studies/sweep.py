@@ -260,13 +260,9 @@ def evaluate_chunk(sweep: Sweep, chunk: int, chunk_size: int = CHUNK):
     start = chunk * chunk_size
     values = samples(sweep, start, start + chunk_size)
     built, reasons = designs(sweep, values)
-    valid = [d for d in built if d is not None]
-    table = evaluate(valid, at=sweep.tensions_N) if valid else pd.DataFrame()
-    rows, k = [], 0
-    for i, (v, design, reason) in enumerate(zip(values, built, reasons, strict=True)):
-        row = {"sample": start + i, **{f"value:{p}": x for p, x in v.items()}, "invalid": reason}
-        if design is not None:
-            row.update(table.iloc[k].to_dict())
-            k += 1
-        rows.append(row)
-    return pd.DataFrame(rows)
+    valid = [i for i, d in enumerate(built) if d is not None]
+    table = evaluate([built[i] for i in valid], at=sweep.tensions_N) if valid else pd.DataFrame()
+    table.index = valid
+    head = pd.DataFrame({"sample": range(start, start + len(values)),
+                         **{f"value:{r.path}": [v[r.path] for v in values] for r in sweep.ranges}, "invalid": reasons})
+    return pd.concat([head, table.reindex(range(len(values)))], axis=1)
