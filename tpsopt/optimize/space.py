@@ -43,10 +43,6 @@ class DesignSpace:
         self.problem = problem
         self.variables = tuple(_variable(problem, fv) for fv in problem.free)
 
-    @property
-    def paths(self) -> tuple[str, ...]:
-        return tuple(v.path for v in self.variables)
-
     def targets(self, values: dict) -> dict[str, float]:
         """Model values (parameter names, ``tension_N``, ``fds_share``) of free values by path; a
         position given as P, C or D is placed as the file would place it."""
