@@ -194,7 +194,7 @@ class _Progress:
 def _run_solve(args) -> int:
     from tpsopt.design.problem import load_problem
     from tpsopt.optimize.multistart import solve
-    from tpsopt.output.text import format_solve
+    from tpsopt.optimize.report import format_solve
 
     problem = load_problem(args.problem)
     out = _writable_folder(args.out or Path("results") / _folder_name(problem.name), "--out")
@@ -292,7 +292,7 @@ def _setup_check(p):
 def _run_check(args) -> int:
     from tpsopt.design.spec import load_spec
     from tpsopt.optimize.check import check
-    from tpsopt.output.text import format_check
+    from tpsopt.optimize.report import format_check
 
     spec = load_spec(args.spec)
     design = load_design(args.design)

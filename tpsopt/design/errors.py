@@ -63,7 +63,8 @@ RANGES = {
 }
 # Sizes of a run, so that a typo cannot ask for a week of computing or all the memory.
 LIMITS = {"steps": 10_000, "starts": 1_000, "sweep_points": 200, "name_length": 100, "tensions": 100,
-          "fem_elements": 200, "fem_steps": 2_000}
+          "fem_elements": 200, "fem_steps": 2_000,
+          "screen": 100_000}
 _UNITS = {"_mm": " mm", "_deg": " deg", "_N": " N", "_MPa": " MPa", "_Nmm_per_deg": " N mm/deg"}
 
 

@@ -11,12 +11,16 @@ from tpsopt.design import keypaths
 from tpsopt.design.domain import INSERTION_DEFAULTS, PULLEY_DEFAULTS, Design, check_on_bone
 from tpsopt.design.errors import LIMITS, ConfigError, check_keys, choice, number, show, whole
 from tpsopt.design.schema import placement_mm, read_band, read_design, read_yaml
+from tpsopt.design.spec import load_spec, on_finger, read_posture
 from tpsopt.names import JOINTS, PHALANGES
 
 OBJECTIVES = {"maximize": ("rof",), "minimize": ("tension", "bowstringing", "pulley_stress")}
 # The constraint bounds (each also a sweepable bound for ``pareto``), then the other constraint keys.
 BOUND_KEYS = ("bowstringing_mm_max", "pulley_stress_MPa_max", "rof_deg_min", "tension_N_max")
-CONSTRAINT_KEYS = BOUND_KEYS + ("bowstringing_joints",)
+# A spec's requirements are constraints too (``check`` then tests exactly what was solved for),
+# and ``spec:`` names a spec file whose requirements (and finger) the problem takes.
+SPEC_KEYS = ("full_flexion_tension_N_max", "posture")
+CONSTRAINT_KEYS = BOUND_KEYS + ("bowstringing_joints",) + SPEC_KEYS + ("spec",)
 PROBLEM_KEYS = ("objective", "constraints", "solver", "starts", "robust", "pareto")
 FREE_KEYS = ("free", "start")
 # Where a value may be free: (section, key) patterns, by the YAML path's shape.
@@ -128,6 +132,11 @@ def read_constraints(data, path="constraints") -> dict:
     data = {} if data is None else data
     check_keys(data, path, CONSTRAINT_KEYS)
     out = {key: number(data[key], f"{path}.{key}", within=key) for key in BOUND_KEYS if key in data}
+    if "full_flexion_tension_N_max" in data:
+        out["full_flexion_tension_N_max"] = number(data["full_flexion_tension_N_max"],
+                                                   f"{path}.full_flexion_tension_N_max", within="tension_N")
+    if "posture" in data:
+        out["posture"] = read_posture(data["posture"], f"{path}.posture")
     joints = data.get("bowstringing_joints", list(JOINTS))
     if not isinstance(joints, list) or not joints or any(j not in JOINTS for j in joints):
         raise ConfigError(f"{path}.bowstringing_joints", f"must be a list from MCP, PIP, DIP; got {show(joints)}")
@@ -137,13 +146,16 @@ def read_constraints(data, path="constraints") -> dict:
 
 def read_starts(data, path="starts") -> dict:
     data = {} if data is None else data
-    check_keys(data, path, ("count", "seed", "grid"))
+    check_keys(data, path, ("count", "seed", "grid", "screen"))
     count = whole(data.get("count", 4), f"{path}.count", 0, LIMITS["starts"])
+    out = {}
+    if "screen" in data:
+        out["screen"] = whole(data["screen"], f"{path}.screen", 0, LIMITS["screen"])
     seed = whole(data.get("seed", 0), f"{path}.seed", 0, 2**32 - 1)
     grid = data.get("grid", True)
     if not isinstance(grid, bool):
         raise ConfigError(f"{path}.grid", f"must be true or false; got {show(grid)}")
-    return {"count": count, "seed": seed, "grid": grid}
+    return {"count": count, "seed": seed, "grid": grid, **out}
 
 
 def read_vary(data, path) -> dict:
@@ -214,6 +226,36 @@ def _check_free_positions(problem_data, design, free) -> None:
                                   f"[{fv.low:g}, {fv.high:g}]")
 
 
+def _with_spec(data, constraints: dict, design: Design, source: str):
+    """The problem's constraints with a spec file's requirements, and its design on the spec's finger."""
+    where = "constraints.spec"
+    given = data["constraints"]["spec"]
+    if not isinstance(given, str) or not given:
+        raise ConfigError(where, f"must be the path of a spec file (relative to the problem file); got {show(given)}")
+    path = Path(source).parent / given if source else Path(given)
+    if not path.is_file():
+        raise ConfigError(where, f"no spec file {str(path)!r}")
+    try:
+        spec = load_spec(path)
+    except ConfigError as exc:
+        raise ConfigError(where, f"{path}: {exc}") from None
+    tension = (data.get("loading") or {}).get("tension_N", design.loading.tension_N)
+    if isinstance(tension, dict) or abs(design.loading.tension_N - spec.tension_N) > 1e-12:
+        raise ConfigError("loading.tension_N", f"must be the spec's tension_N ({spec.tension_N:g} N), fixed, so that "
+                          "the problem is solved at the tension the spec is checked at")
+    out = dict(constraints)
+    for key, value in spec.requirements.items():
+        if key == "bowstringing_joints":
+            if "bowstringing_joints" in data["constraints"] and tuple(value) != constraints[key]:
+                raise ConfigError("constraints.bowstringing_joints", "differs from the spec's; give it in one place")
+            out[key] = tuple(value)
+        elif key in data["constraints"]:
+            raise ConfigError(f"constraints.{key}", "is in the spec too; give it in one place")
+        else:
+            out[key] = value
+    return out, on_finger(design, spec.finger)
+
+
 def read_problem(data, *, name="problem", source="") -> Problem:
     """Validate a problem from parsed YAML; errors name the key path."""
     check_keys(data, "", ("name", "finger", "pulleys", "tendons", "loading") + PROBLEM_KEYS,
@@ -222,6 +264,8 @@ def read_problem(data, *, name="problem", source="") -> Problem:
     design = read_design(substituted, name=name, source=source, extra_keys=PROBLEM_KEYS)
     objective = read_objective(data["objective"])
     constraints = read_constraints(data.get("constraints"))
+    if "spec" in (data.get("constraints") or {}):
+        constraints, design = _with_spec(data, constraints, design, source)
     paths = {f.path for f in free}
     if objective == ("minimize", "tension") and "loading.tension_N" not in paths:
         raise ConfigError("loading.tension_N", "must be free ({free: [low, high]}) to minimize the tension")

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from tpsopt.design.domain import Design, finger_values
 from tpsopt.design.errors import LIMITS, ConfigError, check_keys, number, show
 from tpsopt.design.errors import name as valid_name
 from tpsopt.design.schema import read_finger, read_yaml
@@ -49,7 +50,7 @@ def read_spec(data, *, name="spec", source="") -> Spec:
         raise ConfigError("requirements.bowstringing_joints", f"must be a list from MCP, PIP, DIP; got {show(joints)}")
     out["bowstringing_joints"] = tuple(joints)
     if "posture" in req:
-        out["posture"] = _read_posture(req["posture"], "requirements.posture")
+        out["posture"] = read_posture(req["posture"], "requirements.posture")
     if len(out) == 1:  # only the joints' default: nothing to check
         limits = ", ".join(k for k in REQUIREMENT_KEYS if k != "bowstringing_joints")
         raise ConfigError("requirements", f"needs at least one of {limits}")
@@ -59,7 +60,8 @@ def read_spec(data, *, name="spec", source="") -> Spec:
     return Spec(valid_name(data.get("name", name[: LIMITS["name_length"]]), "name"), tension, out, finger, source)
 
 
-def _read_posture(posture, path) -> dict:
+def read_posture(posture, path) -> dict:
+    """A grasp posture: ``{tension_N, theta_deg_min: {joint: least angle in deg}}``."""
     check_keys(posture, path, ("tension_N", "theta_deg_min"), required=("tension_N", "theta_deg_min"))
     angles = posture["theta_deg_min"]
     check_keys(angles, f"{path}.theta_deg_min", JOINTS)
@@ -84,3 +86,14 @@ def load_spec(path) -> Spec:
         With a one-line message naming the key path and what is allowed.
     """
     return read_spec(read_yaml(path, "spec"), name=Path(path).stem, source=str(path))
+
+
+def on_finger(design: Design, finger: dict | None) -> Design:
+    """The design on a spec's finger (its keys override the design's)."""
+    if not finger:
+        return design
+    merged = read_finger({**design.to_dict()["finger"], **finger})
+    try:
+        return design.with_values(finger_values(merged))
+    except ConfigError as exc:
+        raise ConfigError(f"finger ({exc.path})", f"the design does not fit the spec's finger: {exc}") from None

@@ -14,25 +14,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from tpsopt.design.domain import Design, finger_values, stiffness_band_corners, with_stiffness
+from tpsopt.design.domain import Design, stiffness_band_corners, with_stiffness
 from tpsopt.design.errors import ConfigError
-from tpsopt.design.schema import read_finger
-from tpsopt.design.spec import Spec
+from tpsopt.design.spec import Spec, on_finger
 from tpsopt.names import JOINTS, bowstringing_column, locked_column, stress_column, theta_column
+from tpsopt.optimize.limits import meets
 from tpsopt.solvers.compiled import sensitivity_function
 from tpsopt.solvers.inputs import layout_of, parameter_vector
 from tpsopt.solvers.loading import simulate, tension_key
-
-
-def on_finger(design: Design, finger: dict | None) -> Design:
-    """The design on the spec's finger (its keys override the design's)."""
-    if not finger:
-        return design
-    merged = read_finger({**design.to_dict()["finger"], **finger})
-    try:
-        return design.with_values(finger_values(merged))
-    except ConfigError as exc:
-        raise ConfigError(f"finger ({exc.path})", f"the design does not fit the spec's finger: {exc}") from None
 
 
 @dataclass
@@ -62,7 +51,7 @@ class Requirement:
 
     @property
     def passed(self) -> bool:
-        return bool(self.margin >= -1e-9)
+        return meets(self.value, self.limit, self.sense == "max")
 
     def as_dict(self) -> dict:
         return {"requirement": self.name, "value": self.value, "limit": self.limit, "margin": self.margin,
@@ -232,7 +221,7 @@ SEARCH_STEPS_MM = (0.5, 1.0, 2.0, 4.0, 8.0)
 
 
 def _meets(requirement: Requirement, value: float) -> bool:
-    return value >= requirement.limit - 1e-9 if requirement.sense == "min" else value <= requirement.limit + 1e-9
+    return meets(value, requirement.limit, requirement.sense == "max")
 
 
 def _search_change(design: Design, requirement: Requirement) -> dict:

@@ -1,10 +1,13 @@
-"""``solve``: multi-start IPOPT on a problem's program, each optimum verified by the loading simulation.
+"""``solve``: global screening, then multi-start IPOPT on a problem's program, each optimum
+verified by the loading simulation.
 
-The program (``tpsopt.optimize.program``) finds an equilibrium at the loading tension; the simulation then loads
-the optimum design from zero. A start counts only if the two agree (ROF 0.5 deg, Bw 0.05 mm,
-PS 0.05 MPa) and the verified design meets the constraints; the best verified start wins, and a
-tie-break solve picks, among designs within 0.1 deg (0.01 of other objectives' units) of it, the
-one with the least pulley stress.
+A Sobol sample of the free values is loaded from zero in compiled batches
+(``tpsopt.optimize.screen``); its best distinct feasible and least infeasible designs start the
+program besides the P/C/D grid and random starts. The simulation then loads each optimum from
+zero; a start counts only if the two agree (ROF 0.5 deg, Bw 0.05 mm, PS 0.05 MPa) and the
+verified design meets the constraints (``tpsopt.optimize.limits``). The best verified start
+wins; a tie-break solve then picks, among designs within the tie tolerance of it (0.01 deg,
+1e-3 N, mm or MPa), the one with the least pulley stress.
 """
 
 from __future__ import annotations
@@ -18,7 +21,10 @@ import numpy as np
 
 from tpsopt.design.domain import Design, with_stiffness
 from tpsopt.design.errors import ConfigError
-from tpsopt.design.problem import Problem
+from tpsopt.design.problem import SPEC_KEYS, Problem
+from tpsopt.design.spec import Spec
+from tpsopt.optimize import screen as screening
+from tpsopt.optimize.limits import TIE, better, objective_value, violations
 from tpsopt.optimize.program import Program
 from tpsopt.optimize.space import DesignSpace
 from tpsopt.solvers.loading import LoadingResult, simulate
@@ -26,18 +32,17 @@ from tpsopt.solvers.loading import LoadingResult, simulate
 SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 # A start verifies when the program and the loading from zero agree this closely.
 VERIFY_TOL = {"rof_deg": 0.5, "bowstringing_mm": 0.05, "pulley_stress_MPa": 0.05}
-TIE_DEG = 0.1
-CONSTRAINT_SLACK = {"bowstringing_mm_max": 1e-3, "pulley_stress_MPa_max": 1e-3, "rof_deg_min": 1e-3,
-                    "tension_N_max": 1e-6}
+SCREENED = "screened design"  # the status of a screened design reported as it is
 
 
 @dataclass
 class Start:
-    """One start of the multi-start and what became of it: the IPOPT status and iterations, the
-    program's and the verified metrics, the optimum design and its loading from zero."""
+    """One start of the multi-start and what became of it: where it started (``start_values``),
+    the IPOPT status and iterations, the program's and the verified metrics, the optimum's free
+    values (``values``, by key path), its design and its loading from zero."""
 
     label: str
-    values: dict
+    start_values: dict
     status: str = "not run"
     iterations: int = 0
     objective: float = math.nan
@@ -52,24 +57,55 @@ class Start:
     scenarios: list = field(default_factory=list)
     design_values: dict = field(default_factory=dict)
     start_design: Design | None = None
+    values: dict = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        value = self.verified.get("objective")
+        shown = f"{value:.4g}" if value is not None else "none"
+        return (f"Start({self.label!r}, {self.status}, {self.iterations} iterations, verified objective {shown}"
+                f"{'' if self.is_verified else ', not verified'})")
 
 
 @dataclass
 class SolveResult:
-    """What ``solve`` found: the best verified start (or None), every start, the verification run."""
+    """What ``solve`` found: the best verified start (or None), every start, the screen, the
+    verification runs and the JSON-ready ``summary``."""
 
     problem: Problem
     best: Start | None
     starts: list[Start]
     start_result: LoadingResult | None
     best_result: LoadingResult | None
-    tie_break: str = ""
+    tie_break: dict = field(default_factory=dict)
     seconds: float = 0.0
     summary: dict = field(default_factory=dict)
+    screen: screening.Screen | None = None
+    warnings: list = field(default_factory=list)
+    spec_check: object = None  # CheckResult of the spec requirements, when the problem has them
 
     @property
     def succeeded(self) -> bool:
         return self.best is not None
+
+    @property
+    def values(self) -> dict:
+        """The optimum's free values by key path, in their units (empty when none verified)."""
+        return dict(self.best.values) if self.best else {}
+
+    @property
+    def design(self) -> Design | None:
+        """The optimum as a design (None when none verified)."""
+        return self.best.design if self.best else None
+
+    @property
+    def loading(self) -> LoadingResult | None:
+        """The optimum's verified loading from zero (the nominal finger)."""
+        return self.best_result
+
+    def __repr__(self) -> str:
+        from tpsopt.output.text import format_solve
+
+        return format_solve(self.summary) if self.summary else f"SolveResult({self.problem.name}, not summarised)"
 
 
 def grid_starts(problem: Problem) -> list[dict]:
@@ -100,41 +136,22 @@ def random_starts(space: DesignSpace, tries: int = 50) -> list[tuple[dict, Desig
     return out
 
 
-def _objective_value(problem: Problem, metrics: dict, tension: float) -> float:
-    what = problem.objective[1]
-    return {"rof": metrics["rof_deg"], "tension": tension, "bowstringing": metrics["bowstringing_mm"],
-            "pulley_stress": metrics["pulley_stress_MPa"]}[what]
-
-
 def verified_metrics(problem: Problem, result: LoadingResult) -> dict:
-    """ROF at the loading tension, Bw over the constrained joints and PS of a loading from zero."""
+    """ROF at the loading tension, Bw over the constrained joints, PS and the tension of a loading
+    from zero."""
     s = result.summary
     joints = problem.constraints["bowstringing_joints"]
     bw = max(v for j, v in s["bowstringing_by_joint_mm"].items() if j in joints)
     (rof,) = s["rof_deg"].values()  # simulate(design) reports the loading tension only
-    return {"rof_deg": float(rof), "bowstringing_mm": float(bw), "pulley_stress_MPa": float(s["pulley_stress_MPa"])}
-
-
-def violations(c: dict, metrics: dict, tension: float) -> dict:
-    """Constraint violations of verified metrics against the bounds ``c``, by constraint key
-    (positive = violated by that much)."""
-    out = {}
-    checks = {"bowstringing_mm_max": metrics["bowstringing_mm"], "pulley_stress_MPa_max": metrics["pulley_stress_MPa"],
-              "tension_N_max": tension}
-    for key, value in checks.items():
-        if key in c and value > c[key] + CONSTRAINT_SLACK[key]:
-            out[key] = value - c[key]
-    if "rof_deg_min" in c and metrics["rof_deg"] < c["rof_deg_min"] - CONSTRAINT_SLACK["rof_deg_min"]:
-        out["rof_deg_min"] = c["rof_deg_min"] - metrics["rof_deg"]
-    return out
+    return {"rof_deg": float(rof), "bowstringing_mm": float(bw), "pulley_stress_MPa": float(s["pulley_stress_MPa"]),
+            "tension_N": float(result.design.loading.tension_N)}
 
 
 def run_start(program: Program, start: Start, bounds=None) -> None:
     """Solve the program from one start (its design loaded from zero gives the initial state),
     then verify the optimum (:func:`verify_start`). The outcome is recorded on ``start``."""
-    problem = program.problem
     try:
-        design = start.start_design or program.space.design(start.values)
+        design = start.start_design or program.space.design(start.start_values)
     except ConfigError as exc:
         start.status, start.note = "invalid start", str(exc)
         return
@@ -144,18 +161,74 @@ def run_start(program: Program, start: Start, bounds=None) -> None:
     except LookupError:
         start.status, start.note = "start not simulated", loaded.failure or "no state at the loading tension"
         return
-    m = verified_metrics(problem, loaded)
+    m = verified_metrics(program.problem, loaded)
     w0 = program.initial(program.space.scaled(program.space.values_of(design)), x0, m["rof_deg"],
-                         m["bowstringing_mm"], m["pulley_stress_MPa"])
+                         m["bowstringing_mm"], m["pulley_stress_MPa"], case_states(program, design, x0))
     w, status, iterations = program.solve(w0, bounds)
     verify_start(program, start, w, status, iterations, bounds)
 
 
+def case_states(program: Program, design: Design, x0) -> list:
+    """Start states of the program's loading cases: the design loaded to each case's tension
+    (x0 where that loading stops short)."""
+    if not program.cases:
+        return []
+    tensions = [c.tension_N for c in program.cases]
+    run = simulate(design, tension_N=max(tensions), at=tensions)
+    out = []
+    for t in tensions:
+        try:
+            out.append(run.state_at(t))
+        except LookupError:
+            out.append(x0)
+    return out
+
+
+def spec_check(problem: Problem, design: Design):
+    """``check`` of the design against the problem's spec requirements (full flexion, posture),
+    worst case over the stiffness band; None if the problem has none."""
+    wanted = {k: problem.constraints[k] for k in SPEC_KEYS if k in problem.constraints}
+    if not wanted:
+        return None
+    from tpsopt.optimize.check import check
+
+    spec = Spec(f"{problem.name} constraints", design.loading.tension_N, wanted)
+    return check(spec, design, problem.robust.get("stiffness_band"), suggest=False)
+
+
+def spec_failures(problem: Problem, design: Design) -> list[str]:
+    """The problem's spec requirements the design fails (see :func:`spec_check`); empty if none."""
+    try:
+        result = spec_check(problem, design)
+    except RuntimeError as exc:
+        return [f"check failed: {exc}"]
+    if result is None:
+        return []
+    return [f"{r.name} {r.value:.4g} vs {r.limit:g} {r.unit}" for r in result.requirements if not r.passed]
+
+
 def worst_case(problem: Problem, metrics: list[dict]) -> dict:
     """The worst over stiffness scenarios: least ROF, most bowstringing and pulley stress."""
-    return {"rof_deg": min(m["rof_deg"] for m in metrics),
-            "bowstringing_mm": max(m["bowstringing_mm"] for m in metrics),
-            "pulley_stress_MPa": max(m["pulley_stress_MPa"] for m in metrics)}
+    return screening.worst_of(metrics)
+
+
+def _load_scenarios(program: Program, start: Start, design: Design) -> list[dict] | None:
+    """Load the design from zero on every scenario's finger; record the nominal loading and the
+    verified (worst-case) metrics on ``start``. None (with a note) if a loading fails."""
+    problem = program.problem
+    results = [simulate(with_stiffness(design, m)) for m in program.scenarios]
+    start.result = results[0]
+    failed = [r.failure for r in results if r.failure]
+    if failed:
+        start.note = f"verification failed: {failed[0]}"
+        return None
+    verified = [verified_metrics(problem, r) for r in results]
+    start.verified = worst_case(problem, verified)
+    start.verified["objective"] = objective_value(problem.objective[1], start.verified)
+    if len(results) > 1:
+        start.scenarios = [{"stiffness_multipliers": list(m), **v}
+                           for m, v in zip(program.scenarios, verified, strict=True)]
+    return verified
 
 
 def verify_start(program: Program, start: Start, w, status: str, iterations: int, bounds=None) -> None:
@@ -167,63 +240,77 @@ def verify_start(program: Program, start: Start, w, status: str, iterations: int
     start.status, start.iterations, start.solution = status, iterations, w
     per_scenario = program.program_metrics(w)
     start.program = worst_case(problem, per_scenario)
-    start.complementarity = float(program.comp_fn(u, w[program.nu: program.nu + program.nx * program.ns]))
+    start.complementarity = program.complementarity(w)
+    start.values = program.space.unscaled(u)
     try:
-        design = program.space.design(program.space.unscaled(u))
+        design = program.space.design(start.values)
     except ConfigError as exc:
         start.note = f"optimum not a valid design: {exc}"
         return
     start.design = design
     start.design_values = program.model_values(u)
-    tension = design.loading.tension_N
-    start.objective = _objective_value(problem, start.program, tension)
-    results = [simulate(with_stiffness(design, m)) for m in program.scenarios]
-    start.result = results[0]
-    failed = [r.failure for r in results if r.failure]
-    if failed:
-        start.note = f"verification failed: {failed[0]}"
+    start.objective = objective_value(problem.objective[1], start.program)
+    verified = _load_scenarios(program, start, design)
+    if verified is None:
         return
-    verified = [verified_metrics(problem, r) for r in results]
-    start.verified = worst_case(problem, verified)
-    start.verified["objective"] = _objective_value(problem, start.verified, tension)
-    if len(results) > 1:
-        start.scenarios = [{"stiffness_multipliers": list(m), **v}
-                           for m, v in zip(program.scenarios, verified, strict=True)]
     disagree = [f"{k} {p[k]:.2f} vs {v[k]:.2f}" for p, v in zip(per_scenario, verified, strict=True)
                 for k, tol in VERIFY_TOL.items() if abs(v[k] - p[k]) > tol]
-    limits = {**problem.constraints, **(bounds or {})}
-    broken = violations(limits, start.verified, tension)
-    start.is_verified = status in SUCCESS and not disagree and not broken
+    broken = violations({**problem.constraints, **(bounds or {})}, start.verified)
+    failing = spec_failures(problem, design) if status in SUCCESS and not disagree and not broken else []
+    start.is_verified = status in SUCCESS and not disagree and not broken and not failing
     if status in SUCCESS and disagree:
         start.note = f"loading from zero reaches another equilibrium ({', '.join(disagree[:3])})"
     elif broken:
         start.note = "verified design violates " + ", ".join(f"{k} by {v:.3g}" for k, v in broken.items())
+    elif failing:
+        start.note = "verified design fails " + "; ".join(failing)
 
 
-def _better(problem: Problem, a: float, b: float) -> bool:
-    return a > b if problem.objective[0] == "maximize" else a < b
+def adopt_screened(program: Program, candidate: screening.Candidate, bounds=None) -> Start:
+    """A screened design reported as it is (its loading from zero is its verification), for when
+    no program optimum is as good: the program's solution is its start vector."""
+    start = Start("screened best", dict(candidate.values), status=SCREENED, values=dict(candidate.values))
+    start.design = candidate.design
+    u = program.space.scaled(candidate.values)
+    start.design_values = program.model_values(u)
+    if _load_scenarios(program, start, candidate.design) is None:
+        return start
+    start.objective = start.verified["objective"]
+    x0 = start.result.state_at(candidate.design.loading.tension_N)
+    start.solution = program.initial(u, x0, start.verified["rof_deg"], start.verified["bowstringing_mm"],
+                                     start.verified["pulley_stress_MPa"])
+    start.is_verified = not violations({**program.problem.constraints, **(bounds or {})}, start.verified) \
+        and not spec_failures(program.problem, candidate.design)
+    start.note = "the screened sample's best, better than every program optimum"
+    return start
 
 
-def start_specs(space: DesignSpace) -> list[Start]:
-    """The multi-start: the P/C/D grid of coded positions (or the file's start), then random starts."""
+def start_specs(space: DesignSpace, screened: screening.Screen | None = None) -> list[Start]:
+    """The multi-start: the P/C/D grid of coded positions (or the file's start), random starts,
+    then the screen's candidates."""
     problem = space.problem
     specs = [Start(f"grid {'-'.join(g.values())}", g) for g in grid_starts(problem)] or [Start("start", {})]
     specs += [Start(f"random {k + 1}", values, start_design=design)
               for k, (values, design) in enumerate(random_starts(space))]
+    for k, c in enumerate(screened.starts if screened else []):
+        kind = "feasible" if c.feasible else "least infeasible"
+        specs.append(Start(f"screen {k + 1} ({kind})", dict(c.values), start_design=c.design))
     return specs
 
 
 def best_verified(problem: Problem, starts: list[Start]) -> Start | None:
+    """The verified start with the best objective; the first such start of equals."""
     best = None
     for s in starts:
-        if s.is_verified and (best is None or _better(problem, s.verified["objective"], best.verified["objective"])):
+        if s.is_verified and (best is None or better(problem.objective[0], s.verified["objective"],
+                                                     best.verified["objective"])):
             best = s
     return best
 
 
-def multistart(program: Program, bounds=None, progress=None) -> list[Start]:
+def multistart(program: Program, bounds=None, progress=None, screened=None) -> list[Start]:
     """Every start of the multi-start, solved and verified, at the given constraint bounds."""
-    starts = start_specs(program.space)
+    starts = start_specs(program.space, screened)
     for i, start in enumerate(starts):
         run_start(program, start, bounds)
         if progress:
@@ -232,8 +319,9 @@ def multistart(program: Program, bounds=None, progress=None) -> list[Start]:
 
 
 def solve(problem: Problem, progress=None) -> SolveResult:
-    """Optimise a problem: multi-start IPOPT, every optimum verified by loading it from zero, then a
-    tie-break for the least pulley stress among designs as good as the best.
+    """Optimise a problem: a screened Sobol sample, multi-start IPOPT from the grid, random and
+    screened starts, every optimum verified by loading it from zero, then a tie-break for the
+    least pulley stress among designs as good as the best.
 
     Parameters
     ----------
@@ -245,98 +333,57 @@ def solve(problem: Problem, progress=None) -> SolveResult:
     Returns
     -------
     SolveResult
-        ``best`` (the verified optimum's start, or None), every start, the verified loading
-        (``best_result``) and the JSON-ready ``summary`` (objective and constraints in their units).
+        ``best`` (the verified optimum's start, or None), ``values`` (its free values), ``design``,
+        ``loading`` (its verified loading), every start, the screen, the warnings and the
+        JSON-ready ``summary`` (what binds, how sure it is, all in their units).
     """
+    from tpsopt.optimize.report import agreement, summarize
+
     t0 = time.perf_counter()
     program = Program(problem)
-    starts = multistart(program, progress=progress)
-    best, tie_note = best_verified(problem, starts), ""
-    if best is not None:
-        best, tie_note = _tie_break(program, problem, best, starts)
+    screened = screening.screen(program.space, program.scenarios)
+    starts = multistart(program, progress=progress, screened=screened)
+    best = best_verified(problem, starts)
+    tie = TIE[problem.objective[1]]
+    warnings = []
+    nlp_best = best.verified["objective"] if best else None
+    if screening.beats(problem, screened.best, nlp_best, tie):
+        adopted = adopt_screened(program, screened.best)
+        starts.append(adopted)
+        shown = "none verified" if nlp_best is None else f"{nlp_best:.4g}"
+        warnings.append(f"defect: the screened sample's best ({screened.best.objective:.4g}) beats every IPOPT "
+                        f"optimum ({shown}); the screened design is reported")
+        best = adopted if adopted.is_verified else best
+    tie_break = {}
+    if best is not None and best.status != SCREENED:
+        best, tie_break = _tie_break(program, problem, best, starts)
     start_result = simulate(problem.design)
-    best_result = best.result if best else None
-    result = SolveResult(problem, best, starts, start_result, best_result, tie_note, time.perf_counter() - t0)
+    result = SolveResult(problem, best, starts, start_result, best.result if best else None, tie_break,
+                         time.perf_counter() - t0, screen=screened)
+    if best is not None and any(k in problem.constraints for k in SPEC_KEYS):
+        result.spec_check = spec_check(problem, best.design)
+    result.warnings = warnings + agreement(result)["warnings"]
     result.summary = summarize(result)
     return result
 
 
 def _tie_break(program: Program, problem: Problem, best: Start, starts: list[Start]):
+    """Among designs within the tie tolerance of the best, the one with the least pulley stress:
+    the program aims at half the tolerance, and a result within the whole tolerance is accepted."""
     what = problem.objective[1]
     if what == "pulley_stress" or not program.layout.pulleys:
-        return best, ""
-    tol = TIE_DEG if what == "rof" else 0.01
-    bound = best.verified["objective"] - tol if problem.objective[0] == "maximize" else best.verified["objective"] + tol
-    w, status, iterations = program.solve_tie_break(best.solution, bound)
+        return best, {}
+    tol = TIE[what]
+    value = best.verified["objective"]
+    aim = value - tol / 2 if problem.objective[0] == "maximize" else value + tol / 2
+    w, status, iterations = program.solve_tie_break(best.solution, aim)
     tie = Start("tie-break", dict(best.values))
     verify_start(program, tie, w, status, iterations)
     starts.append(tie)
-    held = (tie.is_verified and abs(tie.verified["objective"] - best.verified["objective"]) <= tol + 1e-6)
-    if held and tie.verified["pulley_stress_MPa"] < best.verified["pulley_stress_MPa"] - 1e-4:
-        unit = "deg" if what == "rof" else {"tension": "N", "bowstringing": "mm"}[what]
-        return tie, (f"a tie-break chose it: among designs within {tol:g} {unit} of the best objective, the least "
-                     f"pulley stress ({tie.verified['pulley_stress_MPa']:.2f} vs "
-                     f"{best.verified['pulley_stress_MPa']:.2f} MPa)")
-    return best, ""
-
-
-def summarize(result: SolveResult) -> dict:
-    problem, best = result.problem, result.best
-    summary = {
-        "name": problem.name,
-        "status": "verified optimum" if best else "failed",
-        "objective": {"sense": problem.objective[0], "quantity": problem.objective[1],
-                      "value": best.verified["objective"] if best else None},
-        "rof_deg": best.verified["rof_deg"] if best else None,
-        "bowstringing_mm": best.verified["bowstringing_mm"] if best else None,
-        "pulley_stress_MPa": best.verified["pulley_stress_MPa"] if best else None,
-        "tension_N": best.design.loading.tension_N if best else None,
-        "verified": bool(best),
-        "design": best.design_values if best else {},
-        "constraints": {k: v for k, v in problem.constraints.items()},
-        "margins": margins(problem, best) if best else {},
-        "ipopt_status": best.status if best else None,
-        "iterations": best.iterations if best else None,
-        "complementarity_residual": best.complementarity if best else None,
-        "tie_break": result.tie_break,
-        "starts": len(result.starts),
-        "verified_starts": sum(s.is_verified for s in result.starts),
-        "solve_seconds": result.seconds,
-    }
-    if problem.robust:
-        summary["robust"] = {"stiffness_band": list(problem.robust["stiffness_band"]),
-                             "worst_case": "objective, ROF, Bw and PS above are the worst over the scenarios",
-                             "scenarios": best.scenarios if best else []}
-    if not best:
-        summary["least_infeasible"] = least_infeasible(result)
-    return summary
-
-
-def margins(problem: Problem, start: Start) -> dict:
-    c, m = problem.constraints, start.verified
-    out = {}
-    if "bowstringing_mm_max" in c:
-        out["bowstringing_mm"] = c["bowstringing_mm_max"] - m["bowstringing_mm"]
-    if "pulley_stress_MPa_max" in c:
-        out["pulley_stress_MPa"] = c["pulley_stress_MPa_max"] - m["pulley_stress_MPa"]
-    if "rof_deg_min" in c:
-        out["rof_deg"] = m["rof_deg"] - c["rof_deg_min"]
-    if "tension_N_max" in c:
-        out["tension_N"] = c["tension_N_max"] - start.design.loading.tension_N
-    return out
-
-
-def least_infeasible(result: SolveResult) -> dict | None:
-    """Among the starts whose optimum loading verified, the one that violates its constraints least."""
-    best, worst_sum = None, math.inf
-    for s in result.starts:
-        if not s.verified or s.design is None:
-            continue
-        broken = violations(result.problem.constraints, s.verified, s.design.loading.tension_N)
-        total = sum(broken.values())
-        if total < worst_sum:
-            best, worst_sum = (s, broken), total
-    if best is None:
-        return None
-    s, broken = best
-    return {"start": s.label, "violations": broken, **s.verified}
+    held = tie.is_verified and abs(tie.verified["objective"] - value) <= tol
+    saved = best.verified["pulley_stress_MPa"] - tie.verified.get("pulley_stress_MPa", math.inf)
+    if not (held and saved > 1e-4):
+        return best, {}
+    return tie, {"tolerance": tol, "gave_up": abs(value - tie.verified["objective"]),
+                 "stress_MPa": tie.verified["pulley_stress_MPa"], "best_stress_MPa": best.verified["pulley_stress_MPa"],
+                 "best_objective": value}

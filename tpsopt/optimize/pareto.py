@@ -108,7 +108,6 @@ def pareto(problem: Problem, vary: dict, progress=None) -> ParetoResult:
                 start.label = f"multi-start ({start.label})"
         if start.is_verified:
             previous = start
-            previous.values = program.space.unscaled(program.split(start.solution)[0])
         points.append((bounds, start))
         if progress:
             progress(i + 1, len(combos), start)

@@ -26,6 +26,7 @@ from tpsopt.design.problem import BOUND_KEYS, Problem
 from tpsopt.model.outputs import pulley_stress_MPa, state_outputs
 from tpsopt.model.statics import RAD_PER_DEG, equilibrium_rows, evaluate
 from tpsopt.names import JOINTS, PHALANGES, bowstringing_column, stiffness_parameter, stress_column
+from tpsopt.optimize.limits import BACKOFF
 from tpsopt.optimize.space import DesignSpace
 from tpsopt.solvers.inputs import layout_of, parameter_vector
 
@@ -87,17 +88,20 @@ def stress_terms(layout, statics, params) -> list:
     return terms
 
 
-def requirement_constraints(bound: dict, rof, bw_terms, ps_terms) -> Rows:
-    """Bowstringing, stress and ROF limits, each scaled by its bound (a program parameter)."""
+def requirement_constraints(bound: dict, rof, bw_terms, ps_terms, full_flexion_deg: float = math.inf) -> Rows:
+    """Bowstringing, stress and ROF limits, each scaled by its bound (a program parameter) and
+    kept ``BACKOFF`` inside it, so that the verified value meets the limit."""
     rows = Rows()
     if "bowstringing_mm_max" in bound:
         for b in bw_terms:
-            rows.add(b / bound["bowstringing_mm_max"] - 1, -ca.inf, 0.0)
+            rows.add(b / bound["bowstringing_mm_max"] - 1, -ca.inf, -BACKOFF)
     if "pulley_stress_MPa_max" in bound:
         for sv in ps_terms:
-            rows.add(sv / bound["pulley_stress_MPa_max"] - 1, -ca.inf, 0.0)
+            rows.add(sv / bound["pulley_stress_MPa_max"] - 1, -ca.inf, -BACKOFF)
     if "rof_deg_min" in bound:
-        rows.add(1 - rof / bound["rof_deg_min"], -ca.inf, 0.0)
+        # inside the limit, but never past full flexion (where the loading's ROF is exact)
+        aim = ca.fmin(bound["rof_deg_min"] * (1 + BACKOFF), full_flexion_deg)
+        rows.add(1 - rof / aim, -ca.inf, 0.0)
     return rows
 
 
@@ -137,6 +141,43 @@ def geometry_constraints(layout, params, free_targets) -> list:
     return exprs
 
 
+@dataclass(frozen=True)
+class LoadingCase:
+    """A further equilibrium a spec asks for: ``full`` flexion (every joint at its limit) at
+    ``tension_N``, or a ``posture`` (least joint angles, deg) at ``tension_N``."""
+
+    kind: str
+    tension_N: float
+    theta_deg_min: tuple = ()
+
+    def angles_low_rad(self, limits_rad) -> list[float]:
+        """Lower bounds of the joint angles in this case, rad (kept ``BACKOFF`` inside a posture's)."""
+        if self.kind == "full":
+            return list(limits_rad)
+        least = dict(self.theta_deg_min)
+        return [math.radians(least[j]) + BACKOFF if j in least else -math.pi / 2 for j in JOINTS]
+
+
+def loading_cases(constraints: dict) -> list[LoadingCase]:
+    """The spec requirements of a problem's constraints as loading cases: full flexion at
+    ``full_flexion_tension_N_max`` (less ``BACKOFF``, so the lock tensions meet it), a posture."""
+    cases = []
+    if "full_flexion_tension_N_max" in constraints:
+        cases.append(LoadingCase("full", constraints["full_flexion_tension_N_max"] * (1 - BACKOFF)))
+    if "posture" in constraints:
+        posture = constraints["posture"]
+        cases.append(LoadingCase("posture", posture["tension_N"], tuple(posture["theta_deg_min"].items())))
+    return cases
+
+
+def _scaled_stiffness(params: dict, multipliers) -> dict:
+    """Parameters with each joint's stiffness scaled by its multiplier (a stiffness scenario)."""
+    scaled = dict(params)
+    for j, joint in enumerate(JOINTS):
+        scaled[stiffness_parameter(joint)] = params[stiffness_parameter(joint)] * multipliers[j]
+    return scaled
+
+
 class Program:
     """The NLP of one problem, built once (CasADi functions and the IPOPT solver) and solved per start.
 
@@ -167,8 +208,17 @@ class Program:
             bws.append(bw_s)
             stresses.append(ps_s)
             comps.append(comp_s)
+        # a spec's full flexion and posture: one more equilibrium per case and scenario, at its tension
+        self.cases = loading_cases(problem.constraints)
+        equilibrium = self._equilibrium_function(u, params, share)
+        for m in self.scenarios:
+            for case in self.cases:
+                xs.append(ca.SX.sym(f"x_{case.kind}", self.nx))
+                g_c, comp_c = equilibrium(u, xs[-1], ca.DM(m), case.tension_N, self.eps)
+                rows.extend(Rows([g_c], self._equilibrium_lbg, self._equilibrium_ubg))
+                comps.append(comp_c)
         if "tension_N_max" in self.active:
-            rows.add(tension / self._bound("tension_N_max") - 1, -ca.inf, 0.0)
+            rows.add(tension / self._bound("tension_N_max") - 1, -ca.inf, -BACKOFF)
         geometry = geometry_constraints(self.layout, params, {v.target for v in self.space.variables})
         if geometry:
             rows.add(ca.vertcat(*geometry), 0.0, ca.inf)
@@ -208,9 +258,7 @@ class Program:
         """One stiffness scenario's rows, ROF, bowstringing and stress terms and complementarity, as
         a function of (u, x, stiffness multipliers, eps, bounds); also builds ``outputs_fn``."""
         multipliers = ca.SX.sym("stiffness_multipliers", 3)
-        scaled = dict(params)
-        for j, joint in enumerate(JOINTS):
-            scaled[stiffness_parameter(joint)] = params[stiffness_parameter(joint)] * multipliers[j]
+        scaled = _scaled_stiffness(params, multipliers)
         x = ca.SX.sym("x", self.nx)
         state = [x[i] for i in range(self.nx)]
         st = evaluate(self.layout, scaled, state, tension, share)
@@ -222,10 +270,23 @@ class Program:
         bw = bowstringing_terms(self.layout, outputs, self.problem.constraints["bowstringing_joints"])
         ps = stress_terms(self.layout, st, scaled)
         bound = {k: self.bounds_sym[i] for i, k in enumerate(self.active)}
-        rows.extend(requirement_constraints(bound, rof, bw, ps))
+        rows.extend(requirement_constraints(bound, rof, bw, ps, sum(self.problem.design.finger.limits_deg)))
         self._scenario_lbg, self._scenario_ubg = rows.lbg, rows.ubg
         return ca.Function("scenario", [u, x, multipliers, self.eps, self.bounds_sym],
                            [ca.vertcat(*rows.g), rof, ca.vertcat(*bw), ca.vertcat(*ps), ca.mmax(ca.vertcat(*products))])
+
+    def _equilibrium_function(self, u, params, share) -> ca.Function:
+        """The equilibrium rows and complementarity at a given tension, as a function of
+        (u, x, stiffness multipliers, tension, eps): a spec's loading case."""
+        multipliers, tension = ca.SX.sym("stiffness_multipliers", 3), ca.SX.sym("tension_N")
+        scaled = _scaled_stiffness(params, multipliers)
+        x = ca.SX.sym("x", self.nx)
+        state = [x[i] for i in range(self.nx)]
+        st = evaluate(self.layout, scaled, state, tension, share)
+        rows, products = equilibrium_constraints(self.layout, scaled, state, st, self.eps)
+        self._equilibrium_lbg, self._equilibrium_ubg = rows.lbg, rows.ubg
+        return ca.Function("case", [u, x, multipliers, tension, self.eps],
+                           [ca.vertcat(*rows.g), ca.mmax(ca.vertcat(*products))])
 
     def _objective(self, tension, rofs, bws, stresses):
         """(epigraph variable, scaled objective f, objective in user units, epigraph rows)."""
@@ -246,13 +307,22 @@ class Program:
             rows.add(epi[0] - t, 0.0, ca.inf)
         return epi, epi[0] / (10 if what == "bowstringing" else 1), epi[0], rows
 
-    def _variable_bounds(self):
+    def _variable_bounds(self, bounds=None):
+        """Bounds of the program's variables. Where the ROF bound asks for full flexion, every
+        joint angle is fixed at its limit: the state is then known, and the joint pairs (gap 0,
+        reaction >= 0) are no longer complementarities; at the least tension for full flexion the
+        last joint locks with no reaction, a degenerate pair the relaxation converges to slowly."""
         limits = [math.radians(a) for a in self.problem.design.finger.limits_deg]
         nf = len(self.layout.flexible)
-        x_low = [-math.pi / 2] * 3 + [0.0, -math.pi / 2] * nf
-        x_high = limits + [1.0, math.pi / 2] * nf
-        return (np.r_[np.zeros(self.nu), x_low * self.ns, [0.0] * self.n_epi],
-                np.r_[np.ones(self.nu), x_high * self.ns, [np.inf] * self.n_epi])
+        rof_min = {**self.problem.constraints, **(bounds or {})}.get("rof_deg_min", -math.inf)
+        full = rof_min >= sum(self.problem.design.finger.limits_deg) * (1 - 1e-12)
+        pulleys_low, pulleys_high = [0.0, -math.pi / 2] * nf, [1.0, math.pi / 2] * nf
+        x_low = (limits if full else [-math.pi / 2] * 3) + pulleys_low
+        x_high = limits + pulleys_high
+        case_low = [case.angles_low_rad(limits) + pulleys_low for case in self.cases] * self.ns
+        case_high = [limits + pulleys_high] * len(self.cases) * self.ns
+        return (np.r_[np.zeros(self.nu), x_low * self.ns, *case_low, [0.0] * self.n_epi],
+                np.r_[np.ones(self.nu), x_high * self.ns, *case_high, [np.inf] * self.n_epi])
 
     def bound_values(self, overrides=None) -> list[float]:
         """The constraint bounds in the order of the program's parameters."""
@@ -269,12 +339,19 @@ class Program:
         return {v.target: loading[v.target] if v.target in loading else float(p[names.index(v.target)])
                 for v in self.space.variables}
 
-    def initial(self, u0, x0, rof_deg, bw_mm, ps_MPa) -> np.ndarray:
-        """A program vector from design values u0 and one equilibrium state x0 (every scenario)."""
+    def initial(self, u0, x0, rof_deg, bw_mm, ps_MPa, case_states=()) -> np.ndarray:
+        """A program vector from design values u0, one equilibrium state x0 (every scenario) and
+        one state per loading case (default x0)."""
         epi = []
         if self.n_epi:
             epi = [{"rof": rof_deg, "bowstringing": bw_mm, "pulley_stress": ps_MPa}[self.problem.objective[1]]]
-        return np.r_[u0, np.tile(x0, self.ns), epi]
+        cases = [case_states[k] if k < len(case_states) else x0 for k in range(len(self.cases))]
+        return np.r_[u0, np.tile(x0, self.ns), *(cases * self.ns), epi]
+
+    def complementarity(self, w) -> float:
+        """The largest complementarity product (gap * force) over every state of a program vector."""
+        u = w[: self.nu]
+        return float(self.comp_fn(u, w[self.nu: self.nu + self.nx * self.ns * (1 + len(self.cases))]))
 
     def split(self, w):
         """(u, [x per scenario]) of a program vector."""
@@ -286,19 +363,21 @@ class Program:
         """The program's ROF, Bw (over the constrained joints) and PS, per stiffness scenario."""
         u, xs = self.split(w)
         joints = self.problem.constraints["bowstringing_joints"]
+        tension = float(np.asarray(self.params_fn(u)[1]).ravel()[0])
         out = []
         for x, m in zip(xs, self.scenarios, strict=True):
             y = dict(zip(self.output_names, np.asarray(self.outputs_fn(u, x, m)).ravel(), strict=True))
             bw = [y[bowstringing_column(j)] for j in joints if bowstringing_column(j) in y]
             ps = [y[stress_column(p.name)] for p in self.layout.pulleys]
             out.append({"rof_deg": float(y["rof_deg"]), "bowstringing_mm": float(max(bw)),
-                        "pulley_stress_MPa": float(max(ps)) if ps else 0.0})
+                        "pulley_stress_MPa": float(max(ps)) if ps else 0.0, "tension_N": tension})
         return out
 
     def solve(self, w0, bounds=None):
         """The main program from w0, along the relaxation; returns (w, status, iterations)."""
         b = self.bound_values(bounds)
-        return _relaxed(self.solver, w0, self.lbw, self.ubw, self.lbg, self.ubg, lambda eps: [eps, *b])
+        lbw, ubw = self._variable_bounds(bounds)
+        return _relaxed(self.solver, w0, lbw, ubw, self.lbg, self.ubg, lambda eps: [eps, *b])
 
     def solve_tie_break(self, w0, held, bounds=None):
         """Least pulley stress (then a little more bowstringing margin) with the objective held at
@@ -319,7 +398,8 @@ class Program:
         solver, lbg, ubg = self._tie
         b = self.bound_values(bounds)
         w0 = np.r_[w0, 2 * max(1.0, float(np.max(np.abs(w0))))]
-        lbw, ubw = np.r_[self.lbw, 0.0], np.r_[self.ubw, np.inf]
+        lbw, ubw = self._variable_bounds(bounds)
+        lbw, ubw = np.r_[lbw, 0.0], np.r_[ubw, np.inf]
         w, status, iterations = _relaxed(solver, w0, lbw, ubw, lbg, ubg, lambda eps: [eps, *b, held])
         return w[:-1], status, iterations
 

@@ -126,7 +126,7 @@ def starts_table(result) -> pd.DataFrame:
                      **{f"program_{k}": v for k, v in s.program.items()},
                      **{f"verified_{k}": v for k, v in s.verified.items() if k != "objective"},
                      "complementarity_residual": s.complementarity, "note": s.note,
-                     **{f"start_{k}": v for k, v in s.values.items()}})
+                     **{f"start_{k}": v for k, v in s.start_values.items()}})
     return pd.DataFrame(rows)
 
 
@@ -155,13 +155,13 @@ def write_solve(result, folder) -> None:
 
 def _start_label(result) -> str:
     """"start design", saying which constraints it breaks: an infeasible start is not a rival."""
-    from tpsopt.optimize.multistart import verified_metrics, violations
+    from tpsopt.optimize.limits import violations
+    from tpsopt.optimize.multistart import verified_metrics
 
     start = result.start_result
     if start.failure:
         return "start design (its loading failed)"
-    broken = violations(result.problem.constraints, verified_metrics(result.problem, start),
-                        result.problem.design.loading.tension_N)
+    broken = violations(result.problem.constraints, verified_metrics(result.problem, start))
     units = {"bowstringing_mm_max": ("Bw", "mm", "bowstringing_mm"), "pulley_stress_MPa_max": ("PS", "MPa",
              "pulley_stress_MPa"), "rof_deg_min": ("ROF", "deg", "rof_deg"), "tension_N_max": ("T", "N", None)}
     if not broken:

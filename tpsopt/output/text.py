@@ -55,34 +55,6 @@ def table2_markdown(table2) -> str:
     return head + "\n".join(lines) + "\n"
 
 
-def format_solve(summary: dict) -> str:
-    """The final table of ``solve``: objective, constraints with margins, design values."""
-    if not summary["verified"]:
-        lines = [f"{summary['name']}: no verified optimum ({summary['starts']} starts)"]
-        worst = summary.get("least_infeasible")
-        if worst:
-            broken = ", ".join(f"{k} by {v:.3g}" for k, v in worst["violations"].items()) or "none"
-            lines.append(f"  least infeasible verified point ({worst['start']}): ROF {worst['rof_deg']:.1f} deg, "
-                         f"Bw {worst['bowstringing_mm']:.2f} mm, PS {worst['pulley_stress_MPa']:.2f} MPa; "
-                         f"violates {broken}")
-        return "\n".join(lines)
-    o = summary["objective"]
-    unit = {"rof": "deg", "tension": "N", "bowstringing": "mm", "pulley_stress": "MPa"}[o["quantity"]]
-    lines = [f"{summary['name']}: {o['sense']} {o['quantity']} = {o['value']:.2f} {unit} (verified by loading "
-             f"from zero; IPOPT {summary['ipopt_status']}, {summary['iterations']} iterations, complementarity "
-             f"residual {summary['complementarity_residual']:.1e})"]
-    if summary["tie_break"]:
-        lines.append(f"  {summary['tie_break']}")
-    lines.append(f"  ROF {summary['rof_deg']:.1f} deg at {summary['tension_N']:.3g} N, "
-                 f"Bw {summary['bowstringing_mm']:.2f} mm, PS {summary['pulley_stress_MPa']:.2f} MPa")
-    if summary["margins"]:
-        lines.append("  constraint margins: " + ", ".join(f"{k} {v:+.3f}" for k, v in summary["margins"].items()))
-    lines.append("  design: " + ", ".join(f"{k} = {v:.2f}" for k, v in summary["design"].items()))
-    lines.append(f"  {summary['verified_starts']} of {summary['starts']} starts verified, "
-                 f"{summary['solve_seconds']:.2f} s")
-    return "\n".join(lines)
-
-
 def format_pareto(result) -> str:
     t = result.table
     lines = [f"{result.problem.name}: {len(t)} points, {int(t['verified'].sum())} verified, "
@@ -92,26 +64,6 @@ def format_pareto(result) -> str:
     lines.append(t[cols].to_string(index=False, float_format=lambda v: f"{v:.2f}"))
     lines.append("  verified: loaded from zero, and meets its bounds (an unverified point is not a result); "
                  "non_dominated: on the front")
-    return "\n".join(lines)
-
-
-def format_check(result) -> str:
-    """A pass/fail table, one row per requirement, with the suggested change under each failure."""
-    band = f", worst case over stiffness x {result.band[0]:g}..{result.band[1]:g}" if result.band else ""
-    lines = [f"{result.design.name} against {result.spec.name}{band}: {'PASS' if result.passed else 'FAIL'}",
-             f"  {'requirement':44s} {'value':>9s} {'limit':>9s} {'margin':>9s}  result"]
-    for r in result.requirements:
-        value = "not reached" if r.value == float("inf") else f"{r.value:9.2f}"
-        margin = "" if r.value == float("inf") else f"{r.margin:+9.2f}"
-        lines.append(f"  {r.name + ' (' + r.unit + ')':44s} {value:>9s} {r.limit:9.2f} {margin:>9s}  "
-                     f"{'pass' if r.passed else 'FAIL'}")
-        if r.suggestion:
-            s = r.suggestion
-            outcome = ""
-            if s.get("parameter"):
-                outcome = (f"; simulated: {s['simulated_value']:.2f} {r.unit}"
-                           f"{', fixes it' if s['fixes'] else ', improves it'}")
-            lines.append(f"      suggestion: {s['change']}{outcome}")
     return "\n".join(lines)
 
 

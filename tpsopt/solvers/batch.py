@@ -30,7 +30,11 @@ from tpsopt.solvers.loading import (
 COMPILE_FROM = 200  # designs of one layout from which a batch compiles by default
 
 
-def evaluate(designs, tension_N: float | None = None, at=(), compile_code: bool | None = None):
+BATCH_ONLY = "not settled by the batch's loading (simulate would cut the steps)"
+
+
+def evaluate(designs, tension_N: float | None = None, at=(), compile_code: bool | None = None,
+             fallback: bool = True):
     """Load many designs from zero and tabulate their summaries, one row per design.
 
     Parameters
@@ -44,6 +48,9 @@ def evaluate(designs, tension_N: float | None = None, at=(), compile_code: bool 
     compile_code : bool, optional
         Compile the mapped functions to machine code (cached on disk); default: for groups of
         more than ``COMPILE_FROM`` designs.
+    fallback : bool
+        Finish a design the batch's fixed steps cannot settle as ``simulate`` does (smaller
+        steps, far slower); without it such a design fails with ``BATCH_ONLY`` (a screen's choice).
 
     Returns
     -------
@@ -54,6 +61,12 @@ def evaluate(designs, tension_N: float | None = None, at=(), compile_code: bool 
     """
     import pandas as pd
 
+    return pd.DataFrame(evaluate_rows(designs, tension_N, at, compile_code, fallback))
+
+
+def evaluate_rows(designs, tension_N: float | None = None, at=(), compile_code: bool | None = None,
+                  fallback: bool = True) -> list[dict]:
+    """:func:`evaluate`'s rows as dicts, without pandas (a screen inside ``solve`` wants no import)."""
     plans = [plan_loading(d, tension_N, at) for d in designs]
     groups = {}
     for k, plan in enumerate(plans):
@@ -61,13 +74,13 @@ def evaluate(designs, tension_N: float | None = None, at=(), compile_code: bool 
     rows = [None] * len(plans)
     for (layout, steps, _), members in groups.items():
         compile_code_here = len(members) > COMPILE_FROM if compile_code is None else compile_code
-        for k, row in zip(members, _evaluate_group([plans[k] for k in members], layout, steps, compile_code_here),
-                          strict=True):
+        for k, row in zip(members, _evaluate_group([plans[k] for k in members], layout, steps, compile_code_here,
+                                                   fallback), strict=True):
             rows[k] = row
-    return pd.DataFrame(rows)
+    return rows
 
 
-def _evaluate_group(plans, layout, steps, compile_code):
+def _evaluate_group(plans, layout, steps, compile_code, fallback=True):
     """One layout's designs: the whole loading and summary of each as one mapped call of
     ``summary_function`` (compiled when asked); a design it cannot settle goes ``simulate``'s way."""
     fns = evaluators(layout, compile_code)
@@ -84,6 +97,9 @@ def _evaluate_group(plans, layout, steps, compile_code):
         checkpoint()
         if ok[0, i] and np.isfinite(outputs[:, i]).all() and np.isfinite(rof[:, i]).all():
             rows.append(_summary_row(plan, rof[:, i], locks[:, i], dict(zip(names, outputs[:, i], strict=True))))
+            continue
+        if not fallback:
+            rows.append(_row(plan, None, BATCH_ONLY))
             continue
         plan.run.evaluators = fns  # the rest of this loading calls the same (compiled or not) functions
         x_start, r_start = unloaded_state(plan.run, plan.design)

@@ -1,0 +1,54 @@
+"""When a value meets a limit: one rule for ``solve``'s verification, ``check`` and ``pareto``.
+
+A value meets its limit when it is on the right side of it or past it by at most
+``LIMIT_TOLERANCE`` of the limit (1e-7: 0.9 nm of a 9 mm limit, 3e-5 deg of full flexion; far
+below anything a designer can make, and above the 1e-8 by which the program's complementarity
+relaxation and the loading from zero differ). The program aims ``BACKOFF`` (1e-6 of the limit)
+inside each limit (but never past full flexion), so the verified value of a solved design meets
+the limit it was solved for, and ``check`` of that design against the same limits passes.
+"""
+
+from __future__ import annotations
+
+LIMIT_TOLERANCE = 1e-7
+BACKOFF = 1e-6
+# The verified quantity each constraint bound limits, and whether it is an upper limit.
+BOUND_QUANTITY = {"bowstringing_mm_max": ("bowstringing_mm", True),
+                  "pulley_stress_MPa_max": ("pulley_stress_MPa", True),
+                  "rof_deg_min": ("rof_deg", False), "tension_N_max": ("tension_N", True)}
+OBJECTIVE_QUANTITY = {"rof": "rof_deg", "tension": "tension_N", "bowstringing": "bowstringing_mm",
+                      "pulley_stress": "pulley_stress_MPa"}
+UNITS = {"rof_deg": "deg", "tension_N": "N", "bowstringing_mm": "mm", "pulley_stress_MPa": "MPa"}
+# Two objective values closer than this are a tie (solver noise, not a better design).
+TIE = {"rof": 0.01, "tension": 1e-3, "bowstringing": 1e-3, "pulley_stress": 1e-3}
+
+
+def meets(value: float, limit: float, upper: bool) -> bool:
+    """Whether ``value`` meets ``limit`` (at most it when ``upper``, else at least it)."""
+    slack = LIMIT_TOLERANCE * max(abs(limit), 1.0)
+    return value <= limit + slack if upper else value >= limit - slack
+
+
+def margin(value: float, limit: float, upper: bool) -> float:
+    """How far ``value`` is inside ``limit`` (negative: past it), in the limit's units."""
+    return limit - value if upper else value - limit
+
+
+def violations(bounds: dict, metrics: dict) -> dict:
+    """The bounds a design's metrics (``rof_deg``, ``bowstringing_mm``, ``pulley_stress_MPa``,
+    ``tension_N``) do not meet, by bound key, each with how far past it (positive)."""
+    out = {}
+    for key, (quantity, upper) in BOUND_QUANTITY.items():
+        if key in bounds and not meets(metrics[quantity], bounds[key], upper):
+            out[key] = -margin(metrics[quantity], bounds[key], upper)
+    return out
+
+
+def objective_value(quantity: str, metrics: dict) -> float:
+    """The objective (``rof``, ``tension``, ``bowstringing``, ``pulley_stress``) in its units."""
+    return metrics[OBJECTIVE_QUANTITY[quantity]]
+
+
+def better(sense: str, a: float, b: float) -> bool:
+    """Whether objective value a is better than b."""
+    return a > b if sense == "maximize" else a < b
