@@ -119,7 +119,8 @@ def test_cli_simulate_loads_neither_pandas_nor_matplotlib():
 
 def test_one_design_build_per_start_and_per_verification(monkeypatch):
     """A solve builds a design (``Design.with_values``, the one way a design is changed) at most
-    once per start and once per verification, and never re-reads a design file."""
+    once per screened sample, once per start and once per verification, and never re-reads a
+    design file."""
     import tpsopt
     from tpsopt import Design
 
@@ -135,7 +136,7 @@ def test_one_design_build_per_start_and_per_verification(monkeypatch):
     result = tpsopt.solve(problem)
     verifications = sum(1 for s in result.starts if s.design is not None)
     assert result.succeeded and len(result.starts) >= 30
-    assert calls["with_values"] <= len(result.starts) + verifications
+    assert calls["with_values"] <= result.screen.samples + len(result.starts) + verifications
 
 
 def test_plots_import_only_pandas_matplotlib_and_numpy():

@@ -196,6 +196,21 @@ def test_solver_options_pass_through_to_ipopt(tmp_path):
     data = {"name": "one-iteration", **POSITIONS, "objective": {"maximize": "rof"},
             "constraints": {"bowstringing_mm_max": 9.0}, "solver": {"max_iter": 1}, "starts": {"count": 1,
                                                                                               "grid": False}}
-    result = solve(_problem(tmp_path, data))
+    result = solve(_problem(tmp_path, {**data, "starts": {**data["starts"], "screen": 0}}))
     assert all(s.status == "Maximum_Iterations_Exceeded" and s.iterations <= 3 for s in result.starts)
     assert not result.succeeded
+
+
+def test_a_screened_design_better_than_every_optimum_is_reported_with_a_warning(tmp_path):
+    """When IPOPT cannot move (one iteration allowed), the screen's best feasible design beats
+    every program optimum: that is reported as a defect and the screened design is the result,
+    verified by its own loading from zero and meeting the constraints."""
+    data = {"name": "one-iteration", **POSITIONS, "objective": {"maximize": "rof"},
+            "constraints": {"bowstringing_mm_max": 9.0}, "solver": {"max_iter": 1},
+            "starts": {"count": 1, "grid": False, "screen": 256}}
+    result = solve(_problem(tmp_path, data))
+    assert result.succeeded and result.best.status == "screened design"
+    assert result.summary["status"] == "verified screened design"
+    assert any(w.startswith("defect: the screened sample's best") for w in result.warnings)
+    assert result.summary["bowstringing_mm"] <= 9.0
+    assert result.summary["objective"]["value"] == pytest.approx(result.screen.best.objective, abs=1e-6)

@@ -106,6 +106,12 @@ class CheckResult:
     def passed(self) -> bool:
         return all(r.passed for r in self.requirements)
 
+    def __str__(self) -> str:
+        """The table ``python -m tpsopt check`` prints."""
+        from tpsopt.optimize.report import format_check
+
+        return format_check(self)
+
     def as_dict(self) -> dict:
         return {"spec": self.spec.name, "design": self.design.name, "passed": self.passed,
                 "stiffness_band": list(self.band) if self.band else None,

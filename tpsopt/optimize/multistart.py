@@ -54,6 +54,7 @@ class Start:
     complementarity: float = math.nan
     note: str = ""
     result: LoadingResult | None = None
+    scenario_results: list = field(default_factory=list)  # the loading on each stiffness scenario's finger
     scenarios: list = field(default_factory=list)
     design_values: dict = field(default_factory=dict)
     start_design: Design | None = None
@@ -103,7 +104,7 @@ class SolveResult:
         return self.best_result
 
     def __repr__(self) -> str:
-        from tpsopt.output.text import format_solve
+        from tpsopt.optimize.report import format_solve
 
         return format_solve(self.summary) if self.summary else f"SolveResult({self.problem.name}, not summarised)"
 
@@ -217,7 +218,7 @@ def _load_scenarios(program: Program, start: Start, design: Design) -> list[dict
     verified (worst-case) metrics on ``start``. None (with a note) if a loading fails."""
     problem = program.problem
     results = [simulate(with_stiffness(design, m)) for m in program.scenarios]
-    start.result = results[0]
+    start.result, start.scenario_results = results[0], results
     failed = [r.failure for r in results if r.failure]
     if failed:
         start.note = f"verification failed: {failed[0]}"

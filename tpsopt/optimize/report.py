@@ -95,31 +95,37 @@ def robust_report(problem, best) -> dict:
     return out
 
 
+def _optimum(result) -> dict:
+    """The summary's entries that describe the best start (None or empty when none verified)."""
+    problem, best = result.problem, result.best
+    if best is None:
+        return {"status": "failed", "objective_value": None, "rof_deg": None, "bowstringing_mm": None,
+                "pulley_stress_MPa": None, "tension_N": None, "verified": False, "design": {}, "free_values": {},
+                "margins": {}, "binding": {}, "spec_requirements": [], "loading": {}, "ipopt_status": None,
+                "iterations": None, "complementarity_residual": None}
+    spec = result.spec_check.requirements if result.spec_check else []
+    return {"status": "verified optimum" if best.status != "screened design" else "verified screened design",
+            "objective_value": best.verified["objective"], "rof_deg": best.verified["rof_deg"],
+            "bowstringing_mm": best.verified["bowstringing_mm"],
+            "pulley_stress_MPa": best.verified["pulley_stress_MPa"],
+            "tension_N": best.design.loading.tension_N, "verified": True, "design": best.design_values,
+            "free_values": dict(best.values), "margins": margins(problem, best), "binding": binding(problem, best),
+            "spec_requirements": [r.as_dict() for r in spec], "loading": loading_report(result.best_result),
+            "ipopt_status": best.status, "iterations": best.iterations,
+            "complementarity_residual": best.complementarity}
+
+
 def summarize(result) -> dict:
     """The JSON-ready summary of a :class:`~tpsopt.optimize.multistart.SolveResult`."""
-    problem, best = result.problem, result.best
+    problem = result.problem
+    optimum = _optimum(result)
+    summary = {"name": problem.name, "status": optimum.pop("status"),
+               "objective": {"sense": problem.objective[0], "quantity": problem.objective[1],
+                             "value": optimum.pop("objective_value")}}
+    summary.update(optimum)
+    summary["constraints"] = dict(problem.constraints)
     agree = agreement(result)
-    summary = {
-        "name": problem.name,
-        "status": ("verified optimum" if best.status != "screened design" else "verified screened design")
-        if best else "failed",
-        "objective": {"sense": problem.objective[0], "quantity": problem.objective[1],
-                      "value": best.verified["objective"] if best else None},
-        "rof_deg": best.verified["rof_deg"] if best else None,
-        "bowstringing_mm": best.verified["bowstringing_mm"] if best else None,
-        "pulley_stress_MPa": best.verified["pulley_stress_MPa"] if best else None,
-        "tension_N": best.design.loading.tension_N if best else None,
-        "verified": bool(best),
-        "design": best.design_values if best else {},
-        "free_values": dict(best.values) if best else {},
-        "constraints": dict(problem.constraints),
-        "margins": margins(problem, best) if best else {},
-        "binding": binding(problem, best) if best else {},
-        "spec_requirements": [r.as_dict() for r in result.spec_check.requirements] if result.spec_check else [],
-        "loading": loading_report(result.best_result) if best else {},
-        "ipopt_status": best.status if best else None,
-        "iterations": best.iterations if best else None,
-        "complementarity_residual": best.complementarity if best else None,
+    summary.update({
         "tie_break": result.tie_break or None,
         "starts": len(result.starts),
         "verified_starts": sum(s.is_verified for s in result.starts),
@@ -127,10 +133,10 @@ def summarize(result) -> dict:
         "screen": result.screen.as_dict() if result.screen else None,
         "warnings": list(result.warnings),
         "solve_seconds": result.seconds,
-    }
+    })
     if problem.robust:
-        summary["robust"] = robust_report(problem, best)
-    if not best:
+        summary["robust"] = robust_report(problem, result.best)
+    if not result.best:
         summary["least_infeasible"] = least_infeasible(result)
     return summary
 

@@ -146,7 +146,11 @@ def write_solve(result, folder) -> None:
         fig, ax = plt.subplots(figsize=(5.6, 3.8), layout="constrained")
         if len(result.start_result.tensions_N):
             plots.plot_curve(result.start_result.curve, ax=ax, label=_start_label(result), ls="--", color="0.4")
-        plots.plot_curve(best.result.curve, ax=ax, label="optimum (verified)", color="tab:blue")
+        if len(best.scenario_results) > 1:
+            band = result.problem.robust["stiffness_band"]
+            plots.plot_band([r.curve for r in best.scenario_results], ax=ax, color="tab:blue",
+                            label=f"optimum, stiffness x {band[0]:g}..{band[1]:g} (9 fingers)")
+        plots.plot_curve(best.result.curve, ax=ax, label="optimum (verified), nominal finger", color="tab:blue")
         plots.lock_key(ax)
         ax.legend(fontsize="x-small")
         ax.set_title(result.problem.name, fontsize="small")

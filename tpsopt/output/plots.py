@@ -47,6 +47,23 @@ def plot_curve(curve: pd.DataFrame, y: str = "rof_deg", ax=None, label=None, mar
     return ax
 
 
+def plot_band(curves: list, y: str = "rof_deg", ax=None, label=None, **style):
+    """The range of a quantity over several loading curves (stiffness scenarios), shaded, on the
+    first curve's tensions.
+
+    Parameters
+    ----------
+    curves : list of DataFrame
+        Loading curves as for :func:`plot_curve`.
+    """
+    ax = _axes(ax)
+    rows = [c[c["event"] != "at"] for c in curves]
+    tension = rows[0]["tension_N"].to_numpy()
+    values = np.array([np.interp(tension, r["tension_N"].to_numpy(), r[y].to_numpy()) for r in rows])
+    ax.fill_between(tension, values.min(axis=0), values.max(axis=0), label=label, **{"alpha": 0.25, **style})
+    return ax
+
+
 def lock_key(ax):
     """Legend entries for the lock markers that :func:`plot_curve` draws (open symbols)."""
     for joint, marker in LOCK_MARKERS.items():
