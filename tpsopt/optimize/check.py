@@ -138,17 +138,40 @@ def check(spec: Spec, design: Design, stiffness_band=None, suggest=True) -> Chec
         ``passed``, and per requirement its value, limit, margin (units in its name) and suggestion.
     """
     base = on_finger(design, spec.finger)
-    worst: list[Requirement] | None = None
-    for m in stiffness_band_corners(stiffness_band):
-        reqs = _evaluate(spec, with_stiffness(base, m))
-        for r in reqs:
-            r.worst_stiffness = m
-        worst = reqs if worst is None else [r if r.margin < w.margin else w for r, w in zip(reqs, worst, strict=True)]
+    worst = _worst(spec, base, stiffness_band)
     if suggest:
         for r in worst:
             if not r.passed and r.quantity:
                 r.suggestion = suggest_change(with_stiffness(base, r.worst_stiffness), r)
+                _recheck(spec, base, stiffness_band, worst, r)
     return CheckResult(spec, base, worst, stiffness_band)
+
+
+def _worst(spec: Spec, design: Design, stiffness_band) -> list[Requirement]:
+    """Every requirement at its worst over the nominal finger and the band's corners."""
+    worst: list[Requirement] | None = None
+    for m in stiffness_band_corners(stiffness_band):
+        reqs = _evaluate(spec, with_stiffness(design, m))
+        for r in reqs:
+            r.worst_stiffness = m
+        worst = reqs if worst is None else [r if r.margin < w.margin else w for r, w in zip(reqs, worst, strict=True)]
+    return worst
+
+
+def _recheck(spec: Spec, design: Design, stiffness_band, before: list[Requirement], failing: Requirement) -> None:
+    """Re-check every requirement with a failing one's suggested change made (over the whole band):
+    the requirements the change breaks are recorded in the suggestion (``breaks``), with their values."""
+    s = failing.suggestion
+    if not s.get("parameter"):
+        return
+    try:
+        after = _worst(spec, design.with_values({s["parameter"]: s["to"]}), stiffness_band)
+    except (ConfigError, RuntimeError) as exc:
+        s["breaks"] = [f"the changed design cannot be checked ({exc})"]
+        return
+    s["rechecked"] = {r.name: r.value for r in after}
+    s["breaks"] = [f"{a.name}: {a.value:.2f} vs {a.limit:g} {a.unit}" for b, a in zip(before, after, strict=True)
+                   if b.passed and not a.passed]
 
 
 def _design_values(design: Design):
@@ -201,29 +224,38 @@ def suggest_change(design: Design, requirement: Requirement, candidates: int = 4
         except ConfigError:
             continue
         t = requirement.tension_N
-        value = requirement.value_in(simulate(changed, tension_N=t).outputs_at(t))
+        changed_row = simulate(changed, tension_N=t).outputs_at(t)
+        value = requirement.value_in(changed_row)
         improves = value > requirement.value if requirement.sense == "min" else value < requirement.value
         if not improves:
             continue
         k = pnames.index(param)
-        predicted = {"rof_deg": float(dy[names.index("rof_deg"), k] * delta),
-                     requirement.quantity: float(dy[names.index(requirement.quantity), k] * delta)}
         worst_bw = max(bw_cols, key=lambda c: float(row[c])) if bw_cols else None
+        effects = {"rof_deg": "rof_deg", requirement.quantity: requirement.quantity}
         if worst_bw:
-            predicted["bowstringing_mm"] = float(dy[names.index(worst_bw), k] * delta)
-        parts = [f"{predicted['rof_deg']:+.1f} deg ROF"]
-        if worst_bw:
-            parts.append(f"{predicted['bowstringing_mm']:+.2f} mm Bw")
-        if requirement.quantity.startswith("stress_") or requirement.quantity.startswith("theta_"):
-            parts.append(f"{predicted[requirement.quantity]:+.2f} {requirement.unit} {requirement.quantity}")
-        fixes = _meets(requirement, value)
-        return {"change": f"{_phrase(label, kind, delta)}: {', '.join(parts)} (linearised)", "parameter": param,
-                "from": current, "to": current + delta, "predicted": predicted,
-                "simulated_value": value, "fixes": bool(fixes)}
+            effects["bowstringing_mm"] = worst_bw
+        predicted = {q: float(dy[names.index(col), k] * delta) for q, col in effects.items()}
+        simulated = {q: float(changed_row[col]) - float(row[col]) for q, col in effects.items()}
+        parts = [_effect(q, predicted[q], simulated[q], requirement) for q in effects
+                 if q in ("rof_deg", "bowstringing_mm") or q.startswith(("stress_", "theta_"))]
+        return {"change": f"{_phrase(label, kind, delta)}: {', '.join(parts)}", "parameter": param,
+                "from": current, "to": current + delta, "predicted": predicted, "simulated": simulated,
+                "simulated_value": value, "fixes": bool(_meets(requirement, value))}
     return _search_change(design, requirement)
 
 
 SEARCH_STEPS_MM = (0.5, 1.0, 2.0, 4.0, 8.0)
+# A linearised effect is shown only where the simulated change agrees with it this closely.
+LINEAR_AGREEMENT = 0.5
+EFFECT_UNITS = {"rof_deg": ("deg ROF", 1), "bowstringing_mm": ("mm Bw", 2)}
+
+
+def _effect(quantity: str, predicted: float, simulated: float, requirement: Requirement) -> str:
+    """One effect of a change: linearised where the simulation agrees within 50%, else simulated."""
+    unit, digits = EFFECT_UNITS.get(quantity, (f"{requirement.unit} {quantity}", 2))
+    if abs(predicted - simulated) <= max(LINEAR_AGREEMENT * abs(simulated), 0.5 * 10.0 ** -digits):
+        return f"{predicted:+.{digits}f} {unit} (linearised)"
+    return f"{simulated:+.{digits}f} {unit} (simulated; the linearisation said {predicted:+.{digits}f})"
 
 
 def _meets(requirement: Requirement, value: float) -> bool:

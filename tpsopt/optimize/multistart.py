@@ -351,10 +351,11 @@ def solve(problem: Problem, progress=None) -> SolveResult:
     if screening.beats(problem, screened.best, nlp_best, tie):
         adopted = adopt_screened(program, screened.best)
         starts.append(adopted)
-        shown = "none verified" if nlp_best is None else f"{nlp_best:.4g}"
-        warnings.append(f"defect: the screened sample's best ({screened.best.objective:.4g}) beats every IPOPT "
-                        f"optimum ({shown}); the screened design is reported")
-        best = adopted if adopted.is_verified else best
+        if adopted.is_verified:  # (the screen does not rank a spec's posture or full flexion)
+            shown = "none verified" if nlp_best is None else f"{nlp_best:.4g}"
+            warnings.append(f"defect: the screened sample's best ({screened.best.objective:.4g}) beats every IPOPT "
+                            f"optimum ({shown}); the screened design is reported")
+            best = adopted
     tie_break = {}
     if best is not None and best.status != SCREENED:
         best, tie_break = _tie_break(program, problem, best, starts)

@@ -1,9 +1,16 @@
 """Trade-off fronts by epsilon-constraint sweeps: ``python -m tpsopt pareto``.
 
 One or two constraint bounds of a problem are swept over a grid. Every point is solved with the
-same program as ``solve`` (its bounds are parameters, so it is built once), warm-started from its
-neighbour's optimum, falling back to the full multi-start where the warm start does not verify,
-and verified by loading from zero. The non-dominated verified points form the front.
+same program as ``solve`` (its bounds are parameters, so it is built once), started from its
+neighbour's optimum and from the best distinct designs of one screened Sobol sample (loaded
+once, ranked per point), falling back to the full multi-start where none verifies, and verified
+by loading from zero. Then the sweep is repaired and refined:
+
+- a point that another verified point's design beats while meeting its bounds (a front that is
+  not monotone, or a dominated point) is re-solved from that optimum, and takes it if the
+  re-solve does not reach it;
+- where a bound has stopped binding, the bounded quantity is minimised among designs that tie on
+  the objective, and a point is added at that least value: the knee where the front bends.
 """
 
 from __future__ import annotations
@@ -14,17 +21,25 @@ from dataclasses import dataclass
 import numpy as np
 
 from tpsopt.design.problem import Problem
-from tpsopt.optimize.multistart import Start, best_verified, grid_starts, multistart, verified_metrics, verify_start
+from tpsopt.optimize import screen as screening
+from tpsopt.optimize.limits import BOUND_QUANTITY, OBJECTIVE_QUANTITY, TIE, better, meets, violations
+from tpsopt.optimize.multistart import (
+    Start,
+    best_verified,
+    grid_starts,
+    multistart,
+    run_start,
+    spec_failures,
+    verified_metrics,
+    verify_start,
+)
 from tpsopt.optimize.program import Program
+from tpsopt.optimize.report import ACTIVE
 from tpsopt.optimize.space import DesignSpace
 from tpsopt.solvers.loading import simulate
 
-# Which verified quantity each swept bound limits, and whether less of it is better.
-BOUND_QUANTITY = {"bowstringing_mm_max": ("bowstringing_mm", True),
-                  "pulley_stress_MPa_max": ("pulley_stress_MPa", True),
-                  "rof_deg_min": ("rof_deg", False), "tension_N_max": ("tension_N", True)}
-OBJECTIVE_QUANTITY = {"rof": "rof_deg", "tension": "tension_N", "bowstringing": "bowstringing_mm",
-                      "pulley_stress": "pulley_stress_MPa"}
+# The bounds whose quantity the program can minimise among ties (``Program.solve_tie_break``).
+LEAST = {"bowstringing_mm_max": "bowstringing", "pulley_stress_MPa_max": "pulley_stress"}
 
 
 @dataclass
@@ -56,19 +71,133 @@ def _metrics(start: Start) -> dict:
     return {**start.verified, "tension_N": start.design.loading.tension_N} if start.design else {}
 
 
-def dominates(a: dict, b: dict, senses: dict) -> bool:
-    """Whether point a is at least as good as b in every quantity and better in one."""
-    better = False
+def dominates(a: dict, b: dict, senses: dict, tolerances: dict | None = None) -> bool:
+    """Whether point a is at least as good as b in every quantity and better in one, each by
+    more than its tolerance (default 1e-9): values closer than that are equal."""
+    better_somewhere = False
     for q, less in senses.items():
+        tol = (tolerances or {}).get(q, 1e-9)
         x, y = (a[q], b[q]) if less else (-a[q], -b[q])
-        if x > y + 1e-9:
+        if x > y + tol:
             return False
-        better |= x < y - 1e-9
-    return better
+        better_somewhere |= x < y - tol
+    return better_somewhere
 
 
-def non_dominated(metrics: list[dict], senses: dict) -> list[bool]:
-    return [not any(dominates(o, m, senses) for o in metrics if o is not m) for m in metrics]
+def non_dominated(metrics: list[dict], senses: dict, tolerances: dict | None = None) -> list[bool]:
+    return [not any(dominates(o, m, senses, tolerances) for o in metrics if o is not m) for m in metrics]
+
+
+def front_tolerances(problem: Problem) -> dict:
+    """Equal on a front: every quantity within its tie tolerance (0.01 deg, 1e-3 N, mm, MPa)."""
+    return {OBJECTIVE_QUANTITY[what]: tol for what, tol in TIE.items()}
+
+
+def _warm(program: Program, start: Start, bounds: dict, label: str) -> Start:
+    """A point solved from another point's optimum."""
+    warm = Start(label, dict(start.values))
+    w, status, iterations = program.solve(start.solution, bounds)
+    verify_start(program, warm, w, status, iterations, bounds)
+    return warm
+
+
+def solve_point(program: Program, bounds: dict, neighbours: list, sample) -> Start:
+    """One point: from its neighbours' optima and the screened sample's best distinct designs,
+    then the full multi-start if none of those verifies."""
+    problem = program.problem
+    tried = [_warm(program, n, bounds, f"warm start ({label})") for label, n in neighbours]
+    for k, c in enumerate(sample.screen(bounds).starts[: screening.FEASIBLE_STARTS]):
+        start = Start(f"screen {k + 1}", dict(c.values), start_design=c.design)
+        run_start(program, start, bounds)
+        tried.append(start)
+    best = best_verified(problem, tried)
+    if best is None:
+        starts = multistart(program, bounds)
+        best = best_verified(problem, starts)
+        if best is not None:
+            best.label = f"multi-start ({best.label})"
+    return best or (tried[0] if tried else Start("no start", {}))
+
+
+def _meets_bounds(problem: Problem, start: Start, bounds: dict) -> bool:
+    limits = {**problem.constraints, **bounds}
+    return start.is_verified and not violations(limits, start.verified) and not spec_failures(problem, start.design)
+
+
+def repair(program: Program, points: list) -> int:
+    """Re-solve each point that another point's verified design beats while meeting its bounds,
+    from that design's optimum; take that design itself if the re-solve falls short. Returns
+    the number of points changed."""
+    problem = program.problem
+    sense, tie = problem.objective[0], TIE[problem.objective[1]]
+    changed = 0
+    for i, (bounds, start) in enumerate(points):
+        rivals = [(j, s) for j, (_, s) in enumerate(points) if j != i and s.is_verified
+                  and (not start.is_verified or better(sense, s.verified["objective"], start.verified["objective"]))
+                  and (not start.is_verified or abs(s.verified["objective"] - start.verified["objective"]) > tie)
+                  and _meets_bounds(problem, s, bounds)]
+        if not rivals:
+            continue
+        j, rival = max(rivals, key=lambda r: r[1].verified["objective"] * (1 if sense == "maximize" else -1))
+        again = _warm(program, rival, bounds, f"re-solved from point {j + 1}")
+        if again.is_verified and not better(sense, rival.verified["objective"] - (tie if sense == "maximize" else -tie),
+                                            again.verified["objective"]):
+            points[i][1] = again
+        else:
+            points[i][1] = _adopted(rival, j)
+        changed += 1
+    return changed
+
+
+def _adopted(start: Start, j: int) -> Start:
+    """A copy of another point's verified optimum, which meets this point's bounds too."""
+    copy = Start(f"point {j + 1}'s optimum (it meets these bounds)", dict(start.start_values))
+    copy.__dict__.update({k: v for k, v in start.__dict__.items() if k not in ("label", "start_values")})
+    return copy
+
+
+def least_other(program: Program, bounds: dict, start: Start, key: str) -> Start:
+    """Where the bound ``key`` does not bind, the design with the least of its quantity among
+    those within the tie tolerance of the objective (``start`` if none verifies)."""
+    quantity, _ = BOUND_QUANTITY[key]
+    if key not in LEAST or not start.is_verified:
+        return start
+    if bounds[key] - start.verified[quantity] <= ACTIVE * max(abs(bounds[key]), 1.0):
+        return start  # the bound binds: the point is on the front's rising part
+    problem = program.problem
+    tie = TIE[problem.objective[1]]
+    value = start.verified["objective"]
+    # a tenth of the tie: the front's points keep their objective while the quantity falls
+    aim = value - tie / 10 if problem.objective[0] == "maximize" else value + tie / 10
+    w, status, iterations = program.solve_tie_break(start.solution, aim, bounds, least=LEAST[key])
+    least = Start(f"{start.label}, least {quantity} among ties", dict(start.values))
+    verify_start(program, least, w, status, iterations, bounds)
+    if least.is_verified and abs(least.verified["objective"] - value) <= tie \
+            and least.verified[quantity] < start.verified[quantity] - 1e-6:
+        return least
+    return start
+
+
+def _knees(program: Program, points: list, key: str) -> list:
+    """Points added where the front bends: at the least bounded quantity reached by a point
+    whose bound does not bind, solved from that point's design."""
+    quantity, upper = BOUND_QUANTITY[key]
+    added = []
+    for bounds, start in points:
+        if not start.is_verified:
+            continue
+        value = start.verified[quantity]
+        slack = bounds[key] - value if upper else value - bounds[key]
+        if slack <= ACTIVE * max(abs(bounds[key]), 1.0):
+            continue
+        knee = float(f"{value:.6g}")
+        if not meets(value, knee, upper):
+            knee = value
+        if any(abs(b[key] - knee) <= 1e-4 * max(abs(knee), 1.0) for b, _ in points + added):
+            continue
+        point = {**bounds, key: knee}
+        added.append((point, _warm(program, start, point, f"knee (from the point at {bounds[key]:g})")))
+    return [[b, s] for b, s in added]
 
 
 def pareto(problem: Problem, vary: dict, progress=None) -> ParetoResult:
@@ -85,37 +214,43 @@ def pareto(problem: Problem, vary: dict, progress=None) -> ParetoResult:
     Returns
     -------
     ParetoResult
-        ``table`` (a DataFrame, one row per point: bounds, status, verified values, non-dominated
-        flag, design values), the points' starts and the P/C/D ``grid`` for comparison.
+        ``table`` (a DataFrame, one row per point in order of the bounds: bounds, status, start,
+        verified values, non-dominated flag, design values), the points' starts and the P/C/D
+        ``grid`` for comparison.
     """
-    import pandas as pd
-
     t0 = time.perf_counter()
     program = Program(problem, extra_bounds=tuple(vary))
-    points, previous = [], None
+    sample = screening.load_sample(program.space, program.scenarios)
     combos = sweep_values(vary)
+    points, previous = [], None
     for i, bounds in enumerate(combos):
-        start = None
-        if previous is not None:
-            start = Start("warm start", dict(previous.values))
-            w, status, iterations = program.solve(previous.solution, bounds)
-            verify_start(program, start, w, status, iterations, bounds)
-        if start is None or not start.is_verified:
-            starts = multistart(program, bounds)
-            best = best_verified(problem, starts)
-            start = best or (start if start is not None else starts[0])
-            if best is not None:
-                start.label = f"multi-start ({start.label})"
+        neighbours = [(f"point {i}", previous)] if previous is not None else []
+        start = solve_point(program, bounds, neighbours, sample)
         if start.is_verified:
             previous = start
-        points.append((bounds, start))
+        points.append([bounds, start])
         if progress:
             progress(i + 1, len(combos), start)
+    repair(program, points)
+    if len(vary) == 1:
+        (key,) = vary
+        for point in points:
+            point[1] = least_other(program, point[0], point[1], key)
+        points += _knees(program, points, key)
+        points.sort(key=lambda p: p[0][key])
+        repair(program, points)
+    return ParetoResult(problem, vary, _table(problem, vary, points), points, grid_designs(problem),
+                        time.perf_counter() - t0)
+
+
+def _table(problem: Problem, vary: dict, points: list):
+    import pandas as pd
+
     objective = OBJECTIVE_QUANTITY[problem.objective[1]]
     senses = {objective: problem.objective[0] == "minimize"}
     senses.update({BOUND_QUANTITY[k][0]: BOUND_QUANTITY[k][1] for k in vary})
     verified = [(b, s) for b, s in points if s.is_verified]
-    keep = non_dominated([_metrics(s) for _, s in verified], senses)
+    keep = non_dominated([_metrics(s) for _, s in verified], senses, front_tolerances(problem))
     kept = {id(s): k for (_, s), k in zip(verified, keep, strict=True)}
     rows = []
     for bounds, s in points:
@@ -126,7 +261,7 @@ def pareto(problem: Problem, vary: dict, progress=None) -> ParetoResult:
         row.update({f"verified_{k}": v for k, v in _metrics(s).items() if k != "objective"})
         row.update({f"design_{k}": v for k, v in s.design_values.items()})
         rows.append(row)
-    return ParetoResult(problem, vary, pd.DataFrame(rows), points, grid_designs(problem), time.perf_counter() - t0)
+    return pd.DataFrame(rows)
 
 
 def grid_designs(problem: Problem):

@@ -236,7 +236,7 @@ class Program:
         self.options = {"ipopt": {**DEFAULT_IPOPT, **problem.solver}, "print_time": False, "error_on_fail": False}
         self.solver = ca.nlpsol("tpsopt", "ipopt", {"x": self.w, "p": ca.vertcat(self.eps, self.bounds_sym),
                                                     "f": f, "g": self.g}, self.options)
-        self._tie = None
+        self._tie = {}
 
     # builders
 
@@ -379,23 +379,24 @@ class Program:
         lbw, ubw = self._variable_bounds(bounds)
         return _relaxed(self.solver, w0, lbw, ubw, self.lbg, self.ubg, lambda eps: [eps, *b])
 
-    def solve_tie_break(self, w0, held, bounds=None):
-        """Least pulley stress (then a little more bowstringing margin) with the objective held at
+    def solve_tie_break(self, w0, held, bounds=None, least="pulley_stress"):
+        """The least pulley stress (``least="pulley_stress"``, then a little more bowstringing
+        margin) or the least bowstringing (``least="bowstringing"``) with the objective held at
         ``held`` (its user units: at least that ROF, at most that tension or bowstringing)."""
-        if self._tie is None:
+        if least not in self._tie:
             t, limit = ca.SX.sym("t_tie"), ca.SX.sym("held")
             sense = 1.0 if self.problem.objective[0] == "maximize" else -1.0
-            stress = self.stress_all
-            g = ca.vertcat(self.g, sense * (self.objective_fn(self.w) - limit), t - stress)
-            lbg = np.r_[self.lbg, 0.0, np.zeros(stress.shape[0])]
-            ubg = np.r_[self.ubg, np.inf, np.full(stress.shape[0], np.inf)]
+            terms = self.stress_all if least == "pulley_stress" else self.bw_all
+            g = ca.vertcat(self.g, sense * (self.objective_fn(self.w) - limit), t - terms)
+            lbg = np.r_[self.lbg, 0.0, np.zeros(terms.shape[0])]
+            ubg = np.r_[self.ubg, np.inf, np.full(terms.shape[0], np.inf)]
             scale = self.problem.constraints.get("bowstringing_mm_max", 10.0)
-            margin = 1e-3 * ca.sum1(self.bw_all) / scale
-            solver = ca.nlpsol("tpsopt_tie", "ipopt", {"x": ca.vertcat(self.w, t),
-                                                       "p": ca.vertcat(self.eps, self.bounds_sym, limit),
-                                                       "f": t + margin, "g": g}, self.options)
-            self._tie = (solver, lbg, ubg)
-        solver, lbg, ubg = self._tie
+            f = t + 1e-3 * ca.sum1(self.bw_all) / scale if least == "pulley_stress" else t / scale
+            solver = ca.nlpsol(f"tpsopt_least_{least}", "ipopt", {"x": ca.vertcat(self.w, t),
+                                                                  "p": ca.vertcat(self.eps, self.bounds_sym, limit),
+                                                                  "f": f, "g": g}, self.options)
+            self._tie[least] = (solver, lbg, ubg)
+        solver, lbg, ubg = self._tie[least]
         b = self.bound_values(bounds)
         w0 = np.r_[w0, 2 * max(1.0, float(np.max(np.abs(w0))))]
         lbw, ubw = self._variable_bounds(bounds)

@@ -15,7 +15,7 @@ import numpy as np
 from tpsopt.design.domain import Design, with_stiffness
 from tpsopt.design.errors import ConfigError
 from tpsopt.names import JOINTS
-from tpsopt.optimize.limits import BOUND_QUANTITY, better, margin, objective_value, violations
+from tpsopt.optimize.limits import better, objective_value, violations
 from tpsopt.optimize.sobol import sobol
 from tpsopt.optimize.space import DesignSpace
 
@@ -93,6 +93,52 @@ def normalised_violation(bounds: dict, metrics: dict) -> float:
     return float(sum(v / max(abs(bounds[k]), 1e-9) for k, v in violations(bounds, metrics).items()))
 
 
+@dataclass
+class Sample:
+    """A loaded Sobol sample of a problem's free values: each valid design with its table rows
+    (one per stiffness scenario); it ranks for any constraint bounds without loading again."""
+
+    problem: object
+    valid: list
+    rows: list
+    per_sample: int
+    samples: int
+    seconds: float = 0.0
+
+    def screen(self, bounds=None) -> Screen:
+        """The screen at the problem's constraints (with ``bounds`` overriding them)."""
+        t0 = time.perf_counter()
+        out = Screen(samples=self.samples, valid=len(self.valid))
+        candidates = rank(self.problem, self.valid, self.rows, self.per_sample, bounds)
+        out.loaded = len(candidates)
+        out.feasible = sum(c.feasible for c in candidates)
+        out.best = candidates[0] if candidates and candidates[0].feasible else None
+        out.starts = distinct([c for c in candidates if c.feasible], FEASIBLE_STARTS)
+        out.starts += distinct([c for c in candidates if not c.feasible], INFEASIBLE_STARTS)
+        out.seconds = self.seconds + time.perf_counter() - t0
+        return out
+
+
+def load_sample(space: DesignSpace, scenarios, count: int | None = None) -> Sample:
+    """Load ``count`` Sobol samples of the free values from zero (default :func:`sample_count`)
+    on each scenario's finger, in batches; a sample that is not a valid design is left out."""
+    from tpsopt.solvers.batch import evaluate_rows
+
+    t0 = time.perf_counter()
+    problem = space.problem
+    count = sample_count(problem) if count is None else count
+    valid = []
+    for u in sobol(len(space.variables), count, problem.starts.get("seed", 0)) if count else []:
+        values = space.unscaled(u)
+        try:
+            valid.append((values, u, space.design(values)))
+        except ConfigError:
+            continue
+    rows = evaluate_rows([with_stiffness(d, m) for _, _, d in valid for m in scenarios], fallback=False) \
+        if valid else []
+    return Sample(problem, valid, rows, len(scenarios), count, time.perf_counter() - t0)
+
+
 def screen(space: DesignSpace, scenarios, count: int | None = None, bounds=None) -> Screen:
     """Load a Sobol sample of the free values from zero and pick distinct candidate starts.
 
@@ -110,31 +156,7 @@ def screen(space: DesignSpace, scenarios, count: int | None = None, bounds=None)
     -------
     Screen
     """
-    from tpsopt.solvers.batch import evaluate_rows
-
-    t0 = time.perf_counter()
-    problem = space.problem
-    count = sample_count(problem) if count is None else count
-    out = Screen(samples=count)
-    if not count:
-        return out
-    valid = []
-    for u in sobol(len(space.variables), count, problem.starts.get("seed", 0)):
-        values = space.unscaled(u)
-        try:
-            valid.append((values, u, space.design(values)))
-        except ConfigError:
-            continue
-    out.valid = len(valid)
-    rows = evaluate_rows([with_stiffness(d, m) for _, _, d in valid for m in scenarios], fallback=False)
-    candidates = rank(problem, valid, rows, len(scenarios), bounds)
-    out.loaded = len(candidates)
-    out.feasible = sum(c.feasible for c in candidates)
-    out.best = candidates[0] if candidates and candidates[0].feasible else None
-    out.starts = distinct([c for c in candidates if c.feasible], FEASIBLE_STARTS)
-    out.starts += distinct([c for c in candidates if not c.feasible], INFEASIBLE_STARTS)
-    out.seconds = time.perf_counter() - t0
-    return out
+    return load_sample(space, scenarios, count).screen(bounds)
 
 
 def rank(problem, valid, records: list[dict], per_sample: int, bounds=None) -> list[Candidate]:
@@ -177,8 +199,3 @@ def beats(problem, candidate: Candidate | None, value: float | None, tie: float)
         return True
     sense = problem.objective[0]
     return better(sense, candidate.objective, value) and abs(candidate.objective - value) > tie
-
-
-def bound_margins(limits: dict, metrics: dict) -> dict:
-    """Each bound's margin (positive: inside) for the given metrics, by bound key."""
-    return {k: margin(metrics[q], limits[k], upper) for k, (q, upper) in BOUND_QUANTITY.items() if k in limits}

@@ -61,7 +61,7 @@ def format_pareto(result) -> str:
              f"{int(t['non_dominated'].sum())} on the front ({result.seconds:.1f} s)"]
     cols = [c for c in t if c.startswith("bound_")] + [c for c in t if c.startswith("objective_")] + [
         "verified_bowstringing_mm", "verified_pulley_stress_MPa", "verified", "non_dominated", "status"]
-    lines.append(t[cols].to_string(index=False, float_format=lambda v: f"{v:.2f}"))
+    lines.append(t[cols].to_string(index=False, float_format=lambda v: f"{v:.3f}"))
     lines.append("  verified: loaded from zero, and meets its bounds (an unverified point is not a result); "
                  "non_dominated: on the front")
     return "\n".join(lines)

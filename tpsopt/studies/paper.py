@@ -146,6 +146,22 @@ def claims(study: Study) -> pd.DataFrame:
                          *_fds_claims(study), *_literature_claims(study)])
 
 
+# Designs whose ROF is equal to 1e-6 deg tie (floating-point noise of about 1e-12 deg would decide
+# otherwise): a tie goes to the lower bowstringing, then the lower pulley stress, then the name.
+TIE_DIGITS = 6
+
+
+def best_design(summaries: dict, keys=None, tension: str = "8.0") -> str:
+    """The key of the best of ``summaries`` (loading summaries by design name) by ROF at ``tension``,
+    ties broken by the stated rule (lower Bw, then lower PS, then the name)."""
+    def rank(k):
+        s = summaries[k]
+        return (-round(s["rof_deg"][tension], TIE_DIGITS), round(s["bowstringing_mm"], TIE_DIGITS),
+                round(s["pulley_stress_MPa"], TIE_DIGITS), k)
+
+    return min(summaries if keys is None else keys, key=rank)
+
+
 def _grid_claims(study: Study) -> list[dict]:
     """The 27 one-pulley FDP designs: the best, and the orthosis example of the Discussion."""
     grid = {k.replace("-", ""): r.summary for k, r in study.folder("fdp-grid").items()}
@@ -156,15 +172,14 @@ def _grid_claims(study: Study) -> list[dict]:
                   f"{best:.1f} deg ({', '.join(top)})", abs(best - 256) <= ROF_TOL_DEG and top == ["CCC", "CCD"])]
 
     def best_within(limit):
-        ok = {k: v for k, v in rof8.items() if round(grid[k]["bowstringing_mm"], 1) <= limit}
-        k = max(ok, key=ok.get)
-        return k, ok[k]
+        k = best_design(grid, [k for k in rof8 if round(grid[k]["bowstringing_mm"], 1) <= limit])
+        return k, rof8[k]
 
     for limit, paper in ((9.0, 210), (10.0, 225)):
         k, v = best_within(limit)
         note = ""
         if abs(v - paper) > ROF_TOL_DEG:
-            near = max((kk for kk in rof8 if abs(rof8[kk] - paper) <= ROF_TOL_DEG), key=lambda kk: rof8[kk])
+            near = best_design(grid, [kk for kk in rof8 if abs(rof8[kk] - paper) <= ROF_TOL_DEG])
             note = (f"the {paper} deg design {near} has Bw {grid[near]['bowstringing_mm']:.2f} mm, over the limit; "
                     "Bw read to 0.1 mm as the paper does")
         out.append(_claim(f"orthosis: best P/C/D FDP design at 8 N with Bw <= {limit:g} mm", f"{paper} deg",
@@ -227,7 +242,7 @@ def _combined_claims(study: Study) -> list[dict]:
 def _fds_claims(study: Study) -> list[dict]:
     """The 9 one-pulley FDS designs."""
     fds = {k.replace("-", ""): r.summary for k, r in study.folder("fds-grid").items()}
-    k = max(fds, key=lambda kk: fds[kk]["rof_deg"]["8.0"])
+    k = best_design(fds)
     s = fds["CC"]
     return [_claim("FDS: C-C- gives the highest ROF of the 9, with Bw 13.6 mm and PS 0.8 MPa",
                       "176 deg, 13.6 mm, 0.8 MPa",
