@@ -25,7 +25,7 @@ finger:
 pulleys:
 - name: A2
   phalanx: proximal
-  at: 11.345315918
+  at: 11.343986088
   kind: annular
   height_mm: 0.5
   width_mm: 2.0
@@ -39,7 +39,7 @@ pulleys:
   depth_mm: 10.0
 - name: A4
   phalanx: middle
-  at: 16.76507294
+  at: 16.988872144
   kind: annular
   height_mm: 0.5
   width_mm: 2.0
@@ -65,6 +65,6 @@ tendons:
       height_mm: 0.5
       width_mm: 1.0
 loading:
-  tension_N: 6.332900758
-  fds_share: 0.332373784
+  tension_N: 6.323401111
+  fds_share: 0.333374625
   steps: 200

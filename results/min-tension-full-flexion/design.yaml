@@ -25,28 +25,28 @@ finger:
 pulleys:
 - name: A2
   phalanx: proximal
-  at: 10.66666901
+  at: 10.666493446
   kind: annular
   height_mm: 0.5
   width_mm: 2.0
   depth_mm: 10.0
 - name: C1
   phalanx: proximal
-  at: 35.763851914
+  at: 35.208699127
   kind: flexible
   height_mm: 2.0
   width_mm: 1.0
   depth_mm: 10.0
 - name: A4
   phalanx: middle
-  at: 8.268102705
+  at: 9.227718041
   kind: annular
   height_mm: 0.5
   width_mm: 2.0
   depth_mm: 10.0
 - name: C3
   phalanx: middle
-  at: 21.652046131
+  at: 15.108578745
   kind: flexible
   height_mm: 2.0
   width_mm: 1.0
@@ -55,9 +55,9 @@ tendons:
   FDP:
     insertion:
       phalanx: distal
-      at: 10.060915381
+      at: 4.729350332
       height_mm: 0.5
       width_mm: 1.0
 loading:
-  tension_N: 9.499999439
+  tension_N: 9.500009345
   steps: 200

@@ -25,30 +25,30 @@ finger:
 pulleys:
 - name: A2
   phalanx: proximal
-  at: 14.279964781
+  at: 14.279457757
   kind: annular
   height_mm: 0.5
   width_mm: 1.0
   depth_mm: 10.0
 - name: C1
   phalanx: proximal
-  at: 35.599498902
+  at: 35.599502819
   kind: flexible
-  height_mm: 1.556958557
+  height_mm: 1.556956384
   width_mm: 1.0
   depth_mm: 10.0
 - name: A4
   phalanx: middle
-  at: 8.79032631
+  at: 8.790315106
   kind: annular
   height_mm: 0.5
   width_mm: 1.0
   depth_mm: 10.0
 - name: C3
   phalanx: middle
-  at: 21.233753798
+  at: 21.233757636
   kind: flexible
-  height_mm: 1.676129837
+  height_mm: 1.676127612
   width_mm: 1.0
   depth_mm: 10.0
 tendons:

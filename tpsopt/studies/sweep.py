@@ -24,7 +24,6 @@ from tpsopt.design import keypaths
 from tpsopt.design.errors import LIMITS, ConfigError, check_keys, number, show, whole
 from tpsopt.design.schema import read_design, read_yaml
 from tpsopt.names import JOINTS, PHALANGES
-from tpsopt.optimize.sobol import sobol
 
 RANGE_KINDS = ("grid", "uniform", "normal", "choice")
 SWEEP_KEYS = ("samples", "tensions_N", "constraints")
@@ -199,11 +198,12 @@ def _unit_samples(sweep: Sweep) -> np.ndarray:
     dims = len(sweep.drawn)
     if sweep.method == "random":
         return np.random.default_rng(sweep.seed).random((sweep.count, dims))
-    if sweep.method == "sobol":
-        return sobol(dims, sweep.count, sweep.seed)
     from scipy.stats import qmc
 
-    return qmc.LatinHypercube(d=dims, seed=sweep.seed).random(sweep.count)
+    if sweep.method == "latin":
+        return qmc.LatinHypercube(d=dims, seed=sweep.seed).random(sweep.count)
+    m = max(0, math.ceil(math.log2(sweep.count)))  # Sobol' points keep their balance in powers of two
+    return qmc.Sobol(d=dims, scramble=True, seed=sweep.seed).random_base2(m)[: sweep.count]
 
 
 def _from_unit(r: Range, u: float):
