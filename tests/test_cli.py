@@ -90,4 +90,4 @@ def test_every_shipped_spec_checks(path, capsys):
 def test_shipped_pareto_example_runs_with_its_own_sweep(tmp_path, capsys):
     assert main(["pareto", str(PROBLEMS / "pareto" / "orthosis-front.yaml"), "--out", str(tmp_path / "f")]) == 0
     table = pd.read_csv(tmp_path / "f" / "pareto.csv")
-    assert len(table) == 18 and table["verified"].all()
+    assert len(table) == 19 and table["verified"].all()  # the file's 18 points and the knee

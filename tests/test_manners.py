@@ -94,7 +94,9 @@ def test_pareto_table_names_status_and_units(tmp_path, capsys):
     text = capsys.readouterr().out
     table = pd.read_csv(tmp_path / "f" / "pareto.csv")
     assert {"status", "verified", "objective_rof_deg"} <= set(table)
-    assert [f"{v:g}" for v in table["bound_bowstringing_mm_max"]] == ["8.7", "8.8", "8.9", "9", "9.1", "9.2", "9.3"]
+    # the sweep's rounded bounds, and the knee where MCP bowstringing stops binding (6 digits)
+    assert [f"{v:g}" for v in table["bound_bowstringing_mm_max"]] == ["8.7", "8.8", "8.9", "9", "9.01388", "9.1",
+                                                                     "9.2", "9.3"]
     assert "objective_rof_deg" in text and "verified" in text
 
 
