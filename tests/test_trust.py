@@ -286,3 +286,19 @@ def test_a_missing_requested_tension_is_a_failure_not_a_converged_result(monkeyp
     monkeypatch.setattr(loading, "_exact_states", lambda run, rows, tensions: ([], list(tensions)))
     result = loading.simulate(load_design(PROBLEMS / "paper" / "table2" / "row10.yaml"))
     assert result.failure and "no equilibrium found exactly at 8 N" in result.failure
+
+
+@pytest.mark.slow
+def test_both_tendons_starts_converge_inside_the_iteration_cap():
+    """Issue 13: 2 of 8 both-tendons starts hit IPOPT's 400-iteration cap and the rest used
+    383-392. With the exact Hessian capped at 150 per stage and a quasi-Newton retry of a stalled
+    start, most starts verify, and the best is reached by several."""
+    from tpsopt.optimize.program import EXACT_ITERATIONS
+
+    result = solve(load_problem(PROBLEMS / "both-tendons.yaml"))
+    starts = [s for s in result.starts if s.label.startswith(("start", "random", "screen"))]
+    verified = [s for s in starts if s.is_verified]
+    assert len(verified) >= 0.8 * len(starts)
+    assert result.summary["agreement"]["starts_at_best"] >= 5
+    assert EXACT_ITERATIONS < 400
+    assert result.summary["objective"]["value"] == pytest.approx(6.323, abs=0.002)

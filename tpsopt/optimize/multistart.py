@@ -25,11 +25,10 @@ from tpsopt.design.problem import SPEC_KEYS, Problem
 from tpsopt.design.spec import Spec
 from tpsopt.optimize import screen as screening
 from tpsopt.optimize.limits import TIE, better, objective_value, violations
-from tpsopt.optimize.program import Program
+from tpsopt.optimize.program import SUCCESS, Program
 from tpsopt.optimize.space import DesignSpace
 from tpsopt.solvers.loading import LoadingResult, simulate
 
-SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 # A start verifies when the program and the loading from zero agree this closely.
 VERIFY_TOL = {"rof_deg": 0.5, "bowstringing_mm": 0.05, "pulley_stress_MPa": 0.05}
 SCREENED = "screened design"  # the status of a screened design reported as it is

@@ -31,6 +31,10 @@ from tpsopt.optimize.space import DesignSpace
 from tpsopt.solvers.inputs import layout_of, parameter_vector
 
 EPSILONS = (1e-4, 1e-7, 1e-9)
+SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+# Iterations of the exact-Hessian solve per relaxation stage before a stalled start is solved
+# again with a quasi-Newton Hessian (``Program.solve``); typical starts need 20-120.
+EXACT_ITERATIONS = 150
 DEFAULT_IPOPT = {"tol": 1e-9, "acceptable_tol": 1e-6, "max_iter": 400, "print_level": 0, "sb": "yes",
                  "mu_strategy": "adaptive"}
 
@@ -234,8 +238,12 @@ class Program:
         self.stress_all, self.bw_all = ca.vertcat(*stresses), ca.vertcat(*bws)
         self.lbw, self.ubw = self._variable_bounds()
         self.options = {"ipopt": {**DEFAULT_IPOPT, **problem.solver}, "print_time": False, "error_on_fail": False}
+        self._user_hessian_or_cap = bool({"max_iter", "hessian_approximation"} & set(problem.solver))
+        exact = dict(self.options["ipopt"]) if self._user_hessian_or_cap else \
+            {**self.options["ipopt"], "max_iter": EXACT_ITERATIONS}
         self.solver = ca.nlpsol("tpsopt", "ipopt", {"x": self.w, "p": ca.vertcat(self.eps, self.bounds_sym),
-                                                    "f": f, "g": self.g}, self.options)
+                                                    "f": f, "g": self.g}, {**self.options, "ipopt": exact})
+        self._f, self._quasi_newton_solver, self.quasi_newton_retries = f, None, 0
         self._tie = {}
 
     # builders
@@ -374,10 +382,32 @@ class Program:
         return out
 
     def solve(self, w0, bounds=None):
-        """The main program from w0, along the relaxation; returns (w, status, iterations)."""
+        """The main program from w0, along the relaxation; returns (w, status, iterations).
+
+        With the exact Hessian first, for at most ``EXACT_ITERATIONS`` per relaxation stage (unless
+        the problem sets ``max_iter`` or the Hessian). The products gap * force make the exact
+        Hessian indefinite, and from some starts IPOPT then stalls at a feasible point with a dual
+        infeasibility of 1e-2 until its cap (both-tendons: 5 of 14 starts hit 400); such a start
+        is solved again from w0 with a quasi-Newton (L-BFGS) Hessian of the same exact gradients,
+        up to the full cap. ``iterations`` counts both; ``quasi_newton_retries`` how often."""
         b = self.bound_values(bounds)
         lbw, ubw = self._variable_bounds(bounds)
-        return _relaxed(self.solver, w0, lbw, ubw, self.lbg, self.ubg, lambda eps: [eps, *b])
+        w, status, iterations = _relaxed(self.solver, w0, lbw, ubw, self.lbg, self.ubg, lambda eps: [eps, *b])
+        if status != "Maximum_Iterations_Exceeded" or self._user_hessian_or_cap:
+            return w, status, iterations
+        self.quasi_newton_retries += 1
+        w2, status2, iterations2 = _relaxed(self._quasi_newton(), w0, lbw, ubw, self.lbg, self.ubg,
+                                            lambda eps: [eps, *b])
+        if status2 in SUCCESS:
+            return w2, status2, iterations + iterations2
+        return w, status, iterations + iterations2
+
+    def _quasi_newton(self):
+        if self._quasi_newton_solver is None:
+            options = {**self.options, "ipopt": {**self.options["ipopt"], "hessian_approximation": "limited-memory"}}
+            self._quasi_newton_solver = ca.nlpsol("tpsopt_lbfgs", "ipopt", {
+                "x": self.w, "p": ca.vertcat(self.eps, self.bounds_sym), "f": self._f, "g": self.g}, options)
+        return self._quasi_newton_solver
 
     def solve_tie_break(self, w0, held, bounds=None, least="pulley_stress"):
         """The least pulley stress (``least="pulley_stress"``, then a little more bowstringing
@@ -416,7 +446,7 @@ def _relaxed(solver, w0, lbw, ubw, lbg, ubg, parameters, epsilons=EPSILONS):
         iterations += int(stats.get("iter_count", 0))
         status = stats.get("return_status", "unknown")
         w, lam_x, lam_g = np.asarray(sol["x"]).ravel(), sol["lam_x"], sol["lam_g"]
-        if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
+        if status not in SUCCESS:
             break
     return w, status, iterations
 

@@ -20,7 +20,7 @@ import numpy as np
 
 from tpsopt.control import checkpoint, worker_signals
 from tpsopt.output.atomic import output_folder, write_file_atomic, write_json
-from tpsopt.studies.sweep import CHUNK, Sweep, evaluate_chunk, reason
+from tpsopt.studies.sweep import CHUNK, Sweep, evaluate_chunk, reason, unit_samples
 
 CSV_UP_TO = 20_000
 THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
@@ -41,14 +41,16 @@ def run_chunk(sweep: Sweep, chunk: int, chunk_size: int, out: str) -> tuple[int,
 
 
 def fingerprint(sweep: Sweep, chunk_size: int) -> str:
-    """What the chunks on disk were computed for: the sweep's definition, the chunk size and
-    tpsopt's version. A second run resumes only the same sweep."""
+    """What the chunks on disk were computed for: the sweep's definition, the chunk size,
+    tpsopt's version and the first drawn points (so that a change of the sampler is a new sweep).
+    A second run resumes only the same sweep."""
     import hashlib
     import json
     from importlib.metadata import version
 
+    points = hashlib.sha256(np.round(unit_samples(sweep)[:64], 12).tobytes()).hexdigest() if sweep.drawn else ""
     text = json.dumps([repr(sweep.data), [repr(r) for r in sweep.ranges], sweep.count, sweep.method, sweep.seed,
-                       sweep.tensions_N, chunk_size, version("tpsopt")], sort_keys=True)
+                       sweep.tensions_N, chunk_size, version("tpsopt"), points], sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 

@@ -24,6 +24,7 @@ from tpsopt.design import keypaths
 from tpsopt.design.errors import LIMITS, ConfigError, check_keys, number, show, whole
 from tpsopt.design.schema import read_design, read_yaml
 from tpsopt.names import JOINTS, PHALANGES
+from tpsopt.optimize.sobol import sobol
 
 RANGE_KINDS = ("grid", "uniform", "normal", "choice")
 SWEEP_KEYS = ("samples", "tensions_N", "constraints")
@@ -178,7 +179,7 @@ def samples(sweep: Sweep, start: int = 0, stop: int | None = None) -> list[dict]
     crossed with the drawn samples (the same for every chunk and worker)."""
     stop = sweep.size if stop is None else min(stop, sweep.size)
     grids = [np.linspace(r.args[0], r.args[1], int(r.args[2])) for r in sweep.grid]
-    draws = _unit_samples(sweep) if sweep.drawn else None
+    draws = unit_samples(sweep) if sweep.drawn else None
     per_grid = sweep.count if sweep.drawn else 1
     out = []
     for k in range(start, stop):
@@ -193,17 +194,16 @@ def samples(sweep: Sweep, start: int = 0, stop: int | None = None) -> list[dict]
     return out
 
 
-def _unit_samples(sweep: Sweep) -> np.ndarray:
+def unit_samples(sweep: Sweep) -> np.ndarray:
     """``count`` points in the unit cube, one coordinate per drawn range."""
     dims = len(sweep.drawn)
     if sweep.method == "random":
         return np.random.default_rng(sweep.seed).random((sweep.count, dims))
+    if sweep.method == "sobol":  # the screen's sampler (scipy's direction numbers, without scipy.stats)
+        return sobol(dims, sweep.count, sweep.seed)
     from scipy.stats import qmc
 
-    if sweep.method == "latin":
-        return qmc.LatinHypercube(d=dims, seed=sweep.seed).random(sweep.count)
-    m = max(0, math.ceil(math.log2(sweep.count)))  # Sobol' points keep their balance in powers of two
-    return qmc.Sobol(d=dims, scramble=True, seed=sweep.seed).random_base2(m)[: sweep.count]
+    return qmc.LatinHypercube(d=dims, seed=sweep.seed).random(sweep.count)
 
 
 def _from_unit(r: Range, u: float):
