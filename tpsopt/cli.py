@@ -378,6 +378,8 @@ def _setup_fem(p):
                    help="report the largest difference up to this ROF (default 120 deg)")
     p.add_argument("--thickness-band", type=_band_mm, metavar="LOW:HIGH",
                    help="also run flexures of these strip thicknesses (mm), drawn as bands")
+    p.add_argument("--width-band", type=_band_mm, metavar="LOW:HIGH",
+                   help="also run flexures of these strip widths (mm), drawn as bands")
     p.add_argument("--out", type=Path, help="folder for fem_vs_prbm.csv and fem_vs_prbm.png")
 
 
@@ -393,7 +395,7 @@ def _band_mm(text):
 
 def _run_fem(args) -> int:
     from tpsopt.output.text import format_fem
-    from tpsopt.solvers.fem import compare, with_flexure_thickness
+    from tpsopt.solvers.fem import compare
 
     if not 1 <= args.elements <= LIMITS["fem_elements"] or not 1 <= args.steps <= LIMITS["fem_steps"]:
         raise UsageError(f"--elements and --steps: must be from 1 to {LIMITS['fem_elements']} and from 1 to "
@@ -409,16 +411,17 @@ def _run_fem(args) -> int:
         return 1
     print(format_fem(design, table, fem, args.up_to_rof))
     runs = {"nominal": (table, fem)}
-    for thickness in args.thickness_band or ():
-        variant = with_flexure_thickness(design, thickness)
+    variants = [(f"t{v:g}", f"{v:g} mm thick", {"flexure_thickness_mm": v}) for v in args.thickness_band or ()]
+    variants += [(f"w{v:g}", f"{v:g} mm wide", {"flexure_width_mm": v}) for v in args.width_band or ()]
+    for label, what, values in variants:
+        variant = design.with_values(values)
         try:
-            runs[f"t{thickness:g}"] = compare(variant, tension, args.steps, args.elements,
-                                              _Progress(f"FEM, {thickness:g} mm strip", "step"))
+            runs[label] = compare(variant, tension, args.steps, args.elements, _Progress(f"FEM, strip {what}", "step"))
         except RuntimeError as exc:
-            print(f"error: thickness {thickness:g} mm: {exc}", file=sys.stderr)
+            print(f"error: strip {what}: {exc}", file=sys.stderr)
             return 1
-        print(f"  strip {thickness:g} mm thick: " + format_fem(variant, *runs[f"t{thickness:g}"],
-                                                            args.up_to_rof).split("\n", 1)[1].replace("\n", "\n  "))
+        print(f"  strip {what}: " + format_fem(variant, *runs[label], args.up_to_rof).split("\n", 1)[1]
+              .replace("\n", "\n  "))
     if args.out:
         from tpsopt.output.folders import write_fem
 

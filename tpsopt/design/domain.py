@@ -196,7 +196,8 @@ class Design:
         values : mapping
             New values by name, in the units of the names: any key of :meth:`values` (``A2.at_mm``,
             ``FDP.insertion.height_mm``, ``stiffness_PIP_Nmm_per_deg``, ``tension_N``, ...), or
-            ``flexure_thickness_mm`` (every flexure strip; the joint stiffnesses follow).
+            ``flexure_thickness_mm`` or ``flexure_width_mm`` (every flexure strip; the joint
+            stiffnesses follow).
 
         Raises
         ------
@@ -260,7 +261,7 @@ def _changed_parts(design: Design, values: dict):
     for name, value in values.items():
         value = number(value, name)
         owner, _, key = name.rpartition(".")
-        if name in FINGER_PARAMETERS or name == "flexure_thickness_mm":
+        if name in FINGER_PARAMETERS or name in STRIP_VALUES:
             finger_values[name] = value
         elif name in LOADING_VALUES:
             loading = replace(loading, **{name: value})
@@ -284,13 +285,19 @@ def finger_values(finger: Finger) -> dict[str, float]:
                                         *finger.ground_pulley_mm), strict=True))
 
 
+# Values that change every flexure strip at once (a tolerance band of the strip's section).
+STRIP_VALUES = {"flexure_thickness_mm": "thickness_mm", "flexure_width_mm": "width_mm"}
+
+
 def _changed_finger(finger: Finger, values: dict) -> Finger:
     flexures = finger.flexures
-    if "flexure_thickness_mm" in values:
+    for name, key in STRIP_VALUES.items():
+        if name not in values:
+            continue
         if flexures is None:
-            raise ConfigError("flexure_thickness_mm", "the finger has no flexures (finger.flexures) to thicken")
-        thickness = values.pop("flexure_thickness_mm")
-        flexures = tuple(replace(f, thickness_mm=thickness) for f in flexures)
+            raise ConfigError(name, "the finger has no flexures (finger.flexures) to change")
+        value = values.pop(name)
+        flexures = tuple(replace(f, **{key: value}) for f in flexures)
     current = finger_values(finger)
     if flexures is not finger.flexures:
         current.update({f"stiffness_{j}_Nmm_per_deg": f.stiffness_Nmm_per_deg for j, f in zip(JOINTS, flexures,

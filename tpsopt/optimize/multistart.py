@@ -207,11 +207,6 @@ def spec_failures(problem: Problem, design: Design) -> list[str]:
     return [f"{r.name} {r.value:.4g} vs {r.limit:g} {r.unit}" for r in result.requirements if not r.passed]
 
 
-def worst_case(problem: Problem, metrics: list[dict]) -> dict:
-    """The worst over stiffness scenarios: least ROF, most bowstringing and pulley stress."""
-    return screening.worst_of(metrics)
-
-
 def _load_scenarios(program: Program, start: Start, design: Design) -> list[dict] | None:
     """Load the design from zero on every scenario's finger; record the nominal loading and the
     verified (worst-case) metrics on ``start``. None (with a note) if a loading fails."""
@@ -223,7 +218,7 @@ def _load_scenarios(program: Program, start: Start, design: Design) -> list[dict
         start.note = f"verification failed: {failed[0]}"
         return None
     verified = [verified_metrics(problem, r) for r in results]
-    start.verified = worst_case(problem, verified)
+    start.verified = screening.worst_of(verified)
     start.verified["objective"] = objective_value(problem.objective[1], start.verified)
     if len(results) > 1:
         start.scenarios = [{"stiffness_multipliers": list(m), **v}
@@ -239,7 +234,7 @@ def verify_start(program: Program, start: Start, w, status: str, iterations: int
     u, _ = program.split(w)
     start.status, start.iterations, start.solution = status, iterations, w
     per_scenario = program.program_metrics(w)
-    start.program = worst_case(problem, per_scenario)
+    start.program = screening.worst_of(per_scenario)
     start.complementarity = program.complementarity(w)
     start.values = program.space.unscaled(u)
     try:

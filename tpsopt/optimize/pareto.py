@@ -22,7 +22,7 @@ import numpy as np
 
 from tpsopt.design.problem import Problem
 from tpsopt.optimize import screen as screening
-from tpsopt.optimize.limits import BOUND_QUANTITY, OBJECTIVE_QUANTITY, TIE, better, meets, violations
+from tpsopt.optimize.limits import BOUND_QUANTITY, OBJECTIVE_QUANTITY, TIE, better, margin, meets, violations
 from tpsopt.optimize.multistart import (
     Start,
     best_verified,
@@ -187,8 +187,7 @@ def _knees(program: Program, points: list, key: str) -> list:
         if not start.is_verified:
             continue
         value = start.verified[quantity]
-        slack = bounds[key] - value if upper else value - bounds[key]
-        if slack <= ACTIVE * max(abs(bounds[key]), 1.0):
+        if margin(value, bounds[key], upper) <= ACTIVE * max(abs(bounds[key]), 1.0):
             continue
         knee = float(f"{value:.6g}")
         if not meets(value, knee, upper):

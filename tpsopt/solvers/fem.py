@@ -37,6 +37,8 @@ MAX_ELEMENT_MM = 4.0
 NEWTON_TOL = 1e-7
 MAX_NEWTON = 30
 MAX_CUTS = 10
+# A Newton step whose residual exceeds this many times the step's first is halved (a guard).
+DIVERGED = 1e6
 
 
 def element_forces(chord0, xi, xj, rotation_i, rotation_j, ea, ei):
@@ -136,7 +138,11 @@ def newton_loading(frame: BeamStructure, residual, tangent, loads, stop=None, lo
         while done < target - 1e-15:
             checkpoint()
             trial_load = min(done + step, target)
-            trial, iterations, r = _newton(residual, tangent, u, trial_load, free)
+            guess = _predict(residual, tangent, (done, u), trial_load, free)
+            trial, iterations, r = _newton(residual, tangent, guess, trial_load, free)
+            if r > NEWTON_TOL and guess is not u:  # a poor prediction: from the last state instead
+                trial, more, r = _newton(residual, tangent, u, trial_load, free)
+                iterations += more
             if r > NEWTON_TOL:
                 cuts += 1
                 log.add(trial_load, iterations, r, cut=True)
@@ -155,24 +161,74 @@ def newton_loading(frame: BeamStructure, residual, tangent, loads, stop=None, lo
     return states, log
 
 
+def _predict(residual, tangent, last, load, free):
+    """The start of a step: the tangent predictor u + K^-1 f_e dload from the last converged
+    state (the tendon's load is linear in the tension, so f_e = g(u, 1) - g(u, 0) exactly)."""
+    done, u = last
+    if load == done:
+        return u
+    dg = np.asarray(residual(u, done + 1.0)).ravel() - np.asarray(residual(u, done)).ravel()
+    try:
+        du = _solve(ca.DM(tangent(u, done)), dg * (load - done))
+    except (np.linalg.LinAlgError, RuntimeError):
+        return u
+    out = u.copy()
+    out[free] += du
+    return out
+
+
+def _solve(k: ca.DM, r: np.ndarray) -> np.ndarray:
+    """K du = -r with K sparse (the chain of beams is banded but for the tendon's couplings):
+    SuperLU, no dense BLAS (whose threads oversubscribe a loaded machine: 37 s against 3.8 s)."""
+    from scipy.sparse import csc_matrix
+    from scipy.sparse.linalg import spsolve
+
+    sp = k.sparsity()
+    matrix = csc_matrix((np.asarray(k.nonzeros()), sp.row(), sp.colind()), shape=(sp.size1(), sp.size2()))
+    du = spsolve(matrix, -r)
+    if not np.isfinite(du).all():
+        raise np.linalg.LinAlgError("singular tangent")
+    return du
+
+
 def _newton(residual, tangent, u0, load, free):
+    """Newton-Raphson from u0 at a load. Returns (u, iterations, largest residual).
+
+    The full step is taken while the residual stays finite and below ``DIVERGED`` times where the
+    iteration started; beyond that (a diverging step) it is halved up to 6 times. Measured on the
+    prototype: the residual of a converging iteration swings by 1e3 (0.37, 400, 0.7, 22, 2e-4,
+    2e-3, 1e-9: a rotation stretches the stiff bones axially), so an Armijo line search on the
+    residual's norm, or on the energy (du . g), rejects good steps and costs 3-10 times the
+    iterations; the line search is a guard against divergence only."""
     u = u0.copy()
     r = np.asarray(residual(u, load)).ravel()
-    norm = np.abs(r).max()
+    norm = start = np.abs(r).max()
     for iteration in range(1, MAX_NEWTON + 1):
         if norm <= NEWTON_TOL:
             return u, iteration - 1, norm
-        k = np.asarray(ca.DM(tangent(u, load)).full())
         try:
-            du = np.linalg.solve(k, -r)
-        except np.linalg.LinAlgError:
+            du = _solve(ca.DM(tangent(u, load)), r)
+        except (np.linalg.LinAlgError, RuntimeError):
             return u, iteration, np.inf
-        u[free] += du
-        r = np.asarray(residual(u, load)).ravel()
-        norm = np.abs(r).max()
+        u, r, norm = _guarded_step(residual, u, du, load, free, DIVERGED * max(start, 1.0))
         if not np.isfinite(norm):
             return u, iteration, np.inf
     return u, MAX_NEWTON, norm
+
+
+def _guarded_step(residual, u, du, load, free, ceiling, halvings=6):
+    """u + alpha du for the largest alpha in 1, 1/2, ..., 1/64 whose residual is finite and at
+    most ``ceiling`` (the last tried if none is)."""
+    alpha = 1.0
+    for _ in range(halvings + 1):
+        trial = u.copy()
+        trial[free] += alpha * du
+        r = np.asarray(residual(trial, load)).ravel()
+        norm = float(np.abs(r).max()) if np.isfinite(r).all() else np.inf
+        if norm <= ceiling:
+            break
+        alpha /= 2
+    return trial, r, norm
 
 
 # The flexure finger.
@@ -192,11 +248,6 @@ def _breaks(start, end, extra):
         n = max(1, math.ceil((b - a) / MAX_ELEMENT_MM))
         out += list(np.linspace(a, b, n + 1)[1:])
     return out
-
-
-def with_flexure_thickness(design: Design, thickness_mm: float) -> Design:
-    """The design with every flexure strip ``thickness_mm`` thick (its PRBM stiffness follows)."""
-    return design.with_values({"flexure_thickness_mm": thickness_mm})
 
 
 def finger_mesh(design: Design, elements_per_flexure: int = 20) -> FingerMesh:
