@@ -394,7 +394,8 @@ def _band_mm(text):
 
 
 def _run_fem(args) -> int:
-    from tpsopt.output.text import format_fem
+    from tpsopt.design.domain import with_joint_model
+    from tpsopt.output.text import format_fem, largest_difference
     from tpsopt.solvers.fem import compare
 
     if not 1 <= args.elements <= LIMITS["fem_elements"] or not 1 <= args.steps <= LIMITS["fem_steps"]:
@@ -411,6 +412,12 @@ def _run_fem(args) -> int:
         return 1
     print(format_fem(design, table, fem, args.up_to_rof))
     runs = {"nominal": (table, fem)}
+    other = "arc" if design.finger.joint_model == "pin" else "pin"
+    # the same FEM against the PRBM with the other joint model (a second loading: 0.3-0.5 s)
+    runs[other] = compare(with_joint_model(design, other), tension, args.steps, args.elements)
+    worst, at = largest_difference(runs[other][0], args.up_to_rof)
+    print(f"  with {other} joints: largest PRBM - FEM difference up to {args.up_to_rof:g} deg of FEM ROF: "
+          f"{worst:+.2f} deg (at {at:.3g} N)")
     variants = [(f"t{v:g}", f"{v:g} mm thick", {"flexure_thickness_mm": v}) for v in args.thickness_band or ()]
     variants += [(f"w{v:g}", f"{v:g} mm wide", {"flexure_width_mm": v}) for v in args.width_band or ()]
     for label, what, values in variants:

@@ -54,9 +54,24 @@ def checkpoint() -> None:
 
 
 def worker_signals() -> None:
-    """For worker processes: leave SIGINT to the parent, die on SIGTERM."""
+    """For worker processes: leave SIGINT to the parent, die on SIGTERM; then unblock both (a
+    parent forks its workers with them blocked, :func:`signals_blocked`, so that none arrives
+    while a worker still runs the parent's handlers)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
+
+
+@contextmanager
+def signals_blocked():
+    """Hold SIGINT and SIGTERM back while forking workers (they arrive when the block ends): a
+    forked worker inherits the parent's Python handlers until :func:`worker_signals` runs, and a
+    SIGTERM in between was caught by them (left alive, it hung ``Pool.terminate``)."""
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
 
 
 @contextmanager

@@ -80,6 +80,7 @@ class Finger:
     flexures: tuple[Flexure, Flexure, Flexure] | None = None
     bone_youngs_modulus_MPa: float = 2000.0
     bone_depth_mm: float = 20.0
+    joint_model: str = "pin"  # "pin": the paper's 1R joint at the flexure centre; "arc": constant curvature
 
     def bone_span_mm(self, phalanx: int) -> tuple[float, float]:
         """Where bone is on a phalanx, between its flexures: mm from its proximal joint."""
@@ -222,6 +223,7 @@ class Design:
                 "ground_pulley_mm": list(f.ground_pulley_mm),
                 **({"flexures": [vars(x) for x in f.flexures], "bone_youngs_modulus_MPa": f.bone_youngs_modulus_MPa,
                     "bone_depth_mm": f.bone_depth_mm} if f.flexures else {}),
+                **({"joint_model": f.joint_model} if f.joint_model != "pin" else {}),
             },
             "pulleys": [
                 {
@@ -350,6 +352,13 @@ def with_stiffness(design: Design, multipliers) -> Design:
         return design
     return design.with_values({f"stiffness_{j}_Nmm_per_deg": k * m for j, k, m in
                                zip(JOINTS, design.finger.stiffness_Nmm_per_deg, multipliers, strict=True)})
+
+
+def with_joint_model(design: Design, joint_model: str) -> Design:
+    """The design with its flexure joints modelled as ``pin`` or ``arc`` (see ``finger.joint_model``)."""
+    if joint_model not in ("pin", "arc"):
+        raise ConfigError("finger.joint_model", f"must be pin or arc; got {joint_model!r}")
+    return replace(design, finger=replace(design.finger, joint_model=joint_model))
 
 
 def stiffness_band_corners(band) -> list[tuple[float, float, float]]:

@@ -53,7 +53,10 @@ FLEXURE_RANGES = {"length_mm": "strip_length_mm", "width_mm": "flexure_width_mm"
                   "thickness_mm": "flexure_thickness_mm", "youngs_modulus_MPa": "youngs_modulus_MPa"}
 
 
-FINGER_KEYS = tuple(TABLE1) + ("flexures", "bone_youngs_modulus_MPa", "bone_depth_mm")
+FINGER_KEYS = tuple(TABLE1) + ("flexures", "bone_youngs_modulus_MPa", "bone_depth_mm", "joint_model")
+# How a flexure joint moves: the paper's pin at the flexure centre, or bending at constant curvature
+# over the flexure's length (the same spring K = E I / l_f; only the kinematics differ).
+JOINT_MODELS = ("pin", "arc")
 
 
 def read_flexures(data, path) -> tuple[Flexure, Flexure, Flexure]:
@@ -107,7 +110,8 @@ def read_finger(data, path="finger") -> Finger:
     bone_e = number(data.get("bone_youngs_modulus_MPa", 2000.0), f"{path}.bone_youngs_modulus_MPa",
                     within="youngs_modulus_MPa")
     bone_depth = number(data.get("bone_depth_mm", 20.0), f"{path}.bone_depth_mm", within="bone_depth_mm")
-    return Finger(lengths, flexure, bone, stiffness, neutral, limits, ground, flexures, bone_e, bone_depth)
+    joint_model = _choice(data.get("joint_model", "pin"), f"{path}.joint_model", JOINT_MODELS)
+    return Finger(lengths, flexure, bone, stiffness, neutral, limits, ground, flexures, bone_e, bone_depth, joint_model)
 
 
 _PERCENT = re.compile(r"^\s*(\d+(?:\.\d+)?)\s*%\s*$")

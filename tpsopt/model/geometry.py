@@ -2,7 +2,8 @@
 
 Frame: the straight finger lies along +x, the palm at -y, and flexion turns each phalanx toward
 the palm (clockwise). Joint centres sit at flexure centres: MCP at the origin, PIP at l1 along the
-proximal phalanx, DIP l2 further. A point on a phalanx is given in its local frame as (xi, eta):
+proximal phalanx, DIP l2 further. With the ``arc`` joint model each flexure bends at constant
+curvature instead of about a pin (:func:`arc_frames`). A point on a phalanx is given in its local frame as (xi, eta):
 xi along the phalanx from its proximal joint, eta toward the palm from the phalanx axis.
 
 All lengths in mm; angles in radians inside these functions.
@@ -45,7 +46,8 @@ class Frame:
 
 
 def body_frames(theta, lengths_mm):
-    """Frames of the ground (body 0) and the proximal, middle and distal phalanges (bodies 1-3).
+    """Frames of the ground (body 0) and the proximal, middle and distal phalanges (bodies 1-3),
+    each joint a pin at its flexure's centre (the paper's 1R pseudo-rigid-body model).
 
     Parameters
     ----------
@@ -69,6 +71,54 @@ def body_frames(theta, lengths_mm):
 def joint_centres(frames):
     """World positions of the MCP, PIP and DIP centres."""
     return [f.origin for f in frames[1:]]
+
+
+# Below this flexion (rad) the arc's ratios are evaluated by their Taylor series (exact to 1e-16).
+SMALL_ANGLE = 1e-3
+
+
+def _arc_ratios(theta):
+    """sin(t)/t, (1 - cos t)/t and their derivatives in t, safe at t = 0 on both backends."""
+    small = bk.fabs(theta) < SMALL_ANGLE
+    t = bk.where(small, 1.0, theta)  # keeps the exact branch finite where the series is used
+    t2 = theta * theta
+    s = bk.where(small, 1 - t2 / 6 + t2 * t2 / 120, bk.sin(t) / t)
+    c = bk.where(small, theta / 2 - theta * t2 / 24, (1 - bk.cos(t)) / t)
+    ds = bk.where(small, -theta / 3 + theta * t2 / 30, (t * bk.cos(t) - bk.sin(t)) / (t * t))
+    dc = bk.where(small, 0.5 - t2 / 8 + t2 * t2 / 144, (t * bk.sin(t) - 1 + bk.cos(t)) / (t * t))
+    return s, c, ds, dc
+
+
+def arc_frames(theta, lengths_mm, flexure_mm):
+    """Frames, flexure centres and instantaneous pivots when each flexure bends at constant
+    curvature over its length ``flexure_mm`` (the ``arc`` joint model).
+
+    The flexure of joint j starts at its proximal body's local x = c_j - l_f/2 (c_j the joint's
+    place on the straight finger) and turns by theta_j over l_f; the distal body's frame is placed
+    so that its bone starts at local x = l_f/2, as on the straight finger, so every point keeps
+    its local coordinates. Returns ``(frames, centres, pivots)``: the flexures' midpoints, and
+    each joint's instantaneous centre of rotation (about which -dL/dtheta_j is a moment arm).
+    """
+    frames = [Frame((0.0, 0.0), 0.0)]
+    centres, pivots = [], []
+    half = flexure_mm / 2
+    for j in range(3):
+        prev = frames[-1]
+        at = 0.0 if j == 0 else lengths_mm[j - 1]
+        start, d0, n0 = prev.to_world((at - half, 0.0)), prev.axis, prev.palmar
+        s, c, ds, dc = _arc_ratios(theta[j])
+        end = bk.add(start, bk.add(bk.scale(d0, flexure_mm * s), bk.scale(n0, flexure_mm * c)))
+        frame = Frame((0.0, 0.0), prev.angle - theta[j])
+        origin = bk.sub(end, bk.scale(frame.axis, half))
+        frame = Frame(origin, frame.angle)
+        # d(origin)/d(theta_j); the distal body turns at -1 rad/rad, about origin - J d(origin)/d(theta)
+        velocity = bk.sub(bk.add(bk.scale(d0, flexure_mm * ds), bk.scale(n0, flexure_mm * dc)),
+                          bk.scale(frame.palmar, half))
+        pivots.append((origin[0] + velocity[1], origin[1] - velocity[0]))
+        hs, hc, _, _ = _arc_ratios(theta[j] / 2)
+        centres.append(bk.add(start, bk.add(bk.scale(d0, half * hs), bk.scale(n0, half * hc))))
+        frames.append(frame)
+    return frames, centres, pivots
 
 
 @dataclass(frozen=True)
@@ -132,6 +182,11 @@ class FingerGeometry:
     pulleys: list
     insertions: dict
     ground: tuple
+    pivots: list = None  # each joint's instantaneous centre of rotation (the joint centre for pins)
+
+    def __post_init__(self):
+        if self.pivots is None:
+            object.__setattr__(self, "pivots", self.joints)
 
 
 def insertion_point(frame, at_mm, base_eta_mm, height_mm, width_mm):
@@ -152,7 +207,11 @@ def finger_geometry(layout, params, state):
         tilt (rad), as in ``Layout.state_size``.
     """
     lengths = [params[f"length_{p}_mm"] for p in PHALANGES]
-    frames = body_frames(state[:3], lengths)
+    if layout.joint_model == "arc":
+        frames, joints, pivots = arc_frames(state[:3], lengths, params["flexure_length_mm"])
+    else:
+        frames = body_frames(state[:3], lengths)
+        joints = pivots = joint_centres(frames)
     half_bone = params["bone_width_mm"] / 2
     flexible = {i: k for k, i in enumerate(layout.flexible)}
     pulleys = []
@@ -181,4 +240,4 @@ def finger_geometry(layout, params, state):
         for t in layout.tendons
     }
     ground = (params["ground_x_mm"], params["ground_y_mm"])
-    return FingerGeometry(frames, joint_centres(frames), pulleys, insertions, ground)
+    return FingerGeometry(frames, joints, pulleys, insertions, ground, pivots)

@@ -37,6 +37,7 @@ class Layout:
 
     pulleys: tuple[PulleyLayout, ...]
     tendons: tuple[TendonLayout, ...]
+    joint_model: str = "pin"  # "pin" (the paper's 1R joints) or "arc" (constant-curvature flexures)
 
     @property
     def flexible(self) -> tuple[int, ...]:

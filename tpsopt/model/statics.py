@@ -68,7 +68,7 @@ def evaluate(layout, params, state, tension_N, fds_share):
         total = 0.0
         for t in layout.tendons:
             if layout.spans(t, j):
-                arms[t.name, j] = moment_arm(paths[t.name], geometry.joints[j], j)
+                arms[t.name, j] = moment_arm(paths[t.name], geometry.pivots[j], j)
                 total = total + tensions[t.name] * arms[t.name, j]
         tendon_moment.append(total)
     spring = [

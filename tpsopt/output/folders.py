@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from tpsopt.control import checkpoint, worker_signals
+from tpsopt.control import checkpoint, signals_blocked, worker_signals
 from tpsopt.names import JOINTS
 from tpsopt.output import plots
 from tpsopt.output.atomic import output_folder, write_json
@@ -46,6 +46,13 @@ def write_drawing(result, tensions, path) -> None:
     plots.save(ax, path)
 
 
+_JOBS: list = []  # render_all's jobs, inherited by its forked workers
+
+
+def _render_job(index: int) -> None:
+    _render(_JOBS[index])
+
+
 def _render(job) -> None:
     from tpsopt.output import figures
 
@@ -65,9 +72,14 @@ def render_all(jobs) -> None:
     slow part of ``reproduce``. Falls back to one process where forking is not available."""
     workers = min(len(jobs), os.cpu_count() or 1)
     if workers > 1 and "fork" in multiprocessing.get_all_start_methods():
-        pool = multiprocessing.get_context("fork").Pool(workers, initializer=worker_signals)
+        # The workers inherit the jobs by forking and get only their indices through the pipe:
+        # with the figures' data in the pipe, a SIGTERM that killed the workers left the pool's
+        # task thread blocked on a full pipe, and Pool.terminate() waiting for it forever.
+        _JOBS[:] = jobs
+        with signals_blocked():
+            pool = multiprocessing.get_context("fork").Pool(workers, initializer=worker_signals)
         try:
-            pending = pool.map_async(_render, jobs)
+            pending = pool.map_async(_render_job, range(len(jobs)), chunksize=1)
             while not pending.ready():
                 pending.wait(0.05)
                 checkpoint()  # an interrupt ends the workers too
@@ -76,6 +88,7 @@ def render_all(jobs) -> None:
         finally:
             pool.terminate()
             pool.join()
+            _JOBS.clear()
     else:
         for job in jobs:
             _render(job)

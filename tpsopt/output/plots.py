@@ -339,35 +339,33 @@ def draw_sites(sites: dict, paths: dict, ax, label="MuJoCo sites", engine="MuJoC
     return ax
 
 
+# Runs of ``plot_fem_comparison`` that are the nominal strip with the other joint model.
+JOINT_MODEL_RUNS = ("pin", "arc")
+
+
 def plot_fem_comparison(tables: dict, axes, limits_deg=(90.0, 100.0, 80.0)):
     """PRBM against FEM in three panels: ROF against tension (each strip of a tolerance band as a
     thin line, the FEM's stop marked); the nominal joint angles; PRBM - FEM against the FEM's ROF,
     where every strip gives the same curve (both models scale with T / EI), with the tension at
     which a PRBM joint locks marked. ``tables`` maps a run's label (``nominal``, ``t2``, ...) to
-    its ``fem_vs_prbm`` table. Returns the axes."""
+    its ``fem_vs_prbm`` table; a run labelled ``arc`` (or ``pin``) is the nominal strip with the
+    other joint model, drawn in green on the first and the difference panels. Returns the axes."""
     nominal = tables.get("nominal", next(iter(tables.values())))
-    colors = {"prbm": "tab:blue", "fem": "tab:orange"}
-    names = {"prbm": "PRBM (tpsopt)", "fem": "FEM (co-rotational beams)"}
-    for label, table in tables.items():
-        main = label == "nominal"
-        for model in ("prbm", "fem"):
-            axes[0].plot(table["tension_N"], table[f"{model}_rof_deg"], color=colors[model], lw=1.6 if main else 0.7,
-                         ls="-" if main else "--", label=names[model] if main else None)
-        axes[0].plot(table["tension_N"].iloc[-1], table["fem_rof_deg"].iloc[-1], "x", color="tab:orange", ms=6)
-        axes[2].plot(table["fem_rof_deg"], table["difference_rof_deg"], color="k", lw=1.6 if main else 0.7,
-                     ls="-" if main else "--")
-        for j, joint in enumerate(JOINT_NAMES):
-            locked = table[table[f"prbm_theta_{joint}_deg"] >= limits_deg[j] - 1e-6]
-            if len(locked):
-                axes[2].plot(locked["fem_rof_deg"].iloc[0], locked["difference_rof_deg"].iloc[0],
-                             LOCK_MARKERS[joint], mfc="none", color="k", ms=7)
+    others = [m for m in JOINT_MODEL_RUNS if m in tables]
+    own = next((m for m in JOINT_MODEL_RUNS if m not in others), "") if others else ""
+    for model in others:  # the other joint model of the nominal strip: its own colour, on top
+        _other_joint_model(tables[model], model, axes)
+    strips = {k: t for k, t in tables.items() if k not in JOINT_MODEL_RUNS}
+    for label, table in strips.items():
+        _strip(table, label == "nominal", own, axes, limits_deg)
     for model in ("prbm", "fem"):
         for joint, ls in (("MCP", "-"), ("PIP", "--"), ("DIP", ":")):
-            axes[1].plot(nominal["tension_N"], nominal[f"{model}_theta_{joint}_deg"], color=colors[model], ls=ls,
-                         label=f"{joint}, {model.upper()}")
+            axes[1].plot(nominal["tension_N"], nominal[f"{model}_theta_{joint}_deg"], color=FEM_COLOURS[model],
+                         ls=ls, label=f"{joint}, {model.upper()}")
     axes[0].plot([], [], color="0.4", lw=0.7, ls="--", label="other strips of the band")
     axes[0].plot([], [], "x", color="tab:orange", label="FEM stops (a joint at its limit)")
-    axes[2].plot([], [], color="k", lw=1.6, label="nominal strip (others dashed)")
+    axes[2].plot([], [], color="k", lw=1.6, label=f"{own + ' joints, ' if own else ''}nominal strip"
+                 f"{' (others dashed)' if len(strips) > 1 else ''}")
     for joint, marker in LOCK_MARKERS.items():
         axes[2].plot([], [], marker, mfc="none", color="k", ls="none", label=f"PRBM {joint} locks")
     axes[0].set_ylabel("range of flexion (deg)")
@@ -376,7 +374,33 @@ def plot_fem_comparison(tables: dict, axes, limits_deg=(90.0, 100.0, 80.0)):
     axes[2].set_xlabel("FEM range of flexion (deg)")
     for ax in axes[:2]:
         ax.set_xlabel("tendon tension (N)")
-    for ax in axes:
+    for ax, where in zip(axes, ("best", "best", "upper left"), strict=True):  # the difference rises to the right
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize="x-small")
+        ax.legend(fontsize="x-small", loc=where)
     return axes
+
+
+FEM_COLOURS = {"prbm": "tab:blue", "fem": "tab:orange"}
+
+
+def _other_joint_model(table, model, axes):
+    axes[0].plot(table["tension_N"], table["prbm_rof_deg"], color="tab:green", lw=1.3, ls="-.", zorder=5,
+                 label=f"PRBM, {model} joints")
+    axes[2].plot(table["fem_rof_deg"], table["difference_rof_deg"], color="tab:green", lw=1.6,
+                 label=f"PRBM with {model} joints")
+
+
+def _strip(table, main, own, axes, limits_deg):
+    """One strip of the band: ROF of both models, the FEM's stop, the difference and the locks."""
+    names = {"prbm": f"PRBM (tpsopt{', ' + own + ' joints' if own else ''})", "fem": "FEM (co-rotational beams)"}
+    for model in ("prbm", "fem"):
+        axes[0].plot(table["tension_N"], table[f"{model}_rof_deg"], color=FEM_COLOURS[model], lw=1.6 if main else 0.7,
+                     ls="-" if main else "--", label=names[model] if main else None)
+    axes[0].plot(table["tension_N"].iloc[-1], table["fem_rof_deg"].iloc[-1], "x", color="tab:orange", ms=6)
+    axes[2].plot(table["fem_rof_deg"], table["difference_rof_deg"], color="k", lw=1.6 if main else 0.7,
+                 ls="-" if main else "--")
+    for j, joint in enumerate(JOINT_NAMES):
+        locked = table[table[f"prbm_theta_{joint}_deg"] >= limits_deg[j] - 1e-6]
+        if len(locked):
+            axes[2].plot(locked["fem_rof_deg"].iloc[0], locked["difference_rof_deg"].iloc[0],
+                         LOCK_MARKERS[joint], mfc="none", color="k", ms=7)

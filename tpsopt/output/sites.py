@@ -40,7 +40,11 @@ def local_sites(design: Design, tension_N: float | None = None, target: str = "M
         names = ", ".join(layout.pulleys[i].name for i in layout.flexible)
         note = (f"flexible pulleys ({names}) cannot be slack loops in {target}: they are exported as fixed "
                 f"sites where they sit in tpsopt's equilibrium at {tension:g} N")
-    # local coordinates do not depend on the joint angles; evaluate them at the straight finger
+    if layout.joint_model == "arc":
+        arc = (f"the arc joints (flexures bending at constant curvature) are exported as their pin equivalent, "
+               f"hinges at the flexure centres: {target} joints rotate about a fixed axis")
+        note = f"{note}; {arc}" if note else arc
+    # local coordinates do not depend on the joint angles (for either joint model): the straight finger
     state[:3] = 0.0
     geometry = finger_geometry(layout, params, state)
     sites = {"ground": (0, geometry.ground[0] * MM, geometry.ground[1] * MM)}
