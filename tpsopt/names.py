@@ -19,6 +19,10 @@ FINGER_PARAMETERS = (
     "ground_y_mm",
 )
 PULLEY_PARAMETERS = ("at_mm", "height_mm", "width_mm", "depth_mm")
+# With friction (a design that gives any ``friction``), each pulley has a coefficient too, and the
+# ground pulley one of its own.
+FRICTION_PULLEY_PARAMETER = "friction"
+GROUND_FRICTION = "ground_friction"
 INSERTION_PARAMETERS = ("at_mm", "height_mm", "width_mm")
 # Values of a design that are not model parameters but inputs of a loading.
 LOADING_VALUES = ("tension_N", "fds_share")

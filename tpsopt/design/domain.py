@@ -81,6 +81,7 @@ class Finger:
     bone_youngs_modulus_MPa: float = 2000.0
     bone_depth_mm: float = 20.0
     joint_model: str = "pin"  # "pin": the paper's 1R joint at the flexure centre; "arc": constant curvature
+    ground_friction: float | None = None  # the tendon on the ground pulley; None: no friction model
 
     def bone_span_mm(self, phalanx: int) -> tuple[float, float]:
         """Where bone is on a phalanx, between its flexures: mm from its proximal joint."""
@@ -99,6 +100,7 @@ class Pulley:
     height_mm: float = PULLEY_DEFAULTS["height_mm"]
     width_mm: float = PULLEY_DEFAULTS["width_mm"]
     depth_mm: float = PULLEY_DEFAULTS["depth_mm"]
+    friction: float | None = None  # Coulomb coefficient of the tendon on it; None: no friction model
 
     @property
     def phalanx_index(self) -> int:
@@ -184,10 +186,19 @@ class Design:
         out = finger_values(self.finger)
         for p in self.pulleys:
             out.update({f"{p.name}.{k}": getattr(p, k) for k in PULLEY_PARAMETERS})
+        if self.has_friction:
+            out.update({f"{p.name}.friction": p.friction or 0.0 for p in self.pulleys})
+            out["ground_friction"] = self.finger.ground_friction or 0.0
         for name, ins in self.tendons:
             out.update({f"{name}.insertion.{k}": getattr(ins, k) for k in INSERTION_PARAMETERS})
         out.update(tension_N=self.loading.tension_N, fds_share=self.loading.fds_share)
         return out
+
+    @property
+    def has_friction(self) -> bool:
+        """Whether the design gives any friction coefficient (then the model has friction terms;
+        without, it is the paper's frictionless model exactly)."""
+        return self.finger.ground_friction is not None or any(p.friction is not None for p in self.pulleys)
 
     def with_values(self, values: dict[str, float]) -> Design:
         """The design with some values changed, validated like a design file.
@@ -224,6 +235,7 @@ class Design:
                 **({"flexures": [vars(x) for x in f.flexures], "bone_youngs_modulus_MPa": f.bone_youngs_modulus_MPa,
                     "bone_depth_mm": f.bone_depth_mm} if f.flexures else {}),
                 **({"joint_model": f.joint_model} if f.joint_model != "pin" else {}),
+                **({"ground_friction": f.ground_friction} if f.ground_friction is not None else {}),
             },
             "pulleys": [
                 {
@@ -234,6 +246,7 @@ class Design:
                     "height_mm": _round(p.height_mm),
                     "width_mm": _round(p.width_mm),
                     "depth_mm": _round(p.depth_mm),
+                    **({"friction": p.friction} if p.friction is not None else {}),
                 }
                 for p in self.pulleys
             ],
@@ -267,7 +280,9 @@ def _changed_parts(design: Design, values: dict):
             finger_values[name] = value
         elif name in LOADING_VALUES:
             loading = replace(loading, **{name: value})
-        elif owner in pulleys and key in PULLEY_PARAMETERS:
+        elif name == "ground_friction":
+            finger_values[name] = value
+        elif owner in pulleys and (key in PULLEY_PARAMETERS or key == "friction"):
             pulleys[owner] = replace(pulleys[owner], **{key: value})
         elif owner.endswith(".insertion") and owner[: -len(".insertion")] in tendons and key in INSERTION_PARAMETERS:
             tendon = owner[: -len(".insertion")]
@@ -300,6 +315,7 @@ def _changed_finger(finger: Finger, values: dict) -> Finger:
             raise ConfigError(name, "the finger has no flexures (finger.flexures) to change")
         value = values.pop(name)
         flexures = tuple(replace(f, **{key: value}) for f in flexures)
+    ground_friction = values.pop("ground_friction", finger.ground_friction)
     current = finger_values(finger)
     if flexures is not finger.flexures:
         current.update({f"stiffness_{j}_Nmm_per_deg": f.stiffness_Nmm_per_deg for j, f in zip(JOINTS, flexures,
@@ -308,7 +324,7 @@ def _changed_finger(finger: Finger, values: dict) -> Finger:
     v = [current[n] for n in FINGER_PARAMETERS]
     return replace(finger, lengths_mm=tuple(v[0:3]), flexure_length_mm=v[3], bone_width_mm=v[4],
                    stiffness_Nmm_per_deg=tuple(v[5:8]), neutral_deg=tuple(v[8:11]), limits_deg=tuple(v[11:14]),
-                   ground_pulley_mm=tuple(v[14:16]), flexures=flexures)
+                   ground_pulley_mm=tuple(v[14:16]), flexures=flexures, ground_friction=ground_friction)
 
 
 def check_design_values(finger: Finger, pulleys, tendons, loading) -> None:
@@ -327,7 +343,14 @@ def check_design_values(finger: Finger, pulleys, tendons, loading) -> None:
         if finger.neutral_deg[j] >= finger.limits_deg[j]:
             raise ConfigError(f"finger.neutral_deg[{j}]", f"the {JOINTS[j]} neutral angle must be below its limit "
                               f"({finger.limits_deg[j]:g} deg); got {finger.neutral_deg[j]:g}")
+    if finger.ground_friction is not None:
+        number(finger.ground_friction, "finger.ground_friction", within="friction")
     for i, p in enumerate(pulleys):
+        if p.friction is not None:
+            number(p.friction, f"pulleys[{i}].friction", within="friction")
+            if p.flexible and p.friction > 0:
+                raise ConfigError(f"pulleys[{i}].friction", "friction on a flexible (cruciate) pulley is not "
+                                  "modelled: its bar balance assumes one tension on both sides; give 0 or leave it out")
         if p.phalanx not in PHALANGES or p.kind not in KINDS:
             raise ConfigError(f"pulleys[{i}]", f"phalanx must be one of {', '.join(PHALANGES)} and kind one of "
                               f"{', '.join(KINDS)}; got {p.phalanx!r}, {p.kind!r}")

@@ -60,6 +60,7 @@ RANGES = {
     "rof_deg_min": (0.0, 270.0),
     "tension_N_max": (1e-3, 1000.0),
     "theta_deg_min": (-30.0, 180.0),
+    "friction": (0.0, 2.0),          # Coulomb coefficient of a tendon on a pulley
 }
 # Sizes of a run, so that a typo cannot ask for a week of computing or all the memory.
 LIMITS = {"steps": 10_000, "starts": 1_000, "sweep_points": 200, "name_length": 100, "tensions": 100,

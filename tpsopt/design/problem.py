@@ -24,12 +24,12 @@ CONSTRAINT_KEYS = BOUND_KEYS + ("bowstringing_joints",) + SPEC_KEYS + ("spec",)
 PROBLEM_KEYS = ("objective", "constraints", "solver", "starts", "robust", "pareto")
 FREE_KEYS = ("free", "start")
 # Where a value may be free: (section, key) patterns, by the YAML path's shape.
-FREE_PULLEY_KEYS = ("at", "offset", "height_mm", "width_mm", "depth_mm")
+FREE_PULLEY_KEYS = ("at", "offset", "height_mm", "width_mm", "depth_mm", "friction")
 FREE_INSERTION_KEYS = ("at", "offset", "height_mm", "width_mm")
 FREE_LOADING_KEYS = ("fds_share", "tension_N")
 # The physical range (``tpsopt.design.errors.RANGES``) that bounds each kind of free value.
 FREE_RANGES = {"at": "position_mm", "offset": "offset_mm", "height_mm": "height_mm", "width_mm": "width_mm",
-               "depth_mm": "depth_mm", "tension_N": "tension_N", "fds_share": "fds_share"}
+               "depth_mm": "depth_mm", "tension_N": "tension_N", "fds_share": "fds_share", "friction": "friction"}
 # IPOPT options a problem may set under ``solver:``: (type, low, high) or (str, choices).
 IPOPT_OPTIONS = {
     "tol": (float, 1e-14, 1e-2), "acceptable_tol": (float, 1e-14, 1.0), "constr_viol_tol": (float, 1e-14, 1.0),
@@ -115,7 +115,8 @@ def _check_free_allowed(path: str) -> None:
     )
     if not ok:
         raise ConfigError(path, "cannot be free; free values are allowed for pulley at/offset/height_mm/width_mm/"
-                          "depth_mm, insertion at/offset/height_mm/width_mm, loading.fds_share and loading.tension_N")
+                          "depth_mm/friction, insertion at/offset/height_mm/width_mm, loading.fds_share and "
+                          "loading.tension_N")
 
 
 def read_objective(data, path="objective") -> tuple[str, str]:

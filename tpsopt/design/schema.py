@@ -53,7 +53,8 @@ FLEXURE_RANGES = {"length_mm": "strip_length_mm", "width_mm": "flexure_width_mm"
                   "thickness_mm": "flexure_thickness_mm", "youngs_modulus_MPa": "youngs_modulus_MPa"}
 
 
-FINGER_KEYS = tuple(TABLE1) + ("flexures", "bone_youngs_modulus_MPa", "bone_depth_mm", "joint_model")
+FINGER_KEYS = tuple(TABLE1) + ("flexures", "bone_youngs_modulus_MPa", "bone_depth_mm", "joint_model",
+                                "ground_friction")
 # How a flexure joint moves: the paper's pin at the flexure centre, or bending at constant curvature
 # over the flexure's length (the same spring K = E I / l_f; only the kinematics differ).
 JOINT_MODELS = ("pin", "arc")
@@ -111,7 +112,10 @@ def read_finger(data, path="finger") -> Finger:
                     within="youngs_modulus_MPa")
     bone_depth = number(data.get("bone_depth_mm", 20.0), f"{path}.bone_depth_mm", within="bone_depth_mm")
     joint_model = _choice(data.get("joint_model", "pin"), f"{path}.joint_model", JOINT_MODELS)
-    return Finger(lengths, flexure, bone, stiffness, neutral, limits, ground, flexures, bone_e, bone_depth, joint_model)
+    ground_friction = number(data["ground_friction"], f"{path}.ground_friction", within="friction") \
+        if "ground_friction" in data else None
+    return Finger(lengths, flexure, bone, stiffness, neutral, limits, ground, flexures, bone_e, bone_depth, joint_model,
+                  ground_friction)
 
 
 _PERCENT = re.compile(r"^\s*(\d+(?:\.\d+)?)\s*%\s*$")
@@ -149,7 +153,7 @@ def placement_mm(code: str, offset, finger: Finger, phalanx: int, path: str) -> 
     return {"P": e, "C": length / 2, "D": length - e}[code]
 
 
-PULLEY_KEYS = ("name", "phalanx", "at", "offset", "kind", "height_mm", "width_mm", "depth_mm")
+PULLEY_KEYS = ("name", "phalanx", "at", "offset", "kind", "height_mm", "width_mm", "depth_mm", "friction")
 
 
 INSERTION_KEYS = ("phalanx", "at", "offset", "height_mm", "width_mm")
@@ -167,7 +171,11 @@ def read_pulley(data, path, finger: Finger) -> Pulley:
     kind = _choice(data.get("kind", "annular"), f"{path}.kind", KINDS)
     sizes = {k: number(data.get(k, PULLEY_DEFAULTS[k]), f"{path}.{k}", within=k)
              for k in ("height_mm", "width_mm", "depth_mm")}
-    return Pulley(name, phalanx, x, kind, **sizes)
+    friction = number(data["friction"], f"{path}.friction", within="friction") if "friction" in data else None
+    if friction and kind == "flexible":
+        raise ConfigError(f"{path}.friction", "friction on a flexible (cruciate) pulley is not modelled: its bar "
+                          "balance assumes one tension on both sides; give 0 or leave it out")
+    return Pulley(name, phalanx, x, kind, **sizes, friction=friction)
 
 
 def read_insertion(data, path, finger: Finger, tendon: str) -> Insertion:

@@ -30,6 +30,10 @@ def sqrt(x):
     return _pick(x).sqrt(x)
 
 
+def exp(x):
+    return _pick(x).exp(x)
+
+
 def atan2(y, x):
     return ca.atan2(y, x) if _pick(y, x) is ca else np.arctan2(y, x)
 

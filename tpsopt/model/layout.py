@@ -10,7 +10,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from tpsopt.names import FINGER_PARAMETERS, INSERTION_PARAMETERS, PULLEY_PARAMETERS
+from tpsopt.names import (
+    FINGER_PARAMETERS,
+    FRICTION_PULLEY_PARAMETER,
+    GROUND_FRICTION,
+    INSERTION_PARAMETERS,
+    PULLEY_PARAMETERS,
+)
 
 
 @dataclass(frozen=True)
@@ -38,6 +44,7 @@ class Layout:
     pulleys: tuple[PulleyLayout, ...]
     tendons: tuple[TendonLayout, ...]
     joint_model: str = "pin"  # "pin" (the paper's 1R joints) or "arc" (constant-curvature flexures)
+    friction: bool = False  # friction coefficients at the pulleys and the ground pulley (capstan law)
 
     @property
     def flexible(self) -> tuple[int, ...]:
@@ -56,6 +63,8 @@ class Layout:
             names += [f"{p.name}.{k}" for k in PULLEY_PARAMETERS]
         for t in self.tendons:
             names += [f"{t.name}.insertion.{k}" for k in INSERTION_PARAMETERS]
+        if self.friction:
+            names += [f"{p.name}.{FRICTION_PULLEY_PARAMETER}" for p in self.pulleys] + [GROUND_FRICTION]
         return tuple(names)
 
     def tendon(self, name: str) -> TendonLayout | None:

@@ -65,10 +65,15 @@ def pulley_stress_MPa(layout, statics, params, pulley):
     direction = statics.geometry.pulleys[pulley].direction
     axial, bending = 0.0, 0.0
     for tendon in passing_tendons(layout, pulley):
-        phi1, phi2 = pulley_angles(statics.paths[tendon], pulley, direction)
-        tension = statics.tensions_N[tendon]
-        axial = axial + tension * (bk.cos(phi1) + bk.cos(phi2)) / (w * depth)
-        bending = bending + h * tension * (bk.sin(phi1) - bk.sin(phi2)) * (w / 2) / (depth * w**3 / 12)
+        path = statics.paths[tendon]
+        phi1, phi2 = pulley_angles(path, pulley, direction)
+        tension, ratio = statics.tensions_N[tendon], 1.0  # the paper's Eq. 9: one tension on both sides
+        if statics.segment_factors is not None:  # friction: the segments arriving at Q and leaving S
+            q = next(k for k, p in enumerate(path) if p.pulley == pulley and p.corner == "Q")
+            factors = statics.segment_factors[tendon]
+            tension, ratio = tension * factors[q - 1], factors[q + 1] / factors[q - 1]  # ratio 1.0 exactly at mu = 0
+        axial = axial + tension * (bk.cos(phi1) + ratio * bk.cos(phi2)) / (w * depth)
+        bending = bending + h * tension * (bk.sin(phi1) - ratio * bk.sin(phi2)) * (w / 2) / (depth * w**3 / 12)
     return axial, bending, bk.fabs(axial) + bk.fabs(bending)
 
 
@@ -84,6 +89,8 @@ def state_outputs(layout, params, state, tension_N, fds_share):
     out["rof_deg"] = (state[0] + state[1] + state[2]) / RAD_PER_DEG
     for t in layout.tendons:
         out[f"tension_{t.name}_N"] = st.tensions_N[t.name]
+        if layout.friction:  # what friction leaves of it at the insertion
+            out[f"tension_{t.name}_insertion_N"] = st.segment_tension_N(t.name, len(st.paths[t.name]) - 2)
     taut = {}
     for k, i in enumerate(layout.flexible):
         _, mu = st.flexible[k]

@@ -13,9 +13,10 @@ import math
 from dataclasses import dataclass
 
 from tpsopt.model import backend as bk
+from tpsopt.model.friction import segment_factors
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.pulley import flexible_balance, tendon_weights
-from tpsopt.model.tendon import moment_arm, tendon_path
+from tpsopt.model.tendon import moment_arm, spanning_index, tendon_path
 from tpsopt.names import JOINTS
 
 RAD_PER_DEG = math.pi / 180
@@ -32,6 +33,13 @@ class Statics:
     tendon_moment_Nmm: list
     spring_moment_Nmm: list
     flexible: list
+    segment_factors: dict = None  # with friction: each segment's tension per unit actuator tension
+
+    def segment_tension_N(self, tendon: str, segment: int):
+        """Tension of one segment of a tendon's path, N (the actuator's without friction)."""
+        if self.segment_factors is None:
+            return self.tensions_N[tendon]
+        return self.tensions_N[tendon] * self.segment_factors[tendon][segment]
 
     @property
     def contact_moment_Nmm(self):
@@ -62,6 +70,8 @@ def evaluate(layout, params, state, tension_N, fds_share):
     paths = {t.name: tendon_path(t, geometry) for t in layout.tendons}
     weights = tendon_weights(layout, fds_share)
     tensions = {name: tension_N * w for name, w in weights.items()}
+    factors = {t.name: segment_factors(paths[t.name], layout, params) for t in layout.tendons} \
+        if layout.friction else None
     arms = {}
     tendon_moment = []
     for j in range(3):
@@ -69,7 +79,10 @@ def evaluate(layout, params, state, tension_N, fds_share):
         for t in layout.tendons:
             if layout.spans(t, j):
                 arms[t.name, j] = moment_arm(paths[t.name], geometry.pivots[j], j)
-                total = total + tensions[t.name] * arms[t.name, j]
+                tension = tensions[t.name]
+                if factors is not None:  # the tension of the segment that spans the joint
+                    tension = tension * factors[t.name][spanning_index(paths[t.name], j)]
+                total = total + tension * arms[t.name, j]
         tendon_moment.append(total)
     spring = [
         stiffness_Nmm_per_rad(params, j) * (state[j] - params[f"neutral_{JOINTS[j]}_deg"] * RAD_PER_DEG)
@@ -79,10 +92,17 @@ def evaluate(layout, params, state, tension_N, fds_share):
     for k, i in enumerate(layout.flexible):
         name = layout.pulleys[i].name
         reach = state[3 + 2 * k] * params[f"{name}.height_mm"]
+        local = weights if factors is None else {  # its own friction is 0: one tension on both sides
+            t: w * factors[t][_corner_index(paths[t], i)] for t, w in weights.items() if t in paths}
         flexible.append(
-            flexible_balance(layout, geometry, paths, weights, reach, params[f"{name}.width_mm"], i)
+            flexible_balance(layout, geometry, paths, local, reach, params[f"{name}.width_mm"], i)
         )
-    return Statics(geometry, paths, tensions, arms, tendon_moment, spring, flexible)
+    return Statics(geometry, paths, tensions, arms, tendon_moment, spring, flexible, factors)
+
+
+def _corner_index(path, pulley: int) -> int:
+    """Index of the segment that arrives at a pulley's Q corner (0 if the tendon does not pass it)."""
+    return next((k - 1 for k, p in enumerate(path) if p.pulley == pulley and p.corner == "Q"), 0)
 
 
 def equilibrium_rows(layout, params, state, statics):

@@ -15,6 +15,9 @@ def format_summary(summary: dict) -> str:
     if summary["stiffness_from"].startswith("flexures"):
         k = "  ".join(f"{j} {v:.3f}" for j, v in summary["stiffness_Nmm_per_deg"].items())
         lines.append(f"  joint stiffness     {k} N mm/deg, from the flexures: K = E I / L")
+    for t, left in summary.get("tension_at_insertion_N", {}).items():
+        share = left / summary["tensions_N"][t] if summary["tensions_N"][t] else float("nan")
+        lines.append(f"  friction leaves {left:.3g} N of the {t} tension at its insertion ({share:.0%})")
     for t, rof in summary["rof_deg"].items():
         lines.append(f"  ROF at {t:>5} N       {rof:7.1f} deg")
     angles = "  ".join(f"{j} {a:.1f}" for j, a in summary["theta_deg"].items())

@@ -19,7 +19,7 @@ def layout_of(design: Design) -> Layout:
         )
         for name, ins in design.tendons
     )
-    return Layout(pulleys, tendons, design.finger.joint_model)
+    return Layout(pulleys, tendons, design.finger.joint_model, design.has_friction)
 
 
 def parameters_of(design: Design) -> dict[str, float]:

@@ -557,6 +557,8 @@ def summarize(result: LoadingResult, layout, target: float, at, contacts=None) -
         "converged": result.failure is None,
         "failure": result.failure,
         **({"pulley_contacts": contacts} if contacts else {}),
+        **({"tension_at_insertion_N": {t.name: value(f"tension_{t.name}_insertion_N") for t in layout.tendons}}
+           if layout.friction else {}),
     }
 
 

@@ -147,31 +147,45 @@ def load_sweep(path) -> Sweep:
     return read_sweep(read_yaml(path, "sweep"), name=Path(path).stem, source=str(path))
 
 
+PULLEY_SWEEP_KEYS = {"at": "at_mm", "height_mm": "height_mm", "width_mm": "width_mm", "depth_mm": "depth_mm",
+                     "friction": "friction"}
+
+
+def _finger_target(parts, path) -> str:
+    if list(parts) == ["finger", "ground_friction"]:
+        return "ground_friction"
+    if len(parts) == 3 and isinstance(parts[2], int) and parts[2] < 3:
+        names = {"lengths_mm": [f"length_{p}_mm" for p in PHALANGES],
+                 "stiffness_Nmm_per_deg": [f"stiffness_{j}_Nmm_per_deg" for j in JOINTS],
+                 "neutral_deg": [f"neutral_{j}_deg" for j in JOINTS]}.get(parts[1])
+        if names:
+            return names[parts[2]]
+    _cannot_sweep(path)
+
+
+def _cannot_sweep(path):
+    raise ConfigError(path, "cannot be swept; sweep pulley at/height_mm/width_mm/depth_mm/kind/friction, insertion "
+                      "at/height_mm/width_mm, finger.lengths_mm[i]/stiffness_Nmm_per_deg[i]/neutral_deg[i]/"
+                      "ground_friction, loading.tension_N/fds_share")
+
+
 def _target(data, path) -> str:
     """The design value (``Design.with_values`` name, or ``kind:`` for a pulley's kind) a path sets."""
     parts = keypaths.parse(path)
     if parts[0] == "pulleys" and len(parts) == 3:
-        node = data["pulleys"][parts[1]]
         if parts[2] == "kind":
             return f"kind:{parts[1]}"
-        key = {"at": "at_mm", "height_mm": "height_mm", "width_mm": "width_mm", "depth_mm": "depth_mm"}.get(parts[2])
-        if key:
-            return f"{node['name']}.{key}"
+        if parts[2] in PULLEY_SWEEP_KEYS:
+            return f"{data['pulleys'][parts[1]]['name']}.{PULLEY_SWEEP_KEYS[parts[2]]}"
     if parts[0] == "tendons" and len(parts) == 4 and parts[2] == "insertion":
         key = {"at": "at_mm", "height_mm": "height_mm", "width_mm": "width_mm"}.get(parts[3])
         if key:
             return f"{parts[1]}.insertion.{key}"
     if parts[0] == "loading" and len(parts) == 2 and parts[1] in ("tension_N", "fds_share"):
         return parts[1]
-    if parts[0] == "finger" and len(parts) == 3 and isinstance(parts[2], int) and parts[2] < 3:
-        names = {"lengths_mm": [f"length_{p}_mm" for p in PHALANGES],
-                 "stiffness_Nmm_per_deg": [f"stiffness_{j}_Nmm_per_deg" for j in JOINTS],
-                 "neutral_deg": [f"neutral_{j}_deg" for j in JOINTS]}.get(parts[1])
-        if names:
-            return names[parts[2]]
-    raise ConfigError(path, "cannot be swept; sweep pulley at/height_mm/width_mm/depth_mm/kind, insertion "
-                      "at/height_mm/width_mm, finger.lengths_mm[i]/stiffness_Nmm_per_deg[i]/neutral_deg[i], "
-                      "loading.tension_N/fds_share")
+    if parts[0] == "finger":
+        return _finger_target(parts, path)
+    _cannot_sweep(path)
 
 
 def samples(sweep: Sweep, start: int = 0, stop: int | None = None) -> list[dict]:
