@@ -153,7 +153,10 @@ def write_solve(result, folder) -> None:
                                          "as a plain design file.\n" + yaml.safe_dump(best.design.to_dict(),
                                                                                      sort_keys=False))
         # timings vary from run to run: in the terminal and --json, not in the committed file
-        write_json(out / "summary.json", {k: v for k, v in result.summary.items() if k != "solve_seconds"})
+        summary = {k: v for k, v in result.summary.items() if k != "solve_seconds"}
+        if summary.get("screen"):
+            summary["screen"] = {k: v for k, v in summary["screen"].items() if k != "seconds"}
+        write_json(out / "summary.json", summary)
         starts_table(result).to_csv(out / "starts.csv", index=False)
         write_drawing(best.result, [best.design.loading.tension_N], out / "finger.png")
         fig, ax = plt.subplots(figsize=(5.6, 3.8), layout="constrained")
