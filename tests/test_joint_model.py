@@ -129,3 +129,12 @@ def test_export_of_arc_joints_says_it_writes_the_pin_equivalent():
     text, note = to_mjcf(_arc(FDP))
     assert "pin equivalent" in note and "pin equivalent" in text
     assert to_mjcf(load_design(FDP))[1] == ""
+
+
+def test_a_flexure_design_round_trips_through_its_yaml(tmp_path):
+    """``Design.to_yaml`` of a design with flexures (three equal strips) writes no YAML aliases,
+    which tpsopt's loader refuses: the arc prototype reads back equal."""
+    design = _arc(FDP)
+    design.to_yaml(tmp_path / "d.yaml")
+    assert "*id" not in (tmp_path / "d.yaml").read_text()
+    assert load_design(tmp_path / "d.yaml") == design

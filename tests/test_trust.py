@@ -302,3 +302,25 @@ def test_both_tendons_starts_converge_inside_the_iteration_cap():
     assert result.summary["agreement"]["starts_at_best"] >= 5
     assert EXACT_ITERATIONS < 400
     assert result.summary["objective"]["value"] == pytest.approx(6.323, abs=0.002)
+
+
+def test_the_committed_summary_holds_no_timing(tmp_path):
+    """Timings differ from run to run: none in summary.json (the README's first command leaves the
+    clone clean), though the terminal and --json report them."""
+    from tpsopt.output.folders import write_solve
+
+    result = solve(load_problem(PROBLEMS / "orthosis.yaml"))
+    assert result.summary["solve_seconds"] > 0 and result.summary["screen"]["seconds"] > 0
+    write_solve(result, tmp_path / "out")
+    text = (tmp_path / "out" / "summary.json").read_text()
+
+    def keys(node):
+        if isinstance(node, dict):
+            for k, v in node.items():
+                yield k
+                yield from keys(v)
+        elif isinstance(node, list):
+            for v in node:
+                yield from keys(v)
+
+    assert not [k for k in keys(json.loads(text)) if "seconds" in k]

@@ -232,7 +232,9 @@ class Design:
                 "neutral_deg": list(f.neutral_deg),
                 "limits_deg": list(f.limits_deg),
                 "ground_pulley_mm": list(f.ground_pulley_mm),
-                **({"flexures": [vars(x) for x in f.flexures], "bone_youngs_modulus_MPa": f.bone_youngs_modulus_MPa,
+                # copies: three equal strips as one dict would be written as YAML aliases
+                **({"flexures": [dict(vars(x)) for x in f.flexures],
+                    "bone_youngs_modulus_MPa": f.bone_youngs_modulus_MPa,
                     "bone_depth_mm": f.bone_depth_mm} if f.flexures else {}),
                 **({"joint_model": f.joint_model} if f.joint_model != "pin" else {}),
                 **({"ground_friction": f.ground_friction} if f.ground_friction is not None else {}),
