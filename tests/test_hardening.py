@@ -111,7 +111,12 @@ def test_sigterm_during_reproduce_ends_its_drawing_workers(tmp_path):
     out = tmp_path / "paper"
     proc = _child(["reproduce", "--problems", PROBLEMS / "paper", "--literature", PROBLEMS / "literature",
                    "--out", out], tmp_path)
-    time.sleep(2.5)  # the simulations take about 1-2 s; then the figures are drawn by worker processes
+    # signal once the figures are being drawn (the staging folder exists), however fast the machine
+    deadline = time.monotonic() + 60
+    while not list(tmp_path.glob(".paper-*")) and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    time.sleep(0.3)
+    assert proc.poll() is None, "the run ended before the signal: the test would check nothing"
     os.killpg(proc.pid, signal.SIGTERM)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 143, err.decode()
