@@ -75,6 +75,8 @@ def _setup_simulate(p):
     p.add_argument("--tension", type=_positive(), help="final tension of the more loaded tendon, N")
     p.add_argument("--at", type=_positive(), nargs="+", metavar="T", help="report the ROF at these tensions, N")
     p.add_argument("--json", action="store_true", help="print only the summary, as one JSON object")
+    p.add_argument("--release", action="store_true",
+                   help="then release the tendon back to zero tension (with friction: stick, slide back, hysteresis)")
     p.add_argument("--out", type=Path, help="folder for curve.csv, summary.json and plots")
 
 
@@ -90,6 +92,10 @@ def _run_simulate(args) -> int:
     if not len(result.tensions_N):
         print(f"error: {result.failure}", file=sys.stderr)
         return 1
+    if args.release and not result.failure:
+        from tpsopt.solvers.release import release
+
+        result.summary["release"] = release(result).summary
     if args.out:
         from tpsopt.output.folders import write_simulation
 

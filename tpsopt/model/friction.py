@@ -6,8 +6,11 @@ across the corner, T_after = T_before exp(-mu phi), mu the coefficient of the pu
 corner (``pulleys[].friction``) or of the ground pulley (``finger.ground_friction``). At the
 ground pulley the tendon arrives from the actuator along the metacarpal, +x. The joints see the
 tension of the segment that spans them (cut the tendon there: the distal chain is a free body),
-so friction changes the joint moments, not the path geometry. Release (the tendon sliding back,
-and sticking while it reverses) is not modelled yet.
+so friction changes the joint moments, not the path geometry.
+
+Released, the tendon slides back (distally) where the length of path beyond a corner grows, and
+the tension rises across it by up to exp(+mu phi); where that length does not change the tendon
+sticks and the ratio is anywhere between (:func:`slip_rows`, used by ``tpsopt.solvers.release``).
 """
 
 from __future__ import annotations
@@ -31,7 +34,10 @@ def wrap_angles(path) -> list:
 
 
 def coefficient(point, layout, params):
-    """The friction coefficient at one corner of a path (0 at the insertion)."""
+    """The friction coefficient at one corner of a path (0 at the insertion, and everywhere in a
+    layout without friction)."""
+    if not layout.friction:
+        return 0.0
     if point.corner == "G":
         return params[GROUND_FRICTION]
     if point.pulley is not None:
@@ -47,3 +53,35 @@ def segment_factors(path, layout, params) -> list:
         total = total + coefficient(path[k], layout, params) * phi
         factors.append(bk.exp(-total))
     return factors
+
+
+def ratio_factors(log_ratios) -> list:
+    """Segment tensions per unit actuator tension from each corner's log tension ratio."""
+    factors, total = [], 0.0
+    for rho in log_ratios:
+        total = total + rho
+        factors.append(bk.exp(total))
+    return factors
+
+
+def distal_lengths(path) -> list:
+    """Length of the path from each corner to the insertion, mm (how much tendon lies beyond it)."""
+    lengths = [bk.norm(bk.sub(b.position, a.position)) for a, b in zip(path[:-1], path[1:], strict=True)]
+    out, total = [], 0.0
+    for segment in reversed(lengths):
+        total = total + segment
+        out.append(total)
+    return out[::-1]
+
+
+def slip_rows(path, previous_path, log_ratios, layout, params, scale_per_mm=1.0) -> list:
+    """The friction law at each corner as equations, zero when it holds: the log tension ratio
+    rho in [-mu phi, +mu phi], at +mu phi where the tendon slides distally (the length beyond the
+    corner grew since ``previous_path``), at -mu phi where it slides proximally, anywhere in
+    between where it sticks: rho - clip(rho + c dL, -mu phi, mu phi) (a projection)."""
+    rows = []
+    now, before = distal_lengths(path), distal_lengths(previous_path)
+    for k, (phi, rho) in enumerate(zip(wrap_angles(path), log_ratios, strict=True)):
+        bound = coefficient(path[k], layout, params) * phi
+        rows.append(rho - bk.clip(rho + scale_per_mm * (now[k] - before[k]), -bound, bound))
+    return rows

@@ -13,7 +13,7 @@ import math
 from dataclasses import dataclass
 
 from tpsopt.model import backend as bk
-from tpsopt.model.friction import segment_factors
+from tpsopt.model.friction import ratio_factors, segment_factors
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.pulley import flexible_balance, tendon_weights
 from tpsopt.model.tendon import moment_arm, spanning_index, tendon_path
@@ -51,7 +51,7 @@ def stiffness_Nmm_per_rad(params, j):
     return params[f"stiffness_{JOINTS[j]}_Nmm_per_deg"] / RAD_PER_DEG
 
 
-def evaluate(layout, params, state, tension_N, fds_share):
+def evaluate(layout, params, state, tension_N, fds_share, log_ratios=None):
     """Forces and moments of the finger in one state.
 
     Parameters
@@ -70,8 +70,11 @@ def evaluate(layout, params, state, tension_N, fds_share):
     paths = {t.name: tendon_path(t, geometry) for t in layout.tendons}
     weights = tendon_weights(layout, fds_share)
     tensions = {name: tension_N * w for name, w in weights.items()}
-    factors = {t.name: segment_factors(paths[t.name], layout, params) for t in layout.tendons} \
-        if layout.friction else None
+    if log_ratios is not None:  # given tension ratios at the corners (a release: sticking or sliding back)
+        factors = {t.name: ratio_factors(log_ratios[t.name]) for t in layout.tendons}
+    else:
+        factors = {t.name: segment_factors(paths[t.name], layout, params) for t in layout.tendons} \
+            if layout.friction else None
     arms = {}
     tendon_moment = []
     for j in range(3):
@@ -129,7 +132,7 @@ def equilibrium_rows(layout, params, state, statics):
     return joint_pairs, pulley_rows
 
 
-def residual(layout, params, state, tension_N, fds_share, locked):
+def residual(layout, params, state, tension_N, fds_share, locked, log_ratios=None):
     """Scaled equilibrium residual, one entry per state unknown; zero in equilibrium.
 
     Joints: ``locked_j (theta_j - theta_jm) + (1 - locked_j) min(gap_j, c_j / K_j)``, in rad, where
@@ -137,7 +140,7 @@ def residual(layout, params, state, tension_N, fds_share, locked):
     limit's complementarity (a semismooth Newton picks the active branch). Flexible pulleys: the bar
     balance and ``min(mu, 1 - rho/h)``, both dimensionless (:func:`equilibrium_rows`).
     """
-    st = evaluate(layout, params, state, tension_N, fds_share)
+    st = evaluate(layout, params, state, tension_N, fds_share, log_ratios)
     joint_pairs, pulley_rows = equilibrium_rows(layout, params, state, st)
     out = [locked[j] * (-gap) + (1 - locked[j]) * bk.fmin(gap, moment) for j, (gap, moment) in enumerate(joint_pairs)]
     for balance, (gap, force) in pulley_rows:

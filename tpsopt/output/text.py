@@ -36,6 +36,14 @@ def format_summary(summary: dict) -> str:
         lines.append("  flexible pulleys    " + "  ".join(f"{p} {'taut' if t else 'slack'}"
                                                       for p, t in summary["taut"].items()))
     lines.append(f"  {summary['states']} states, largest equilibrium residual {summary['max_residual_Nmm']:.1e} N mm")
+    release = summary.get("release")
+    if release:
+        if release["release_failure"]:
+            lines.append(f"  release: {release['release_failure']}")
+        else:
+            lines.append(f"  released to 0 N: the finger holds until {release['extends_below_N']:.3g} N, ROF up to "
+                         f"{release['hysteresis_deg']:.1f} deg above the loading's at equal tension (hysteresis), "
+                         f"{round(release['residual_flexion_deg'], 1) + 0.0:.1f} deg left at 0 N")
     return "\n".join(lines)
 
 
