@@ -184,3 +184,23 @@ def test_friction_coefficients_can_be_swept(tmp_path):
                     {"name": "A4", "phalanx": "middle", "at": "C", "friction": 0.1}],
         "tendons": {"FDP": {"insertion": {"phalanx": "distal", "at": "C"}}}})
     assert row["rof_8.0_deg"] == pytest.approx(simulate(design).rof_at(8.0), abs=1e-9)
+
+
+def test_a_friction_coefficient_can_be_a_free_value():
+    """``friction: {free: [...]}``: the program has it as a variable (exact derivatives through the
+    capstan factors) and the verified optimum keeps it within its bounds."""
+    from tpsopt.design.problem import read_problem
+    from tpsopt.optimize.multistart import solve
+
+    problem = read_problem({
+        "name": "free-friction",
+        "pulleys": [{"name": "A2", "phalanx": "proximal", "at": "C", "friction": {"free": [0.0, 0.3]}},
+                    {"name": "A4", "phalanx": "middle", "at": {"free": [2.5, 24.5], "start": "C"},
+                     "friction": 0.2}],
+        "tendons": {"FDP": {"insertion": {"phalanx": "distal", "at": "C"}}},
+        "objective": {"maximize": "rof"}, "constraints": {"bowstringing_mm_max": 14.0},
+        "starts": {"count": 2, "screen": 64}}, name="free-friction")
+    result = solve(problem)
+    assert result.succeeded
+    assert 0.0 <= result.values["pulleys[0].friction"] <= 0.3
+    assert result.design.pulleys[0].friction == pytest.approx(result.values["pulleys[0].friction"])
