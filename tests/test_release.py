@@ -79,3 +79,29 @@ def test_the_actuator_never_puts_in_less_than_the_springs_store(mu):
 def test_simulate_release_on_the_command_line(capsys):
     assert main(["simulate", str(ROW10), "--release"]) == 0  # without friction: no hysteresis
     assert "released to 0 N: the finger holds until 8 N, ROF up to 0.0 deg" in capsys.readouterr().out
+
+
+def test_check_tests_release_requirements_and_solve_refuses_them(tmp_path):
+    """A spec may bound the hysteresis and ask the finger to extend again early on release:
+    ``check`` tests both (C-C-C with mu = 0.2 everywhere: it holds its flexion down to about 6 N);
+    a problem naming such a spec is refused with the reason (not optimised yet)."""
+    from tpsopt.design.errors import ConfigError
+    from tpsopt.design.problem import read_problem
+    from tpsopt.design.spec import read_spec
+    from tpsopt.optimize.check import check
+
+    design = _design(0.2)
+    loose = read_spec({"tension_N": 8.0, "requirements": {"release_hysteresis_deg_max": 120.0,
+                                                          "release_extends_N_min": 1.0}})
+    tight = read_spec({"tension_N": 8.0, "requirements": {"release_hysteresis_deg_max": 10.0,
+                                                          "release_extends_N_min": 7.9}})
+    assert check(loose, design).passed
+    failed = check(tight, design)
+    assert [r.passed for r in failed.requirements] == [False, False]
+    assert "release from 8 N: ROF hysteresis" in str(failed)
+    (tmp_path / "spec.yaml").write_text("tension_N: 8.0\nrequirements: {release_hysteresis_deg_max: 30.0}\n")
+    data = {"pulleys": [{"name": "A2", "phalanx": "proximal", "at": {"free": [2.5, 39.5], "start": "C"}}],
+            "tendons": {"FDP": {"insertion": {"phalanx": "distal", "at": "C"}}}, "loading": {"tension_N": 8.0},
+            "objective": {"maximize": "rof"}, "constraints": {"spec": "spec.yaml"}}
+    with pytest.raises(ConfigError, match="release requirements"):
+        read_problem(data, name="p", source=str(tmp_path / "p.yaml"))

@@ -11,7 +11,7 @@ from tpsopt.design import keypaths
 from tpsopt.design.domain import INSERTION_DEFAULTS, PULLEY_DEFAULTS, Design, check_on_bone
 from tpsopt.design.errors import LIMITS, ConfigError, check_keys, choice, number, show, whole
 from tpsopt.design.schema import placement_mm, read_band, read_design, read_yaml
-from tpsopt.design.spec import load_spec, on_finger, read_posture
+from tpsopt.design.spec import RELEASE_KEYS, load_spec, on_finger, read_posture
 from tpsopt.names import JOINTS, PHALANGES
 
 OBJECTIVES = {"maximize": ("rof",), "minimize": ("tension", "bowstringing", "pulley_stress")}
@@ -244,6 +244,10 @@ def _with_spec(data, constraints: dict, design: Design, source: str):
     if isinstance(tension, dict) or abs(design.loading.tension_N - spec.tension_N) > 1e-12:
         raise ConfigError("loading.tension_N", f"must be the spec's tension_N ({spec.tension_N:g} N), fixed, so that "
                           "the problem is solved at the tension the spec is checked at")
+    release = [k for k in RELEASE_KEYS if k in spec.requirements]
+    if release:
+        raise ConfigError(where, f"{path}: its release requirements ({', '.join(release)}) are tested by `check`; "
+                          "`solve` cannot optimise for them yet: give a spec without them")
     out = dict(constraints)
     for key, value in spec.requirements.items():
         if key == "bowstringing_joints":

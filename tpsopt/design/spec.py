@@ -12,7 +12,10 @@ from tpsopt.design.schema import read_finger, read_yaml
 from tpsopt.names import JOINTS
 
 REQUIREMENT_KEYS = ("rof_deg_min", "bowstringing_mm_max", "bowstringing_joints", "pulley_stress_MPa_max",
-                    "full_flexion_tension_N_max", "posture")
+                    "full_flexion_tension_N_max", "posture", "release_hysteresis_deg_max", "release_extends_N_min")
+# Requirements on releasing the tendon from the spec's tension back to zero (``simulate --release``):
+# ``check`` tests them; ``solve`` cannot optimise for them yet.
+RELEASE_KEYS = ("release_hysteresis_deg_max", "release_extends_N_min")
 
 
 @dataclass(frozen=True)
@@ -42,6 +45,13 @@ def read_spec(data, *, name="spec", source="") -> Spec:
     if "full_flexion_tension_N_max" in req:
         out["full_flexion_tension_N_max"] = number(req["full_flexion_tension_N_max"],
                                                    "requirements.full_flexion_tension_N_max", within="tension_N")
+    if "release_hysteresis_deg_max" in req:
+        out["release_hysteresis_deg_max"] = number(req["release_hysteresis_deg_max"],
+                                                   "requirements.release_hysteresis_deg_max", minimum=0.0,
+                                                   maximum=270.0)
+    if "release_extends_N_min" in req:
+        out["release_extends_N_min"] = number(req["release_extends_N_min"], "requirements.release_extends_N_min",
+                                              within="tension_N")
     if "bowstringing_joints" in req and "bowstringing_mm_max" not in req:
         raise ConfigError("requirements.bowstringing_joints", "limits nothing without bowstringing_mm_max; add the "
                           "limit or remove the key")

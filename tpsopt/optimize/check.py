@@ -16,7 +16,7 @@ import numpy as np
 
 from tpsopt.design.domain import Design, stiffness_band_corners, with_stiffness
 from tpsopt.design.errors import ConfigError
-from tpsopt.design.spec import Spec, on_finger
+from tpsopt.design.spec import RELEASE_KEYS, Spec, on_finger
 from tpsopt.names import JOINTS, bowstringing_column, locked_column, stress_column, theta_column
 from tpsopt.optimize.limits import meets
 from tpsopt.solvers.compiled import sensitivity_function
@@ -87,11 +87,31 @@ def _evaluate(spec: Spec, design: Design) -> list[Requirement]:
         locks = full.summary["lock_tension_N"]
         value = max(locks.values()) if len(locks) == 3 else math.inf
         out.append(Requirement("tension for full flexion", "N", "max", limit, value, "", limit))
+    if any(k in req for k in RELEASE_KEYS):
+        out += _release_requirements(req, run, t)
     if posture:
         row = run.outputs_at(posture["tension_N"])
         for j, minimum in posture["theta_deg_min"].items():
             out.append(Requirement(f"{j} angle at {posture['tension_N']:g} N", "deg", "min", minimum,
                                    float(row[theta_column(j)]), theta_column(j), posture["tension_N"]))
+    return out
+
+
+def _release_requirements(req: dict, run, tension: float) -> list[Requirement]:
+    """The tendon released from the spec's tension to zero: its hysteresis and the tension at
+    which the finger starts to extend again."""
+    from tpsopt.solvers.release import release
+
+    back = release(run)
+    if back.failure:
+        raise RuntimeError(f"{run.design.name}: {back.failure}")
+    s, out = back.summary, []
+    if "release_hysteresis_deg_max" in req:
+        out.append(Requirement(f"release from {tension:g} N: ROF hysteresis", "deg", "max",
+                               req["release_hysteresis_deg_max"], s["hysteresis_deg"], "", tension))
+    if "release_extends_N_min" in req:
+        out.append(Requirement(f"release from {tension:g} N: extends below", "N", "min",
+                               req["release_extends_N_min"], s["extends_below_N"], "", tension))
     return out
 
 
