@@ -32,7 +32,7 @@ from tpsopt.design.problem import load_problem, read_problem  # noqa: E402
 from tpsopt.optimize.limits import OBJECTIVE_QUANTITY, TIE  # noqa: E402
 from tpsopt.optimize.multistart import solve, spec_failures  # noqa: E402
 from tpsopt.optimize.program import Program  # noqa: E402
-from tpsopt.optimize.screen import normalised_violation, rank  # noqa: E402
+from tpsopt.optimize.screen import candidates, rank  # noqa: E402
 from tpsopt.optimize.space import DesignSpace  # noqa: E402
 from tpsopt.solvers.batch import evaluate_rows  # noqa: E402
 
@@ -83,15 +83,14 @@ def black_box(problem, budget=BUDGET, seed=0):
                 pass
         rows = evaluate_rows([with_stiffness(d, m) for _, _, d in valid for m in scenarios], fallback=False)
         out = np.full(len(population), 1e6)
-        scored = rank(problem, valid, rows, len(scenarios))
+        scored = rank(problem, candidates(problem, valid, rows, len(scenarios)))
         by_u = {tuple(c.u): c for c in scored}
         for k, (_, u, _) in zip(index, valid, strict=True):
             c = by_u.get(tuple(u))
             if c is None:
                 continue
-            violation = normalised_violation(problem.constraints, c.metrics)
-            out[k] = sign * c.objective + 1e3 * violation
-            if violation == 0 and (best["value"] is None or sign * c.objective < sign * best["value"]):
+            out[k] = sign * c.objective + 1e3 * c.violation
+            if c.feasible and (best["value"] is None or sign * c.objective < sign * best["value"]):
                 best.update(value=c.objective, values=c.values)
         history.append((time.perf_counter() - t0, best["value"]))
         return out

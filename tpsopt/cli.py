@@ -419,8 +419,8 @@ def _run_fem(args) -> int:
     print(format_fem(design, table, fem, args.up_to_rof))
     runs = {"nominal": (table, fem)}
     other = "arc" if design.finger.joint_model == "pin" else "pin"
-    # the same FEM against the PRBM with the other joint model (a second loading: 0.3-0.5 s)
-    runs[other] = compare(with_joint_model(design, other), tension, args.steps, args.elements)
+    # the same FEM against the PRBM with the other joint model
+    runs[other] = compare(with_joint_model(design, other), tension, args.steps, args.elements, fem=fem)
     worst, at = largest_difference(runs[other][0], args.up_to_rof)
     print(f"  with {other} joints: largest PRBM - FEM difference up to {args.up_to_rof:g} deg of FEM ROF: "
           f"{worst:+.2f} deg (at {at:.3g} N)")

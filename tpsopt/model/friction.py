@@ -45,14 +45,15 @@ def coefficient(point, layout, params):
     return 0.0
 
 
+def pulling_ratios(path, layout, params) -> list:
+    """Each corner's log tension ratio while the tendon is pulled (slides proximally): -mu phi."""
+    return [-coefficient(path[k], layout, params) * phi for k, phi in enumerate(wrap_angles(path))]
+
+
 def segment_factors(path, layout, params) -> list:
     """Tension of each segment of a path (segment k from corner k to k + 1) per unit tension at
-    the actuator: the product of exp(-mu phi) over the corners up to k."""
-    factors, total = [], 0.0
-    for k, phi in enumerate(wrap_angles(path)):
-        total = total + coefficient(path[k], layout, params) * phi
-        factors.append(bk.exp(-total))
-    return factors
+    the actuator while it is pulled: the product of exp(-mu phi) over the corners up to k."""
+    return ratio_factors(pulling_ratios(path, layout, params))
 
 
 def ratio_factors(log_ratios) -> list:

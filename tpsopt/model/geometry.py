@@ -108,9 +108,9 @@ def arc_frames(theta, lengths_mm, flexure_mm):
         start, d0, n0 = prev.to_world((at - half, 0.0)), prev.axis, prev.palmar
         s, c, ds, dc = _arc_ratios(theta[j])
         end = bk.add(start, bk.add(bk.scale(d0, flexure_mm * s), bk.scale(n0, flexure_mm * c)))
-        frame = Frame((0.0, 0.0), prev.angle - theta[j])
-        origin = bk.sub(end, bk.scale(frame.axis, half))
-        frame = Frame(origin, frame.angle)
+        angle = prev.angle - theta[j]
+        frame = Frame(bk.sub(end, bk.scale((bk.cos(angle), bk.sin(angle)), half)), angle)
+        origin = frame.origin
         # d(origin)/d(theta_j); the distal body turns at -1 rad/rad, about origin - J d(origin)/d(theta)
         velocity = bk.sub(bk.add(bk.scale(d0, flexure_mm * ds), bk.scale(n0, flexure_mm * dc)),
                           bk.scale(frame.palmar, half))

@@ -16,7 +16,7 @@ from __future__ import annotations
 from tpsopt.model import backend as bk
 from tpsopt.model.pulley import is_taut, passing_tendons
 from tpsopt.model.statics import RAD_PER_DEG, evaluate
-from tpsopt.model.tendon import path_length, pulley_segments, spanning_index
+from tpsopt.model.tendon import path_length, pulley_segments, q_index, spanning_index
 from tpsopt.names import JOINTS, bowstringing_column, stress_column, theta_column
 
 
@@ -69,7 +69,7 @@ def pulley_stress_MPa(layout, statics, params, pulley):
         phi1, phi2 = pulley_angles(path, pulley, direction)
         tension, ratio = statics.tensions_N[tendon], 1.0  # the paper's Eq. 9: one tension on both sides
         if statics.segment_factors is not None:  # friction: the segments arriving at Q and leaving S
-            q = next(k for k, p in enumerate(path) if p.pulley == pulley and p.corner == "Q")
+            q = q_index(path, pulley)
             factors = statics.segment_factors[tendon]
             tension, ratio = tension * factors[q - 1], factors[q + 1] / factors[q - 1]  # ratio 1.0 exactly at mu = 0
         axial = axial + tension * (bk.cos(phi1) + ratio * bk.cos(phi2)) / (w * depth)

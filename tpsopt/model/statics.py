@@ -15,8 +15,8 @@ from dataclasses import dataclass
 from tpsopt.model import backend as bk
 from tpsopt.model.friction import ratio_factors, segment_factors
 from tpsopt.model.geometry import finger_geometry
-from tpsopt.model.pulley import flexible_balance, tendon_weights
-from tpsopt.model.tendon import moment_arm, spanning_index, tendon_path
+from tpsopt.model.pulley import flexible_balance, passing_tendons, tendon_weights
+from tpsopt.model.tendon import moment_arm, q_index, spanning_index, tendon_path
 from tpsopt.names import JOINTS
 
 RAD_PER_DEG = math.pi / 180
@@ -96,16 +96,11 @@ def evaluate(layout, params, state, tension_N, fds_share, log_ratios=None):
         name = layout.pulleys[i].name
         reach = state[3 + 2 * k] * params[f"{name}.height_mm"]
         local = weights if factors is None else {  # its own friction is 0: one tension on both sides
-            t: w * factors[t][_corner_index(paths[t], i)] for t, w in weights.items() if t in paths}
+            t: weights[t] * factors[t][q_index(paths[t], i) - 1] for t in passing_tendons(layout, i)}
         flexible.append(
             flexible_balance(layout, geometry, paths, local, reach, params[f"{name}.width_mm"], i)
         )
     return Statics(geometry, paths, tensions, arms, tendon_moment, spring, flexible, factors)
-
-
-def _corner_index(path, pulley: int) -> int:
-    """Index of the segment that arrives at a pulley's Q corner (0 if the tendon does not pass it)."""
-    return next((k - 1 for k, p in enumerate(path) if p.pulley == pulley and p.corner == "Q"), 0)
 
 
 def equilibrium_rows(layout, params, state, statics):

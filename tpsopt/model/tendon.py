@@ -71,11 +71,16 @@ def moment_arm(path, joint_centre, joint):
     return bk.cross(toward_proximal, bk.sub(distal, joint_centre))
 
 
+def q_index(path, pulley) -> int:
+    """Index in a path of a pulley's proximal corner Q (S follows it)."""
+    return next(k for k, p in enumerate(path) if p.pulley == pulley and p.corner == "Q")
+
+
 def pulley_segments(path, pulley):
     """Unit vectors at a pulley's corners along its two tendon segments.
 
     Returns ``(u1, u2)``: u1 from Q toward the previous path corner, u2 from S toward the next.
     """
-    k = next(k for k, p in enumerate(path) if p.pulley == pulley and p.corner == "Q")
+    k = q_index(path, pulley)
     q, s = path[k].position, path[k + 1].position
     return bk.unit(bk.sub(path[k - 1].position, q)), bk.unit(bk.sub(path[k + 2].position, s))

@@ -332,7 +332,7 @@ def solve(problem: Problem, progress=None) -> SolveResult:
         ``loading`` (its verified loading), every start, the screen, the warnings and the
         JSON-ready ``summary`` (what binds, how sure it is, all in their units).
     """
-    from tpsopt.optimize.report import agreement, summarize
+    from tpsopt.optimize.report import summarize
 
     t0 = time.perf_counter()
     program = Program(problem)
@@ -358,8 +358,9 @@ def solve(problem: Problem, progress=None) -> SolveResult:
                          time.perf_counter() - t0, screen=screened)
     if best is not None and any(k in problem.constraints for k in SPEC_KEYS):
         result.spec_check = spec_check(problem, best.design)
-    result.warnings = warnings + agreement(result)["warnings"]
+    result.warnings = warnings
     result.summary = summarize(result)
+    result.warnings = result.summary["warnings"]  # with the agreement's
     return result
 
 

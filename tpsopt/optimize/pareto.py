@@ -29,7 +29,6 @@ from tpsopt.optimize.multistart import (
     grid_starts,
     multistart,
     run_start,
-    spec_failures,
     verified_metrics,
     verify_start,
 )
@@ -120,8 +119,8 @@ def solve_point(program: Program, bounds: dict, neighbours: list, sample) -> Sta
 
 
 def _meets_bounds(problem: Problem, start: Start, bounds: dict) -> bool:
-    limits = {**problem.constraints, **bounds}
-    return start.is_verified and not violations(limits, start.verified) and not spec_failures(problem, start.design)
+    # a verified start has passed the problem's spec requirements already; only the bounds vary
+    return start.is_verified and not violations({**problem.constraints, **bounds}, start.verified)
 
 
 def repair(program: Program, points: list) -> int:

@@ -236,7 +236,6 @@ class Program:
         self.g = ca.vertcat(*rows.g)
         self.lbg, self.ubg = np.array(rows.lbg, dtype=float), np.array(rows.ubg, dtype=float)
         self.stress_all, self.bw_all = ca.vertcat(*stresses), ca.vertcat(*bws)
-        self.lbw, self.ubw = self._variable_bounds()
         self.options = {"ipopt": {**DEFAULT_IPOPT, **problem.solver}, "print_time": False, "error_on_fail": False}
         self._user_hessian_or_cap = bool({"max_iter", "hessian_approximation"} & set(problem.solver))
         exact = dict(self.options["ipopt"]) if self._user_hessian_or_cap else \

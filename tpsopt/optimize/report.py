@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 
 from tpsopt.optimize.limits import BOUND_QUANTITY, OBJECTIVE_QUANTITY, TIE, UNITS, margin, violations
+from tpsopt.optimize.multistart import SCREENED
 
 # A constraint is active when its margin is below this fraction of its limit (the program's
 # back-off from each limit is 1e-6 of it).
@@ -104,12 +105,15 @@ def _optimum(result) -> dict:
                 "margins": {}, "binding": {}, "spec_requirements": [], "loading": {}, "ipopt_status": None,
                 "iterations": None, "complementarity_residual": None}
     spec = result.spec_check.requirements if result.spec_check else []
-    return {"status": "verified optimum" if best.status != "screened design" else "verified screened design",
+    binds = binding(problem, best)
+    return {"status": "verified screened design" if best.status == SCREENED else "verified optimum",
             "objective_value": best.verified["objective"], "rof_deg": best.verified["rof_deg"],
             "bowstringing_mm": best.verified["bowstringing_mm"],
             "pulley_stress_MPa": best.verified["pulley_stress_MPa"],
             "tension_N": best.design.loading.tension_N, "verified": True, "design": best.design_values,
-            "free_values": dict(best.values), "margins": margins(problem, best), "binding": binding(problem, best),
+            "free_values": dict(best.values),
+            "margins": {BOUND_QUANTITY[k][0]: c["margin"] for k, c in binds["constraints"].items()},
+            "binding": binds,
             "spec_requirements": [r.as_dict() for r in spec], "loading": loading_report(result.best_result),
             "ipopt_status": best.status, "iterations": best.iterations,
             "complementarity_residual": best.complementarity}
@@ -124,14 +128,14 @@ def summarize(result) -> dict:
                              "value": optimum.pop("objective_value")}}
     summary.update(optimum)
     summary["constraints"] = dict(problem.constraints)
-    agree = agreement(result)
+    agree = agreement(result)  # result.warnings: the solve's own (a screen that beat IPOPT)
     summary.update({
         "tie_break": result.tie_break or None,
         "starts": len(result.starts),
         "verified_starts": sum(s.is_verified for s in result.starts),
         "agreement": {k: v for k, v in agree.items() if k != "warnings"},
         "screen": result.screen.as_dict() if result.screen else None,
-        "warnings": list(result.warnings),
+        "warnings": list(result.warnings) + agree["warnings"],
         "solve_seconds": result.seconds,
     })
     if problem.robust:
@@ -139,12 +143,6 @@ def summarize(result) -> dict:
     if not result.best:
         summary["least_infeasible"] = least_infeasible(result)
     return summary
-
-
-def margins(problem, start) -> dict:
-    """Each constraint's margin (positive: inside the limit) by quantity, in its units."""
-    return {q: margin(start.verified[q], problem.constraints[k], upper)
-            for k, (q, upper) in BOUND_QUANTITY.items() if k in problem.constraints}
 
 
 def least_infeasible(result) -> dict | None:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -95,22 +95,20 @@ def normalised_violation(bounds: dict, metrics: dict) -> float:
 
 @dataclass
 class Sample:
-    """A loaded Sobol sample of a problem's free values: each valid design with its table rows
-    (one per stiffness scenario); it ranks for any constraint bounds without loading again."""
+    """A loaded Sobol sample of a problem's free values: every sample that loaded, with its metrics
+    (worst over the stiffness scenarios); it ranks for any constraint bounds without loading again."""
 
     problem: object
-    valid: list
-    rows: list
-    per_sample: int
+    loaded: list  # Candidate, violation not yet set
+    valid: int
     samples: int
     seconds: float = 0.0
 
     def screen(self, bounds=None) -> Screen:
         """The screen at the problem's constraints (with ``bounds`` overriding them)."""
         t0 = time.perf_counter()
-        out = Screen(samples=self.samples, valid=len(self.valid))
-        candidates = rank(self.problem, self.valid, self.rows, self.per_sample, bounds)
-        out.loaded = len(candidates)
+        out = Screen(samples=self.samples, valid=self.valid, loaded=len(self.loaded))
+        candidates = rank(self.problem, self.loaded, bounds)
         out.feasible = sum(c.feasible for c in candidates)
         out.best = candidates[0] if candidates and candidates[0].feasible else None
         out.starts = distinct([c for c in candidates if c.feasible], FEASIBLE_STARTS)
@@ -136,7 +134,8 @@ def load_sample(space: DesignSpace, scenarios, count: int | None = None) -> Samp
             continue
     rows = evaluate_rows([with_stiffness(d, m) for _, _, d in valid for m in scenarios], fallback=False) \
         if valid else []
-    return Sample(problem, valid, rows, len(scenarios), count, time.perf_counter() - t0)
+    return Sample(problem, candidates(problem, valid, rows, len(scenarios)), len(valid), count,
+                  time.perf_counter() - t0)
 
 
 def screen(space: DesignSpace, scenarios, count: int | None = None, bounds=None) -> Screen:
@@ -159,11 +158,10 @@ def screen(space: DesignSpace, scenarios, count: int | None = None, bounds=None)
     return load_sample(space, scenarios, count).screen(bounds)
 
 
-def rank(problem, valid, records: list[dict], per_sample: int, bounds=None) -> list[Candidate]:
-    """The loaded samples as candidates, feasible first (best objective first), then by violation."""
-    limits = {**problem.constraints, **(bounds or {})}
+def candidates(problem, valid, records: list[dict], per_sample: int) -> list[Candidate]:
+    """The samples that loaded (on every scenario's finger) as candidates, with their worst-case
+    metrics, objective and lock pattern; their violation is set by :func:`rank`."""
     joints = problem.constraints["bowstringing_joints"]
-    sense, quantity = problem.objective
     out = []
     for k, (values, u, design) in enumerate(valid):
         rows = records[k * per_sample: (k + 1) * per_sample]
@@ -172,9 +170,16 @@ def rank(problem, valid, records: list[dict], per_sample: int, bounds=None) -> l
             continue
         worst = worst_of(metrics)
         locks = "+".join(j for j in JOINTS if math.isfinite(rows[0].get(f"lock_{j}_N", math.nan))) or "none"
-        out.append(Candidate(values, u, design, worst, objective_value(quantity, worst),
-                             normalised_violation(limits, worst), locks))
-    sign = -1.0 if sense == "maximize" else 1.0
+        out.append(Candidate(values, u, design, worst, objective_value(problem.objective[1], worst), 0.0, locks))
+    return out
+
+
+def rank(problem, loaded: list[Candidate], bounds=None) -> list[Candidate]:
+    """The candidates with their violation of the constraints (``bounds`` overriding them), feasible
+    first (best objective first), then by violation."""
+    limits = {**problem.constraints, **(bounds or {})}
+    out = [replace(c, violation=normalised_violation(limits, c.metrics)) for c in loaded]
+    sign = -1.0 if problem.objective[0] == "maximize" else 1.0
     out.sort(key=lambda c: (c.violation, sign * c.objective if c.feasible else 0.0))
     return out
 

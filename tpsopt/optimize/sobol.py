@@ -65,8 +65,10 @@ def _scrambled(v: np.ndarray, rng) -> tuple[np.ndarray, np.ndarray]:
     return out, shift
 
 
-def sobol(dimension: int, count: int, seed: int | None = 0, scramble: bool = True) -> np.ndarray:
-    """The first ``count`` points of a (scrambled) Sobol sequence in [0, 1)^dimension.
+def sobol(dimension: int, count: int, seed: int | None = 0, scramble: bool = True, indices=None) -> np.ndarray:
+    """The first ``count`` points of a (scrambled) Sobol sequence in [0, 1)^dimension, or the
+    points at ``indices`` (each point is computed from its own index: a sweep's chunk asks for
+    its own points only).
 
     Parameters
     ----------
@@ -75,19 +77,22 @@ def sobol(dimension: int, count: int, seed: int | None = 0, scramble: bool = Tru
         Seeds the scramble (numpy's default generator).
     scramble : bool
         Unscrambled points equal ``scipy.stats.qmc.Sobol(dimension, scramble=False)``'s.
+    indices : sequence of int, optional
+        Which points of the sequence (``count`` is then ignored).
 
     Returns
     -------
     numpy.ndarray
-        (count, dimension); the first 2^m points of each dimension fill its 2^m equal bins once each.
+        (count or len(indices), dimension); the first 2^m points of each dimension fill its 2^m
+        equal bins once each.
     """
     v = direction_numbers(dimension)
     shift = np.zeros(dimension, dtype=np.int64)
     if scramble:
         v, shift = _scrambled(v, np.random.default_rng(seed))
-    n = np.arange(count, dtype=np.int64)
+    n = np.arange(count, dtype=np.int64) if indices is None else np.asarray(indices, dtype=np.int64)
     gray = n ^ (n >> 1)
-    points = np.zeros((count, dimension), dtype=np.int64)
+    points = np.zeros((len(n), dimension), dtype=np.int64)
     for k in range(BITS):
         on = ((gray >> k) & 1).astype(bool)
         points[on] ^= v[:, k]

@@ -175,26 +175,25 @@ def write_solve(result, folder) -> None:
 
 def _start_label(result) -> str:
     """"start design", saying which constraints it breaks: an infeasible start is not a rival."""
-    from tpsopt.optimize.limits import violations
+    from tpsopt.optimize.limits import BOUND_QUANTITY, UNITS, violations
     from tpsopt.optimize.multistart import verified_metrics
 
     start = result.start_result
     if start.failure:
         return "start design (its loading failed)"
-    broken = violations(result.problem.constraints, verified_metrics(result.problem, start))
-    units = {"bowstringing_mm_max": ("Bw", "mm", "bowstringing_mm"), "pulley_stress_MPa_max": ("PS", "MPa",
-             "pulley_stress_MPa"), "rof_deg_min": ("ROF", "deg", "rof_deg"), "tension_N_max": ("T", "N", None)}
+    metrics = verified_metrics(result.problem, start)
+    broken = violations(result.problem.constraints, metrics)
     if not broken:
         return "start design (feasible)"
-    metrics = verified_metrics(result.problem, start)
-    parts = [f"{units[k][0]} {metrics[units[k][2]]:.1f} {units[k][1]} vs {result.problem.constraints[k]:g}"
-             for k in broken if units[k][2]]
-    return "start design, infeasible: " + ", ".join(parts or broken)
+    short = {"bowstringing_mm": "Bw", "pulley_stress_MPa": "PS", "rof_deg": "ROF", "tension_N": "T"}
+    parts = [f"{short[q]} {metrics[q]:.1f} {UNITS[q]} vs {result.problem.constraints[k]:g}"
+             for k in broken for q in [BOUND_QUANTITY[k][0]]]
+    return "start design, infeasible: " + ", ".join(parts)
 
 
 def write_pareto(result, folder) -> None:
     """``pareto.csv``, ``front.png`` (with the P/C/D grid where the problem has one), ``gallery.png``."""
-    from tpsopt.optimize.pareto import BOUND_QUANTITY, OBJECTIVE_QUANTITY
+    from tpsopt.optimize.limits import BOUND_QUANTITY, OBJECTIVE_QUANTITY
     from tpsopt.output.shapes import shapes_at_tensions
 
     table = result.table

@@ -48,7 +48,8 @@ def fingerprint(sweep: Sweep, chunk_size: int) -> str:
     import json
     from importlib.metadata import version
 
-    points = hashlib.sha256(np.round(unit_samples(sweep)[:64], 12).tobytes()).hexdigest() if sweep.drawn else ""
+    first = np.arange(min(sweep.count, 64))
+    points = hashlib.sha256(np.round(unit_samples(sweep, first), 12).tobytes()).hexdigest() if sweep.drawn else ""
     text = json.dumps([repr(sweep.data), [repr(r) for r in sweep.ranges], sweep.count, sweep.method, sweep.seed,
                        sweep.tensions_N, chunk_size, version("tpsopt"), points], sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]

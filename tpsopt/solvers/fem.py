@@ -378,11 +378,14 @@ def fem_loading(design: Design, tension_N: float, steps: int = 40, elements_per_
     return FemResult(pd.DataFrame(rows), log, stopped)
 
 
-def compare(design: Design, tension_N: float, steps: int = 40, elements_per_flexure: int = 20, progress=None):
-    """FEM and PRBM (``tpsopt.simulate``) at the FEM's tensions: joint angles, ROF and differences."""
+def compare(design: Design, tension_N: float, steps: int = 40, elements_per_flexure: int = 20, progress=None,
+            fem: FemResult | None = None):
+    """FEM and PRBM (``tpsopt.simulate``) at the FEM's tensions: joint angles, ROF and differences.
+    ``fem``: a loading of the same flexures already computed (the PRBM's joint model does not
+    change the FEM)."""
     from tpsopt.solvers.loading import simulate
 
-    fem = fem_loading(design, tension_N, steps, elements_per_flexure, progress)
+    fem = fem or fem_loading(design, tension_N, steps, elements_per_flexure, progress)
     tensions = [t for t in fem.curve["tension_N"] if t > 0]
     prbm = simulate(design, tension_N=max(tensions), at=tensions)
     exact = prbm.curve[prbm.curve["event"] == "at"].drop_duplicates("tension_N").set_index("tension_N")

@@ -18,7 +18,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from tpsopt.model.friction import coefficient, slip_rows, wrap_angles
+from tpsopt.model.friction import pulling_ratios, slip_rows
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.statics import RAD_PER_DEG, residual
 from tpsopt.model.tendon import path_length, tendon_path
@@ -69,11 +69,7 @@ class ReleaseResult:
 def loading_ratios(layout, params, state) -> dict:
     """Each corner's log tension ratio at the end of a loading (sliding on): -mu phi."""
     geometry = finger_geometry(layout, params, state)
-    out = {}
-    for t in layout.tendons:
-        path = tendon_path(t, geometry)
-        out[t.name] = [-coefficient(path[k], layout, params) * phi for k, phi in enumerate(wrap_angles(path))]
-    return out
+    return {t.name: pulling_ratios(tendon_path(t, geometry), layout, params) for t in layout.tendons}
 
 
 def _norm(fn, z, previous, p, tension, share) -> float:

@@ -193,8 +193,9 @@ def samples(sweep: Sweep, start: int = 0, stop: int | None = None) -> list[dict]
     crossed with the drawn samples (the same for every chunk and worker)."""
     stop = sweep.size if stop is None else min(stop, sweep.size)
     grids = [np.linspace(r.args[0], r.args[1], int(r.args[2])) for r in sweep.grid]
-    draws = unit_samples(sweep) if sweep.drawn else None
     per_grid = sweep.count if sweep.drawn else 1
+    needed = np.unique(np.arange(start, stop) % per_grid) if sweep.drawn else np.zeros(0, dtype=int)
+    draws = dict(zip(needed.tolist(), unit_samples(sweep, needed), strict=True)) if sweep.drawn else {}
     out = []
     for k in range(start, stop):
         g, d = divmod(k, per_grid)
@@ -202,22 +203,26 @@ def samples(sweep: Sweep, start: int = 0, stop: int | None = None) -> list[dict]
         for r, axis in zip(sweep.grid, grids, strict=True):
             g, index = divmod(g, len(axis))
             values[r.path] = float(axis[index])
-        for r, u in zip(sweep.drawn, draws[d] if draws is not None else [], strict=False):
+        for r, u in zip(sweep.drawn, draws[d] if draws else [], strict=False):
             values[r.path] = _from_unit(r, u)
         out.append(values)
     return out
 
 
-def unit_samples(sweep: Sweep) -> np.ndarray:
-    """``count`` points in the unit cube, one coordinate per drawn range."""
+def unit_samples(sweep: Sweep, indices=None) -> np.ndarray:
+    """The sweep's ``count`` points in the unit cube (one coordinate per drawn range), or those
+    at ``indices``. Sobol points are computed from their indices alone (a chunk computes only its
+    own); random and Latin hypercube points need the whole set, drawn and then indexed."""
     dims = len(sweep.drawn)
-    if sweep.method == "random":
-        return np.random.default_rng(sweep.seed).random((sweep.count, dims))
     if sweep.method == "sobol":  # the screen's sampler (scipy's direction numbers, without scipy.stats)
-        return sobol(dims, sweep.count, sweep.seed)
-    from scipy.stats import qmc
+        return sobol(dims, sweep.count, sweep.seed, indices=indices)
+    if sweep.method == "random":
+        points = np.random.default_rng(sweep.seed).random((sweep.count, dims))
+    else:
+        from scipy.stats import qmc
 
-    return qmc.LatinHypercube(d=dims, seed=sweep.seed).random(sweep.count)
+        points = qmc.LatinHypercube(d=dims, seed=sweep.seed).random(sweep.count)
+    return points if indices is None else points[np.asarray(indices, dtype=int)]
 
 
 def _from_unit(r: Range, u: float):
