@@ -184,6 +184,7 @@ def test_friction_coefficients_can_be_swept(tmp_path):
                     {"name": "A4", "phalanx": "middle", "at": "C", "friction": 0.1}],
         "tendons": {"FDP": {"insertion": {"phalanx": "distal", "at": "C"}}}})
     assert row["rof_8.0_deg"] == pytest.approx(simulate(design).rof_at(8.0), abs=1e-9)
+    assert row["release_extends_N"] == pytest.approx(simulate(design).summary["release_extends_N"], abs=1e-9)
 
 
 def test_a_friction_coefficient_can_be_a_free_value():

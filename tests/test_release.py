@@ -50,7 +50,8 @@ def test_with_friction_the_finger_sticks_then_extends_above_the_loading_curve():
     assert min(above) > -1e-6 and max(above) > 30.0  # hysteresis: never below the loading, far above it
     assert s["residual_flexion_deg"] == pytest.approx(0.0, abs=1e-6)  # no tension holds nothing: the springs win
     # the tension left at the insertion rises while the pull falls, then follows it down
-    assert back.insertion_tension_N[1] >= back.insertion_tension_N[0] - 1e-9
+    insertion = back.column("tension_FDP_insertion_N")
+    assert insertion[1] >= insertion[0] - 1e-9
 
 
 @pytest.mark.parametrize("mu", [0.0, 0.1, 0.3])
@@ -78,7 +79,7 @@ def test_the_actuator_never_puts_in_less_than_the_springs_store(mu):
 
 def test_simulate_release_on_the_command_line(capsys):
     assert main(["simulate", str(ROW10), "--release"]) == 0  # without friction: no hysteresis
-    assert "released to 0 N: the finger holds until 8 N, ROF up to 0.0 deg" in capsys.readouterr().out
+    assert "then to 0 N: the finger holds until 8 N, ROF up to 0.0 deg" in capsys.readouterr().out
 
 
 def test_check_tests_release_requirements_and_solve_refuses_them(tmp_path):
@@ -103,5 +104,181 @@ def test_check_tests_release_requirements_and_solve_refuses_them(tmp_path):
     data = {"pulleys": [{"name": "A2", "phalanx": "proximal", "at": {"free": [2.5, 39.5], "start": "C"}}],
             "tendons": {"FDP": {"insertion": {"phalanx": "distal", "at": "C"}}}, "loading": {"tension_N": 8.0},
             "objective": {"maximize": "rof"}, "constraints": {"spec": "spec.yaml"}}
-    with pytest.raises(ConfigError, match="release requirements"):
+    with pytest.raises(ConfigError, match="release_hysteresis_deg_max is tested by .check."):
         read_problem(data, name="p", source=str(tmp_path / "p.yaml"))
+
+
+@pytest.mark.parametrize(("tension", "mu"), [(3.0, 0.2), (8.0, 0.2), (20.0, 0.2), (8.0, 0.05), (8.0, 0.4)])
+def test_the_closed_form_onset_is_where_the_stepped_release_starts_to_extend(tension, mu):
+    """``release_extends_N`` (``tpsopt.model.statics.release_onset_N``, from the loaded state
+    alone) against the release stepped and bisected by ``tpsopt.solvers.release``: one tendon,
+    free and locked joints; tolerance 1e-6 N (the bisection stops at 1e-9 of the tension, the
+    state counts as moved at 1e-8 rad)."""
+    loading = simulate(_design(mu), tension_N=tension)
+    closed = loading.summary["release_extends_N"]
+    back = release(loading, steps=50)
+    assert back.failure is None
+    assert back.summary["extends_below_N"] == pytest.approx(closed, abs=1e-6)
+    assert 0 < closed < tension
+
+
+@pytest.mark.parametrize("share", [0.3, 0.5, 0.7])
+def test_with_two_tendons_the_closed_form_onset_is_a_bound_from_below(share):
+    """Both tendons (the shared tension falls, the share kept): the finger cannot hold below the
+    closed form, so the stepped release extends at or above it (here: at it, to 1e-6 N)."""
+    from tpsopt.design.problem import load_problem
+
+    design = load_problem(PROBLEMS / "both-tendons.yaml").design
+    annular = {f"{p.name}.friction": 0.2 for p in design.pulleys if not p.flexible}
+    design = design.with_values({**annular, "ground_friction": 0.2, "fds_share": share})
+    loading = simulate(design, tension_N=8.0)
+    back = release(loading, steps=50)
+    assert back.failure is None
+    assert back.summary["extends_below_N"] >= loading.summary["release_extends_N"] - 1e-6
+    assert back.summary["extends_below_N"] == pytest.approx(loading.summary["release_extends_N"], abs=1e-6)
+    for tendon in ("FDP", "FDS"):  # each tendon's insertion tension is on the branch
+        assert back.column(f"tension_{tendon}_insertion_N")[-1] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_a_tension_history_releases_then_reloads_onto_the_loading_curve():
+    """``tensions_N: [0, 8, 2, 10, 0]``: released to 2 N the finger first holds (as a plain
+    release does), pulled again past 8 N it is back on the loading curve (the ROF of a loading
+    from zero to 10 N, to 1e-6 deg), and at 0 N straight."""
+    from tpsopt.solvers.release import follow
+
+    design = _design(0.2)
+    loading = simulate(design, tension_N=8.0)
+    history = follow(loading, (2.0, 10.0, 0.0), steps=80)
+    assert history.failure is None
+    events = list(history.curve["event"])
+    assert set(events) == {"release", "reload"} and events.index("reload") > 0
+    top = int(np.argmax(history.tensions_N))
+    assert history.tensions_N[top] == pytest.approx(10.0)
+    assert history.rof_deg[top] == pytest.approx(simulate(design, tension_N=10.0).rof_at(10.0), abs=1e-6)
+    assert history.summary["extends_below_N"] == pytest.approx(release(loading, steps=80).summary["extends_below_N"],
+                                                               abs=1e-9)
+    assert history.summary["residual_flexion_deg"] == pytest.approx(0.0, abs=1e-9)
+    assert history.curve[[c for c in history.curve if c.startswith("locked_")]].notna().all().all()
+
+
+def test_design_files_give_a_release_or_a_tension_history(tmp_path):
+    """``loading.release: true`` or ``loading.tensions_N: [0, peak, ...]``: read, written back by
+    ``Design.to_yaml`` as given, and refused with the key path where they do not make sense."""
+    import yaml
+
+    from tpsopt.design.errors import ConfigError
+    from tpsopt.design.schema import read_design
+
+    base = yaml.safe_load(ROW10.read_text())
+    released = read_design({**base, "loading": {"tension_N": 6.0, "release": True}})
+    assert released.loading.tension_N == 6.0 and released.loading.then_tensions_N == (0.0,)
+    history = read_design({**base, "loading": {"tensions_N": [0, 8, 2.5, 10, 0]}})
+    assert history.loading.tension_N == 8.0 and history.loading.then_tensions_N == (2.5, 10.0, 0.0)
+    for design in (released, history):
+        design.to_yaml(tmp_path / "d.yaml")
+        assert load_design(tmp_path / "d.yaml").loading == design.loading
+    refused = {
+        "loading.release": {"release": "yes"},
+        r"loading.tensions_N\[0\]": {"tensions_N": [1, 8, 0]},
+        r"loading.tensions_N\[2\]": {"tensions_N": [0, 8, 8]},
+        r"loading.tensions_N\[3\]": {"tensions_N": [0, 8, 2, -1]},
+        "loading.tension_N": {"tension_N": 5.0, "tensions_N": [0, 8, 0]},
+        "loading.tensions_N": {"tensions_N": 8},
+    }
+    for where, loading in refused.items():
+        with pytest.raises(ConfigError, match=rf"^{where}: "):
+            read_design({**base, "loading": loading})
+
+
+def test_simulate_a_design_with_a_history_writes_both_branches(tmp_path, capsys):
+    """A design file with ``loading.tensions_N``: ``simulate`` follows it, curve.csv has the
+    loading then the branch (events release/reload), summary.json the hysteresis and the
+    actuator tension for each ROF level."""
+    import json
+
+    import pandas as pd
+    import yaml
+
+    data = yaml.safe_load(ROW10.read_text())
+    data["finger"] = {**(data.get("finger") or {}), "ground_friction": 0.2}
+    data["loading"] = {"tensions_N": [0, 8, 3, 0], "steps": 60}
+    (tmp_path / "d.yaml").write_text(yaml.safe_dump(data))
+    assert main(["simulate", str(tmp_path / "d.yaml"), "--out", str(tmp_path / "out")]) == 0
+    assert "then to 3, 0 N: the finger holds until" in capsys.readouterr().out
+    curve = pd.read_csv(tmp_path / "out" / "curve.csv")
+    assert {"step", "release"} <= set(curve["event"]) and curve["tension_N"].iloc[-1] == 0.0
+    assert curve["locked_PIP"].notna().all()
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["release"]["then_tensions_N"] == [3.0, 0.0]
+    assert set(summary["tension_for_rof_N"]) == {"90", "180"}  # 8 N is not enough for full flexion here
+
+
+def test_the_tension_for_a_rof_is_where_the_loading_reaches_it():
+    """``tension_for_rof_N``: a loading to that tension reaches the level (to 1e-6 deg), one to a
+    millionth less does not; full flexion is the last lock's tension."""
+    from tpsopt.solvers.loading import tensions_for_rof
+
+    design = load_design(ROW10)
+    loading = simulate(design, tension_N=12.0)
+    found = tensions_for_rof(loading)
+    assert set(found) == {"90", "180", "270"}
+    assert found["270"] == pytest.approx(max(loading.summary["lock_tension_N"].values()), abs=1e-12)
+    for level, tension in found.items():
+        assert simulate(design, tension_N=tension).rof_at(tension) >= float(level) - 1e-6
+        assert simulate(design, tension_N=tension * (1 - 1e-6)).rof_at(tension * (1 - 1e-6)) < float(level)
+
+
+def test_solve_bounds_the_release_and_the_stepped_release_meets_the_bound():
+    """problems/friction-glove.yaml: full flexion at least tension with the finger extending again
+    above 9 N on release. The program's bound (a closed form with a weight per joint on the
+    simplex) binds, the optimum released step by step meets it, and it costs tension against the
+    same problem without the release bound."""
+    import dataclasses
+
+    from tpsopt.design.problem import load_problem
+    from tpsopt.optimize.limits import meets
+    from tpsopt.optimize.multistart import solve
+
+    problem = load_problem(PROBLEMS / "friction-glove.yaml")
+    quick = {**problem.starts, "count": 2, "grid": False, "screen": 128}
+    bounded = solve(dataclasses.replace(problem, starts=quick))
+    assert bounded.succeeded and not bounded.warnings
+    limit = problem.constraints["release_extends_N_min"]
+    stepped = bounded.summary["release"]["extends_below_N"]
+    assert meets(stepped, limit, upper=False) and stepped == pytest.approx(limit, abs=1e-3)  # active
+    free = {k: v for k, v in problem.constraints.items() if k != "release_extends_N_min"}
+    unbounded = solve(dataclasses.replace(problem, constraints=free, starts=quick))
+    assert unbounded.succeeded and unbounded.best.verified["release_extends_N"] < limit
+    assert bounded.summary["tension_N"] > unbounded.summary["tension_N"] + 0.05
+
+
+def test_a_release_bound_needs_the_friction_model():
+    from tpsopt.design.errors import ConfigError
+    from tpsopt.design.problem import read_problem
+
+    data = {"pulleys": [{"name": "A2", "phalanx": "proximal", "at": {"free": [2.5, 39.5], "start": "C"}}],
+            "tendons": {"FDP": {"insertion": {"phalanx": "distal", "at": "C"}}},
+            "objective": {"maximize": "rof"}, "constraints": {"release_extends_N_min": 5.0}}
+    with pytest.raises(ConfigError, match="^constraints.release_extends_N_min: needs the friction model"):
+        read_problem(data, name="p")
+    data["finger"] = {"ground_friction": 0.0}
+    assert read_problem(data, name="p").constraints["release_extends_N_min"] == 5.0
+
+
+def test_a_front_over_the_release_bound_costs_tension_once_it_binds():
+    """``pareto`` over ``release_extends_N_min``: every point verified and meeting its bound; the
+    least tension does not fall as the bound rises, and is flat below the unbounded optimum's
+    onset (the bound does not bind there)."""
+    import dataclasses
+
+    from tpsopt.design.problem import load_problem
+    from tpsopt.optimize.pareto import pareto
+
+    problem = load_problem(PROBLEMS / "friction-glove.yaml")
+    problem = dataclasses.replace(problem, starts={**problem.starts, "count": 2, "grid": False, "screen": 128})
+    table = pareto(problem, {"release_extends_N_min": (7.0, 10.0, 4)}).table
+    assert table["verified"].all()
+    assert (table["verified_release_extends_N"] >= table["bound_release_extends_N_min"] * (1 - 1e-7)).all()
+    tension = table.sort_values("bound_release_extends_N_min")["objective_tension_N"].to_numpy()
+    assert (np.diff(tension) >= -1e-3).all() and tension[-1] > tension[0] + 0.3
+    assert tension[1] == pytest.approx(tension[0], abs=1e-3)  # 7 and 8 N: below the free onset (8.27 N)

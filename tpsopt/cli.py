@@ -76,13 +76,14 @@ def _setup_simulate(p):
     p.add_argument("--at", type=_positive(), nargs="+", metavar="T", help="report the ROF at these tensions, N")
     p.add_argument("--json", action="store_true", help="print only the summary, as one JSON object")
     p.add_argument("--release", action="store_true",
-                   help="then release the tendon back to zero tension (with friction: stick, slide back, hysteresis)")
+                   help="then release the tendon back to zero tension (with friction: stick, slide back, hysteresis); "
+                        "a design's loading.release or loading.tensions_N does this without the option")
     p.add_argument("--out", type=Path, help="folder for curve.csv, summary.json and plots")
 
 
 def _run_simulate(args) -> int:
     from tpsopt.output.text import format_summary
-    from tpsopt.solvers.loading import simulate
+    from tpsopt.solvers.loading import simulate, tensions_for_rof
 
     _at_most(args.at, "--at", LIMITS["tensions"])
     design = load_design(args.design)
@@ -92,14 +93,17 @@ def _run_simulate(args) -> int:
     if not len(result.tensions_N):
         print(f"error: {result.failure}", file=sys.stderr)
         return 1
-    if args.release and not result.failure:
-        from tpsopt.solvers.release import release
+    result.summary["tension_for_rof_N"] = tensions_for_rof(result)
+    after = None
+    if (args.release or design.loading.then_tensions_N) and not result.failure:
+        from tpsopt.solvers.release import follow
 
-        result.summary["release"] = release(result).summary
+        after = follow(result, (0.0,) if args.release else None)
+        result.summary["release"] = after.summary
     if args.out:
         from tpsopt.output.folders import write_simulation
 
-        write_simulation(result, args.out)
+        write_simulation(result, args.out, after)
     if args.json:
         print(json_text(result.to_json()))
     else:

@@ -26,7 +26,7 @@ finger:
 pulleys:
 - name: A2
   phalanx: proximal
-  at: 9.565160737
+  at: 8.461136826
   kind: annular
   height_mm: 0.5
   width_mm: 2.0
@@ -34,7 +34,7 @@ pulleys:
   friction: 0.2
 - name: A4
   phalanx: middle
-  at: 10.165140588
+  at: 10.165140583
   kind: annular
   height_mm: 0.5
   width_mm: 2.0
@@ -44,9 +44,10 @@ tendons:
   FDP:
     insertion:
       phalanx: distal
-      at: 8.312368499
+      at: 8.132234482
       height_mm: 0.5
       width_mm: 1.0
 loading:
-  tension_N: 11.319027096
+  tension_N: 11.500251093
+  release: true
   steps: 200

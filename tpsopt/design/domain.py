@@ -8,7 +8,7 @@ import itertools
 import math
 from dataclasses import dataclass, field, replace
 
-from tpsopt.design.errors import ConfigError, number
+from tpsopt.design.errors import RANGES, ConfigError, number
 from tpsopt.names import (
     FINGER_PARAMETERS,
     INSERTION_PARAMETERS,
@@ -128,11 +128,14 @@ class Insertion:
 
 @dataclass(frozen=True)
 class Loading:
-    """Loading to ``tension_N`` in the more loaded tendon, in ``steps`` equal increments."""
+    """Loading to ``tension_N`` in the more loaded tendon, in ``steps`` equal increments; then, if
+    given, the actuator tension goes to each of ``then_tensions_N`` in turn (a release: (0.0,)),
+    with friction sticking and sliding back (``tpsopt.solvers.release``)."""
 
     tension_N: float = LOADING_DEFAULTS["tension_N"]
     fds_share: float = 0.0
     steps: int = LOADING_DEFAULTS["steps"]
+    then_tensions_N: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -264,11 +267,19 @@ class Design:
                 for name, ins in self.tendons
             },
             "loading": {
-                "tension_N": _round(self.loading.tension_N),
+                **_tension_yaml(self.loading),
                 **({"fds_share": _round(self.loading.fds_share)} if len(self.tendons) == 2 else {}),
                 "steps": self.loading.steps,
             },
         }
+
+
+def _tension_yaml(loading: Loading) -> dict:
+    """The loading's tensions as a design file gives them: ``tension_N`` (and ``release: true``), or
+    the whole history ``tensions_N``."""
+    if loading.then_tensions_N in ((), (0.0,)):
+        return {"tension_N": _round(loading.tension_N), **({"release": True} if loading.then_tensions_N else {})}
+    return {"tensions_N": [0.0, _round(loading.tension_N), *(_round(t) for t in loading.then_tensions_N)]}
 
 
 def _changed_parts(design: Design, values: dict):
@@ -329,6 +340,17 @@ def _changed_finger(finger: Finger, values: dict) -> Finger:
                    ground_pulley_mm=tuple(v[14:16]), flexures=flexures, ground_friction=ground_friction)
 
 
+def check_history(loading: Loading) -> None:
+    """The tensions after the loading's: each a tension (0 allowed) and none a repeat of the one before."""
+    previous = loading.tension_N
+    for k, t in enumerate(loading.then_tensions_N):
+        number(t, f"loading.tensions_N[{k + 2}]", minimum=0.0, maximum=RANGES["tension_N"][1])
+        if t == previous:
+            raise ConfigError(f"loading.tensions_N[{k + 2}]", f"repeats the tension before it ({t:g} N); "
+                              "each entry is where the actuator goes next")
+        previous = t
+
+
 def check_design_values(finger: Finger, pulleys, tendons, loading) -> None:
     """The checks a design file gets, on values changed in Python: sizes, positions on bone,
     arrangement and loading. Raises ConfigError naming the key path."""
@@ -369,6 +391,7 @@ def check_design_values(finger: Finger, pulleys, tendons, loading) -> None:
     check_arrangement(pulleys, tendons)
     number(loading.tension_N, "loading.tension_N", positive=True)
     number(loading.fds_share, "loading.fds_share", minimum=0.0, maximum=1.0)
+    check_history(loading)
 
 
 def with_stiffness(design: Design, multipliers) -> Design:

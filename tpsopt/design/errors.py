@@ -58,6 +58,7 @@ RANGES = {
     "bowstringing_mm_max": (0.1, 100.0),
     "pulley_stress_MPa_max": (1e-3, 1000.0),
     "rof_deg_min": (0.0, 270.0),
+    "release_extends_N_min": (1e-3, 1000.0),
     "tension_N_max": (1e-3, 1000.0),
     "theta_deg_min": (-30.0, 180.0),
     "friction": (0.0, 2.0),          # Coulomb coefficient of a tendon on a pulley

@@ -16,7 +16,7 @@ from tpsopt.names import JOINTS, PHALANGES
 
 OBJECTIVES = {"maximize": ("rof",), "minimize": ("tension", "bowstringing", "pulley_stress")}
 # The constraint bounds (each also a sweepable bound for ``pareto``), then the other constraint keys.
-BOUND_KEYS = ("bowstringing_mm_max", "pulley_stress_MPa_max", "rof_deg_min", "tension_N_max")
+BOUND_KEYS = ("bowstringing_mm_max", "pulley_stress_MPa_max", "rof_deg_min", "tension_N_max", "release_extends_N_min")
 # A spec's requirements are constraints too (``check`` then tests exactly what was solved for),
 # and ``spec:`` names a spec file whose requirements (and finger) the problem takes.
 SPEC_KEYS = ("full_flexion_tension_N_max", "posture")
@@ -244,10 +244,11 @@ def _with_spec(data, constraints: dict, design: Design, source: str):
     if isinstance(tension, dict) or abs(design.loading.tension_N - spec.tension_N) > 1e-12:
         raise ConfigError("loading.tension_N", f"must be the spec's tension_N ({spec.tension_N:g} N), fixed, so that "
                           "the problem is solved at the tension the spec is checked at")
-    release = [k for k in RELEASE_KEYS if k in spec.requirements]
+    release = [k for k in RELEASE_KEYS if k in spec.requirements and k not in BOUND_KEYS]
     if release:
-        raise ConfigError(where, f"{path}: its release requirements ({', '.join(release)}) are tested by `check`; "
-                          "`solve` cannot optimise for them yet: give a spec without them")
+        raise ConfigError(where, f"{path}: {', '.join(release)} is tested by `check` (a release simulated "
+                          "step by step); `solve` cannot optimise for it (release_extends_N_min it can): give a "
+                          "spec without it")
     out = dict(constraints)
     for key, value in spec.requirements.items():
         if key == "bowstringing_joints":
@@ -259,6 +260,14 @@ def _with_spec(data, constraints: dict, design: Design, source: str):
         else:
             out[key] = value
     return out, on_finger(design, spec.finger)
+
+
+def _check_release_bound(design: Design, constraints: dict, pareto: dict) -> None:
+    """A release bound needs the model's friction terms (the release holds by friction)."""
+    for where, keys in (("constraints", constraints), ("pareto.vary", pareto.get("vary", {}))):
+        if "release_extends_N_min" in keys and not design.has_friction:
+            raise ConfigError(f"{where}.release_extends_N_min", "needs the friction model: give the pulleys' friction "
+                              "or finger.ground_friction (0 for a release without friction)")
 
 
 def read_problem(data, *, name="problem", source="") -> Problem:
@@ -292,6 +301,7 @@ def read_problem(data, *, name="problem", source="") -> Problem:
     pareto = data.get("pareto") or {}
     check_keys(pareto, "pareto", ("vary",), required=("vary",) if pareto else ())
     pareto = {"vary": read_vary(pareto["vary"], "pareto.vary")} if pareto else {}
+    _check_release_bound(design, constraints, pareto)
     return Problem(design.name, design, tuple(free), objective, constraints, dict(solver),
                    read_starts(data.get("starts")), source, data, robust, pareto)
 

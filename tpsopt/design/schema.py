@@ -27,7 +27,7 @@ from tpsopt.design.domain import (
     check_arrangement,
     check_on_bone,
 )
-from tpsopt.design.errors import LIMITS, ConfigError, check_keys, number, show, whole
+from tpsopt.design.errors import LIMITS, RANGES, ConfigError, check_keys, number, show, whole
 from tpsopt.design.errors import choice as _choice
 from tpsopt.design.errors import name as valid_name
 from tpsopt.design.errors import numbers as _numbers
@@ -205,8 +205,11 @@ def read_tendons(data, path, finger: Finger):
 
 def read_loading(data, path, tendons) -> Loading:
     data = {} if data is None else data
-    check_keys(data, path, ("tension_N", "fds_share", "steps"))
+    check_keys(data, path, ("tension_N", "fds_share", "steps", "release", "tensions_N"))
     tension = number(data.get("tension_N", LOADING_DEFAULTS["tension_N"]), f"{path}.tension_N", within="tension_N")
+    then = read_history(data, path)
+    if "tensions_N" in data:
+        tension = number(data["tensions_N"][1], f"{path}.tensions_N[1]", within="tension_N")
     steps = whole(data.get("steps", LOADING_DEFAULTS["steps"]), f"{path}.steps", 1, LIMITS["steps"])
     names = [t for t, _ in tendons]
     if len(names) == 2:
@@ -215,7 +218,29 @@ def read_loading(data, path, tendons) -> Loading:
         share = 1.0 if names == ["FDS"] else 0.0
         if "fds_share" in data and number(data["fds_share"], f"{path}.fds_share") != share:
             raise ConfigError(f"{path}.fds_share", f"with the {names[0]} alone the share is {share:g}; remove the key")
-    return Loading(tension, share, steps)
+    return Loading(tension, share, steps, then)
+
+
+def read_history(data: dict, path: str) -> tuple[float, ...]:
+    """The tensions after the loading's: ``release: true`` (back to 0) or what follows the peak of
+    ``tensions_N: [0, peak, ...]``."""
+    if "release" in data and not isinstance(data["release"], bool):
+        raise ConfigError(f"{path}.release", f"must be true or false; got {show(data['release'])}")
+    if "tensions_N" not in data:
+        return (0.0,) if data.get("release") else ()
+    for key in ("tension_N", "release"):
+        if key in data:
+            raise ConfigError(f"{path}.{key}", "give either tensions_N (the whole history) or tension_N and "
+                              "release, not both")
+    history = data["tensions_N"]
+    if not isinstance(history, list) or not 2 <= len(history) <= LIMITS["tensions"]:
+        raise ConfigError(f"{path}.tensions_N", f"must be a list of 2 to {LIMITS['tensions']} tensions in N starting "
+                          f"at 0, e.g. [0, 8, 0]; got {show(history)}")
+    if number(history[0], f"{path}.tensions_N[0]") != 0:
+        raise ConfigError(f"{path}.tensions_N[0]", f"must be 0 (the loading starts from the unloaded finger); "
+                          f"got {show(history[0])}")
+    return tuple(number(t, f"{path}.tensions_N[{k}]", minimum=0.0, maximum=RANGES["tension_N"][1])
+                 for k, t in enumerate(history[2:], start=2))
 
 
 DESIGN_KEYS = ("name", "finger", "pulleys", "tendons", "loading")

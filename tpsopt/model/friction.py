@@ -22,6 +22,11 @@ from tpsopt.names import FRICTION_PULLEY_PARAMETER, GROUND_FRICTION
 ACTUATOR_DIRECTION = (1.0, 0.0)
 
 
+def corners(tendon) -> int:
+    """Corners of a tendon's path with a tension ratio: the ground pulley and each pulley's Q and S."""
+    return 1 + 2 * len(tendon.pulleys)
+
+
 def wrap_angles(path) -> list:
     """The angle (rad, >= 0) by which the tendon turns at each corner of its path; the insertion,
     where it ends, has none."""

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from tpsopt.model import backend as bk
 from tpsopt.model.pulley import is_taut, passing_tendons
-from tpsopt.model.statics import RAD_PER_DEG, evaluate
+from tpsopt.model.statics import RAD_PER_DEG, evaluate, release_onset_N
 from tpsopt.model.tendon import path_length, pulley_segments, q_index, spanning_index
 from tpsopt.names import JOINTS, bowstringing_column, stress_column, theta_column
 
@@ -77,12 +77,13 @@ def pulley_stress_MPa(layout, statics, params, pulley):
     return axial, bending, bk.fabs(axial) + bk.fabs(bending)
 
 
-def state_outputs(layout, params, state, tension_N, fds_share):
-    """Every reported quantity of one state, by column name (units in the names).
+def state_outputs(layout, params, state, tension_N, fds_share, log_ratios=None):
+    """Every reported quantity of one state, by column name (units in the names); ``log_ratios``
+    (per tendon, each corner's log tension ratio) for a state of a release, else the pull's.
 
     Works on numbers and on CasADi symbols alike; the order of the keys is fixed by the layout.
     """
-    st = evaluate(layout, params, state, tension_N, fds_share)
+    st = evaluate(layout, params, state, tension_N, fds_share, log_ratios)
     out = {}
     for j, joint in enumerate(JOINTS):
         out[theta_column(joint)] = state[j] / RAD_PER_DEG
@@ -91,6 +92,8 @@ def state_outputs(layout, params, state, tension_N, fds_share):
         out[f"tension_{t.name}_N"] = st.tensions_N[t.name]
         if layout.friction:  # what friction leaves of it at the insertion
             out[f"tension_{t.name}_insertion_N"] = st.segment_tension_N(t.name, len(st.paths[t.name]) - 2)
+    if layout.friction:  # released from this state, the finger holds it down to this tension
+        out["release_extends_N"] = release_onset_N(layout, params, st, fds_share)
     taut = {}
     for k, i in enumerate(layout.flexible):
         _, mu = st.flexible[k]

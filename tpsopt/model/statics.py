@@ -13,7 +13,7 @@ import math
 from dataclasses import dataclass
 
 from tpsopt.model import backend as bk
-from tpsopt.model.friction import ratio_factors, segment_factors
+from tpsopt.model.friction import pulling_ratios, ratio_factors, segment_factors
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.pulley import flexible_balance, passing_tendons, tendon_weights
 from tpsopt.model.tendon import moment_arm, q_index, spanning_index, tendon_path
@@ -101,6 +101,46 @@ def evaluate(layout, params, state, tension_N, fds_share, log_ratios=None):
             flexible_balance(layout, geometry, paths, local, reach, params[f"{name}.width_mm"], i)
         )
     return Statics(geometry, paths, tensions, arms, tendon_moment, spring, flexible, factors)
+
+
+def release_capacity_Nmm_per_N(layout, params, statics, fds_share) -> list:
+    """Per joint, the largest tendon moment per newton of actuator tension once the actuator lets go,
+    N mm/N: every corner's tension ratio at its release bound, T_after = T_before exp(+mu phi), so
+    the segment spanning the joint carries the actuator's tension times exp(+mu Phi), Phi the turn
+    of the path up to it. Released from a state, the finger holds that state while this capacity
+    times the tension still meets every joint's spring moment (:func:`release_onset_N`). None at
+    a joint no tendon spans (its spring has nothing to hold: it stays at rest)."""
+    weights = tendon_weights(layout, fds_share)
+    out = []
+    for j in range(3):
+        if not any(layout.spans(t, j) for t in layout.tendons):
+            out.append(None)
+            continue
+        total = 0.0
+        for t in layout.tendons:
+            if layout.spans(t, j):
+                path = statics.paths[t.name]
+                factors = ratio_factors([-r for r in pulling_ratios(path, layout, params)])
+                total = total + weights[t.name] * factors[spanning_index(path, j)] * statics.moment_arms_mm[t.name, j]
+        out.append(total)
+    return out
+
+
+def release_onset_N(layout, params, statics, fds_share):
+    """The actuator tension below which a released finger starts to extend from this state, N (of
+    the more loaded tendon, the share kept): max over joints of spring moment / release capacity.
+
+    While the tension T is at least that, the segment tensions min(T exp(+mu Phi_k), T_k) (T_k this
+    state's) meet the friction bound at every corner, keep every free joint's moment and every locked
+    joint's moment at least its spring's: the state holds. Below it the joint that sets it cannot be
+    held. Exact with one tendon; with two a bound from below (each tendon at its largest at once).
+    """
+    capacity = release_capacity_Nmm_per_N(layout, params, statics, fds_share)
+    onset = 0.0
+    for spring, most in zip(statics.spring_moment_Nmm, capacity, strict=True):
+        if most is not None:
+            onset = bk.fmax(onset, spring / most)
+    return onset
 
 
 def equilibrium_rows(layout, params, state, statics):

@@ -15,12 +15,19 @@ BACKOFF = 1e-6
 # The verified quantity each constraint bound limits, and whether it is an upper limit.
 BOUND_QUANTITY = {"bowstringing_mm_max": ("bowstringing_mm", True),
                   "pulley_stress_MPa_max": ("pulley_stress_MPa", True),
-                  "rof_deg_min": ("rof_deg", False), "tension_N_max": ("tension_N", True)}
+                  "rof_deg_min": ("rof_deg", False), "tension_N_max": ("tension_N", True),
+                  "release_extends_N_min": ("release_extends_N", False)}
 OBJECTIVE_QUANTITY = {"rof": "rof_deg", "tension": "tension_N", "bowstringing": "bowstringing_mm",
                       "pulley_stress": "pulley_stress_MPa"}
-UNITS = {"rof_deg": "deg", "tension_N": "N", "bowstringing_mm": "mm", "pulley_stress_MPa": "MPa"}
+UNITS = {"rof_deg": "deg", "tension_N": "N", "bowstringing_mm": "mm", "pulley_stress_MPa": "MPa",
+         "release_extends_N": "N"}
 # Two objective values closer than this are a tie (solver noise, not a better design).
 TIE = {"rof": 0.01, "tension": 1e-3, "bowstringing": 1e-3, "pulley_stress": 1e-3}
+
+
+def release_metric(outputs) -> dict:
+    """``release_extends_N`` of a state's outputs (a mapping by name), where the model has it (friction)."""
+    return {"release_extends_N": float(outputs["release_extends_N"])} if "release_extends_N" in outputs else {}
 
 
 def meets(value: float, limit: float, upper: bool) -> bool:
@@ -36,7 +43,8 @@ def margin(value: float, limit: float, upper: bool) -> float:
 
 def violations(bounds: dict, metrics: dict) -> dict:
     """The bounds a design's metrics (``rof_deg``, ``bowstringing_mm``, ``pulley_stress_MPa``,
-    ``tension_N``) do not meet, by bound key, each with how far past it (positive)."""
+    ``tension_N``, with friction ``release_extends_N``) do not meet, by bound key, each with how
+    far past it (positive)."""
     out = {}
     for key, (quantity, upper) in BOUND_QUANTITY.items():
         if key in bounds and not meets(metrics[quantity], bounds[key], upper):

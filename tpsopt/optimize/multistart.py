@@ -24,7 +24,7 @@ from tpsopt.design.errors import ConfigError
 from tpsopt.design.problem import SPEC_KEYS, Problem
 from tpsopt.design.spec import Spec
 from tpsopt.optimize import screen as screening
-from tpsopt.optimize.limits import TIE, better, objective_value, violations
+from tpsopt.optimize.limits import TIE, better, meets, objective_value, release_metric, violations
 from tpsopt.optimize.program import SUCCESS, Program
 from tpsopt.optimize.space import DesignSpace
 from tpsopt.solvers.loading import LoadingResult, simulate
@@ -82,6 +82,7 @@ class SolveResult:
     screen: screening.Screen | None = None
     warnings: list = field(default_factory=list)
     spec_check: object = None  # CheckResult of the spec requirements, when the problem has them
+    release: dict | None = None  # the optimum released step by step, when the problem bounds its release
 
     @property
     def succeeded(self) -> bool:
@@ -144,7 +145,7 @@ def verified_metrics(problem: Problem, result: LoadingResult) -> dict:
     bw = max(v for j, v in s["bowstringing_by_joint_mm"].items() if j in joints)
     (rof,) = s["rof_deg"].values()  # simulate(design) reports the loading tension only
     return {"rof_deg": float(rof), "bowstringing_mm": float(bw), "pulley_stress_MPa": float(s["pulley_stress_MPa"]),
-            "tension_N": float(result.design.loading.tension_N)}
+            "tension_N": float(result.design.loading.tension_N), **release_metric(s)}
 
 
 def run_start(program: Program, start: Start, bounds=None) -> None:
@@ -358,10 +359,28 @@ def solve(problem: Problem, progress=None) -> SolveResult:
                          time.perf_counter() - t0, screen=screened)
     if best is not None and any(k in problem.constraints for k in SPEC_KEYS):
         result.spec_check = spec_check(problem, best.design)
+    if best is not None and "release_extends_N_min" in problem.constraints:
+        result.release, note = release_check(problem, best)
+        warnings += [note] if note else []
     result.warnings = warnings
     result.summary = summarize(result)
     result.warnings = result.summary["warnings"]  # with the agreement's
     return result
+
+
+def release_check(problem: Problem, best: Start) -> tuple[dict, str | None]:
+    """The optimum's release simulated step by step (``tpsopt.solvers.release``, independent of
+    the program's closed form): its summary, and a warning if it does not meet the bound."""
+    from tpsopt.solvers.release import release
+
+    back = release(best.result).summary
+    limit, onset = problem.constraints["release_extends_N_min"], back["extends_below_N"]
+    if back["release_failure"] or onset is None:
+        return back, f"the release simulation of the optimum failed: {back['release_failure'] or 'it never extends'}"
+    if not meets(onset, limit, upper=False):
+        return back, (f"released step by step, the optimum extends below {onset:.6g} N, not above "
+                      f"{limit:g} N (the program's closed form gave {best.verified['release_extends_N']:.6g} N)")
+    return back, None
 
 
 def _tie_break(program: Program, problem: Problem, best: Start, starts: list[Start]):

@@ -24,9 +24,15 @@ from tpsopt.control import checkpoint, solver_output_to_stderr
 from tpsopt.design.domain import stiffness_band_corners
 from tpsopt.design.problem import BOUND_KEYS, Problem
 from tpsopt.model.outputs import pulley_stress_MPa, state_outputs
-from tpsopt.model.statics import RAD_PER_DEG, equilibrium_rows, evaluate
+from tpsopt.model.statics import (
+    RAD_PER_DEG,
+    equilibrium_rows,
+    evaluate,
+    release_capacity_Nmm_per_N,
+    stiffness_Nmm_per_rad,
+)
 from tpsopt.names import JOINTS, PHALANGES, bowstringing_column, stiffness_parameter, stress_column
-from tpsopt.optimize.limits import BACKOFF
+from tpsopt.optimize.limits import BACKOFF, release_metric
 from tpsopt.optimize.space import DesignSpace
 from tpsopt.solvers.inputs import layout_of, parameter_vector
 
@@ -90,6 +96,15 @@ def stress_terms(layout, statics, params) -> list:
         axial, bending, _ = pulley_stress_MPa(layout, statics, params, i)
         terms += [s1 * axial + s2 * bending for s1 in (1, -1) for s2 in (1, -1)]
     return terms
+
+
+def release_margins(layout, params, statics, fds_share, extends_N):
+    """Per joint, how far its spring moment is past what the released tendon can still hold at
+    ``extends_N``, over the joint's stiffness, rad: the finger starts to extend above that tension
+    (``tpsopt.model.statics.release_onset_N`` >= it) if any joint's margin is >= 0."""
+    capacity = release_capacity_Nmm_per_N(layout, params, statics, fds_share)
+    return [(statics.spring_moment_Nmm[j] - extends_N * capacity[j]) / stiffness_Nmm_per_rad(params, j)
+            if capacity[j] is not None else -1.0 for j in range(3)]  # a joint no tendon spans never extends first
 
 
 def requirement_constraints(bound: dict, rof, bw_terms, ps_terms, full_flexion_deg: float = math.inf) -> Rows:
@@ -205,9 +220,17 @@ class Program:
         scenario = self._scenario_function(u, params, tension, share)
         xs = [ca.SX.sym(f"x{s}", self.nx) for s in range(self.ns)]
         rows, rofs, bws, stresses, comps = Rows(), [], [], [], []
+        # the release bound, max over joints of a margin >= 0, exactly: a weight per joint on the
+        # simplex, sum(weight * margin) >= 0 (its largest value over the simplex is the max)
+        self.n_pick = 3 * self.ns if "release_extends_N_min" in self.active else 0
+        pick = ca.SX.sym("pick", self.n_pick)
         for s, m in enumerate(self.scenarios):
-            g_s, rof_s, bw_s, ps_s, comp_s = scenario(u, xs[s], ca.DM(m), self.eps, self.bounds_sym)
+            g_s, rof_s, bw_s, ps_s, comp_s, release_s = scenario(u, xs[s], ca.DM(m), self.eps, self.bounds_sym)
             rows.extend(Rows([g_s], self._scenario_lbg, self._scenario_ubg))
+            if self.n_pick:
+                weights = pick[3 * s: 3 * s + 3]
+                rows.add(ca.sum1(weights) - 1, 0.0, 0.0)
+                rows.add(ca.dot(weights, release_s), 0.0, ca.inf)
             rofs.append(rof_s)
             bws.append(bw_s)
             stresses.append(ps_s)
@@ -231,7 +254,7 @@ class Program:
         epi, f, user, objective_rows = self._objective(tension, rofs, bws, stresses)
         rows.extend(objective_rows)
         self.n_epi = epi.shape[0]
-        self.w = ca.vertcat(u, X, epi)
+        self.w = ca.vertcat(u, X, epi, pick)
         self.objective_fn = ca.Function("objective", [self.w], [user])
         self.g = ca.vertcat(*rows.g)
         self.lbg, self.ubg = np.array(rows.lbg, dtype=float), np.array(rows.ubg, dtype=float)
@@ -278,9 +301,12 @@ class Program:
         ps = stress_terms(self.layout, st, scaled)
         bound = {k: self.bounds_sym[i] for i, k in enumerate(self.active)}
         rows.extend(requirement_constraints(bound, rof, bw, ps, sum(self.problem.design.finger.limits_deg)))
+        release = release_margins(self.layout, scaled, st, share, bound["release_extends_N_min"] * (1 + BACKOFF)) \
+            if "release_extends_N_min" in bound else [0.0] * 3
         self._scenario_lbg, self._scenario_ubg = rows.lbg, rows.ubg
         return ca.Function("scenario", [u, x, multipliers, self.eps, self.bounds_sym],
-                           [ca.vertcat(*rows.g), rof, ca.vertcat(*bw), ca.vertcat(*ps), ca.mmax(ca.vertcat(*products))])
+                           [ca.vertcat(*rows.g), rof, ca.vertcat(*bw), ca.vertcat(*ps), ca.mmax(ca.vertcat(*products)),
+                            ca.vertcat(*release)])
 
     def _equilibrium_function(self, u, params, share) -> ca.Function:
         """The equilibrium rows and complementarity at a given tension, as a function of
@@ -328,8 +354,8 @@ class Program:
         x_high = limits + pulleys_high
         case_low = [case.angles_low_rad(limits) + pulleys_low for case in self.cases] * self.ns
         case_high = [limits + pulleys_high] * len(self.cases) * self.ns
-        return (np.r_[np.zeros(self.nu), x_low * self.ns, *case_low, [0.0] * self.n_epi],
-                np.r_[np.ones(self.nu), x_high * self.ns, *case_high, [np.inf] * self.n_epi])
+        return (np.r_[np.zeros(self.nu), x_low * self.ns, *case_low, [0.0] * self.n_epi, [0.0] * self.n_pick],
+                np.r_[np.ones(self.nu), x_high * self.ns, *case_high, [np.inf] * self.n_epi, [1.0] * self.n_pick])
 
     def bound_values(self, overrides=None) -> list[float]:
         """The constraint bounds in the order of the program's parameters."""
@@ -353,7 +379,7 @@ class Program:
         if self.n_epi:
             epi = [{"rof": rof_deg, "bowstringing": bw_mm, "pulley_stress": ps_MPa}[self.problem.objective[1]]]
         cases = [case_states[k] if k < len(case_states) else x0 for k in range(len(self.cases))]
-        return np.r_[u0, np.tile(x0, self.ns), *(cases * self.ns), epi]
+        return np.r_[u0, np.tile(x0, self.ns), *(cases * self.ns), epi, np.full(self.n_pick, 1 / 3)]
 
     def complementarity(self, w) -> float:
         """The largest complementarity product (gap * force) over every state of a program vector."""
@@ -377,7 +403,8 @@ class Program:
             bw = [y[bowstringing_column(j)] for j in joints if bowstringing_column(j) in y]
             ps = [y[stress_column(p.name)] for p in self.layout.pulleys]
             out.append({"rof_deg": float(y["rof_deg"]), "bowstringing_mm": float(max(bw)),
-                        "pulley_stress_MPa": float(max(ps)) if ps else 0.0, "tension_N": tension})
+                        "pulley_stress_MPa": float(max(ps)) if ps else 0.0, "tension_N": tension,
+                        **release_metric(y)})
         return out
 
     def solve(self, w0, bounds=None):

@@ -138,6 +138,8 @@ def summarize(result) -> dict:
         "warnings": list(result.warnings) + agree["warnings"],
         "solve_seconds": result.seconds,
     })
+    if result.release is not None:
+        summary["release"] = result.release
     if problem.robust:
         summary["robust"] = robust_report(problem, result.best)
     if not result.best:
@@ -245,7 +247,13 @@ def format_solve(summary: dict) -> str:
         "the screened design as it is"
     lines = [f"{summary['name']}: {o['sense']} {o['quantity']} = {o['value']:.3f} {unit} (verified by loading "
              f"from zero; {how})"]
-    lines += _loading_lines(summary) + _binding_lines(summary) + _confidence_lines(summary)
+    lines += _loading_lines(summary) + _binding_lines(summary)
+    release = summary.get("release")
+    if release and not release["release_failure"]:
+        limit = summary["constraints"]["release_extends_N_min"]
+        lines.append(f"  released step by step: it holds until {release['extends_below_N']:.6g} N (limit {limit:g} N), "
+                     f"ROF up to {release['hysteresis_deg']:.1f} deg above the loading's at equal tension")
+    lines += _confidence_lines(summary)
     lines.append("  design: " + ", ".join(f"{k} = {v:.2f}" for k, v in summary["design"].items()))
     if "solve_seconds" in summary:
         lines.append(f"  {summary['solve_seconds']:.2f} s")

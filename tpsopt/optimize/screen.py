@@ -15,7 +15,7 @@ import numpy as np
 from tpsopt.design.domain import Design, with_stiffness
 from tpsopt.design.errors import ConfigError
 from tpsopt.names import JOINTS
-from tpsopt.optimize.limits import better, objective_value, violations
+from tpsopt.optimize.limits import better, objective_value, release_metric, violations
 from tpsopt.optimize.sobol import sobol
 from tpsopt.optimize.space import DesignSpace
 
@@ -77,15 +77,19 @@ def metrics_of(row, joints, tension_N: float) -> dict | None:
         return None
     bw = [row[f"bowstringing_{j}_mm"] for j in joints if f"bowstringing_{j}_mm" in row]
     return {"rof_deg": float(sum(row[f"theta_{j}_deg"] for j in JOINTS)), "bowstringing_mm": float(max(bw)),
-            "pulley_stress_MPa": float(row["pulley_stress_MPa"]), "tension_N": tension_N}
+            "pulley_stress_MPa": float(row["pulley_stress_MPa"]), "tension_N": tension_N, **release_metric(row)}
 
 
 def worst_of(metrics: list[dict]) -> dict:
-    """The worst over stiffness scenarios: least ROF, most bowstringing and pulley stress."""
-    return {"rof_deg": min(m["rof_deg"] for m in metrics),
-            "bowstringing_mm": max(m["bowstringing_mm"] for m in metrics),
-            "pulley_stress_MPa": max(m["pulley_stress_MPa"] for m in metrics),
-            "tension_N": metrics[0]["tension_N"]}
+    """The worst over stiffness scenarios: least ROF, most bowstringing and pulley stress (and,
+    with friction, the least tension the finger holds down to on release)."""
+    out = {"rof_deg": min(m["rof_deg"] for m in metrics),
+           "bowstringing_mm": max(m["bowstringing_mm"] for m in metrics),
+           "pulley_stress_MPa": max(m["pulley_stress_MPa"] for m in metrics),
+           "tension_N": metrics[0]["tension_N"]}
+    if "release_extends_N" in metrics[0]:
+        out["release_extends_N"] = min(m["release_extends_N"] for m in metrics)
+    return out
 
 
 def normalised_violation(bounds: dict, metrics: dict) -> float:

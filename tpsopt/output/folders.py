@@ -18,18 +18,24 @@ from tpsopt.output.atomic import output_folder, write_json
 from tpsopt.output.text import table2_markdown
 
 
-def write_simulation(result, folder) -> None:
-    """``curve.csv``, ``summary.json`` and ``flexion.png`` into ``folder``, all or nothing."""
+def write_simulation(result, folder, after=None) -> None:
+    """``curve.csv``, ``summary.json`` and ``flexion.png`` into ``folder``, all or nothing; the
+    states ``after`` the loading (a release), if given, follow the loading's in the curve."""
     with output_folder(folder) as out:
         curve = result.curve.copy()
         curve.insert(2, "converged", result.failure is None)
+        if after is not None:
+            rest = after.curve
+            rest.insert(2, "converged", after.failure is None)
+            curve = pd.concat([curve, rest], ignore_index=True)
         curve.to_csv(out / "curve.csv", index=False)
         write_json(out / "summary.json", result.summary)
         fig, axes = plt.subplots(1, 3, figsize=(11, 3.4), layout="constrained")
         at = [float(t) for t in result.summary["rof_deg"]]
-        plots.plot_loading(result.curve, axes, at=at, bowstringing_limit_mm=PAPER_BW_LIMIT_MM)
-        fig.suptitle(f"{result.design.name} (dotted: the requested tensions; dashed: the paper's 9 mm limit)",
-                     fontsize="small")
+        plots.plot_loading(curve, axes, at=at, bowstringing_limit_mm=PAPER_BW_LIMIT_MM)
+        after_text = "; thin dashed: after the loading" if after is not None else ""
+        fig.suptitle(f"{result.design.name} (dotted: the requested tensions; dashed red: the paper's 9 mm limit"
+                     f"{after_text})", fontsize="small")
         plots.save(fig, out / "flexion.png")
         write_drawing(result, [result.summary["tension_N"]], out / "finger.png")
 
@@ -185,7 +191,8 @@ def _start_label(result) -> str:
     broken = violations(result.problem.constraints, metrics)
     if not broken:
         return "start design (feasible)"
-    short = {"bowstringing_mm": "Bw", "pulley_stress_MPa": "PS", "rof_deg": "ROF", "tension_N": "T"}
+    short = {"bowstringing_mm": "Bw", "pulley_stress_MPa": "PS", "rof_deg": "ROF", "tension_N": "T",
+             "release_extends_N": "holds to"}
     parts = [f"{short[q]} {metrics[q]:.1f} {UNITS[q]} vs {result.problem.constraints[k]:g}"
              for k in broken for q in [BOUND_QUANTITY[k][0]]]
     return "start design, infeasible: " + ", ".join(parts)

@@ -71,13 +71,26 @@ def lock_key(ax):
     return ax
 
 
+# Events of the states that follow a loading (``tpsopt.solvers.release``): drawn dashed.
+AFTER_LOADING = ("release", "reload")
+
+
+def _loading_rows(curve: pd.DataFrame) -> pd.DataFrame:
+    return curve[~curve["event"].isin(("at", *AFTER_LOADING))]
+
+
 def plot_joint_angles(curve: pd.DataFrame, ax=None):
-    """MCP, PIP and DIP angles and their sum (ROF) against tension."""
+    """MCP, PIP and DIP angles and their sum (ROF) against tension; the states after the loading
+    (a release), if any, dashed."""
     ax = _axes(ax)
-    rows = curve[curve["event"] != "at"]
+    rows, after = _loading_rows(curve), curve[curve["event"].isin(AFTER_LOADING)]
     for joint in LOCK_MARKERS:
-        ax.plot(rows["tension_N"], rows[f"theta_{joint}_deg"], label=joint)
+        line, = ax.plot(rows["tension_N"], rows[f"theta_{joint}_deg"], label=joint)
+        if len(after):
+            ax.plot(after["tension_N"], after[f"theta_{joint}_deg"], ls="--", lw=1, color=line.get_color())
     ax.plot(rows["tension_N"], rows["rof_deg"], "k", lw=2, label="ROF")
+    if len(after):
+        ax.plot(after["tension_N"], after["rof_deg"], "k--", lw=1.5, label="ROF after (release)")
     ax.set_xlabel("tendon tension (N)")
     ax.set_ylabel("angle (deg)")
     ax.legend(fontsize="small")
@@ -88,7 +101,7 @@ def plot_joint_angles(curve: pd.DataFrame, ax=None):
 def plot_loading(curve: pd.DataFrame, axes, at=(), bowstringing_limit_mm=None):
     """A loading in three panels: joint angles and ROF; bowstringing per joint (with a limit line
     if given); stress per pulley. Requested tensions ``at`` (N) are marked. Returns the axes."""
-    rows = curve[curve["event"] != "at"]
+    rows = _loading_rows(curve)
     exact = curve[curve["event"] == "at"]
     plot_joint_angles(curve, ax=axes[0])
     panels = ((axes[1], [c for c in curve if c.startswith("bowstringing_") and c.count("_") == 2], "Bw {} (mm)"),

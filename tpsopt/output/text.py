@@ -35,16 +35,27 @@ def format_summary(summary: dict) -> str:
     if summary["taut"]:
         lines.append("  flexible pulleys    " + "  ".join(f"{p} {'taut' if t else 'slack'}"
                                                       for p, t in summary["taut"].items()))
+    needed = summary.get("tension_for_rof_N")
+    if needed:
+        lines.append(f"  tension for ROF     {'  '.join(f'{r} deg {t:.3f} N' for r, t in needed.items())} (actuator)")
     lines.append(f"  {summary['states']} states, largest equilibrium residual {summary['max_residual_Nmm']:.1e} N mm")
     release = summary.get("release")
     if release:
-        if release["release_failure"]:
-            lines.append(f"  release: {release['release_failure']}")
-        else:
-            lines.append(f"  released to 0 N: the finger holds until {release['extends_below_N']:.3g} N, ROF up to "
-                         f"{release['hysteresis_deg']:.1f} deg above the loading's at equal tension (hysteresis), "
-                         f"{round(release['residual_flexion_deg'], 1) + 0.0:.1f} deg left at 0 N")
+        lines.append(_release_line(release))
     return "\n".join(lines)
+
+
+def _release_line(release: dict) -> str:
+    """What followed the loading: where the finger starts to extend, the hysteresis, what is left."""
+    then = ", ".join(f"{t:g}" for t in release["then_tensions_N"])
+    if release["release_failure"]:
+        return f"  then to {then} N: {release['release_failure']}"
+    parts = [f"ROF up to {release['hysteresis_deg']:.1f} deg above the loading's at equal tension (hysteresis)"]
+    if release["extends_below_N"] is not None:
+        parts.insert(0, f"the finger holds until {release['extends_below_N']:.3g} N")
+    if release["residual_flexion_deg"] is not None:
+        parts.append(f"{round(release['residual_flexion_deg'], 1) + 0.0:.1f} deg left at 0 N")
+    return f"  then to {then} N: " + ", ".join(parts)
 
 
 def table2_markdown(table2) -> str:

@@ -126,6 +126,8 @@ def _summary_row(plan, rof, locks, y) -> dict:
     row.update({f"stress_{name}_MPa": v for name, v in stress.items()})
     worst = max(stress, key=stress.get) if stress else None
     row.update(pulley_stress_MPa=stress[worst] if stress else 0.0, pulley_stress_at=worst)
+    if "release_extends_N" in y:
+        row["release_extends_N"] = float(y["release_extends_N"])
     return row
 
 
@@ -155,4 +157,6 @@ def _row(plan, result, failure) -> dict:
     row.update(bowstringing_mm=s["bowstringing_mm"], bowstringing_joint=s["bowstringing_joint"])
     row.update({f"stress_{name}_MPa": v for name, v in s["stress_by_pulley_MPa"].items()})
     row.update(pulley_stress_MPa=s["pulley_stress_MPa"], pulley_stress_at=s["pulley_stress_at"])
+    if "release_extends_N" in s:
+        row["release_extends_N"] = s["release_extends_N"]
     return row

@@ -20,6 +20,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from tpsopt.model.friction import corners
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.layout import Layout
 from tpsopt.model.outputs import state_outputs
@@ -192,16 +193,23 @@ def lock_function(layout: Layout, iterations: int = 10) -> ca.Function:
 
 
 @lru_cache(maxsize=256)
-def outputs_function(layout: Layout) -> tuple[ca.Function, tuple[str, ...]]:
-    """Named outputs of a state (``tpsopt.model.outputs.state_outputs``): (x, p, tension_N, fds_share) -> y.
+def outputs_function(layout: Layout, ratios: bool = False) -> tuple[ca.Function, tuple[str, ...]]:
+    """Named outputs of a state (``tpsopt.model.outputs.state_outputs``): (x, p, tension_N, fds_share) -> y,
+    with ``ratios`` (x, p, tension_N, fds_share, rho) -> y: each corner's log tension ratio given,
+    tendon after tendon (a state of a release, ``tpsopt.solvers.release``).
 
     Returns the function and the output names; call it with N columns to evaluate N states.
     """
     s = Symbols(layout)
-    out = state_outputs(layout, s.params, s.state, s.tension, s.share)
+    rho = ca.SX.sym("rho", sum(corners(t) for t in layout.tendons) if ratios else 0)
+    by_tendon, k = {}, 0
+    for t in layout.tendons if ratios else ():
+        by_tendon[t.name] = [rho[k + i] for i in range(corners(t))]
+        k += corners(t)
+    out = state_outputs(layout, s.params, s.state, s.tension, s.share, by_tendon if ratios else None)
     names = tuple(out)
-    f = ca.Function("outputs", [s.x, s.p, s.tension, s.share], [ca.vertcat(*out.values())])
-    return f, names
+    inputs = [s.x, s.p, s.tension, s.share, *([rho] if ratios else [])]
+    return ca.Function("outputs", inputs, [ca.vertcat(*out.values())]), names
 
 
 @lru_cache(maxsize=256)

@@ -265,6 +265,47 @@ def simulate(design: Design, tension_N: float | None = None, at=None) -> Loading
     return finish_loading(plan, x0, settle(plan.run, x0, plan.tensions))
 
 
+ROF_LEVELS_DEG = (90.0, 180.0)  # besides full flexion: where tension_for_rof_N reports the tension
+# A ROF this close to a level reaches it: a design solved for least tension at full flexion ends a
+# few 1e-7 deg short of it (the program's limit tolerance).
+ROF_REACHED_DEG = 1e-5
+
+
+def tension_for_rof(result: LoadingResult, rof_deg: float) -> float | None:
+    """The actuator tension at which a loading first reaches ``rof_deg``, N (of the more loaded
+    tendon): bisected to 1e-9 of it between the recorded states around it, exact at a lock (within
+    ``ROF_REACHED_DEG``); None if the loading does not reach it."""
+    rows = list(range(len(result.events)))  # in order of tension, the exact states too
+    rof = result.column("rof_deg")[rows]
+    reached = np.nonzero(rof >= rof_deg - ROF_REACHED_DEG)[0]
+    if not len(reached):
+        return None
+    k = int(reached[0])
+    if k == 0 or abs(rof[k] - rof_deg) <= ROF_REACHED_DEG:
+        return float(result.tensions_N[rows[k]])
+    low, high = float(result.tensions_N[rows[k - 1]]), float(result.tensions_N[rows[k]])
+    x, locked = result.states[:, rows[k - 1]], result.locked[:, rows[k - 1]].astype(float)
+    run = plan_loading(result.design).run
+    while high - low > 1e-9 * high:
+        middle = (low + high) / 2
+        x_mid, r = run.solve(x, middle, locked)
+        if not r <= RESIDUAL_TOLERANCE:
+            break
+        if x_mid[:3].sum() >= np.radians(rof_deg):
+            high = middle
+        else:
+            low, x = middle, x_mid
+    return high
+
+
+def tensions_for_rof(result: LoadingResult) -> dict:
+    """``tension_for_rof_N``: the actuator tension (N) for a ROF of 90 and 180 deg and for full
+    flexion, those the loading reaches, by the ROF in deg ("90", "180", "270")."""
+    levels = [*ROF_LEVELS_DEG, float(sum(result.design.finger.limits_deg))]
+    found = {f"{level:g}": tension_for_rof(result, level) for level in sorted(set(levels))}
+    return {k: v for k, v in found.items() if v is not None}
+
+
 @dataclass
 class LoadingPlan:
     """What a loading needs before it starts: the run (layout, parameters), the final tension,
@@ -557,8 +598,8 @@ def summarize(result: LoadingResult, layout, target: float, at, contacts=None) -
         "converged": result.failure is None,
         "failure": result.failure,
         **({"pulley_contacts": contacts} if contacts else {}),
-        **({"tension_at_insertion_N": {t.name: value(f"tension_{t.name}_insertion_N") for t in layout.tendons}}
-           if layout.friction else {}),
+        **({"tension_at_insertion_N": {t.name: value(f"tension_{t.name}_insertion_N") for t in layout.tendons},
+            "release_extends_N": value("release_extends_N")} if layout.friction else {}),
     }
 
 

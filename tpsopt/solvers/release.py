@@ -18,21 +18,21 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from tpsopt.model.friction import pulling_ratios, slip_rows
+from tpsopt.model.friction import corners, pulling_ratios, slip_rows
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.statics import RAD_PER_DEG, residual
 from tpsopt.model.tendon import path_length, tendon_path
-from tpsopt.solvers.compiled import Symbols
+from tpsopt.names import JOINTS, locked_column
+from tpsopt.solvers.compiled import Symbols, outputs_function
 from tpsopt.solvers.inputs import layout_of, parameter_vector, parameters_of
 
-NEWTON_TOL = 1e-10
+# rad (joint rows) and mm (corner rows); at 1e-10 a step where a locked joint lets go can stall at 3e-10
+NEWTON_TOL = 1e-9
 MAX_ITERATIONS = 60
 MAX_HALVINGS = 8
-
-
-def corners(tendon) -> int:
-    """Corners of a tendon's path with a tension ratio: the ground pulley and each pulley's Q and S."""
-    return 1 + 2 * len(tendon.pulleys)
+MOVED_RAD = 1e-8  # a joint angle this far from the loading's end: the finger extends
+AT_LIMIT_RAD = 1e-9  # a joint this close to its limit is at it (reported as locked)
+ONSET_TOL = 1e-9  # relative, the bisection of the tension at which it starts to
 
 
 @lru_cache(maxsize=64)
@@ -55,15 +55,38 @@ def release_function(layout) -> ca.Function:
 
 @dataclass
 class ReleaseResult:
-    """The release branch: actuator tensions (N, falling), states, ROF (deg), the tension at the
-    insertion (N), and the hysteresis against the loading."""
+    """What follows a loading (a release, or a tension history): actuator tensions (N) in the
+    order the actuator went through them, states, every named output (``outputs`` by
+    ``output_names``, with each corner's ratios: the stress and moments of a sticking tendon),
+    and the hysteresis against the loading in ``summary``."""
 
     tensions_N: np.ndarray
     states: np.ndarray
-    rof_deg: np.ndarray
-    insertion_tension_N: np.ndarray
+    locked: np.ndarray  # 3 x n: each joint at its limit
+    outputs: np.ndarray
+    output_names: tuple
     summary: dict = field(default_factory=dict)
     failure: str | None = None
+
+    def column(self, name: str) -> np.ndarray:
+        """One output over the states (``rof_deg``, ``tension_FDP_insertion_N``, ...)."""
+        return self.outputs[self.output_names.index(name)]
+
+    @property
+    def rof_deg(self) -> np.ndarray:
+        return self.column("rof_deg")
+
+    @property
+    def curve(self):
+        """The states as a DataFrame: ``tension_N``, ``event`` ("release" where the tension falls,
+        "reload" where it rises again), then every output."""
+        import pandas as pd
+
+        rising = np.r_[False, np.diff(self.tensions_N) > 0]
+        data = {"tension_N": self.tensions_N, "event": np.where(rising, "reload", "release")}
+        data.update(zip(self.output_names, self.outputs, strict=True))
+        data.update({locked_column(joint): self.locked[j] for j, joint in enumerate(JOINTS)})
+        return pd.DataFrame(data)
 
 
 def loading_ratios(layout, params, state) -> dict:
@@ -103,46 +126,89 @@ def _newton(fn, z, previous, p, tension, share):
 
 
 def release(loading, steps: int | None = None) -> ReleaseResult:
-    """Release a loading's tendon from its final tension back to zero.
+    """Release a loading's tendon from its final tension back to zero: :func:`follow` to 0 N."""
+    return follow(loading, (0.0,), steps)
+
+
+def follow(loading, targets=None, steps: int | None = None) -> ReleaseResult:
+    """From a loading's final state, take the actuator tension to each of ``targets`` in turn.
 
     Parameters
     ----------
     loading : LoadingResult
         From :func:`tpsopt.simulate`, converged; its design's friction decides the hysteresis
         (without friction the release retraces the loading).
+    targets : sequence of float, optional
+        Tensions, N (default the design's ``loading.then_tensions_N``, else 0: a release).
     steps : int, optional
-        Equal tension decrements (default the design's ``loading.steps``).
+        Equal tension steps over a change as large as the loading's (default ``loading.steps``;
+        smaller changes get proportionally fewer, at least one).
 
     Returns
     -------
     ReleaseResult
-        The branch and ``summary``: ``hysteresis_deg`` (largest release - loading ROF at equal
-        tension), ``extends_below_N`` (the actuator tension at which the finger starts to extend
-        again), ``residual_flexion_deg`` (the ROF at zero tension).
+        The branch and ``summary``: ``hysteresis_deg`` (largest ROF above the loading's at equal
+        tension), ``extends_below_N`` (the actuator tension below which the finger starts to extend
+        again, bisected), ``residual_flexion_deg`` (the ROF at the end, if that is 0 N).
     """
     design = loading.design
     layout = layout_of(design)
     p, params = parameter_vector(design, layout), parameters_of(design)
     top = float(loading.tensions_N.max())
+    targets = tuple(targets if targets is not None else design.loading.then_tensions_N or (0.0,))
     x = np.asarray(loading.state_at(top), dtype=float)
     ratios = loading_ratios(layout, params, x)
     z = np.concatenate([x, *[np.asarray(ratios[t.name], dtype=float) for t in layout.tendons]])
     fn = release_function(layout)
     steps = steps or design.loading.steps
     tensions, states, rho_rows = [top], [x.copy()], [z[layout.state_size:].copy()]
-    share, failure = design.loading.fds_share, None
-    for target in top * (1 - np.arange(1, steps + 1) / steps):
-        z_new, norm = _step(fn, z, p, tensions[-1], float(target), share)
-        if not norm <= NEWTON_TOL:
-            failure = f"no equilibrium of the release found below {tensions[-1]:.4g} N (residual {norm:.1e})"
+    share, failure, first_leg = design.loading.fds_share, None, None
+    for goal in targets:
+        start = tensions[-1]
+        count = max(1, round(steps * abs(goal - start) / top))
+        for target in start + (goal - start) * np.arange(1, count + 1) / count:
+            z_new, norm = _step(fn, z, p, tensions[-1], float(target), share)
+            if not norm <= NEWTON_TOL:
+                failure = f"no equilibrium found from {tensions[-1]:.4g} N toward {goal:g} N (residual {norm:.1e})"
+                break
+            z = z_new
+            tensions.append(float(target))
+            states.append(z[: layout.state_size].copy())
+            rho_rows.append(z[layout.state_size:].copy())
+        first_leg = first_leg or len(tensions)
+        if failure:
             break
-        z = z_new
-        tensions.append(float(target))
-        states.append(z[: layout.state_size].copy())
-        rho_rows.append(z[layout.state_size:].copy())
-    result = _result(layout, params, np.array(tensions), np.array(states), rho_rows, failure)
-    result.summary = hysteresis(loading, result)
+    result = _result(layout, params, p, share, np.array(tensions), np.array(states), rho_rows, failure)
+    falling = targets[0] < top  # the first leg is a release: where does the finger start to extend?
+    onset = _onset(fn, p, share, tensions[:first_leg], states[:first_leg], rho_rows[:first_leg]) if falling else None
+    result.summary = {"then_tensions_N": list(targets), **hysteresis(loading, result, onset)}
     return result
+
+
+def _moved(x, top) -> bool:
+    return float(np.abs(np.asarray(x[:3]) - top[:3]).max()) > MOVED_RAD
+
+
+def _onset(fn, p, share, tensions, states, rho_rows) -> float | None:
+    """The tension below which the finger starts to extend, N: bisected (to ``ONSET_TOL``) between
+    the last step that held the loading's posture and the first that did not; None if none moved."""
+    top = states[0]
+    moving = [k for k, x in enumerate(states) if _moved(x, top)]
+    if not moving:
+        return None
+    k = moving[0]
+    held_t, moved_t = tensions[k - 1], tensions[k]
+    held_z = np.concatenate([states[k - 1], rho_rows[k - 1]])
+    while held_t - moved_t > ONSET_TOL * max(held_t, 1.0):
+        middle = (held_t + moved_t) / 2
+        z, norm = _step(fn, held_z, p, held_t, middle, share)
+        if not norm <= NEWTON_TOL:
+            break
+        if _moved(z, top):
+            moved_t = middle
+        else:
+            held_t, held_z = middle, z
+    return float(held_t)
 
 
 def _step(fn, z, p, start, target, share):
@@ -163,27 +229,28 @@ def _step(fn, z, p, start, target, share):
     return z, norm
 
 
-def _result(layout, params, tensions, states, rho_rows, failure) -> ReleaseResult:
-    rof = states[:, :3].sum(axis=1) / RAD_PER_DEG
-    tendon = layout.tendons[0]
-    n = corners(tendon)
-    insertion = np.array([t * np.exp(np.sum(r[:n])) for t, r in zip(tensions, rho_rows, strict=True)])
-    return ReleaseResult(tensions, states, rof, insertion, failure=failure)
+def _result(layout, params, p, share, tensions, states, rho_rows, failure) -> ReleaseResult:
+    fn, names = outputs_function(layout, ratios=True)
+    outputs = np.column_stack([np.asarray(fn(x, p, t, share, rho)).ravel()
+                               for t, x, rho in zip(tensions, states, rho_rows, strict=True)])
+    limits = np.array([params[f"limit_{j}_deg"] for j in JOINTS]) * RAD_PER_DEG
+    locked = (states[:, :3] >= limits - AT_LIMIT_RAD).T
+    return ReleaseResult(tensions, states, locked, outputs, names, failure=failure)
 
 
-def hysteresis(loading, release_result: ReleaseResult) -> dict:
-    """Release against loading: the largest ROF difference at equal tension (deg), the tension
-    below which the finger extends again (N), the ROF left at zero tension (deg)."""
+def hysteresis(loading, branch: ReleaseResult, extends_below_N: float | None) -> dict:
+    """The branch against the loading: the largest ROF above the loading's at equal tension (deg,
+    where the loading reached that tension), the tension below which the finger extends again
+    (N, given), the ROF left at the end if the branch ends at 0 N (deg)."""
     curve = loading.curve
     rows = curve[curve["event"] != "at"].sort_values("tension_N")
-    on_loading = np.interp(release_result.tensions_N, rows["tension_N"].to_numpy(), rows["rof_deg"].to_numpy())
-    difference = release_result.rof_deg - on_loading
-    moving = np.nonzero(release_result.rof_deg < release_result.rof_deg[0] - 1e-6)[0]
-    extends = float(release_result.tensions_N[moving[0] - 1]) if len(moving) else None
-    return {"hysteresis_deg": float(difference.max()),
-            "extends_below_N": extends,
-            "residual_flexion_deg": float(release_result.rof_deg[-1]) if release_result.failure is None else None,
-            "release_failure": release_result.failure}
+    within = branch.tensions_N <= rows["tension_N"].max()
+    on_loading = np.interp(branch.tensions_N[within], rows["tension_N"].to_numpy(), rows["rof_deg"].to_numpy())
+    ends_unloaded = branch.failure is None and branch.tensions_N[-1] == 0.0
+    return {"hysteresis_deg": float((branch.rof_deg[within] - on_loading).max()),
+            "extends_below_N": extends_below_N,
+            "residual_flexion_deg": float(branch.rof_deg[-1]) if ends_unloaded else None,
+            "release_failure": branch.failure}
 
 
 def actuator_work_Nmm(design, tensions, states) -> np.ndarray:
