@@ -282,3 +282,31 @@ def test_a_front_over_the_release_bound_costs_tension_once_it_binds():
     tension = table.sort_values("bound_release_extends_N_min")["objective_tension_N"].to_numpy()
     assert (np.diff(tension) >= -1e-3).all() and tension[-1] > tension[0] + 0.3
     assert tension[1] == pytest.approx(tension[0], abs=1e-3)  # 7 and 8 N: below the free onset (8.27 N)
+
+
+def test_solve_can_maximise_where_the_released_finger_starts_to_extend():
+    """``maximize: release_extends`` at 10 N (a glove that should open early when let go), ROF >=
+    240 deg and Bw <= 10 mm: the optimum's stepped release starts to extend where the program
+    says (1e-4 N, ``RELEASE_AGREEMENT_N``), no screened sample does better, and it opens earlier
+    than the plain C-C-C routing of the same glove."""
+    import dataclasses
+
+    from tpsopt.design.problem import read_problem
+    from tpsopt.optimize.multistart import solve
+
+    free = {"A2": [2.5, 39.5], "A4": [2.5, 24.5]}
+    data = {"name": "release-early", "finger": {"ground_friction": 0.2},
+            "pulleys": [{"name": n, "phalanx": ph, "at": {"free": b, "start": "C"}, "width_mm": 2.0, "friction": 0.2}
+                        for (n, b), ph in zip(free.items(), ("proximal", "middle"), strict=True)],
+            "tendons": {"FDP": {"insertion": {"phalanx": "distal", "at": {"free": [2.5, 17.0], "start": "C"}}}},
+            "loading": {"tension_N": 10.0}, "objective": {"maximize": "release_extends"},
+            "constraints": {"rof_deg_min": 240.0, "bowstringing_mm_max": 10.0}}
+    problem = read_problem(data, name="release-early")
+    problem = dataclasses.replace(problem, starts={**problem.starts, "count": 2, "grid": False, "screen": 256})
+    result = solve(problem)
+    assert result.succeeded and not result.warnings
+    value = result.summary["objective"]["value"]
+    assert result.summary["release"]["extends_below_N"] == pytest.approx(value, abs=1e-4)
+    assert result.screen.best is None or result.screen.best.objective <= value + 1e-3
+    plain = simulate(problem.design, tension_N=10.0)
+    assert value > plain.summary["release_extends_N"] + 0.5

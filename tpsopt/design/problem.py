@@ -14,7 +14,7 @@ from tpsopt.design.schema import placement_mm, read_band, read_design, read_yaml
 from tpsopt.design.spec import RELEASE_KEYS, load_spec, on_finger, read_posture
 from tpsopt.names import JOINTS, PHALANGES
 
-OBJECTIVES = {"maximize": ("rof",), "minimize": ("tension", "bowstringing", "pulley_stress")}
+OBJECTIVES = {"maximize": ("rof", "release_extends"), "minimize": ("tension", "bowstringing", "pulley_stress")}
 # The constraint bounds (each also a sweepable bound for ``pareto``), then the other constraint keys.
 BOUND_KEYS = ("bowstringing_mm_max", "pulley_stress_MPa_max", "rof_deg_min", "tension_N_max", "release_extends_N_min")
 # A spec's requirements are constraints too (``check`` then tests exactly what was solved for),
@@ -122,7 +122,8 @@ def _check_free_allowed(path: str) -> None:
 def read_objective(data, path="objective") -> tuple[str, str]:
     check_keys(data, path, tuple(OBJECTIVES))
     if len(data) != 1:
-        raise ConfigError(path, "needs exactly one of maximize: rof or minimize: tension|bowstringing|pulley_stress")
+        raise ConfigError(path, "needs exactly one of maximize: rof|release_extends or minimize: "
+                          "tension|bowstringing|pulley_stress")
     sense, what = next(iter(data.items()))
     if what not in OBJECTIVES[sense]:
         raise ConfigError(f"{path}.{sense}", f"must be one of {', '.join(OBJECTIVES[sense])}; got {show(what)}")
@@ -262,12 +263,17 @@ def _with_spec(data, constraints: dict, design: Design, source: str):
     return out, on_finger(design, spec.finger)
 
 
-def _check_release_bound(design: Design, constraints: dict, pareto: dict) -> None:
-    """A release bound needs the model's friction terms (the release holds by friction)."""
+def _check_release_bound(design: Design, objective, constraints: dict, pareto: dict) -> None:
+    """A release bound or objective needs the model's friction terms (the release holds by friction)."""
+    if design.has_friction:
+        return
     for where, keys in (("constraints", constraints), ("pareto.vary", pareto.get("vary", {}))):
-        if "release_extends_N_min" in keys and not design.has_friction:
+        if "release_extends_N_min" in keys:
             raise ConfigError(f"{where}.release_extends_N_min", "needs the friction model: give the pulleys' friction "
                               "or finger.ground_friction (0 for a release without friction)")
+    if objective[1] == "release_extends":
+        raise ConfigError("objective.maximize", "release_extends needs the friction model: give the pulleys' "
+                          "friction or finger.ground_friction (0 for a release without friction)")
 
 
 def read_problem(data, *, name="problem", source="") -> Problem:
@@ -301,7 +307,7 @@ def read_problem(data, *, name="problem", source="") -> Problem:
     pareto = data.get("pareto") or {}
     check_keys(pareto, "pareto", ("vary",), required=("vary",) if pareto else ())
     pareto = {"vary": read_vary(pareto["vary"], "pareto.vary")} if pareto else {}
-    _check_release_bound(design, constraints, pareto)
+    _check_release_bound(design, objective, constraints, pareto)
     return Problem(design.name, design, tuple(free), objective, constraints, dict(solver),
                    read_starts(data.get("starts")), source, data, robust, pareto)
 

@@ -18,11 +18,12 @@ BOUND_QUANTITY = {"bowstringing_mm_max": ("bowstringing_mm", True),
                   "rof_deg_min": ("rof_deg", False), "tension_N_max": ("tension_N", True),
                   "release_extends_N_min": ("release_extends_N", False)}
 OBJECTIVE_QUANTITY = {"rof": "rof_deg", "tension": "tension_N", "bowstringing": "bowstringing_mm",
+                      "release_extends": "release_extends_N",
                       "pulley_stress": "pulley_stress_MPa"}
 UNITS = {"rof_deg": "deg", "tension_N": "N", "bowstringing_mm": "mm", "pulley_stress_MPa": "MPa",
          "release_extends_N": "N"}
 # Two objective values closer than this are a tie (solver noise, not a better design).
-TIE = {"rof": 0.01, "tension": 1e-3, "bowstringing": 1e-3, "pulley_stress": 1e-3}
+TIE = {"rof": 0.01, "tension": 1e-3, "bowstringing": 1e-3, "pulley_stress": 1e-3, "release_extends": 1e-3}
 
 
 def release_metric(outputs) -> dict:

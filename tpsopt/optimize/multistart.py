@@ -30,6 +30,7 @@ from tpsopt.optimize.space import DesignSpace
 from tpsopt.solvers.loading import LoadingResult, simulate
 
 # A start verifies when the program and the loading from zero agree this closely.
+RELEASE_AGREEMENT_N = 1e-4  # the stepped release's onset against the closed form (they agree to 1e-6 N)
 VERIFY_TOL = {"rof_deg": 0.5, "bowstringing_mm": 0.05, "pulley_stress_MPa": 0.05}
 SCREENED = "screened design"  # the status of a screened design reported as it is
 
@@ -163,8 +164,8 @@ def run_start(program: Program, start: Start, bounds=None) -> None:
         start.status, start.note = "start not simulated", loaded.failure or "no state at the loading tension"
         return
     m = verified_metrics(program.problem, loaded)
-    w0 = program.initial(program.space.scaled(program.space.values_of(design)), x0, m["rof_deg"],
-                         m["bowstringing_mm"], m["pulley_stress_MPa"], case_states(program, design, x0))
+    w0 = program.initial(program.space.scaled(program.space.values_of(design)), x0, m,
+                         case_states(program, design, x0))
     w, status, iterations = program.solve(w0, bounds)
     verify_start(program, start, w, status, iterations, bounds)
 
@@ -273,8 +274,7 @@ def adopt_screened(program: Program, candidate: screening.Candidate, bounds=None
         return start
     start.objective = start.verified["objective"]
     x0 = start.result.state_at(candidate.design.loading.tension_N)
-    start.solution = program.initial(u, x0, start.verified["rof_deg"], start.verified["bowstringing_mm"],
-                                     start.verified["pulley_stress_MPa"])
+    start.solution = program.initial(u, x0, start.verified)
     start.is_verified = not violations({**program.problem.constraints, **(bounds or {})}, start.verified) \
         and not spec_failures(program.problem, candidate.design)
     start.note = "the screened sample's best, better than every program optimum"
@@ -359,7 +359,8 @@ def solve(problem: Problem, progress=None) -> SolveResult:
                          time.perf_counter() - t0, screen=screened)
     if best is not None and any(k in problem.constraints for k in SPEC_KEYS):
         result.spec_check = spec_check(problem, best.design)
-    if best is not None and "release_extends_N_min" in problem.constraints:
+    if best is not None and ("release_extends_N_min" in problem.constraints
+                             or problem.objective[1] == "release_extends"):
         result.release, note = release_check(problem, best)
         warnings += [note] if note else []
     result.warnings = warnings
@@ -370,16 +371,21 @@ def solve(problem: Problem, progress=None) -> SolveResult:
 
 def release_check(problem: Problem, best: Start) -> tuple[dict, str | None]:
     """The optimum's release simulated step by step (``tpsopt.solvers.release``, independent of
-    the program's closed form): its summary, and a warning if it does not meet the bound."""
+    the closed form the program and the verification use): its summary, and a warning if it
+    misses the bound or disagrees with the closed form by more than ``RELEASE_AGREEMENT_N``."""
     from tpsopt.solvers.release import release
 
     back = release(best.result).summary
-    limit, onset = problem.constraints["release_extends_N_min"], back["extends_below_N"]
+    onset, closed = back["extends_below_N"], best.verified["release_extends_N"]
     if back["release_failure"] or onset is None:
         return back, f"the release simulation of the optimum failed: {back['release_failure'] or 'it never extends'}"
-    if not meets(onset, limit, upper=False):
+    limit = problem.constraints.get("release_extends_N_min")
+    if limit is not None and not meets(onset, limit, upper=False):
         return back, (f"released step by step, the optimum extends below {onset:.6g} N, not above "
-                      f"{limit:g} N (the program's closed form gave {best.verified['release_extends_N']:.6g} N)")
+                      f"{limit:g} N (the closed form gave {closed:.6g} N)")
+    if abs(onset - closed) > RELEASE_AGREEMENT_N:
+        return back, (f"released step by step, the optimum extends below {onset:.6g} N; the closed form gave "
+                      f"{closed:.6g} N")
     return back, None
 
 

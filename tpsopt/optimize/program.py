@@ -32,7 +32,7 @@ from tpsopt.model.statics import (
     stiffness_Nmm_per_rad,
 )
 from tpsopt.names import JOINTS, PHALANGES, bowstringing_column, stiffness_parameter, stress_column
-from tpsopt.optimize.limits import BACKOFF, release_metric
+from tpsopt.optimize.limits import BACKOFF, objective_value, release_metric
 from tpsopt.optimize.space import DesignSpace
 from tpsopt.solvers.inputs import layout_of, parameter_vector
 
@@ -220,12 +220,15 @@ class Program:
         scenario = self._scenario_function(u, params, tension, share)
         xs = [ca.SX.sym(f"x{s}", self.nx) for s in range(self.ns)]
         rows, rofs, bws, stresses, comps = Rows(), [], [], [], []
-        # the release bound, max over joints of a margin >= 0, exactly: a weight per joint on the
-        # simplex, sum(weight * margin) >= 0 (its largest value over the simplex is the max)
-        self.n_pick = 3 * self.ns if "release_extends_N_min" in self.active else 0
+        # where the released finger starts to extend, at least ``extends`` (the bound, or the
+        # objective's epigraph variable): max over joints of a margin >= 0, exactly, with a weight
+        # per joint on the simplex and sum(weight * margin) >= 0 (its largest value over the simplex)
+        extends, self.release_epi = self._release_target()
+        self.n_pick = 3 * self.ns if extends is not None else 0
         pick = ca.SX.sym("pick", self.n_pick)
         for s, m in enumerate(self.scenarios):
-            g_s, rof_s, bw_s, ps_s, comp_s, release_s = scenario(u, xs[s], ca.DM(m), self.eps, self.bounds_sym)
+            g_s, rof_s, bw_s, ps_s, comp_s, release_s = scenario(u, xs[s], ca.DM(m), self.eps, self.bounds_sym,
+                                                                 0.0 if extends is None else extends)
             rows.extend(Rows([g_s], self._scenario_lbg, self._scenario_ubg))
             if self.n_pick:
                 weights = pick[3 * s: 3 * s + 3]
@@ -273,6 +276,16 @@ class Program:
     def _bound(self, key):
         return self.bounds_sym[self.active.index(key)]
 
+    def _release_target(self):
+        """(the tension the released finger must start to extend above, or None; the objective's
+        epigraph variable when it maximises that tension, else an empty symbol)."""
+        epi = ca.SX.sym("t_release", 1 if self.problem.objective[1] == "release_extends" else 0)
+        if epi.shape[0]:
+            return epi[0], epi
+        if "release_extends_N_min" in self.active:
+            return self._bound("release_extends_N_min") * (1 + BACKOFF), epi
+        return None, epi
+
     def _model_inputs(self, u):
         """Parameters (SX, by name), tension and share with the free values set from u."""
         design = self.problem.design
@@ -301,10 +314,10 @@ class Program:
         ps = stress_terms(self.layout, st, scaled)
         bound = {k: self.bounds_sym[i] for i, k in enumerate(self.active)}
         rows.extend(requirement_constraints(bound, rof, bw, ps, sum(self.problem.design.finger.limits_deg)))
-        release = release_margins(self.layout, scaled, st, share, bound["release_extends_N_min"] * (1 + BACKOFF)) \
-            if "release_extends_N_min" in bound else [0.0] * 3
+        extends = ca.SX.sym("extends_N")
+        release = release_margins(self.layout, scaled, st, share, extends) if self.layout.friction else [0.0] * 3
         self._scenario_lbg, self._scenario_ubg = rows.lbg, rows.ubg
-        return ca.Function("scenario", [u, x, multipliers, self.eps, self.bounds_sym],
+        return ca.Function("scenario", [u, x, multipliers, self.eps, self.bounds_sym, extends],
                            [ca.vertcat(*rows.g), rof, ca.vertcat(*bw), ca.vertcat(*ps), ca.mmax(ca.vertcat(*products)),
                             ca.vertcat(*release)])
 
@@ -324,6 +337,11 @@ class Program:
     def _objective(self, tension, rofs, bws, stresses):
         """(epigraph variable, scaled objective f, objective in user units, epigraph rows)."""
         what = self.problem.objective[1]
+        if what == "release_extends":  # its rows are the scenarios' (the simplex weights)
+            rows = Rows()
+            if "release_extends_N_min" in self.active:
+                rows.add(self.release_epi[0] / self._bound("release_extends_N_min") - 1, BACKOFF, ca.inf)
+            return self.release_epi, -self.release_epi[0] / 10, self.release_epi[0], rows
         robust_rof = what == "rof" and self.ns > 1
         epi = ca.SX.sym("t", 1 if what in ("bowstringing", "pulley_stress") or robust_rof else 0)
         rows = Rows()
@@ -372,12 +390,11 @@ class Program:
         return {v.target: loading[v.target] if v.target in loading else float(p[names.index(v.target)])
                 for v in self.space.variables}
 
-    def initial(self, u0, x0, rof_deg, bw_mm, ps_MPa, case_states=()) -> np.ndarray:
-        """A program vector from design values u0, one equilibrium state x0 (every scenario) and
-        one state per loading case (default x0)."""
-        epi = []
-        if self.n_epi:
-            epi = [{"rof": rof_deg, "bowstringing": bw_mm, "pulley_stress": ps_MPa}[self.problem.objective[1]]]
+    def initial(self, u0, x0, metrics: dict, case_states=()) -> np.ndarray:
+        """A program vector from design values u0, one equilibrium state x0 (every scenario), its
+        verified metrics (for the objective's epigraph variable) and one state per loading case
+        (default x0)."""
+        epi = [objective_value(self.problem.objective[1], metrics)] if self.n_epi else []
         cases = [case_states[k] if k < len(case_states) else x0 for k in range(len(self.cases))]
         return np.r_[u0, np.tile(x0, self.ns), *(cases * self.ns), epi, np.full(self.n_pick, 1 / 3)]
 

@@ -17,7 +17,7 @@ ACTIVE = 1e-4
 # A free value is at a bound when within this fraction of its range of it.
 AT_BOUND = 1e-4
 # Starts "disagree" when half the verified ones end further than this from the best.
-DISAGREE = {"rof": 1.0, "tension": 0.05, "bowstringing": 0.05, "pulley_stress": 0.05}
+DISAGREE = {"rof": 1.0, "tension": 0.05, "bowstringing": 0.05, "pulley_stress": 0.05, "release_extends": 0.05}
 
 
 def agreement(result) -> dict:
@@ -250,8 +250,9 @@ def format_solve(summary: dict) -> str:
     lines += _loading_lines(summary) + _binding_lines(summary)
     release = summary.get("release")
     if release and not release["release_failure"]:
-        limit = summary["constraints"]["release_extends_N_min"]
-        lines.append(f"  released step by step: it holds until {release['extends_below_N']:.6g} N (limit {limit:g} N), "
+        limit = summary["constraints"].get("release_extends_N_min")
+        shown = f" (limit {limit:g} N)" if limit is not None else ""
+        lines.append(f"  released step by step: it holds until {release['extends_below_N']:.6g} N{shown}, "
                      f"ROF up to {release['hysteresis_deg']:.1f} deg above the loading's at equal tension")
     lines += _confidence_lines(summary)
     lines.append("  design: " + ", ".join(f"{k} = {v:.2f}" for k, v in summary["design"].items()))
