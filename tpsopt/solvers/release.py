@@ -32,7 +32,7 @@ MAX_ITERATIONS = 60
 MAX_HALVINGS = 8
 MOVED_RAD = 1e-8  # a joint angle this far from the loading's end: the finger extends
 AT_LIMIT_RAD = 1e-9  # a joint this close to its limit is at it (reported as locked)
-ONSET_TOL = 1e-9  # relative, the bisection of the tension at which it starts to
+ONSET_TOL = 1e-9  # relative: where the bisection of the tension at which the finger starts to extend stops
 
 
 @lru_cache(maxsize=64)
@@ -82,7 +82,8 @@ class ReleaseResult:
         "reload" where it rises again), then every output."""
         import pandas as pd
 
-        rising = np.r_[False, np.diff(self.tensions_N) > 0]
+        steps = np.diff(self.tensions_N)
+        rising = np.r_[steps[:1] > 0, steps > 0]  # the first state: as the first step goes
         data = {"tension_N": self.tensions_N, "event": np.where(rising, "reload", "release")}
         data.update(zip(self.output_names, self.outputs, strict=True))
         data.update({locked_column(joint): self.locked[j] for j, joint in enumerate(JOINTS)})
