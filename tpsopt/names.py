@@ -24,8 +24,21 @@ PULLEY_PARAMETERS = ("at_mm", "height_mm", "width_mm", "depth_mm")
 FRICTION_PULLEY_PARAMETER = "friction"
 GROUND_FRICTION = "ground_friction"
 INSERTION_PARAMETERS = ("at_mm", "height_mm", "width_mm")
+# With an extensor (``tendons.extensor``): its parameters, named ``extensor.{key}``.
+EXTENSOR_PARAMETERS = ("preload_N", "stiffness_N_per_mm", "moment_arm_mm")
+# With external loads (``loads``): each one's parameters, named ``loads[k].{key}``.
+LOAD_PARAMETERS = ("at_mm", "force_x_N", "force_y_N")
 # Values of a design that are not model parameters but inputs of a loading.
 LOADING_VALUES = ("tension_N", "fds_share")
+
+
+def extension_limit_parameter(joint: str) -> str:
+    """A joint's hyperextension stop, deg (with ``finger.extension_limits_deg``)."""
+    return f"extension_limit_{joint}_deg"
+
+
+def load_parameter(k: int, key: str) -> str:
+    return f"loads[{k}].{key}"
 
 
 def stiffness_parameter(joint: str) -> str:

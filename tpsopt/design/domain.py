@@ -10,13 +10,17 @@ from dataclasses import dataclass, field, replace
 
 from tpsopt.design.errors import RANGES, ConfigError, number
 from tpsopt.names import (
+    EXTENSOR_PARAMETERS,
     FINGER_PARAMETERS,
     INSERTION_PARAMETERS,
     JOINTS,
+    LOAD_PARAMETERS,
     LOADING_VALUES,
     PHALANGES,
     PULLEY_PARAMETERS,
     TENDONS,
+    extension_limit_parameter,
+    load_parameter,
 )
 
 KINDS = ("annular", "flexible")
@@ -82,6 +86,7 @@ class Finger:
     bone_depth_mm: float = 20.0
     joint_model: str = "pin"  # "pin": the paper's 1R joint at the flexure centre; "arc": constant curvature
     ground_friction: float | None = None  # the tendon on the ground pulley; None: no friction model
+    extension_limits_deg: tuple[float, float, float] | None = None  # hyperextension stops; None: none
 
     def bone_span_mm(self, phalanx: int) -> tuple[float, float]:
         """Where bone is on a phalanx, between its flexures: mm from its proximal joint."""
@@ -109,6 +114,38 @@ class Pulley:
     @property
     def flexible(self) -> bool:
         return self.kind == "flexible"
+
+
+@dataclass(frozen=True)
+class Extensor:
+    """A dorsal return tendon or elastic band (``tendons.extensor``): it inserts on ``phalanx`` and
+    runs over the dorsum of every joint proximal to it at a constant ``moment_arm_mm``; its
+    tension is ``preload_N`` on the straight finger plus ``stiffness_N_per_mm`` times its
+    elongation, r times the sum of the spanned joints' flexion (a constant tension: stiffness 0)."""
+
+    phalanx: str = "distal"
+    preload_N: float = 0.0
+    stiffness_N_per_mm: float = 0.0
+    moment_arm_mm: float = 4.0
+
+    @property
+    def phalanx_index(self) -> int:
+        return PHALANGES.index(self.phalanx)
+
+
+@dataclass(frozen=True)
+class Load:
+    """A fixed external force (``loads[]``) on a phalanx, at ``at_mm`` along its axis from its
+    proximal joint, in the drawing's frame (N; +x along the straight finger, -y toward the palm)."""
+
+    phalanx: str
+    at_mm: float
+    force_x_N: float
+    force_y_N: float
+
+    @property
+    def phalanx_index(self) -> int:
+        return PHALANGES.index(self.phalanx)
 
 
 @dataclass(frozen=True)
@@ -152,10 +189,14 @@ class Design:
     tendons: tuple[tuple[str, Insertion], ...]
     loading: Loading
     source: str = field(default="", compare=False)
+    extensor: Extensor | None = None
+    loads: tuple[Load, ...] = ()
 
     def __post_init__(self):
         pulleys, tendons = tuple(self.pulleys), tuple(self.tendons)
         check_design_values(self.finger, pulleys, tendons, self.loading)
+        check_extras(self.finger, self.extensor, tuple(self.loads))
+        object.__setattr__(self, "loads", tuple(self.loads))
         object.__setattr__(self, "pulleys", tuple(sorted(pulleys, key=lambda p: (p.phalanx_index, p.at_mm))))
         object.__setattr__(self, "tendons", tendons)
 
@@ -194,6 +235,13 @@ class Design:
             out["ground_friction"] = self.finger.ground_friction or 0.0
         for name, ins in self.tendons:
             out.update({f"{name}.insertion.{k}": getattr(ins, k) for k in INSERTION_PARAMETERS})
+        if self.finger.extension_limits_deg is not None:
+            out.update({extension_limit_parameter(j): e for j, e in zip(JOINTS, self.finger.extension_limits_deg,
+                                                                        strict=True)})
+        if self.extensor is not None:
+            out.update({f"extensor.{k}": getattr(self.extensor, k) for k in EXTENSOR_PARAMETERS})
+        for k, load in enumerate(self.loads):
+            out.update({load_parameter(k, key): getattr(load, key) for key in LOAD_PARAMETERS})
         out.update(tension_N=self.loading.tension_N, fds_share=self.loading.fds_share)
         return out
 
@@ -219,8 +267,9 @@ class Design:
         ConfigError
             Naming the design value (or the key path it breaks) and what is allowed.
         """
-        finger, pulleys, tendons, loading = _changed_parts(self, values)
-        return replace(self, finger=finger, pulleys=tuple(pulleys), tendons=tendons, loading=loading)
+        finger, pulleys, tendons, loading, extensor, loads = _changed_parts(self, values)
+        return replace(self, finger=finger, pulleys=tuple(pulleys), tendons=tendons, loading=loading,
+                       extensor=extensor, loads=loads)
 
     def to_dict(self) -> dict:
         """The design as plain YAML-ready data that :func:`load_design` accepts back."""
@@ -241,6 +290,7 @@ class Design:
                     "bone_depth_mm": f.bone_depth_mm} if f.flexures else {}),
                 **({"joint_model": f.joint_model} if f.joint_model != "pin" else {}),
                 **({"ground_friction": f.ground_friction} if f.ground_friction is not None else {}),
+                **({"extension_limits_deg": list(f.extension_limits_deg)} if f.extension_limits_deg else {}),
             },
             "pulleys": [
                 {
@@ -265,12 +315,17 @@ class Design:
                     }
                 }
                 for name, ins in self.tendons
-            },
+            } | ({"extensor": {"insertion": {"phalanx": self.extensor.phalanx},
+                               **{k: _round(getattr(self.extensor, k)) for k in EXTENSOR_PARAMETERS}}}
+                 if self.extensor is not None else {}),
             "loading": {
                 **_tension_yaml(self.loading),
                 **({"fds_share": _round(self.loading.fds_share)} if len(self.tendons) == 2 else {}),
                 "steps": self.loading.steps,
             },
+            **({"loads": [{"phalanx": load.phalanx, "at": _round(load.at_mm),
+                           "force_N": [_round(load.force_x_N), _round(load.force_y_N)]} for load in self.loads]}
+               if self.loads else {}),
         }
 
 
@@ -286,6 +341,7 @@ def _changed_parts(design: Design, values: dict):
     """The finger, pulleys, tendons and loading of ``design`` with ``values`` set (not yet checked)."""
     finger_values, pulleys = {}, {p.name: p for p in design.pulleys}
     tendons, loading = dict(design.tendons), design.loading
+    extensor, loads, values = _changed_extras(design, values)
     for name, value in values.items():
         value = number(value, name)
         owner, _, key = name.rpartition(".")
@@ -305,7 +361,24 @@ def _changed_parts(design: Design, values: dict):
                               "(length_proximal_mm, stiffness_MCP_Nmm_per_deg, ...), PULLEY.at_mm/height_mm/"
                               "width_mm/depth_mm, TENDON.insertion.at_mm/height_mm/width_mm, tension_N, fds_share")
     finger = _changed_finger(design.finger, finger_values) if finger_values else design.finger
-    return finger, list(pulleys.values()), tuple((n, tendons[n]) for n, _ in design.tendons), loading
+    return (finger, list(pulleys.values()), tuple((n, tendons[n]) for n, _ in design.tendons), loading, extensor,
+            tuple(loads))
+
+
+def _changed_extras(design: Design, values: dict):
+    """The extensor and loads of ``design`` with their values in ``values`` set, and the values left."""
+    extensor, loads, rest = design.extensor, list(design.loads), {}
+    load_names = {load_parameter(k, key): (k, key) for k in range(len(loads)) for key in LOAD_PARAMETERS}
+    for name, value in values.items():
+        owner, _, key = name.rpartition(".")
+        if owner == "extensor" and extensor is not None and key in EXTENSOR_PARAMETERS:
+            extensor = replace(extensor, **{key: number(value, name)})
+        elif name in load_names:
+            k, key = load_names[name]
+            loads[k] = replace(loads[k], **{key: number(value, name)})
+        else:
+            rest[name] = value
+    return extensor, tuple(loads), rest
 
 
 def finger_values(finger: Finger) -> dict[str, float]:
@@ -338,6 +411,19 @@ def _changed_finger(finger: Finger, values: dict) -> Finger:
     return replace(finger, lengths_mm=tuple(v[0:3]), flexure_length_mm=v[3], bone_width_mm=v[4],
                    stiffness_Nmm_per_deg=tuple(v[5:8]), neutral_deg=tuple(v[8:11]), limits_deg=tuple(v[11:14]),
                    ground_pulley_mm=tuple(v[14:16]), flexures=flexures, ground_friction=ground_friction)
+
+
+def check_extras(finger: Finger, extensor: Extensor | None, loads: tuple) -> None:
+    """The extensor's sizes and each load's position on its phalanx (forces may be any numbers)."""
+    if extensor is not None:
+        for key in ("preload_N", "stiffness_N_per_mm", "moment_arm_mm"):
+            number(getattr(extensor, key), f"tendons.extensor.{key}", within=key)
+    for k, load in enumerate(loads):
+        length = finger.lengths_mm[load.phalanx_index]
+        number(load.at_mm, f"loads[{k}].at", minimum=0.0, maximum=length)
+        for key in ("force_x_N", "force_y_N"):
+            number(getattr(load, key), f"loads[{k}].force_N", minimum=-RANGES["tension_N"][1],
+                   maximum=RANGES["tension_N"][1])
 
 
 def check_history(loading: Loading) -> None:

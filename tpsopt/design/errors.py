@@ -59,12 +59,16 @@ RANGES = {
     "pulley_stress_MPa_max": (1e-3, 1000.0),
     "rof_deg_min": (0.0, 270.0),
     "release_extends_N_min": (1e-3, 1000.0),
+    "preload_N": (0.0, 1000.0),           # the extensor's
+    "stiffness_N_per_mm": (0.0, 1000.0),
+    "moment_arm_mm": (0.1, 50.0),
+    "residual_flexion_deg_max": (-90.0, 270.0),
     "tension_N_max": (1e-3, 1000.0),
     "theta_deg_min": (-30.0, 180.0),
     "friction": (0.0, 2.0),          # Coulomb coefficient of a tendon on a pulley
 }
 # Sizes of a run, so that a typo cannot ask for a week of computing or all the memory.
-LIMITS = {"steps": 10_000, "starts": 1_000, "sweep_points": 200, "name_length": 100, "tensions": 100,
+LIMITS = {"loads": 10, "steps": 10_000, "starts": 1_000, "sweep_points": 200, "name_length": 100, "tensions": 100,
           "fem_elements": 200, "fem_steps": 2_000,
           "screen": 100_000}
 _UNITS = {"_mm": " mm", "_deg": " deg", "_N": " N", "_MPa": " MPa", "_Nmm_per_deg": " N mm/deg"}

@@ -16,7 +16,8 @@ from tpsopt.names import JOINTS, PHALANGES
 
 OBJECTIVES = {"maximize": ("rof", "release_extends"), "minimize": ("tension", "bowstringing", "pulley_stress")}
 # The constraint bounds (each also a sweepable bound for ``pareto``), then the other constraint keys.
-BOUND_KEYS = ("bowstringing_mm_max", "pulley_stress_MPa_max", "rof_deg_min", "tension_N_max", "release_extends_N_min")
+BOUND_KEYS = ("bowstringing_mm_max", "pulley_stress_MPa_max", "rof_deg_min", "tension_N_max", "release_extends_N_min",
+              "residual_flexion_deg_max")
 # A spec's requirements are constraints too (``check`` then tests exactly what was solved for),
 # and ``spec:`` names a spec file whose requirements (and finger) the problem takes.
 SPEC_KEYS = ("full_flexion_tension_N_max", "posture")
@@ -27,9 +28,11 @@ FREE_KEYS = ("free", "start")
 FREE_PULLEY_KEYS = ("at", "offset", "height_mm", "width_mm", "depth_mm", "friction")
 FREE_INSERTION_KEYS = ("at", "offset", "height_mm", "width_mm")
 FREE_LOADING_KEYS = ("fds_share", "tension_N")
+FREE_EXTENSOR_KEYS = ("preload_N", "stiffness_N_per_mm", "moment_arm_mm")
 # The physical range (``tpsopt.design.errors.RANGES``) that bounds each kind of free value.
 FREE_RANGES = {"at": "position_mm", "offset": "offset_mm", "height_mm": "height_mm", "width_mm": "width_mm",
-               "depth_mm": "depth_mm", "tension_N": "tension_N", "fds_share": "fds_share", "friction": "friction"}
+               "depth_mm": "depth_mm", "tension_N": "tension_N", "fds_share": "fds_share", "friction": "friction",
+               "preload_N": "preload_N", "stiffness_N_per_mm": "stiffness_N_per_mm", "moment_arm_mm": "moment_arm_mm"}
 # IPOPT options a problem may set under ``solver:``: (type, low, high) or (str, choices).
 IPOPT_OPTIONS = {
     "tol": (float, 1e-14, 1e-2), "acceptable_tol": (float, 1e-14, 1.0), "constr_viol_tol": (float, 1e-14, 1.0),
@@ -112,11 +115,12 @@ def _check_free_allowed(path: str) -> None:
         (len(parts) == 3 and parts[0] == "pulleys" and parts[2] in FREE_PULLEY_KEYS)
         or (len(parts) == 4 and parts[0] == "tendons" and parts[2] == "insertion" and parts[3] in FREE_INSERTION_KEYS)
         or (len(parts) == 2 and parts[0] == "loading" and parts[1] in FREE_LOADING_KEYS)
+        or (len(parts) == 3 and parts[:2] == ["tendons", "extensor"] and parts[2] in FREE_EXTENSOR_KEYS)
     )
     if not ok:
         raise ConfigError(path, "cannot be free; free values are allowed for pulley at/offset/height_mm/width_mm/"
-                          "depth_mm/friction, insertion at/offset/height_mm/width_mm, loading.fds_share and "
-                          "loading.tension_N")
+                          "depth_mm/friction, insertion at/offset/height_mm/width_mm, the extensor's preload_N/"
+                          "stiffness_N_per_mm/moment_arm_mm, loading.fds_share and loading.tension_N")
 
 
 def read_objective(data, path="objective") -> tuple[str, str]:
@@ -276,6 +280,14 @@ def _check_release_bound(design: Design, objective, constraints: dict, pareto: d
                           "friction or finger.ground_friction (0 for a release without friction)")
 
 
+def _check_residual_bound(design: Design, constraints: dict, pareto: dict) -> None:
+    """A bound on the flexion at 0 N needs something that moves the finger there."""
+    for where, keys in (("constraints", constraints), ("pareto.vary", pareto.get("vary", {}))):
+        if "residual_flexion_deg_max" in keys and design.extensor is None and not design.loads:
+            raise ConfigError(f"{where}.residual_flexion_deg_max", "needs an extensor (tendons.extensor) or loads: "
+                              "without them the ROF at 0 N is the sum of the neutral angles, fixed")
+
+
 def read_problem(data, *, name="problem", source="") -> Problem:
     """Validate a problem from parsed YAML; errors name the key path."""
     check_keys(data, "", ("name", "finger", "pulleys", "tendons", "loading") + PROBLEM_KEYS,
@@ -308,6 +320,7 @@ def read_problem(data, *, name="problem", source="") -> Problem:
     check_keys(pareto, "pareto", ("vary",), required=("vary",) if pareto else ())
     pareto = {"vary": read_vary(pareto["vary"], "pareto.vary")} if pareto else {}
     _check_release_bound(design, objective, constraints, pareto)
+    _check_residual_bound(design, constraints, pareto)
     return Problem(design.name, design, tuple(free), objective, constraints, dict(solver),
                    read_starts(data.get("starts")), source, data, robust, pareto)
 

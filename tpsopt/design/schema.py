@@ -19,9 +19,11 @@ from tpsopt.design.domain import (
     PULLEY_DEFAULTS,
     TABLE1,
     Design,
+    Extensor,
     Finger,
     Flexure,
     Insertion,
+    Load,
     Loading,
     Pulley,
     check_arrangement,
@@ -54,7 +56,7 @@ FLEXURE_RANGES = {"length_mm": "strip_length_mm", "width_mm": "flexure_width_mm"
 
 
 FINGER_KEYS = tuple(TABLE1) + ("flexures", "bone_youngs_modulus_MPa", "bone_depth_mm", "joint_model",
-                                "ground_friction")
+                                "ground_friction", "extension_limits_deg")
 # How a flexure joint moves: the paper's pin at the flexure centre, or bending at constant curvature
 # over the flexure's length (the same spring K = E I / l_f; only the kinematics differ).
 JOINT_MODELS = ("pin", "arc")
@@ -114,8 +116,15 @@ def read_finger(data, path="finger") -> Finger:
     joint_model = _choice(data.get("joint_model", "pin"), f"{path}.joint_model", JOINT_MODELS)
     ground_friction = number(data["ground_friction"], f"{path}.ground_friction", within="friction") \
         if "ground_friction" in data else None
+    stops = None
+    if "extension_limits_deg" in data:
+        stops = _numbers(data["extension_limits_deg"], f"{path}.extension_limits_deg", 3, minimum=-90.0, maximum=90.0)
+        for j in range(3):
+            if stops[j] >= limits[j]:
+                raise ConfigError(f"{path}.extension_limits_deg[{j}]", f"the {JOINTS[j]} hyperextension stop must be "
+                                  f"below its flexion limit ({limits[j]:g} deg); got {stops[j]:g}")
     return Finger(lengths, flexure, bone, stiffness, neutral, limits, ground, flexures, bone_e, bone_depth, joint_model,
-                  ground_friction)
+                  ground_friction, stops)
 
 
 _PERCENT = re.compile(r"^\s*(\d+(?:\.\d+)?)\s*%\s*$")
@@ -192,9 +201,9 @@ def read_insertion(data, path, finger: Finger, tendon: str) -> Insertion:
 
 
 def read_tendons(data, path, finger: Finger):
-    check_keys(data, path, TENDONS)
-    if not data:
-        raise ConfigError(path, "needs at least one tendon: FDP, FDS or both")
+    check_keys(data, path, (*TENDONS, "extensor"))
+    if not data or not any(t in data for t in TENDONS):
+        raise ConfigError(path, "needs at least one tendon: FDP, FDS or both (an extensor alone flexes nothing)")
     tendons = []
     for name in TENDONS:
         if name in data:
@@ -243,7 +252,40 @@ def read_history(data: dict, path: str) -> tuple[float, ...]:
                  for k, t in enumerate(history[2:], start=2))
 
 
-DESIGN_KEYS = ("name", "finger", "pulleys", "tendons", "loading")
+DESIGN_KEYS = ("name", "finger", "pulleys", "tendons", "loading", "loads")
+EXTENSOR_KEYS = ("insertion", "preload_N", "stiffness_N_per_mm", "moment_arm_mm")
+
+
+def read_extensor(data, path, finger: Finger) -> Extensor | None:
+    """``tendons.extensor``: a dorsal return tendon or band; None without one."""
+    if data is None:
+        return None
+    check_keys(data, path, EXTENSOR_KEYS, required=("insertion",))
+    insertion = data["insertion"]
+    check_keys(insertion, f"{path}.insertion", ("phalanx",), required=("phalanx",))
+    phalanx = _choice(insertion["phalanx"], f"{path}.insertion.phalanx", PHALANGES)
+    return Extensor(phalanx, **{k: number(data.get(k, getattr(Extensor, k)), f"{path}.{k}")
+                                for k in ("preload_N", "stiffness_N_per_mm")},
+                    moment_arm_mm=number(data.get("moment_arm_mm", finger.bone_width_mm / 2), f"{path}.moment_arm_mm"))
+
+
+def read_loads(data, path, finger: Finger) -> tuple[Load, ...]:
+    """``loads``: fixed external forces, each ``{phalanx, at, force_N: [fx, fy]}`` (``at`` as a
+    pulley's: P, C, D or mm from the phalanx's proximal joint)."""
+    if data is None:
+        return ()
+    if not isinstance(data, list) or len(data) > LIMITS["loads"]:
+        raise ConfigError(path, f"must be a list of at most {LIMITS['loads']} loads {{phalanx, at, force_N: "
+                          f"[fx, fy]}}; got {show(data)}")
+    out = []
+    for k, load in enumerate(data):
+        where = f"{path}[{k}]"
+        check_keys(load, where, ("phalanx", "at", "offset", "force_N"), required=("phalanx", "at", "force_N"))
+        phalanx = _choice(load["phalanx"], f"{where}.phalanx", PHALANGES)
+        x = read_position(load, where, finger, PHALANGES.index(phalanx), PULLEY_DEFAULTS["offset"])
+        fx, fy = _numbers(load["force_N"], f"{where}.force_N", 2)
+        out.append(Load(phalanx, x, fx, fy))
+    return tuple(out)
 
 
 def read_design(data, *, name="design", source="", extra_keys=()) -> Design:
@@ -260,8 +302,10 @@ def read_design(data, *, name="design", source="", extra_keys=()) -> Design:
     tendons = read_tendons(data["tendons"], "tendons", finger)
     check_arrangement(pulleys, tendons)
     loading = read_loading(data.get("loading"), "loading", tendons)
+    extensor = read_extensor((data["tendons"] or {}).get("extensor"), "tendons.extensor", finger)
+    loads = read_loads(data.get("loads"), "loads", finger)
     ordered = tuple(sorted(pulleys, key=lambda p: (p.phalanx_index, p.at_mm)))
-    return Design(design_name, finger, ordered, tendons, loading, source)
+    return Design(design_name, finger, ordered, tendons, loading, source, extensor, loads)
 
 
 class _Loader(yaml.SafeLoader):

@@ -11,11 +11,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from tpsopt.names import (
+    EXTENSOR_PARAMETERS,
     FINGER_PARAMETERS,
     FRICTION_PULLEY_PARAMETER,
     GROUND_FRICTION,
     INSERTION_PARAMETERS,
+    JOINTS,
+    LOAD_PARAMETERS,
     PULLEY_PARAMETERS,
+    extension_limit_parameter,
+    load_parameter,
 )
 
 
@@ -45,6 +50,9 @@ class Layout:
     tendons: tuple[TendonLayout, ...]
     joint_model: str = "pin"  # "pin" (the paper's 1R joints) or "arc" (constant-curvature flexures)
     friction: bool = False  # friction coefficients at the pulleys and the ground pulley (capstan law)
+    extensor: int | None = None  # the phalanx a dorsal extensor inserts on (0-2), if there is one
+    loads: tuple[int, ...] = ()  # the phalanx of each external load
+    extension_stops: bool = False  # hyperextension stops (``extension_limit_{joint}_deg``) at the joints
 
     @property
     def flexible(self) -> tuple[int, ...]:
@@ -65,6 +73,12 @@ class Layout:
             names += [f"{t.name}.insertion.{k}" for k in INSERTION_PARAMETERS]
         if self.friction:
             names += [f"{p.name}.{FRICTION_PULLEY_PARAMETER}" for p in self.pulleys] + [GROUND_FRICTION]
+        if self.extension_stops:
+            names += [extension_limit_parameter(j) for j in JOINTS]
+        if self.extensor is not None:
+            names += [f"extensor.{k}" for k in EXTENSOR_PARAMETERS]
+        for k in range(len(self.loads)):
+            names += [load_parameter(k, key) for key in LOAD_PARAMETERS]
         return tuple(names)
 
     def tendon(self, name: str) -> TendonLayout | None:

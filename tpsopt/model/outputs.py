@@ -14,6 +14,7 @@ sigma_net = |sigma_axial| + |sigma_bending|; phi1, phi2 measured from the pulley
 from __future__ import annotations
 
 from tpsopt.model import backend as bk
+from tpsopt.model.loads import extensor_tension_N
 from tpsopt.model.pulley import is_taut, passing_tendons
 from tpsopt.model.statics import RAD_PER_DEG, evaluate, release_onset_N
 from tpsopt.model.tendon import path_length, pulley_segments, q_index, spanning_index
@@ -92,8 +93,7 @@ def state_outputs(layout, params, state, tension_N, fds_share, log_ratios=None):
         out[f"tension_{t.name}_N"] = st.tensions_N[t.name]
         if layout.friction:  # what friction leaves of it at the insertion
             out[f"tension_{t.name}_insertion_N"] = st.segment_tension_N(t.name, len(st.paths[t.name]) - 2)
-    if layout.friction:  # released from this state, the finger holds it down to this tension
-        out["release_extends_N"] = release_onset_N(layout, params, st, fds_share)
+    out.update(_beyond_the_paper(layout, params, state, st, fds_share))
     taut = {}
     for k, i in enumerate(layout.flexible):
         _, mu = st.flexible[k]
@@ -127,6 +127,20 @@ def state_outputs(layout, params, state, tension_N, fds_share, log_ratios=None):
     for t in layout.tendons:
         out[f"path_length_{t.name}_mm"] = path_length(st.paths[t.name])
     out.update(pulley_gaps(layout, st.paths))
+    return out
+
+
+def _beyond_the_paper(layout, params, state, st, fds_share) -> dict:
+    """With friction, where a release from this state starts to extend; with an extensor its
+    tension; with loads or an extensor their joint moments."""
+    out = {}
+    if layout.friction:  # released from this state, the finger holds it down to this tension
+        out["release_extends_N"] = release_onset_N(layout, params, st, fds_share)
+    if layout.extensor is not None:
+        out["extensor_tension_N"] = extensor_tension_N(layout, params, state)
+    if st.external_moment_Nmm is not None:
+        for j, joint in enumerate(JOINTS):
+            out[f"external_moment_{joint}_Nmm"] = st.external_moment_Nmm[j]
     return out
 
 

@@ -15,9 +15,10 @@ from dataclasses import dataclass
 from tpsopt.model import backend as bk
 from tpsopt.model.friction import pulling_ratios, ratio_factors, segment_factors
 from tpsopt.model.geometry import finger_geometry
+from tpsopt.model.loads import external_moments_Nmm
 from tpsopt.model.pulley import flexible_balance, passing_tendons, tendon_weights
 from tpsopt.model.tendon import moment_arm, q_index, spanning_index, tendon_path
-from tpsopt.names import JOINTS
+from tpsopt.names import JOINTS, extension_limit_parameter
 
 RAD_PER_DEG = math.pi / 180
 
@@ -34,6 +35,7 @@ class Statics:
     spring_moment_Nmm: list
     flexible: list
     segment_factors: dict = None  # with friction: each segment's tension per unit actuator tension
+    external_moment_Nmm: list = None  # with loads or an extensor (``tpsopt.model.loads``)
 
     def segment_tension_N(self, tendon: str, segment: int):
         """Tension of one segment of a tendon's path, N (the actuator's without friction)."""
@@ -44,6 +46,9 @@ class Statics:
     @property
     def contact_moment_Nmm(self):
         """Moment the joint limit must supply, N mm (zero at a free joint in equilibrium)."""
+        if self.external_moment_Nmm is not None:
+            return [m + e - s for m, e, s in zip(self.tendon_moment_Nmm, self.external_moment_Nmm,
+                                                 self.spring_moment_Nmm, strict=True)]
         return [m - s for m, s in zip(self.tendon_moment_Nmm, self.spring_moment_Nmm, strict=True)]
 
 
@@ -100,7 +105,8 @@ def evaluate(layout, params, state, tension_N, fds_share, log_ratios=None):
         flexible.append(
             flexible_balance(layout, geometry, paths, local, reach, params[f"{name}.width_mm"], i)
         )
-    return Statics(geometry, paths, tensions, arms, tendon_moment, spring, flexible, factors)
+    external = external_moments_Nmm(layout, params, state, geometry)
+    return Statics(geometry, paths, tensions, arms, tendon_moment, spring, flexible, factors, external)
 
 
 def release_capacity_Nmm_per_N(layout, params, statics, fds_share) -> list:
@@ -158,6 +164,9 @@ def equilibrium_rows(layout, params, state, statics):
     for j in range(3):
         limit = params[f"limit_{JOINTS[j]}_deg"] * RAD_PER_DEG
         joint_pairs.append((limit - state[j], statics.contact_moment_Nmm[j] / stiffness_Nmm_per_rad(params, j)))
+    if layout.extension_stops:  # a third entry: the gap to the hyperextension stop
+        joint_pairs = [(gap, moment, state[j] - params[extension_limit_parameter(JOINTS[j])] * RAD_PER_DEG)
+                       for j, (gap, moment) in enumerate(joint_pairs)]
     pulley_rows = []
     for k, i in enumerate(layout.flexible):
         name = layout.pulleys[i].name
@@ -165,6 +174,15 @@ def equilibrium_rows(layout, params, state, statics):
         size = params[f"{name}.height_mm"] + params[f"{name}.width_mm"] / 2
         pulley_rows.append((dL_dtilt / size, (1 - state[3 + 2 * k], mu)))
     return joint_pairs, pulley_rows
+
+
+def _limit_row(gap, moment, extension_gap=None):
+    """Zero where a joint is in equilibrium within its limits: ``min(gap, moment)`` (free, or at
+    its flexion limit with moment >= 0); with a hyperextension stop ``min(gap, max(moment,
+    -extension_gap))`` (also at the stop with moment <= 0)."""
+    if extension_gap is None:
+        return bk.fmin(gap, moment)
+    return bk.fmin(gap, bk.fmax(moment, -extension_gap))
 
 
 def residual(layout, params, state, tension_N, fds_share, locked, log_ratios=None):
@@ -177,7 +195,7 @@ def residual(layout, params, state, tension_N, fds_share, locked, log_ratios=Non
     """
     st = evaluate(layout, params, state, tension_N, fds_share, log_ratios)
     joint_pairs, pulley_rows = equilibrium_rows(layout, params, state, st)
-    out = [locked[j] * (-gap) + (1 - locked[j]) * bk.fmin(gap, moment) for j, (gap, moment) in enumerate(joint_pairs)]
+    out = [locked[j] * (-pair[0]) + (1 - locked[j]) * _limit_row(*pair) for j, pair in enumerate(joint_pairs)]
     for balance, (gap, force) in pulley_rows:
         out += [balance, bk.fmin(force, gap)]
     return out

@@ -146,7 +146,7 @@ def verified_metrics(problem: Problem, result: LoadingResult) -> dict:
     bw = max(v for j, v in s["bowstringing_by_joint_mm"].items() if j in joints)
     (rof,) = s["rof_deg"].values()  # simulate(design) reports the loading tension only
     return {"rof_deg": float(rof), "bowstringing_mm": float(bw), "pulley_stress_MPa": float(s["pulley_stress_MPa"]),
-            "tension_N": float(result.design.loading.tension_N), **release_metric(s)}
+            "tension_N": float(result.design.loading.tension_N), **release_metric(s)}  # s: the loading's summary
 
 
 def run_start(program: Program, start: Start, bounds=None) -> None:
@@ -165,22 +165,24 @@ def run_start(program: Program, start: Start, bounds=None) -> None:
         return
     m = verified_metrics(program.problem, loaded)
     w0 = program.initial(program.space.scaled(program.space.values_of(design)), x0, m,
-                         case_states(program, design, x0))
+                         case_states(program, design, loaded))
     w, status, iterations = program.solve(w0, bounds)
     verify_start(program, start, w, status, iterations, bounds)
 
 
-def case_states(program: Program, design: Design, x0) -> list:
-    """Start states of the program's loading cases: the design loaded to each case's tension
-    (x0 where that loading stops short)."""
-    if not program.cases:
-        return []
-    tensions = [c.tension_N for c in program.cases]
-    run = simulate(design, tension_N=max(tensions), at=tensions)
+def case_states(program: Program, design: Design, loaded: LoadingResult) -> list:
+    """Start states of the program's loading cases: the design loaded to each case's tension (at
+    0 N the loading's first state; the state at the loading tension where a loading stops short)."""
+    x0 = loaded.state_at(design.loading.tension_N)
+    tensions = [c.tension_N for c in program.cases if c.tension_N > 0]
+    run = simulate(design, tension_N=max(tensions), at=tensions) if tensions else None
     out = []
-    for t in tensions:
+    for case in program.cases:
+        if case.tension_N == 0:
+            out.append(loaded.states[:, 0].copy())
+            continue
         try:
-            out.append(run.state_at(t))
+            out.append(run.state_at(case.tension_N))
         except LookupError:
             out.append(x0)
     return out

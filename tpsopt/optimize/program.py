@@ -70,8 +70,13 @@ def equilibrium_constraints(layout, params, state, statics, eps) -> tuple[Rows, 
     gap * force <= eps; the bar balances == 0. Returns the rows and the products gap * force."""
     rows, products = Rows(), []
     joint_pairs, pulley_rows = equilibrium_rows(layout, params, state, statics)
-    for gap, moment in joint_pairs:
-        rows.add(moment, 0.0, ca.inf)
+    for gap, moment, *stop in joint_pairs:
+        if stop:  # a hyperextension stop: the moment's sign is free, each side relaxed like the limit
+            rows.add(stop[0], 0.0, ca.inf)
+            rows.add(-moment * stop[0] - eps, -ca.inf, 0.0)
+            products.append(-moment * stop[0])
+        else:
+            rows.add(moment, 0.0, ca.inf)
         rows.add(gap, 0.0, ca.inf)
         rows.add(moment * gap - eps, -ca.inf, 0.0)
         products.append(moment * gap)
@@ -240,6 +245,8 @@ class Program:
             comps.append(comp_s)
         # a spec's full flexion and posture: one more equilibrium per case and scenario, at its tension
         self.cases = loading_cases(problem.constraints)
+        if "residual_flexion_deg_max" in self.active:  # the finger let go: the equilibrium at 0 N
+            self.cases.append(LoadingCase("released", 0.0))
         equilibrium = self._equilibrium_function(u, params, share)
         for m in self.scenarios:
             for case in self.cases:
@@ -247,6 +254,9 @@ class Program:
                 g_c, comp_c = equilibrium(u, xs[-1], ca.DM(m), case.tension_N, self.eps)
                 rows.extend(Rows([g_c], self._equilibrium_lbg, self._equilibrium_ubg))
                 comps.append(comp_c)
+                if case.kind == "released":
+                    rows.add((xs[-1][0] + xs[-1][1] + xs[-1][2]) / RAD_PER_DEG
+                             - self._bound("residual_flexion_deg_max"), -ca.inf, -BACKOFF)
         if "tension_N_max" in self.active:
             rows.add(tension / self._bound("tension_N_max") - 1, -ca.inf, -BACKOFF)
         geometry = geometry_constraints(self.layout, params, {v.target for v in self.space.variables})
@@ -403,6 +413,12 @@ class Program:
         u = w[: self.nu]
         return float(self.comp_fn(u, w[self.nu: self.nu + self.nx * self.ns * (1 + len(self.cases))]))
 
+    def case_state(self, w, scenario: int, kind: str) -> np.ndarray:
+        """The state of one loading case (``full``, ``posture``, ``released``) of one scenario."""
+        c = next(k for k, case in enumerate(self.cases) if case.kind == kind)
+        start = self.nu + self.nx * (self.ns + scenario * len(self.cases) + c)
+        return np.asarray(w[start: start + self.nx])
+
     def split(self, w):
         """(u, [x per scenario]) of a program vector."""
         u = w[: self.nu]
@@ -415,8 +431,10 @@ class Program:
         joints = self.problem.constraints["bowstringing_joints"]
         tension = float(np.asarray(self.params_fn(u)[1]).ravel()[0])
         out = []
-        for x, m in zip(xs, self.scenarios, strict=True):
+        for s, (x, m) in enumerate(zip(xs, self.scenarios, strict=True)):
             y = dict(zip(self.output_names, np.asarray(self.outputs_fn(u, x, m)).ravel(), strict=True))
+            if any(c.kind == "released" for c in self.cases):
+                y["residual_flexion_deg"] = float(np.degrees(self.case_state(w, s, "released")[:3].sum()))
             bw = [y[bowstringing_column(j)] for j in joints if bowstringing_column(j) in y]
             ps = [y[stress_column(p.name)] for p in self.layout.pulleys]
             out.append({"rof_deg": float(y["rof_deg"]), "bowstringing_mm": float(max(bw)),

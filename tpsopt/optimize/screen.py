@@ -76,6 +76,8 @@ def metrics_of(row, joints, tension_N: float) -> dict | None:
     if not row["converged"]:
         return None
     bw = [row[f"bowstringing_{j}_mm"] for j in joints if f"bowstringing_{j}_mm" in row]
+    if "rof_0.0_deg" in row:
+        row = {**row, "residual_flexion_deg": row["rof_0.0_deg"]}
     return {"rof_deg": float(sum(row[f"theta_{j}_deg"] for j in JOINTS)), "bowstringing_mm": float(max(bw)),
             "pulley_stress_MPa": float(row["pulley_stress_MPa"]), "tension_N": tension_N, **release_metric(row)}
 
@@ -89,6 +91,8 @@ def worst_of(metrics: list[dict]) -> dict:
            "tension_N": metrics[0]["tension_N"]}
     if "release_extends_N" in metrics[0]:
         out["release_extends_N"] = min(m["release_extends_N"] for m in metrics)
+    if "residual_flexion_deg" in metrics[0]:
+        out["residual_flexion_deg"] = max(m["residual_flexion_deg"] for m in metrics)
     return out
 
 
@@ -136,7 +140,8 @@ def load_sample(space: DesignSpace, scenarios, count: int | None = None) -> Samp
             valid.append((values, u, space.design(values)))
         except ConfigError:
             continue
-    rows = evaluate_rows([with_stiffness(d, m) for _, _, d in valid for m in scenarios], fallback=False) \
+    at = (0.0,) if problem.design.extensor is not None or problem.design.loads else ()  # the residual flexion
+    rows = evaluate_rows([with_stiffness(d, m) for _, _, d in valid for m in scenarios], at=at, fallback=False) \
         if valid else []
     return Sample(problem, candidates(problem, valid, rows, len(scenarios)), len(valid), count,
                   time.perf_counter() - t0)

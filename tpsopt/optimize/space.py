@@ -91,6 +91,8 @@ def _variable(problem: Problem, fv) -> Variable:
     parts = keypaths.parse(fv.path)
     if parts[0] == "loading":
         return Variable(fv.path, parts[1], 0.0, 1.0, fv.low, fv.high, fv.start)
+    if tuple(parts[:2]) == ("tendons", "extensor"):
+        return Variable(fv.path, f"extensor.{parts[2]}", 0.0, 1.0, fv.low, fv.high, fv.start)
     if parts[0] == "pulleys":
         node = problem.raw["pulleys"][parts[1]]
         prefix, key, defaults = node["name"], parts[2], PULLEY_DEFAULTS

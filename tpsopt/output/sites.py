@@ -44,6 +44,9 @@ def local_sites(design: Design, tension_N: float | None = None, target: str = "M
         arc = (f"the arc joints (flexures bending at constant curvature) are exported as their pin equivalent, "
                f"hinges at the flexure centres: {target} joints rotate about a fixed axis")
         note = f"{note}; {arc}" if note else arc
+    if layout.extensor is not None or layout.loads:
+        extra = f"the extensor and external loads are not exported: {target} gets the flexor tendons alone"
+        note = f"{note}; {extra}" if note else extra
     # local coordinates do not depend on the joint angles (for either joint model): the straight finger
     state[:3] = 0.0
     geometry = finger_geometry(layout, params, state)

@@ -20,6 +20,7 @@ def format_summary(summary: dict) -> str:
         lines.append(f"  friction leaves {left:.3g} N of the {t} tension at its insertion ({share:.0%})")
     for t, rof in summary["rof_deg"].items():
         lines.append(f"  ROF at {t:>5} N       {rof:7.1f} deg")
+    lines += _external_lines(summary)
     angles = "  ".join(f"{j} {a:.1f}" for j, a in summary["theta_deg"].items())
     lines.append(f"  joint angles (deg)  {angles}")
     if summary["lock_tension_N"]:
@@ -43,6 +44,16 @@ def format_summary(summary: dict) -> str:
     if release:
         lines.append(_release_line(release))
     return "\n".join(lines)
+
+
+def _external_lines(summary: dict) -> list[str]:
+    """With an extensor or loads: the ROF they leave at 0 N and their joint moments."""
+    if "residual_flexion_deg" not in summary:
+        return []
+    extensor = f", extensor at {summary['extensor_tension_N']:.3g} N" if "extensor_tension_N" in summary else ""
+    moments = "  ".join(f"{j} {m:.2f}" for j, m in summary["external_moment_Nmm"].items())
+    return [f"  ROF at     0 N       {summary['residual_flexion_deg']:7.1f} deg (loads and extensor alone)",
+            f"  external moments    {moments} N mm (flexing){extensor}"]
 
 
 def _release_line(release: dict) -> str:

@@ -19,7 +19,9 @@ def layout_of(design: Design) -> Layout:
         )
         for name, ins in design.tendons
     )
-    return Layout(pulleys, tendons, design.finger.joint_model, design.has_friction)
+    extensor = design.extensor.phalanx_index if design.extensor is not None else None
+    return Layout(pulleys, tendons, design.finger.joint_model, design.has_friction, extensor,
+                  tuple(load.phalanx_index for load in design.loads), design.finger.extension_limits_deg is not None)
 
 
 def parameters_of(design: Design) -> dict[str, float]:

@@ -598,19 +598,36 @@ def summarize(result: LoadingResult, layout, target: float, at, contacts=None) -
         "converged": result.failure is None,
         "failure": result.failure,
         **({"pulley_contacts": contacts} if contacts else {}),
-        **({"tension_at_insertion_N": {t.name: value(f"tension_{t.name}_insertion_N") for t in layout.tendons},
-            "release_extends_N": value("release_extends_N")} if layout.friction else {}),
+        **_beyond_the_paper(layout, value, rof),
     }
+
+
+def _beyond_the_paper(layout, value, rof) -> dict:
+    """Summary entries of a model with friction, an extensor or loads (``value``: an output at
+    the final state; ``rof``: the ROF of every recorded state, the first at 0 N)."""
+    out = {}
+    if layout.friction:
+        out["tension_at_insertion_N"] = {t.name: value(f"tension_{t.name}_insertion_N") for t in layout.tendons}
+        out["release_extends_N"] = value("release_extends_N")
+    if layout.extensor is not None or layout.loads:
+        out["residual_flexion_deg"] = float(rof[0])  # the first state: the equilibrium at 0 N
+        out["external_moment_Nmm"] = {j: value(f"external_moment_{j}_Nmm") for j in JOINTS}
+    if layout.extensor is not None:
+        out["extensor_tension_N"] = value("extensor_tension_N")
+    return out
 
 
 def max_residual_Nmm(result: LoadingResult, contacts=None) -> float:
     """Largest equilibrium error over the recorded states at joints off their limits (or off the
-    angle where pulleys met across them), N mm."""
+    angle where pulleys met across them, or off their hyperextension stop), N mm."""
     worst = 0.0
+    stops = result.design.finger.extension_limits_deg
     for j, joint in enumerate(JOINTS):
         theta = result.column(theta_column(joint))
         limit = (contacts or {}).get(joint, {}).get("theta_deg", result.design.finger.limits_deg[j])
         free = theta < limit - 1e-7
+        if stops is not None:
+            free &= theta > stops[j] + 1e-7
         if free.any():
             worst = max(worst, float(np.abs(result.column(f"contact_moment_{joint}_Nmm")[free]).max()))
     return worst
