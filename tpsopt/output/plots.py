@@ -233,6 +233,12 @@ def _draw_state(ax, sh, color, alpha, final):
     for name, path in sh["tendons"].items():
         ax.plot(path[:, 0], path[:, 1], color=color, lw=1.3, alpha=alpha, zorder=5, ls="-" if name == "FDP" else "-.")
     ax.plot(*sh["ground"], "o", ms=7, mfc="white", mec="k", zorder=6)
+    if sh.get("extensor") is not None:
+        ax.plot(sh["extensor"][:, 0], sh["extensor"][:, 1], color="tab:purple", lw=1.0, alpha=alpha, ls="--", zorder=5)
+    for point, force in sh.get("loads", ()):
+        if final:  # 10 mm per newton
+            ax.annotate("", xy=point + 10 * force, xytext=point, zorder=7,
+                        arrowprops={"arrowstyle": "-|>", "color": "tab:red", "lw": 1.2})
 
 
 def _name_pulleys(ax, sh):
@@ -265,6 +271,10 @@ def _finger_key(ax, states, colors):
                Line2D([], [], ls="none", marker="o", ms=7, mfc="white", mec="k", label="ground pulley")]
     if any("FDS" in sh["tendons"] for sh in states):
         handles += [Line2D([], [], color="0.3", ls="-", label="FDP"), Line2D([], [], color="0.3", ls="-.", label="FDS")]
+    if any(sh.get("extensor") is not None for sh in states):
+        handles.append(Line2D([], [], color="tab:purple", ls="--", lw=1.0, label="extensor"))
+    if any(sh.get("loads") for sh in states):
+        handles.append(Line2D([], [], color="tab:red", marker=">", lw=1.2, label="external load (10 mm/N)"))
     handles += [Line2D([], [], color=colors[k % len(colors)], lw=1.3,
                        label=f"{sh['tension_N']:.3g} N: ROF {sh['rof_deg']:.0f}°") for k, sh in enumerate(states)]
     ax.legend(handles=handles, fontsize=6.5, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)

@@ -11,8 +11,9 @@ import numpy as np
 
 from tpsopt.design.domain import Design
 from tpsopt.model.geometry import finger_geometry
+from tpsopt.model.loads import load_point
 from tpsopt.model.tendon import tendon_path
-from tpsopt.names import JOINTS, bowstringing_column
+from tpsopt.names import JOINTS, bowstringing_column, load_parameter
 from tpsopt.solvers.inputs import layout_of, parameters_of
 
 
@@ -22,7 +23,8 @@ def finger_shapes(design: Design, state, row) -> dict:
 
     Returns a dict with ``bones`` (closed polygons), ``flexures`` (segments), ``joints`` (points),
     ``pulleys`` (dicts with base, tip corners, kind, taut), ``tendons`` (name to polyline),
-    ``insertions`` (segments), ``ground`` (point) and ``labels`` (joint name, position, text).
+    ``insertions`` (segments), ``ground`` (point), ``labels`` (joint name, position, text),
+    ``loads`` ((point, force N) per external load) and ``extensor`` (a dorsal polyline or None).
     """
     layout = layout_of(design)
     params = parameters_of(design)
@@ -60,9 +62,21 @@ def finger_shapes(design: Design, state, row) -> dict:
         if bowstringing_column(joint) in row:
             text += f", Bw {row[f'bowstringing_{joint}_mm']:.1f} mm"
         labels.append((joint, np.array(geometry.joints[j]), text))
+    loads = [(np.array(load_point(geometry, params, k, p)),
+              np.array([params[load_parameter(k, "force_x_N")], params[load_parameter(k, "force_y_N")]]))
+             for k, p in enumerate(layout.loads)]
+    extensor = None
+    if layout.extensor is not None:  # over the dorsum at its moment arm, to its insertion phalanx's middle
+        r = params["extensor.moment_arm_mm"]
+        points = [(-30.0, r)]
+        for j in range(layout.extensor + 1):
+            frame, length = geometry.frames[j + 1], design.finger.lengths_mm[j]
+            ends = (flex, length / 2) if j == layout.extensor else (flex, length - flex)
+            points += [frame.to_world((xi, -r)) for xi in ends]
+        extensor = np.array(points)
     return {"bones": bones, "flexures": flexures, "joints": [np.array(z) for z in geometry.joints],
             "pulleys": pulleys, "tendons": tendons, "insertions": insertions,
-            "ground": np.array(geometry.ground), "labels": labels,
+            "ground": np.array(geometry.ground), "labels": labels, "loads": loads, "extensor": extensor,
             "tension_N": float(row["tension_N"]), "rof_deg": float(row["rof_deg"])}
 
 
