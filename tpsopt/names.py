@@ -28,6 +28,9 @@ INSERTION_PARAMETERS = ("at_mm", "height_mm", "width_mm")
 EXTENSOR_PARAMETERS = ("preload_N", "stiffness_N_per_mm", "moment_arm_mm")
 # With external loads (``loads``): each one's parameters, named ``loads[k].{key}``.
 LOAD_PARAMETERS = ("at_mm", "force_x_N", "force_y_N")
+# With an object (``object``): its parameters, named ``object.{key}`` (a cylinder's centre and
+# diameter, or a plane's point and normal direction; the friction coefficient is reported only).
+OBJECT_PARAMETERS = ("x_mm", "y_mm", "diameter_mm", "normal_deg", "friction")
 # Values of a design that are not model parameters but inputs of a loading.
 LOADING_VALUES = ("tension_N", "fds_share")
 

@@ -16,6 +16,7 @@ from tpsopt.names import (
     JOINTS,
     LOAD_PARAMETERS,
     LOADING_VALUES,
+    OBJECT_PARAMETERS,
     PHALANGES,
     PULLEY_PARAMETERS,
     TENDONS,
@@ -149,6 +150,22 @@ class Load:
 
 
 @dataclass(frozen=True)
+class GraspedObject:
+    """An object the phalanges' palmar surfaces touch (``object``), in the drawing's frame (MCP at
+    the origin, the straight finger along +x, the palm toward -y): a ``cylinder`` of
+    ``diameter_mm`` centred at (x_mm, y_mm), or a ``plane`` through (x_mm, y_mm) whose normal,
+    ``normal_deg`` from +x, points toward the finger. ``friction`` is reported, not modelled (the
+    contact is frictionless)."""
+
+    kind: str
+    x_mm: float
+    y_mm: float
+    diameter_mm: float = 0.0
+    normal_deg: float = 90.0
+    friction: float = 0.0
+
+
+@dataclass(frozen=True)
 class Insertion:
     """A tendon attachment point (TAP): a bar of ``width_mm`` at ``height_mm``; the tendon ends at
     its proximal corner."""
@@ -191,6 +208,7 @@ class Design:
     source: str = field(default="", compare=False)
     extensor: Extensor | None = None
     loads: tuple[Load, ...] = ()
+    grasped: GraspedObject | None = None
 
     def __post_init__(self):
         pulleys, tendons = tuple(self.pulleys), tuple(self.tendons)
@@ -242,6 +260,8 @@ class Design:
             out.update({f"extensor.{k}": getattr(self.extensor, k) for k in EXTENSOR_PARAMETERS})
         for k, load in enumerate(self.loads):
             out.update({load_parameter(k, key): getattr(load, key) for key in LOAD_PARAMETERS})
+        if self.grasped is not None:
+            out.update({f"object.{k}": getattr(self.grasped, k) for k in OBJECT_PARAMETERS})
         out.update(tension_N=self.loading.tension_N, fds_share=self.loading.fds_share)
         return out
 
@@ -326,7 +346,18 @@ class Design:
             **({"loads": [{"phalanx": load.phalanx, "at": _round(load.at_mm),
                            "force_N": [_round(load.force_x_N), _round(load.force_y_N)]} for load in self.loads]}
                if self.loads else {}),
+            **({"object": _object_yaml(self.grasped)} if self.grasped is not None else {}),
         }
+
+
+def _object_yaml(grasped: GraspedObject) -> dict:
+    where = [_round(grasped.x_mm), _round(grasped.y_mm)]
+    if grasped.kind == "cylinder":
+        return {"kind": "cylinder", "diameter_mm": _round(grasped.diameter_mm), "centre_mm": where,
+                "friction": grasped.friction}
+    angle = math.radians(grasped.normal_deg)
+    return {"kind": "plane", "point_mm": where, "normal": [_round(math.cos(angle)), _round(math.sin(angle))],
+            "friction": grasped.friction}
 
 
 def _tension_yaml(loading: Loading) -> dict:

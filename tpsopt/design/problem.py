@@ -10,14 +10,15 @@ from pathlib import Path
 from tpsopt.design import keypaths
 from tpsopt.design.domain import INSERTION_DEFAULTS, PULLEY_DEFAULTS, Design, check_on_bone
 from tpsopt.design.errors import LIMITS, ConfigError, check_keys, choice, number, show, whole
-from tpsopt.design.schema import placement_mm, read_band, read_design, read_yaml
+from tpsopt.design.schema import DESIGN_KEYS, placement_mm, read_band, read_design, read_yaml
 from tpsopt.design.spec import RELEASE_KEYS, load_spec, on_finger, read_posture
 from tpsopt.names import JOINTS, PHALANGES
 
-OBJECTIVES = {"maximize": ("rof", "release_extends"), "minimize": ("tension", "bowstringing", "pulley_stress")}
+OBJECTIVES = {"maximize": ("rof", "release_extends", "grasp_force"),
+              "minimize": ("tension", "bowstringing", "pulley_stress")}
 # The constraint bounds (each also a sweepable bound for ``pareto``), then the other constraint keys.
 BOUND_KEYS = ("bowstringing_mm_max", "pulley_stress_MPa_max", "rof_deg_min", "tension_N_max", "release_extends_N_min",
-              "residual_flexion_deg_max")
+              "residual_flexion_deg_max", "grasp_force_N_min", "fingertip_force_N_min")
 # A spec's requirements are constraints too (``check`` then tests exactly what was solved for),
 # and ``spec:`` names a spec file whose requirements (and finger) the problem takes.
 SPEC_KEYS = ("full_flexion_tension_N_max", "posture")
@@ -126,7 +127,7 @@ def _check_free_allowed(path: str) -> None:
 def read_objective(data, path="objective") -> tuple[str, str]:
     check_keys(data, path, tuple(OBJECTIVES))
     if len(data) != 1:
-        raise ConfigError(path, "needs exactly one of maximize: rof|release_extends or minimize: "
+        raise ConfigError(path, "needs exactly one of maximize: rof|release_extends|grasp_force or minimize: "
                           "tension|bowstringing|pulley_stress")
     sense, what = next(iter(data.items()))
     if what not in OBJECTIVES[sense]:
@@ -280,6 +281,18 @@ def _check_release_bound(design: Design, objective, constraints: dict, pareto: d
                           "friction or finger.ground_friction (0 for a release without friction)")
 
 
+def _check_grasp(design: Design, objective, constraints: dict, pareto: dict) -> None:
+    """A grasp force objective or bound needs an object to grasp."""
+    if design.grasped is not None:
+        return
+    for where, keys in (("constraints", constraints), ("pareto.vary", pareto.get("vary", {}))):
+        for key in ("grasp_force_N_min", "fingertip_force_N_min"):
+            if key in keys:
+                raise ConfigError(f"{where}.{key}", "needs an object (object: {kind: cylinder|plane, ...})")
+    if objective[1] == "grasp_force":
+        raise ConfigError("objective.maximize", "grasp_force needs an object (object: {kind: cylinder|plane, ...})")
+
+
 def _check_residual_bound(design: Design, constraints: dict, pareto: dict) -> None:
     """A bound on the flexion at 0 N needs something that moves the finger there."""
     for where, keys in (("constraints", constraints), ("pareto.vary", pareto.get("vary", {}))):
@@ -290,7 +303,7 @@ def _check_residual_bound(design: Design, constraints: dict, pareto: dict) -> No
 
 def read_problem(data, *, name="problem", source="") -> Problem:
     """Validate a problem from parsed YAML; errors name the key path."""
-    check_keys(data, "", ("name", "finger", "pulleys", "tendons", "loading") + PROBLEM_KEYS,
+    check_keys(data, "", DESIGN_KEYS + PROBLEM_KEYS,
                 required=("tendons", "objective"))
     substituted, free = _substitute(data)
     design = read_design(substituted, name=name, source=source, extra_keys=PROBLEM_KEYS)
@@ -321,6 +334,7 @@ def read_problem(data, *, name="problem", source="") -> Problem:
     pareto = {"vary": read_vary(pareto["vary"], "pareto.vary")} if pareto else {}
     _check_release_bound(design, objective, constraints, pareto)
     _check_residual_bound(design, constraints, pareto)
+    _check_grasp(design, objective, constraints, pareto)
     return Problem(design.name, design, tuple(free), objective, constraints, dict(solver),
                    read_starts(data.get("starts")), source, data, robust, pareto)
 

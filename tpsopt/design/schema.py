@@ -6,6 +6,7 @@ path (``pulleys[1].at``) and what is allowed there.
 
 from __future__ import annotations
 
+import math
 import re
 from pathlib import Path
 
@@ -22,6 +23,7 @@ from tpsopt.design.domain import (
     Extensor,
     Finger,
     Flexure,
+    GraspedObject,
     Insertion,
     Load,
     Loading,
@@ -252,7 +254,30 @@ def read_history(data: dict, path: str) -> tuple[float, ...]:
                  for k, t in enumerate(history[2:], start=2))
 
 
-DESIGN_KEYS = ("name", "finger", "pulleys", "tendons", "loading", "loads")
+DESIGN_KEYS = ("name", "finger", "pulleys", "tendons", "loading", "loads", "object")
+OBJECT_KEYS = {"cylinder": ("kind", "diameter_mm", "centre_mm", "friction"),
+               "plane": ("kind", "point_mm", "normal", "friction")}
+
+
+def read_object(data, path) -> GraspedObject | None:
+    """``object``: a cylinder ``{kind: cylinder, diameter_mm, centre_mm: [x, y]}`` or a plane
+    ``{kind: plane, point_mm: [x, y], normal: [nx, ny]}`` (toward the finger), with ``friction``."""
+    if data is None:
+        return None
+    if not isinstance(data, dict):
+        raise ConfigError(path, f"must be a cylinder or a plane {{kind: ...}}; got {show(data)}")
+    kind = _choice(data.get("kind"), f"{path}.kind", tuple(OBJECT_KEYS))
+    check_keys(data, path, OBJECT_KEYS[kind], required=OBJECT_KEYS[kind][:3])
+    friction = number(data.get("friction", 0.0), f"{path}.friction", within="friction")
+    if kind == "cylinder":
+        x, y = _numbers(data["centre_mm"], f"{path}.centre_mm", 2, minimum=-500.0, maximum=500.0)
+        return GraspedObject(kind, x, y, diameter_mm=number(data["diameter_mm"], f"{path}.diameter_mm",
+                                                            positive=True, maximum=500.0), friction=friction)
+    x, y = _numbers(data["point_mm"], f"{path}.point_mm", 2, minimum=-500.0, maximum=500.0)
+    nx, ny = _numbers(data["normal"], f"{path}.normal", 2)
+    if math.hypot(nx, ny) < 1e-9:
+        raise ConfigError(f"{path}.normal", f"must be a direction (not zero); got {show(data['normal'])}")
+    return GraspedObject(kind, x, y, normal_deg=math.degrees(math.atan2(ny, nx)), friction=friction)
 EXTENSOR_KEYS = ("insertion", "preload_N", "stiffness_N_per_mm", "moment_arm_mm")
 
 
@@ -304,8 +329,9 @@ def read_design(data, *, name="design", source="", extra_keys=()) -> Design:
     loading = read_loading(data.get("loading"), "loading", tendons)
     extensor = read_extensor((data["tendons"] or {}).get("extensor"), "tendons.extensor", finger)
     loads = read_loads(data.get("loads"), "loads", finger)
+    grasped = read_object(data.get("object"), "object")
     ordered = tuple(sorted(pulleys, key=lambda p: (p.phalanx_index, p.at_mm)))
-    return Design(design_name, finger, ordered, tendons, loading, source, extensor, loads)
+    return Design(design_name, finger, ordered, tendons, loading, source, extensor, loads, grasped)
 
 
 class _Loader(yaml.SafeLoader):

@@ -18,6 +18,7 @@ from tpsopt.names import (
     INSERTION_PARAMETERS,
     JOINTS,
     LOAD_PARAMETERS,
+    OBJECT_PARAMETERS,
     PULLEY_PARAMETERS,
     extension_limit_parameter,
     load_parameter,
@@ -53,6 +54,7 @@ class Layout:
     extensor: int | None = None  # the phalanx a dorsal extensor inserts on (0-2), if there is one
     loads: tuple[int, ...] = ()  # the phalanx of each external load
     extension_stops: bool = False  # hyperextension stops (``extension_limit_{joint}_deg``) at the joints
+    contact: str | None = None  # an object the phalanges touch: "cylinder" or "plane"
 
     @property
     def flexible(self) -> tuple[int, ...]:
@@ -61,8 +63,9 @@ class Layout:
 
     @property
     def state_size(self) -> int:
-        """Unknowns of one state: three joint angles, then (reach / height, tilt) per flexible pulley."""
-        return 3 + 2 * len(self.flexible)
+        """Unknowns of one state: three joint angles, then (reach / height, tilt) per flexible pulley,
+        then with an object the normal force on each phalanx (N)."""
+        return 3 + 2 * len(self.flexible) + (3 if self.contact else 0)
 
     def parameter_names(self) -> tuple[str, ...]:
         """Names of the numeric parameters, in the order of the parameter vector."""
@@ -79,6 +82,8 @@ class Layout:
             names += [f"extensor.{k}" for k in EXTENSOR_PARAMETERS]
         for k in range(len(self.loads)):
             names += [load_parameter(k, key) for key in LOAD_PARAMETERS]
+        if self.contact:
+            names += [f"object.{k}" for k in OBJECT_PARAMETERS]
         return tuple(names)
 
     def tendon(self, name: str) -> TendonLayout | None:

@@ -28,15 +28,18 @@ def load_point(geometry, params, k: int, phalanx: int):
     return geometry.frames[phalanx + 1].to_world((params[load_parameter(k, LOAD_PARAMETERS[0])], 0.0))
 
 
-def external_moments_Nmm(layout, params, state, geometry):
-    """Flexion moment at each joint from the external loads and the extensor, N mm; None when the
-    layout has neither (the paper's model exactly)."""
-    if layout.extensor is None and not layout.loads:
+def external_moments_Nmm(layout, params, state, geometry, contacts=()):
+    """Flexion moment at each joint from the external loads, the object's pushes (``contacts``,
+    from ``tpsopt.model.contact.contact_forces``) and the extensor, N mm; None when the layout has
+    none of them (the paper's model exactly)."""
+    if layout.extensor is None and not layout.loads and not contacts:
         return None
     moments = [0.0, 0.0, 0.0]
-    for k, phalanx in enumerate(layout.loads):
-        point = load_point(geometry, params, k, phalanx)
-        force = (params[load_parameter(k, "force_x_N")], params[load_parameter(k, "force_y_N")])
+    forces = [(load_point(geometry, params, k, phalanx), phalanx,
+               (params[load_parameter(k, "force_x_N")], params[load_parameter(k, "force_y_N")]))
+              for k, phalanx in enumerate(layout.loads)]
+    forces += [(point, phalanx, force) for phalanx, (_, point, force, _) in enumerate(contacts)]
+    for point, phalanx, force in forces:
         for j in range(phalanx + 1):
             moments[j] = moments[j] - bk.cross(bk.sub(point, geometry.pivots[j]), force)
     if layout.extensor is not None:

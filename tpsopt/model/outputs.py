@@ -18,7 +18,7 @@ from tpsopt.model.loads import extensor_tension_N
 from tpsopt.model.pulley import is_taut, passing_tendons
 from tpsopt.model.statics import RAD_PER_DEG, evaluate, release_onset_N
 from tpsopt.model.tendon import path_length, pulley_segments, q_index, spanning_index
-from tpsopt.names import JOINTS, bowstringing_column, stress_column, theta_column
+from tpsopt.names import JOINTS, PHALANGES, bowstringing_column, stress_column, theta_column
 
 
 def clamped_distance(point, start, end):
@@ -141,6 +141,17 @@ def _beyond_the_paper(layout, params, state, st, fds_share) -> dict:
     if st.external_moment_Nmm is not None:
         for j, joint in enumerate(JOINTS):
             out[f"external_moment_{joint}_Nmm"] = st.external_moment_Nmm[j]
+    if st.contacts:
+        total = 0.0
+        for i, (gap, point, _, f) in enumerate(st.contacts):
+            name = PHALANGES[i]
+            frame = st.geometry.frames[i + 1]
+            out[f"contact_force_{name}_N"] = f
+            out[f"contact_gap_{name}_mm"] = gap
+            out[f"contact_at_{name}_mm"] = bk.dot(bk.sub(point, frame.origin), frame.axis)
+            total = total + f
+        out["grasp_force_N"] = total
+        out["fingertip_force_N"] = st.contacts[-1][3]  # the distal phalanx's
     return out
 
 

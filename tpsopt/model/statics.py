@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass
 
 from tpsopt.model import backend as bk
+from tpsopt.model.contact import contact_forces, contact_pairs
 from tpsopt.model.friction import pulling_ratios, ratio_factors, segment_factors
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.loads import external_moments_Nmm
@@ -35,7 +36,8 @@ class Statics:
     spring_moment_Nmm: list
     flexible: list
     segment_factors: dict = None  # with friction: each segment's tension per unit actuator tension
-    external_moment_Nmm: list = None  # with loads or an extensor (``tpsopt.model.loads``)
+    external_moment_Nmm: list = None  # with loads, an extensor or an object (``tpsopt.model.loads``)
+    contacts: list = None  # with an object: per phalanx (gap, point, force, normal force)
 
     def segment_tension_N(self, tendon: str, segment: int):
         """Tension of one segment of a tendon's path, N (the actuator's without friction)."""
@@ -105,8 +107,9 @@ def evaluate(layout, params, state, tension_N, fds_share, log_ratios=None):
         flexible.append(
             flexible_balance(layout, geometry, paths, local, reach, params[f"{name}.width_mm"], i)
         )
-    external = external_moments_Nmm(layout, params, state, geometry)
-    return Statics(geometry, paths, tensions, arms, tendon_moment, spring, flexible, factors, external)
+    contacts = contact_forces(layout, params, state, geometry)
+    external = external_moments_Nmm(layout, params, state, geometry, contacts)
+    return Statics(geometry, paths, tensions, arms, tendon_moment, spring, flexible, factors, external, contacts)
 
 
 def release_capacity_Nmm_per_N(layout, params, statics, fds_share) -> list:
@@ -198,6 +201,7 @@ def residual(layout, params, state, tension_N, fds_share, locked, log_ratios=Non
     out = [locked[j] * (-pair[0]) + (1 - locked[j]) * _limit_row(*pair) for j, pair in enumerate(joint_pairs)]
     for balance, (gap, force) in pulley_rows:
         out += [balance, bk.fmin(force, gap)]
+    out += [bk.fmin(gap, force) for gap, force in contact_pairs(st.contacts)]
     return out
 
 
@@ -206,9 +210,10 @@ def unloaded_guess(layout, params) -> list:
     between the nearest stiff corners around it (its slack shape), or reaching toward it if taut.
     Numbers or CasADi symbols (``params`` by name), so that a batch computes it compiled."""
     x = [params[f"neutral_{j}_deg"] * (RAD_PER_DEG) for j in JOINTS]
+    contact = [0.0] * 3 if layout.contact else []  # no push: the object is clear of the finger at rest
     if not layout.flexible:
-        return x
-    geometry = finger_geometry(layout, params, [*x, *([0.5, 0.0] * len(layout.flexible))])
+        return x + contact
+    geometry = finger_geometry(layout, params, [*x, *([0.5, 0.0] * len(layout.flexible)), *contact])
     for i in layout.flexible:
         tendon = next(t for t in layout.tendons if i in t.pulleys)
         path = tendon_path(tendon, geometry)
@@ -224,4 +229,4 @@ def unloaded_guess(layout, params) -> list:
         local = (bk.dot(toward, frame.axis), bk.dot(toward, frame.palmar))
         height = params[f"{layout.pulleys[i].name}.height_mm"]
         x += [bk.clip(bk.norm(local) / height, 0.05, 1.0), bk.clip(bk.atan2(local[0], local[1]), -1.2, 1.2)]
-    return x
+    return x + contact

@@ -17,23 +17,27 @@ BOUND_QUANTITY = {"bowstringing_mm_max": ("bowstringing_mm", True),
                   "pulley_stress_MPa_max": ("pulley_stress_MPa", True),
                   "rof_deg_min": ("rof_deg", False), "tension_N_max": ("tension_N", True),
                   "release_extends_N_min": ("release_extends_N", False),
-                  "residual_flexion_deg_max": ("residual_flexion_deg", True)}
+                  "residual_flexion_deg_max": ("residual_flexion_deg", True),
+                  "grasp_force_N_min": ("grasp_force_N", False),
+                  "fingertip_force_N_min": ("fingertip_force_N", False)}
 OBJECTIVE_QUANTITY = {"rof": "rof_deg", "tension": "tension_N", "bowstringing": "bowstringing_mm",
-                      "release_extends": "release_extends_N",
+                      "release_extends": "release_extends_N", "grasp_force": "grasp_force_N",
                       "pulley_stress": "pulley_stress_MPa"}
 UNITS = {"rof_deg": "deg", "tension_N": "N", "bowstringing_mm": "mm", "pulley_stress_MPa": "MPa",
-         "release_extends_N": "N", "residual_flexion_deg": "deg"}
+         "release_extends_N": "N", "residual_flexion_deg": "deg", "grasp_force_N": "N",
+         "fingertip_force_N": "N"}
 # Two objective values closer than this are a tie (solver noise, not a better design).
-TIE = {"rof": 0.01, "tension": 1e-3, "bowstringing": 1e-3, "pulley_stress": 1e-3, "release_extends": 1e-3}
+TIE = {"rof": 0.01, "tension": 1e-3, "bowstringing": 1e-3, "pulley_stress": 1e-3, "release_extends": 1e-3,
+       "grasp_force": 1e-3}
 
 
-def release_metric(outputs) -> dict:
-    """``release_extends_N`` of a state's outputs (a mapping by name), where the model has it
-    (friction), and ``residual_flexion_deg`` where given (with an extensor or loads)."""
-    out = {"release_extends_N": float(outputs["release_extends_N"])} if "release_extends_N" in outputs else {}
-    if "residual_flexion_deg" in outputs:
-        out["residual_flexion_deg"] = float(outputs["residual_flexion_deg"])
-    return out
+# Metrics a model has only past the paper's assumptions: with friction, an extensor or loads, an object.
+EXTRA_METRICS = ("release_extends_N", "residual_flexion_deg", "grasp_force_N", "fingertip_force_N")
+
+
+def extra_metrics(outputs) -> dict:
+    """The ``EXTRA_METRICS`` a state's outputs (a mapping by name) have."""
+    return {k: float(outputs[k]) for k in EXTRA_METRICS if k in outputs}
 
 
 def meets(value: float, limit: float, upper: bool) -> bool:

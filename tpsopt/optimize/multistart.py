@@ -24,7 +24,7 @@ from tpsopt.design.errors import ConfigError
 from tpsopt.design.problem import SPEC_KEYS, Problem
 from tpsopt.design.spec import Spec
 from tpsopt.optimize import screen as screening
-from tpsopt.optimize.limits import TIE, better, meets, objective_value, release_metric, violations
+from tpsopt.optimize.limits import TIE, better, extra_metrics, meets, objective_value, violations
 from tpsopt.optimize.program import SUCCESS, Program
 from tpsopt.optimize.space import DesignSpace
 from tpsopt.solvers.loading import LoadingResult, simulate
@@ -146,7 +146,7 @@ def verified_metrics(problem: Problem, result: LoadingResult) -> dict:
     bw = max(v for j, v in s["bowstringing_by_joint_mm"].items() if j in joints)
     (rof,) = s["rof_deg"].values()  # simulate(design) reports the loading tension only
     return {"rof_deg": float(rof), "bowstringing_mm": float(bw), "pulley_stress_MPa": float(s["pulley_stress_MPa"]),
-            "tension_N": float(result.design.loading.tension_N), **release_metric(s)}  # s: the loading's summary
+            "tension_N": float(result.design.loading.tension_N), **extra_metrics(s)}  # s: the loading's summary
 
 
 def run_start(program: Program, start: Start, bounds=None) -> None:

@@ -23,6 +23,7 @@ import numpy as np
 from tpsopt.control import checkpoint, solver_output_to_stderr
 from tpsopt.design.domain import stiffness_band_corners
 from tpsopt.design.problem import BOUND_KEYS, Problem
+from tpsopt.model.contact import FORCE_SCALE_N, contact_index, contact_pairs
 from tpsopt.model.outputs import pulley_stress_MPa, state_outputs
 from tpsopt.model.statics import (
     RAD_PER_DEG,
@@ -32,7 +33,7 @@ from tpsopt.model.statics import (
     stiffness_Nmm_per_rad,
 )
 from tpsopt.names import JOINTS, PHALANGES, bowstringing_column, stiffness_parameter, stress_column
-from tpsopt.optimize.limits import BACKOFF, objective_value, release_metric
+from tpsopt.optimize.limits import BACKOFF, extra_metrics, objective_value
 from tpsopt.optimize.space import DesignSpace
 from tpsopt.solvers.inputs import layout_of, parameter_vector
 
@@ -43,6 +44,8 @@ SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 EXACT_ITERATIONS = 150
 DEFAULT_IPOPT = {"tol": 1e-9, "acceptable_tol": 1e-6, "max_iter": 400, "print_level": 0, "sb": "yes",
                  "mu_strategy": "adaptive"}
+
+CONTACT_FORCE_MAX_N = 1e4  # a bound of the program variables, far above any grasp
 
 
 @dataclass
@@ -83,6 +86,10 @@ def equilibrium_constraints(layout, params, state, statics, eps) -> tuple[Rows, 
     for balance, (gap, force) in pulley_rows:
         rows.add(balance, 0.0, 0.0)
         rows.add(force, 0.0, ca.inf)
+        rows.add(force * gap - eps, -ca.inf, 0.0)
+        products.append(force * gap)
+    for gap, force in contact_pairs(statics.contacts):  # the object's push (its bound: >= 0)
+        rows.add(gap, 0.0, ca.inf)
         rows.add(force * gap - eps, -ca.inf, 0.0)
         products.append(force * gap)
     return rows, products
@@ -259,12 +266,21 @@ class Program:
                              - self._bound("residual_flexion_deg_max"), -ca.inf, -BACKOFF)
         if "tension_N_max" in self.active:
             rows.add(tension / self._bound("tension_N_max") - 1, -ca.inf, -BACKOFF)
+        grasps = [sum(x[contact_index(self.layout, i)] for i in range(3)) * FORCE_SCALE_N for x in xs[: self.ns]] \
+            if self.layout.contact else []
+        if "grasp_force_N_min" in self.active:
+            for grasp in grasps:
+                rows.add(grasp / self._bound("grasp_force_N_min") - 1, BACKOFF, ca.inf)
+        if "fingertip_force_N_min" in self.active:
+            for x in xs[: self.ns]:
+                tip = x[contact_index(self.layout, 2)] * FORCE_SCALE_N
+                rows.add(tip / self._bound("fingertip_force_N_min") - 1, BACKOFF, ca.inf)
         geometry = geometry_constraints(self.layout, params, {v.target for v in self.space.variables})
         if geometry:
             rows.add(ca.vertcat(*geometry), 0.0, ca.inf)
         X = ca.vertcat(*xs)
         self.comp_fn = ca.Function("complementarity", [u, X], [ca.mmax(ca.vertcat(*comps))])
-        epi, f, user, objective_rows = self._objective(tension, rofs, bws, stresses)
+        epi, f, user, objective_rows = self._objective(tension, rofs, bws, stresses, grasps)
         rows.extend(objective_rows)
         self.n_epi = epi.shape[0]
         self.w = ca.vertcat(u, X, epi, pick)
@@ -344,9 +360,15 @@ class Program:
         return ca.Function("case", [u, x, multipliers, tension, self.eps],
                            [ca.vertcat(*rows.g), ca.mmax(ca.vertcat(*products))])
 
-    def _objective(self, tension, rofs, bws, stresses):
+    def _objective(self, tension, rofs, bws, stresses, grasps):
         """(epigraph variable, scaled objective f, objective in user units, epigraph rows)."""
         what = self.problem.objective[1]
+        if what == "grasp_force":  # the least over the scenarios, as the ROF
+            epi, rows = ca.SX.sym("t", 1 if self.ns > 1 else 0), Rows()
+            for g in grasps if self.ns > 1 else ():
+                rows.add(g - epi[0], 0.0, ca.inf)
+            user = epi[0] if self.ns > 1 else grasps[0]
+            return epi, -user / 10, user, rows
         if what == "release_extends":  # its rows are the scenarios' (the simplex weights)
             rows = Rows()
             if "release_extends_N_min" in self.active:
@@ -378,6 +400,8 @@ class Program:
         rof_min = {**self.problem.constraints, **(bounds or {})}.get("rof_deg_min", -math.inf)
         full = rof_min >= sum(self.problem.design.finger.limits_deg) * (1 - 1e-12)
         pulleys_low, pulleys_high = [0.0, -math.pi / 2] * nf, [1.0, math.pi / 2] * nf
+        if self.layout.contact:  # the object's push on each phalanx, N
+            pulleys_low, pulleys_high = pulleys_low + [0.0] * 3, pulleys_high + [CONTACT_FORCE_MAX_N] * 3
         x_low = (limits if full else [-math.pi / 2] * 3) + pulleys_low
         x_high = limits + pulleys_high
         case_low = [case.angles_low_rad(limits) + pulleys_low for case in self.cases] * self.ns
@@ -439,7 +463,7 @@ class Program:
             ps = [y[stress_column(p.name)] for p in self.layout.pulleys]
             out.append({"rof_deg": float(y["rof_deg"]), "bowstringing_mm": float(max(bw)),
                         "pulley_stress_MPa": float(max(ps)) if ps else 0.0, "tension_N": tension,
-                        **release_metric(y)})
+                        **extra_metrics(y)})
         return out
 
     def solve(self, w0, bounds=None):

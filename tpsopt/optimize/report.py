@@ -17,7 +17,8 @@ ACTIVE = 1e-4
 # A free value is at a bound when within this fraction of its range of it.
 AT_BOUND = 1e-4
 # Starts "disagree" when half the verified ones end further than this from the best.
-DISAGREE = {"rof": 1.0, "tension": 0.05, "bowstringing": 0.05, "pulley_stress": 0.05, "release_extends": 0.05}
+DISAGREE = {"rof": 1.0, "tension": 0.05, "bowstringing": 0.05, "pulley_stress": 0.05, "release_extends": 0.05,
+            "grasp_force": 0.05}
 
 
 def agreement(result) -> dict:

@@ -15,7 +15,7 @@ import numpy as np
 from tpsopt.design.domain import Design, with_stiffness
 from tpsopt.design.errors import ConfigError
 from tpsopt.names import JOINTS
-from tpsopt.optimize.limits import better, objective_value, release_metric, violations
+from tpsopt.optimize.limits import better, extra_metrics, objective_value, violations
 from tpsopt.optimize.sobol import sobol
 from tpsopt.optimize.space import DesignSpace
 
@@ -79,7 +79,7 @@ def metrics_of(row, joints, tension_N: float) -> dict | None:
     if "rof_0.0_deg" in row:
         row = {**row, "residual_flexion_deg": row["rof_0.0_deg"]}
     return {"rof_deg": float(sum(row[f"theta_{j}_deg"] for j in JOINTS)), "bowstringing_mm": float(max(bw)),
-            "pulley_stress_MPa": float(row["pulley_stress_MPa"]), "tension_N": tension_N, **release_metric(row)}
+            "pulley_stress_MPa": float(row["pulley_stress_MPa"]), "tension_N": tension_N, **extra_metrics(row)}
 
 
 def worst_of(metrics: list[dict]) -> dict:
@@ -93,6 +93,9 @@ def worst_of(metrics: list[dict]) -> dict:
         out["release_extends_N"] = min(m["release_extends_N"] for m in metrics)
     if "residual_flexion_deg" in metrics[0]:
         out["residual_flexion_deg"] = max(m["residual_flexion_deg"] for m in metrics)
+    for key in ("grasp_force_N", "fingertip_force_N"):
+        if key in metrics[0]:
+            out[key] = min(m[key] for m in metrics)
     return out
 
 

@@ -199,8 +199,18 @@ def finger_extent(shapes_list) -> tuple:
 
 
 def _extent(states, margin=3.0):
-    xy = np.vstack([np.vstack([*sh["bones"], *sh["tendons"].values(), sh["ground"][None, :]]) for sh in states])
+    xy = np.vstack([np.vstack([*sh["bones"], *sh["tendons"].values(), sh["ground"][None, :], *_object_box(sh)])
+                    for sh in states])
     return ((xy[:, 0].min() - margin, xy[:, 0].max() + margin), (xy[:, 1].min() - margin, xy[:, 1].max() + margin))
+
+
+def _object_box(sh) -> list:
+    """Corners a cylinder's section spans (the drawing shows it whole), as points."""
+    grasped = sh.get("object")
+    if grasped is None or grasped["kind"] != "cylinder":
+        return []
+    r = grasped["diameter_mm"] / 2
+    return [grasped["at"][None, :] - r, grasped["at"][None, :] + r]
 
 
 def _bones_overlap(sh) -> bool:
@@ -239,6 +249,28 @@ def _draw_state(ax, sh, color, alpha, final):
         if final:  # 10 mm per newton
             ax.annotate("", xy=point + 10 * force, xytext=point, zorder=7,
                         arrowprops={"arrowstyle": "-|>", "color": "tab:red", "lw": 1.2})
+    if sh.get("object") is not None and final:
+        _draw_object(ax, sh["object"])
+
+
+def _draw_object(ax, grasped):
+    """The object (a cylinder's section, or a plane's trace with hatching on its side) and its
+    pushes on the phalanges, 10 mm per newton."""
+    from matplotlib.patches import Circle
+
+    if grasped["kind"] == "cylinder":
+        ax.add_patch(Circle(grasped["at"], grasped["diameter_mm"] / 2, fc="tab:cyan", ec="tab:blue", alpha=0.25,
+                            zorder=0))
+    else:
+        angle = np.radians(grasped["normal_deg"])
+        normal, along = np.array([np.cos(angle), np.sin(angle)]), np.array([-np.sin(angle), np.cos(angle)])
+        ends = np.array([grasped["at"] - 60 * along, grasped["at"] + 60 * along])
+        ax.plot(ends[:, 0], ends[:, 1], color="tab:blue", lw=1.5, zorder=0)
+        ax.fill([*ends[:, 0], *(ends[::-1, 0] - 3 * normal[0])], [*ends[:, 1], *(ends[::-1, 1] - 3 * normal[1])],
+                color="tab:cyan", alpha=0.25, zorder=0)
+    for point, force in grasped["pushes"]:
+        ax.annotate("", xy=point + 10 * force, xytext=point, zorder=7,
+                    arrowprops={"arrowstyle": "-|>", "color": "tab:blue", "lw": 1.2})
 
 
 def _name_pulleys(ax, sh):
@@ -273,6 +305,8 @@ def _finger_key(ax, states, colors):
         handles += [Line2D([], [], color="0.3", ls="-", label="FDP"), Line2D([], [], color="0.3", ls="-.", label="FDS")]
     if any(sh.get("extensor") is not None for sh in states):
         handles.append(Line2D([], [], color="tab:purple", ls="--", lw=1.0, label="extensor"))
+    if any(sh.get("object") is not None for sh in states):
+        handles.append(Line2D([], [], color="tab:blue", marker=">", lw=1.2, label="object's push (10 mm/N)"))
     if any(sh.get("loads") for sh in states):
         handles.append(Line2D([], [], color="tab:red", marker=">", lw=1.2, label="external load (10 mm/N)"))
     handles += [Line2D([], [], color=colors[k % len(colors)], lw=1.3,

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from tpsopt.design.domain import Design
+from tpsopt.model.contact import contact_forces
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.loads import load_point
 from tpsopt.model.tendon import tendon_path
@@ -24,7 +25,8 @@ def finger_shapes(design: Design, state, row) -> dict:
     Returns a dict with ``bones`` (closed polygons), ``flexures`` (segments), ``joints`` (points),
     ``pulleys`` (dicts with base, tip corners, kind, taut), ``tendons`` (name to polyline),
     ``insertions`` (segments), ``ground`` (point), ``labels`` (joint name, position, text),
-    ``loads`` ((point, force N) per external load) and ``extensor`` (a dorsal polyline or None).
+    ``loads`` ((point, force N) per external load), ``extensor`` (a dorsal polyline or None) and
+    ``object`` (kind, position, size, and its ``pushes`` (point, force N) on the phalanges, or None).
     """
     layout = layout_of(design)
     params = parameters_of(design)
@@ -74,7 +76,13 @@ def finger_shapes(design: Design, state, row) -> dict:
             ends = (flex, length / 2) if j == layout.extensor else (flex, length - flex)
             points += [frame.to_world((xi, -r)) for xi in ends]
         extensor = np.array(points)
-    return {"bones": bones, "flexures": flexures, "joints": [np.array(z) for z in geometry.joints],
+    grasped = None
+    if layout.contact:  # the object, and its push on each phalanx
+        grasped = {"kind": layout.contact, "at": np.array([params["object.x_mm"], params["object.y_mm"]]),
+                   "diameter_mm": params["object.diameter_mm"], "normal_deg": params["object.normal_deg"],
+                   "pushes": [(np.array(point), np.array(force)) for _, point, force, f in
+                              contact_forces(layout, params, state, geometry) if f > 1e-9]}
+    return {"object": grasped, "bones": bones, "flexures": flexures, "joints": [np.array(z) for z in geometry.joints],
             "pulleys": pulleys, "tendons": tendons, "insertions": insertions,
             "ground": np.array(geometry.ground), "labels": labels, "loads": loads, "extensor": extensor,
             "tension_N": float(row["tension_N"]), "rof_deg": float(row["rof_deg"])}

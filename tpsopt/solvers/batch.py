@@ -111,6 +111,10 @@ def _evaluate_group(plans, layout, steps, compile_code, fallback=True):
     return rows
 
 
+# Columns a row has past the paper's model: with friction, with an object.
+BATCH_EXTRAS = ("release_extends_N", "grasp_force_N", "fingertip_force_N")
+
+
 def _summary_row(plan, rof, locks, y) -> dict:
     """A table row from ``summary_function``'s numbers, as :func:`_row` makes it from a summary."""
     layout = plan.run.layout
@@ -126,8 +130,7 @@ def _summary_row(plan, rof, locks, y) -> dict:
     row.update({f"stress_{name}_MPa": v for name, v in stress.items()})
     worst = max(stress, key=stress.get) if stress else None
     row.update(pulley_stress_MPa=stress[worst] if stress else 0.0, pulley_stress_at=worst)
-    if "release_extends_N" in y:
-        row["release_extends_N"] = float(y["release_extends_N"])
+    row.update({k: float(y[k]) for k in BATCH_EXTRAS if k in y})
     return row
 
 
@@ -157,6 +160,5 @@ def _row(plan, result, failure) -> dict:
     row.update(bowstringing_mm=s["bowstringing_mm"], bowstringing_joint=s["bowstringing_joint"])
     row.update({f"stress_{name}_MPa": v for name, v in s["stress_by_pulley_MPa"].items()})
     row.update(pulley_stress_MPa=s["pulley_stress_MPa"], pulley_stress_at=s["pulley_stress_at"])
-    if "release_extends_N" in s:
-        row["release_extends_N"] = s["release_extends_N"]
+    row.update({k: s[k] for k in BATCH_EXTRAS if k in s})
     return row

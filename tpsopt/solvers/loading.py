@@ -18,7 +18,7 @@ from tpsopt.design.domain import Design
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.statics import unloaded_guess
 from tpsopt.model.tendon import tendon_path
-from tpsopt.names import JOINTS, bowstringing_column, locked_column, stress_column, theta_column
+from tpsopt.names import JOINTS, PHALANGES, bowstringing_column, locked_column, stress_column, theta_column
 from tpsopt.solvers.compiled import (
     LOCK_TOLERANCE_RAD,
     Evaluators,
@@ -223,7 +223,7 @@ def unloaded_state(run: _Run, design: Design, continuation_steps: int = 10):
 
     taut = np.zeros(layout.state_size)
     taut[:3] = np.radians(design.finger.neutral_deg)
-    taut[3::2] = 1.0
+    taut[3: 3 + 2 * len(layout.flexible): 2] = 1.0
     for reached in (0.1, 0.2, 0.05, 0.3):  # loops short enough that all are taut, like stiff pulleys
         x, r = solve_with_loops(reached, taut)
         if r <= RESIDUAL_TOLERANCE:
@@ -609,11 +609,16 @@ def _beyond_the_paper(layout, value, rof) -> dict:
     if layout.friction:
         out["tension_at_insertion_N"] = {t.name: value(f"tension_{t.name}_insertion_N") for t in layout.tendons}
         out["release_extends_N"] = value("release_extends_N")
-    if layout.extensor is not None or layout.loads:
+    if layout.extensor is not None or layout.loads or layout.contact:
         out["residual_flexion_deg"] = float(rof[0])  # the first state: the equilibrium at 0 N
         out["external_moment_Nmm"] = {j: value(f"external_moment_{j}_Nmm") for j in JOINTS}
     if layout.extensor is not None:
         out["extensor_tension_N"] = value("extensor_tension_N")
+    if layout.contact:
+        out["grasp_force_N"] = value("grasp_force_N")
+        out["fingertip_force_N"] = value("fingertip_force_N")
+        out["contacts"] = {p: {"force_N": value(f"contact_force_{p}_N"), "at_mm": value(f"contact_at_{p}_mm"),
+                               "gap_mm": value(f"contact_gap_{p}_mm")} for p in PHALANGES}
     return out
 
 
