@@ -250,31 +250,13 @@ class Program:
             bws.append(bw_s)
             stresses.append(ps_s)
             comps.append(comp_s)
-        # a spec's full flexion and posture: one more equilibrium per case and scenario, at its tension
         self.cases = loading_cases(problem.constraints)
         if "residual_flexion_deg_max" in self.active:  # the finger let go: the equilibrium at 0 N
             self.cases.append(LoadingCase("released", 0.0))
-        equilibrium = self._equilibrium_function(u, params, share)
-        for m in self.scenarios:
-            for case in self.cases:
-                xs.append(ca.SX.sym(f"x_{case.kind}", self.nx))
-                g_c, comp_c = equilibrium(u, xs[-1], ca.DM(m), case.tension_N, self.eps)
-                rows.extend(Rows([g_c], self._equilibrium_lbg, self._equilibrium_ubg))
-                comps.append(comp_c)
-                if case.kind == "released":
-                    rows.add((xs[-1][0] + xs[-1][1] + xs[-1][2]) / RAD_PER_DEG
-                             - self._bound("residual_flexion_deg_max"), -ca.inf, -BACKOFF)
+        self._case_rows(u, params, share, xs, rows, comps)
         if "tension_N_max" in self.active:
             rows.add(tension / self._bound("tension_N_max") - 1, -ca.inf, -BACKOFF)
-        grasps = [sum(x[contact_index(self.layout, i)] for i in range(3)) * FORCE_SCALE_N for x in xs[: self.ns]] \
-            if self.layout.contact else []
-        if "grasp_force_N_min" in self.active:
-            for grasp in grasps:
-                rows.add(grasp / self._bound("grasp_force_N_min") - 1, BACKOFF, ca.inf)
-        if "fingertip_force_N_min" in self.active:
-            for x in xs[: self.ns]:
-                tip = x[contact_index(self.layout, 2)] * FORCE_SCALE_N
-                rows.add(tip / self._bound("fingertip_force_N_min") - 1, BACKOFF, ca.inf)
+        grasps = self._contact_rows(xs[: self.ns], rows)
         geometry = geometry_constraints(self.layout, params, {v.target for v in self.space.variables})
         if geometry:
             rows.add(ca.vertcat(*geometry), 0.0, ca.inf)
@@ -301,6 +283,32 @@ class Program:
 
     def _bound(self, key):
         return self.bounds_sym[self.active.index(key)]
+
+    def _case_rows(self, u, params, share, xs, rows: Rows, comps: list) -> None:
+        """A spec's full flexion and posture, and the finger let go: one more equilibrium per case
+        and scenario, at its tension (its state appended to ``xs``, its rows to ``rows``)."""
+        equilibrium = self._equilibrium_function(u, params, share)
+        for m in self.scenarios:
+            for case in self.cases:
+                xs.append(ca.SX.sym(f"x_{case.kind}", self.nx))
+                g_c, comp_c = equilibrium(u, xs[-1], ca.DM(m), case.tension_N, self.eps)
+                rows.extend(Rows([g_c], self._equilibrium_lbg, self._equilibrium_ubg))
+                comps.append(comp_c)
+                if case.kind == "released":
+                    rows.add((xs[-1][0] + xs[-1][1] + xs[-1][2]) / RAD_PER_DEG
+                             - self._bound("residual_flexion_deg_max"), -ca.inf, -BACKOFF)
+
+    def _contact_rows(self, xs, rows: Rows) -> list:
+        """The grasp force of each scenario's state (N; empty without an object), and the rows of
+        the grasp and fingertip force bounds."""
+        if not self.layout.contact:
+            return []
+        forces = [[x[contact_index(self.layout, i)] * FORCE_SCALE_N for i in range(3)] for x in xs]
+        for key, pick in (("grasp_force_N_min", sum), ("fingertip_force_N_min", lambda f: f[2])):
+            if key in self.active:
+                for f in forces:
+                    rows.add(pick(f) / self._bound(key) - 1, BACKOFF, ca.inf)
+        return [sum(f) for f in forces]
 
     def _release_target(self):
         """(the tension the released finger must start to extend above, or None; the objective's
@@ -363,17 +371,8 @@ class Program:
     def _objective(self, tension, rofs, bws, stresses, grasps):
         """(epigraph variable, scaled objective f, objective in user units, epigraph rows)."""
         what = self.problem.objective[1]
-        if what == "grasp_force":  # the least over the scenarios, as the ROF
-            epi, rows = ca.SX.sym("t", 1 if self.ns > 1 else 0), Rows()
-            for g in grasps if self.ns > 1 else ():
-                rows.add(g - epi[0], 0.0, ca.inf)
-            user = epi[0] if self.ns > 1 else grasps[0]
-            return epi, -user / 10, user, rows
-        if what == "release_extends":  # its rows are the scenarios' (the simplex weights)
-            rows = Rows()
-            if "release_extends_N_min" in self.active:
-                rows.add(self.release_epi[0] / self._bound("release_extends_N_min") - 1, BACKOFF, ca.inf)
-            return self.release_epi, -self.release_epi[0] / 10, self.release_epi[0], rows
+        if what in ("grasp_force", "release_extends"):
+            return self._force_objective(grasps)
         robust_rof = what == "rof" and self.ns > 1
         epi = ca.SX.sym("t", 1 if what in ("bowstringing", "pulley_stress") or robust_rof else 0)
         rows = Rows()
@@ -389,6 +388,20 @@ class Program:
         for t in (bws if what == "bowstringing" else stresses):
             rows.add(epi[0] - t, 0.0, ca.inf)
         return epi, epi[0] / (10 if what == "bowstringing" else 1), epi[0], rows
+
+    def _force_objective(self, grasps):
+        """The most grasp force (the least over the scenarios, as the ROF), or the latest tension
+        at which the released finger starts to extend (its rows are the scenarios' simplex weights)."""
+        if self.problem.objective[1] == "grasp_force":
+            epi, rows = ca.SX.sym("t", 1 if self.ns > 1 else 0), Rows()
+            for g in grasps if self.ns > 1 else ():
+                rows.add(g - epi[0], 0.0, ca.inf)
+            user = epi[0] if self.ns > 1 else grasps[0]
+            return epi, -user / 10, user, rows
+        rows = Rows()
+        if "release_extends_N_min" in self.active:
+            rows.add(self.release_epi[0] / self._bound("release_extends_N_min") - 1, BACKOFF, ca.inf)
+        return self.release_epi, -self.release_epi[0] / 10, self.release_epi[0], rows
 
     def _variable_bounds(self, bounds=None):
         """Bounds of the program's variables. Where the ROF bound asks for full flexion, every

@@ -64,6 +64,17 @@ def finger_shapes(design: Design, state, row) -> dict:
         if bowstringing_column(joint) in row:
             text += f", Bw {row[f'bowstringing_{joint}_mm']:.1f} mm"
         labels.append((joint, np.array(geometry.joints[j]), text))
+    loads, extensor, grasped = _beyond_the_paper(layout, params, state, geometry, design)
+    return {"object": grasped, "bones": bones, "flexures": flexures, "joints": [np.array(z) for z in geometry.joints],
+            "pulleys": pulleys, "tendons": tendons, "insertions": insertions,
+            "ground": np.array(geometry.ground), "labels": labels, "loads": loads, "extensor": extensor,
+            "tension_N": float(row["tension_N"]), "rof_deg": float(row["rof_deg"])}
+
+
+def _beyond_the_paper(layout, params, state, geometry, design):
+    """The external loads (point, force N), the extensor's dorsal polyline and the object with its
+    pushes on the phalanges, each as ``finger_shapes`` returns them."""
+    flex = design.finger.flexure_length_mm / 2
     loads = [(np.array(load_point(geometry, params, k, p)),
               np.array([params[load_parameter(k, "force_x_N")], params[load_parameter(k, "force_y_N")]]))
              for k, p in enumerate(layout.loads)]
@@ -82,10 +93,7 @@ def finger_shapes(design: Design, state, row) -> dict:
                    "diameter_mm": params["object.diameter_mm"], "normal_deg": params["object.normal_deg"],
                    "pushes": [(np.array(point), np.array(force)) for _, point, force, f in
                               contact_forces(layout, params, state, geometry) if f > 1e-9]}
-    return {"object": grasped, "bones": bones, "flexures": flexures, "joints": [np.array(z) for z in geometry.joints],
-            "pulleys": pulleys, "tendons": tendons, "insertions": insertions,
-            "ground": np.array(geometry.ground), "labels": labels, "loads": loads, "extensor": extensor,
-            "tension_N": float(row["tension_N"]), "rof_deg": float(row["rof_deg"])}
+    return loads, extensor, grasped
 
 
 def shapes_at_tensions(result, tensions) -> list[dict]:

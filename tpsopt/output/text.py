@@ -21,10 +21,6 @@ def format_summary(summary: dict) -> str:
     for t, rof in summary["rof_deg"].items():
         lines.append(f"  ROF at {t:>5} N       {rof:7.1f} deg")
     lines += _external_lines(summary)
-    if "contacts" in summary:
-        touching = "  ".join(f"{p} {c['force_N']:.3g} N at {c['at_mm']:.1f} mm" for p, c in summary["contacts"].items()
-                             if c["force_N"] > CONTACT_SHOWN_N) or "none"
-        lines.append(f"  grasp force         {summary['grasp_force_N']:.3g} N (normal, frictionless): {touching}")
     angles = "  ".join(f"{j} {a:.1f}" for j, a in summary["theta_deg"].items())
     lines.append(f"  joint angles (deg)  {angles}")
     if summary["lock_tension_N"]:
@@ -59,8 +55,13 @@ def _external_lines(summary: dict) -> list[str]:
         return []
     extensor = f", extensor at {summary['extensor_tension_N']:.3g} N" if "extensor_tension_N" in summary else ""
     moments = "  ".join(f"{j} {m:.2f}" for j, m in summary["external_moment_Nmm"].items())
-    return [f"  ROF at     0 N       {summary['residual_flexion_deg']:7.1f} deg (with no pull)",
-            f"  external moments    {moments} N mm (flexing){extensor}"]
+    lines = [f"  ROF at     0 N       {summary['residual_flexion_deg']:7.1f} deg (with no pull)",
+             f"  external moments    {moments} N mm (flexing){extensor}"]
+    if "contacts" in summary:
+        touching = "  ".join(f"{p} {c['force_N']:.3g} N at {c['at_mm']:.1f} mm" for p, c in summary["contacts"].items()
+                             if c["force_N"] > CONTACT_SHOWN_N) or "none"
+        lines.append(f"  grasp force         {summary['grasp_force_N']:.3g} N (normal, frictionless): {touching}")
+    return lines
 
 
 def _release_line(release: dict) -> str:
