@@ -181,8 +181,9 @@ def _failed_lines(summary: dict) -> list[str]:
 
 def _loading_lines(summary: dict) -> list[str]:
     load = summary["loading"]
-    locks = ", ".join(f"{j} at {t:.2f} N" for j, t in load["lock_tension_N"].items()) or "no joint locked"
-    lines = [f"  ROF {summary['rof_deg']:.1f} deg at {summary['tension_N']:.3g} N; locked {locks}"]
+    locks = ", ".join(f"{j} at {t:.2f} N" for j, t in load["lock_tension_N"].items())
+    lines = [f"  ROF {summary['rof_deg']:.1f} deg at {summary['tension_N']:.3g} N; "
+             + (f"locked {locks}" if locks else "no joint locked")]
     if "robust" in summary and "nominal" in summary["robust"]:
         r = summary["robust"]
         corner = r["worst_stiffness_multipliers"]

@@ -46,7 +46,7 @@ def format_summary(summary: dict) -> str:
     return "\n".join(lines)
 
 
-CONTACT_SHOWN_N = 1e-9  # a push below this is no contact (the complementarity's round-off)
+CONTACT_SHOWN_N = 1e-6  # a push below this is listed as no contact (the relaxation leaves ~1e-8 N)
 
 
 def _external_lines(summary: dict) -> list[str]:

@@ -15,6 +15,7 @@ import numpy as np
 
 from tpsopt.control import checkpoint
 from tpsopt.design.domain import Design
+from tpsopt.design.errors import ConfigError
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.statics import unloaded_guess
 from tpsopt.model.tendon import tendon_path
@@ -256,9 +257,17 @@ def simulate(design: Design, tension_N: float | None = None, at=None) -> Loading
     Returns
     -------
     LoadingResult
+
+    Raises
+    ------
+    ConfigError
+        Where the design's object cuts into the finger at rest (the key ``object``).
     """
     checkpoint()
     plan = plan_loading(design, tension_N, at)
+    overlap = object_overlap(plan.run.layout, design)
+    if overlap:  # bad input, not a failure of the loading
+        raise ConfigError("object", overlap)
     x0, r0 = unloaded_state(plan.run, design)
     if r0 > RESIDUAL_TOLERANCE:
         return _failed(design, f"no unloaded equilibrium found (residual {r0:.1e})")
@@ -269,6 +278,24 @@ ROF_LEVELS_DEG = (90.0, 180.0)  # besides full flexion: where tension_for_rof_N 
 # A ROF this close to a level reaches it: a design solved for least tension at full flexion ends a
 # few 1e-7 deg short of it (the program's limit tolerance).
 ROF_REACHED_DEG = 1e-5
+
+
+def object_overlap(layout, design) -> str | None:
+    """Where the object (``design.grasped``) cuts into a phalanx of the finger at its neutral angles
+    (a loading could not start there), or None."""
+    if not layout.contact:
+        return None
+    from tpsopt.model.contact import PHALANX_COUNT, contact_geometry
+    from tpsopt.model.geometry import finger_geometry
+
+    params = parameters_of(design)
+    geometry = finger_geometry(layout, params, initial_state(design, layout))
+    for i in range(PHALANX_COUNT):
+        gap = float(contact_geometry(layout, params, geometry, i)[0])
+        if gap < 0:
+            return (f"cuts {-gap:.3g} mm into the {PHALANGES[i]} phalanx at rest: move it clear of the "
+                    "finger at its neutral angles (a plane extends without end)")
+    return None
 
 
 def tension_for_rof(result: LoadingResult, rof_deg: float) -> float | None:

@@ -1,0 +1,156 @@
+"""Contact with an object (``tpsopt.model.contact``): a cylinder or a plane touched by the
+phalanges' palmar surfaces, a frictionless complementarity per phalanx.
+
+References: this file's own kinematics and contact geometry (a pin chain, the palmar edges, the
+nearest point to the cylinder), with which every converged state must balance to 1e-9 N mm and
+meet the complementarity; the free-flexion simulation, which the finger follows exactly until it
+touches; the program against its verification.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from tests.conftest import PROBLEMS
+from tests.test_extensor import BALANCE_NMM, ROW10, _chain
+from tpsopt import load_design, simulate
+from tpsopt.design.errors import ConfigError
+from tpsopt.design.schema import read_design
+from tpsopt.names import JOINTS, PHALANGES
+
+CYLINDER = {"kind": "cylinder", "diameter_mm": 40.0, "centre_mm": [30.0, -26.0], "friction": 0.5}
+GAP_TOL_MM = 1e-9
+FORCE_TOL_N = 1e-9
+
+
+def _design(grasped=CYLINDER, **extra):
+    data = yaml.safe_load(ROW10.read_text())
+    data["object"] = grasped
+    data.update(extra)
+    return read_design(data)
+
+
+def _palmar_edges(design, theta):
+    """Each phalanx's palmar edge (the drawn bone's), from this file's own pin chain."""
+    centres, angles = _chain(theta, design.finger.lengths_mm)
+    half, flex = design.finger.bone_width_mm / 2, design.finger.flexure_length_mm / 2
+    edges = []
+    for i in range(3):
+        axis = np.array([math.cos(angles[i]), math.sin(angles[i])])
+        palmar = np.array([math.sin(angles[i]), -math.cos(angles[i])])
+        edges.append([centres[i] + xi * axis + half * palmar for xi in (flex, design.finger.lengths_mm[i] - flex)])
+    return centres, edges
+
+
+def test_every_contact_state_balances_and_meets_the_complementarity():
+    """A 40 mm cylinder: the finger touches, wraps (proximal, middle, distal in turn) and squeezes.
+    At every recorded state, from this file's geometry: each phalanx's gap to the cylinder >= 0,
+    its push >= 0 and one of them zero; every free joint balances the tendon's moment, the
+    pushes' moments (at the nearest points, along the normals) and its spring to 1e-9 N mm."""
+    design = _design()
+    run = simulate(design, tension_N=8.0)
+    assert run.failure is None
+    centre, radius = np.array(CYLINDER["centre_mm"]), CYLINDER["diameter_mm"] / 2
+    k = np.array(design.finger.stiffness_Nmm_per_deg) * 180 / math.pi
+    touched = set()
+    for s in range(run.states.shape[1]):
+        theta = run.states[:3, s]
+        centres, edges = _palmar_edges(design, theta)
+        moments = np.array([run.tensions_N[s] * run.column(f"moment_arm_FDP_{j}_mm")[s] for j in JOINTS])
+        moments -= k * (theta - np.radians(design.finger.neutral_deg))
+        for i, (a, b) in enumerate(edges):
+            t = np.clip((centre - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0)
+            point = a + t * (b - a)
+            gap = np.linalg.norm(point - centre) - radius
+            push = run.column(f"contact_force_{PHALANGES[i]}_N")[s]
+            assert gap >= -GAP_TOL_MM and push >= -FORCE_TOL_N and min(gap, push) <= 1e-9
+            force = push * (point - centre) / np.linalg.norm(point - centre)
+            for j in range(i + 1):
+                r = point - centres[j]
+                moments[j] -= r[0] * force[1] - r[1] * force[0]
+            if push > 1e-6:
+                touched.add(PHALANGES[i])
+        free = theta < np.radians(design.finger.limits_deg) - 1e-9
+        assert np.abs(moments[free]).max(initial=0.0) <= BALANCE_NMM
+    assert touched == set(PHALANGES)  # it wrapped
+    assert run.summary["grasp_force_N"] == pytest.approx(sum(c["force_N"] for c in run.summary["contacts"].values()))
+
+
+def test_until_it_touches_the_finger_flexes_as_without_the_object():
+    """Contact onset: the states before the first push are the free finger's (1e-12 rad), and the
+    first push comes in the step where the free finger's nearest palmar point reaches the surface."""
+    free = simulate(load_design(ROW10), tension_N=8.0)
+    run = simulate(_design(), tension_N=8.0)
+    pushes = np.vstack([run.column(f"contact_force_{p}_N") for p in PHALANGES]).sum(axis=0)
+    first = int(np.argmax(pushes > 1e-12))
+    assert first > 0
+    assert np.allclose(run.states[:3, :first], free.states[:3, :first], atol=1e-12, rtol=0)
+    centre, radius = np.array(CYLINDER["centre_mm"]), CYLINDER["diameter_mm"] / 2
+
+    def gap(theta):
+        _, edges = _palmar_edges(run.design, theta)
+        return min(np.linalg.norm(a + np.clip((centre - a) @ (b - a) / ((b - a) @ (b - a)), 0, 1) * (b - a) - centre)
+                   - radius for a, b in edges)
+
+    assert gap(free.states[:3, first - 1]) > 0 > gap(free.states[:3, first])
+
+
+def test_a_plane_and_the_object_in_design_files(tmp_path):
+    """Read, written back as given; an object that cuts into the finger at rest is refused with
+    its key, and a malformed one with the key path."""
+    plane = {"kind": "plane", "point_mm": [40.0, -45.0], "normal": [0.0, 2.0], "friction": 0.3}
+    design = _design(plane)
+    assert design.grasped.normal_deg == pytest.approx(90.0)
+    run = simulate(design, tension_N=3.0)
+    assert run.failure is None and run.summary["contacts"]["distal"]["force_N"] > 0  # the fingertip on a table
+    for d in (design, _design()):
+        d.to_yaml(tmp_path / "d.yaml")
+        back = load_design(tmp_path / "d.yaml").grasped
+        assert back.kind == d.grasped.kind
+        assert np.allclose(list(vars(back).values())[1:], list(vars(d.grasped).values())[1:], atol=1e-9)
+    with pytest.raises(ConfigError, match=r"^object: cuts .* into the proximal phalanx at rest"):
+        simulate(_design({**plane, "point_mm": [40.0, 0.0]}))
+    refused = {r"^object.kind: ": {"kind": "sphere"}, r"^object.normal: ": {**plane, "normal": [0, 0]},
+               r"^object.diameter_mm: ": {**CYLINDER, "diameter_mm": -1.0},
+               r"^object.normal: unknown key": {**CYLINDER, "normal": [0, 1]}}
+    for where, grasped in refused.items():
+        with pytest.raises(ConfigError, match=where):
+            _design(grasped)
+
+
+def test_solve_maximises_the_grasp_force():
+    """problems/cylinder-grasp.yaml: the program's grasp force (the sum of its contact unknowns)
+    agrees with the loading from zero, no screened sample does better, and the bound binds: the
+    plain C-C placement grasps harder but bowstrings past 9 mm."""
+    import dataclasses
+
+    from tpsopt.design.problem import load_problem
+    from tpsopt.optimize.multistart import solve
+
+    problem = load_problem(PROBLEMS / "cylinder-grasp.yaml")
+    problem = dataclasses.replace(problem, starts={**problem.starts, "count": 2, "grid": False, "screen": 128})
+    result = solve(problem)
+    assert result.succeeded and not result.warnings
+    value = result.summary["objective"]["value"]
+    assert result.best.program["grasp_force_N"] == pytest.approx(result.best.verified["grasp_force_N"], abs=1e-5)
+    assert result.screen.best is None or result.screen.best.objective <= value + 1e-3
+    plain = simulate(problem.design).summary
+    assert plain["grasp_force_N"] > value and plain["bowstringing_mm"] > problem.constraints["bowstringing_mm_max"]
+    assert result.summary["margins"]["bowstringing_mm"] == pytest.approx(0.0, abs=1e-4)
+
+
+def test_a_grasp_bound_needs_an_object():
+    from tpsopt.design.problem import read_problem
+
+    data = {"pulleys": [{"name": "A2", "phalanx": "proximal", "at": {"free": [2.5, 39.5], "start": "C"}}],
+            "tendons": {"FDP": {"insertion": {"phalanx": "distal", "at": "C"}}},
+            "objective": {"maximize": "rof"}, "constraints": {"grasp_force_N_min": 1.0}}
+    with pytest.raises(ConfigError, match="^constraints.grasp_force_N_min: needs an object"):
+        read_problem(data, name="p")
+    data["objective"], data["constraints"] = {"maximize": "grasp_force"}, {}
+    with pytest.raises(ConfigError, match="^objective.maximize: grasp_force needs an object"):
+        read_problem(data, name="p")
