@@ -154,3 +154,24 @@ def test_a_grasp_bound_needs_an_object():
     data["objective"], data["constraints"] = {"maximize": "grasp_force"}, {}
     with pytest.raises(ConfigError, match="^objective.maximize: grasp_force needs an object"):
         read_problem(data, name="p")
+
+
+def test_check_tests_grasp_fingertip_and_rest_requirements():
+    """``check`` takes ``grasp_force_N_min``, ``fingertip_force_N_min`` and
+    ``residual_flexion_deg_max`` from the loading's summary; a design without what they need is
+    an error that says so."""
+    from tpsopt.design.spec import read_spec
+    from tpsopt.optimize.check import check
+
+    design = _design()
+    summary = simulate(design).summary
+    grasp, tip = summary["grasp_force_N"], summary["fingertip_force_N"]
+    met = read_spec({"tension_N": 8.0, "requirements": {"grasp_force_N_min": grasp * 0.99,
+                                                        "fingertip_force_N_min": tip * 0.99,
+                                                        "residual_flexion_deg_max": 1.0}})
+    assert check(met, design, suggest=False).passed
+    unmet = read_spec({"tension_N": 8.0, "requirements": {"grasp_force_N_min": grasp * 1.01}})
+    result = check(unmet, design, suggest=False)
+    assert not result.passed and result.requirements[0].value == pytest.approx(grasp)
+    with pytest.raises(RuntimeError, match="grasp_force_N_min needs an object"):
+        check(unmet, load_design(ROW10), suggest=False)

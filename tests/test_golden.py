@@ -1,7 +1,7 @@
 """The command line's numbers against golden outputs recorded before the package was re-laid
 (``tests/golden.py`` writes them). A change of shape must leave every number where it was.
 
-Tolerances, named: solve objectives 0.05 deg (ROF), 0.005 N (tension) or 0.005 mm/MPa; solved
+Tolerances, named: solve objectives 0.05 deg (ROF), 0.005 N (tension, grasp force) or 0.005 mm/MPa; solved
 design values 0.05 mm (positions, sizes), 0.005 N (tension), 0.005 (share); simulations, checks
 and Pareto points within 1e-6 (same code paths, same arithmetic up to reordering).
 """
@@ -14,7 +14,7 @@ import pytest
 
 from tests import golden
 
-OBJECTIVE_TOL = {"rof": 0.05, "tension": 0.005, "bowstringing": 0.005, "pulley_stress": 0.005}
+OBJECTIVE_TOL = {"rof": 0.05, "tension": 0.005, "bowstringing": 0.005, "pulley_stress": 0.005, "grasp_force": 0.005}
 DESIGN_TOL = {"tension_N": 0.005, "fds_share": 0.005}
 DESIGN_TOL_MM = 0.05
 SAME = 1e-6

@@ -150,3 +150,66 @@ def test_every_shipped_design_exports_and_loads(path, tmp_path):
     design = load_design(path)
     assert model.nq == 3 and model.ntendon == len(design.tendons) and model.nu == len(design.tendons)
     assert model.nsite == 1 + 2 * len(design.pulleys) + len(design.tendons)
+
+
+def _static_with_contacts(model, data, q0, tension, settle_s=4.0):
+    """MuJoCo's static equilibrium with its soft contacts: its own damped dynamics from ``q0`` at
+    constant tension for ``settle_s`` (which contacts close is MuJoCo's to find), then Newton
+    (test-side central differences) on the actuator's generalized force less MuJoCo's inverse
+    dynamics at rest (qacc = 0)."""
+    data.qpos[:], data.qvel[:], data.ctrl[:] = q0, 0.0, [-tension]
+    for _ in range(int(settle_s / model.opt.timestep)):
+        mujoco.mj_step(model, data)
+
+    def net(q):
+        data.qpos[:], data.qvel[:], data.ctrl[:] = q, 0.0, [-tension]
+        mujoco.mj_forward(model, data)
+        actuator = data.qfrc_actuator.copy()
+        data.qacc[:] = 0.0
+        mujoco.mj_inverse(model, data)
+        return actuator - data.qfrc_inverse
+
+    q = data.qpos.copy()
+    for _ in range(100):
+        f = net(q)
+        if np.abs(f).max() < 1e-12:
+            break
+        jac = np.column_stack([(net(q + dq) - net(q - dq)) / 2e-8 for dq in np.eye(3) * 1e-8])
+        step, size = np.linalg.solve(jac, f), 1.0
+        while size > 1e-6 and not np.linalg.norm(net(q - size * step)) < np.linalg.norm(f):
+            size /= 2
+        q = q - size * step
+    pushes = np.zeros(3)
+    for i in range(data.ncon):
+        contact, frame = data.contact[i], np.zeros(6)
+        mujoco.mj_contactForce(model, data, i, frame)
+        body = model.geom_bodyid[contact.geom1 if model.geom_bodyid[contact.geom1] else contact.geom2]
+        pushes[body - 1] += frame[0]
+    return q, pushes, np.abs(net(q)).max()
+
+
+@pytest.mark.parametrize("tension", [5.0, 8.0])
+def test_contact_forces_and_posture_match_mujoco(tension):
+    """A 40 mm cylinder grasped by C-C (tests/test_contact.py; at 5 N middle and distal touch, at
+    8 N all three): exported with the object as a geom and a frictionless contact pair per
+    phalanx, MuJoCo's static equilibrium (its contacts soft, 3e5 N/m) sits within 0.5 deg of
+    tpsopt's posture and its normal forces within 2% of tpsopt's for every phalanx that pushes
+    more than 0.1 N (none where tpsopt has none). Measured: 0.004 deg and 0.2% at most; at 1e5
+    N/m 0.02 deg and 8% (three contacts share the load by their stiffness); at 1e6 N/m the
+    exported time step no longer settles."""
+    from tests.test_contact import _design
+
+    design = _design()
+    summary = simulate(design, tension_N=tension).summary
+    theta = np.radians([summary["theta_deg"][j] for j in JOINTS])
+    model, mj = _model(design)
+    q, pushes, residual = _static_with_contacts(model, mj, theta, tension)
+    assert residual < 1e-10
+    np.testing.assert_allclose(np.degrees(q), np.degrees(theta), atol=0.5, rtol=0)
+    ours = np.array([c["force_N"] for c in summary["contacts"].values()])
+    assert (ours > 0.1).sum() >= 2
+    for mine, theirs in zip(ours, pushes, strict=True):
+        if mine > 0.1:
+            assert theirs == pytest.approx(mine, rel=0.02)
+        else:
+            assert theirs < 0.02

@@ -11,10 +11,14 @@ from tpsopt.design.errors import name as valid_name
 from tpsopt.design.schema import read_finger, read_yaml
 from tpsopt.names import JOINTS
 
+# With an object, an extensor or loads: requirements on the loading's own outputs (``check``) and
+# bounds of a problem's (``solve``), the same names.
+BEYOND_KEYS = ("grasp_force_N_min", "fingertip_force_N_min", "residual_flexion_deg_max")
 REQUIREMENT_KEYS = ("rof_deg_min", "bowstringing_mm_max", "bowstringing_joints", "pulley_stress_MPa_max",
-                    "full_flexion_tension_N_max", "posture", "release_hysteresis_deg_max", "release_extends_N_min")
+                    "full_flexion_tension_N_max", "posture", "release_hysteresis_deg_max", "release_extends_N_min",
+                    *BEYOND_KEYS)
 # Requirements on releasing the tendon from the spec's tension back to zero (``simulate --release``):
-# ``check`` tests them; ``solve`` cannot optimise for them yet.
+# ``check`` tests them; ``solve`` bounds release_extends_N_min only (see tpsopt.design.problem).
 RELEASE_KEYS = ("release_hysteresis_deg_max", "release_extends_N_min")
 
 
@@ -52,6 +56,9 @@ def read_spec(data, *, name="spec", source="") -> Spec:
     if "release_extends_N_min" in req:
         out["release_extends_N_min"] = number(req["release_extends_N_min"], "requirements.release_extends_N_min",
                                               within="tension_N")
+    for key in BEYOND_KEYS:
+        if key in req:
+            out[key] = number(req[key], f"requirements.{key}", within=key)
     if "bowstringing_joints" in req and "bowstringing_mm_max" not in req:
         raise ConfigError("requirements.bowstringing_joints", "limits nothing without bowstringing_mm_max; add the "
                           "limit or remove the key")

@@ -89,11 +89,31 @@ def _evaluate(spec: Spec, design: Design) -> list[Requirement]:
         out.append(Requirement("tension for full flexion", "N", "max", limit, value, "", limit))
     if any(k in req for k in RELEASE_KEYS):
         out += _release_requirements(req, run, t)
+    out += _beyond_requirements(req, s, t, design)
     if posture:
         row = run.outputs_at(posture["tension_N"])
         for j, minimum in posture["theta_deg_min"].items():
             out.append(Requirement(f"{j} angle at {posture['tension_N']:g} N", "deg", "min", minimum,
                                    float(row[theta_column(j)]), theta_column(j), posture["tension_N"]))
+    return out
+
+
+# Spec key: (what it checks, the loading summary's value, unit, min or max, what the design needs).
+BEYOND = {"grasp_force_N_min": ("grasp force", "grasp_force_N", "N", "min", "an object"),
+          "fingertip_force_N_min": ("fingertip force", "fingertip_force_N", "N", "min", "an object"),
+          "residual_flexion_deg_max": ("ROF at 0 N", "residual_flexion_deg", "deg", "max", "an extensor or loads")}
+
+
+def _beyond_requirements(req: dict, summary: dict, tension: float, design: Design) -> list[Requirement]:
+    """The grasp and fingertip forces and the ROF left at 0 N, from the loading's summary."""
+    out = []
+    for key, (what, value, unit, kind, needs) in BEYOND.items():
+        if key not in req:
+            continue
+        if value not in summary:
+            raise RuntimeError(f"{design.name}: the spec's {key} needs {needs} in the design")
+        at = 0.0 if key == "residual_flexion_deg_max" else tension
+        out.append(Requirement(f"{what} at {at:g} N", unit, kind, req[key], summary[value], "", at))
     return out
 
 

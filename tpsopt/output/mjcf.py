@@ -25,6 +25,27 @@ from tpsopt.solvers.inputs import layout_of
 BODY_NAMES = PHALANGES
 
 
+# The contacts' soft constraint as a spring of its own (MuJoCo's negative solref: stiffness N/m and
+# damping N s/m, not scaled by the bodies' tiny masses): 3e5 N/m, 3 um of penetration per newton.
+# At 1e6 N/m the exported time step no longer settles (tests/test_mujoco.py).
+CONTACT_SOLREF = "-3e5 -100"
+CONTACT_SOLIMP = "0.99 0.99 0.001"
+
+
+def _object_lines(design: Design) -> list[str]:
+    """The object as a world geom: a cylinder along z, or a plane whose normal is tpsopt's."""
+    g = design.grasped
+    if g is None:
+        return []
+    where = f'pos="{g.x_mm * MM:.12g} {g.y_mm * MM:.12g} 0"'
+    if g.kind == "cylinder":
+        return [f'    <geom name="object" type="cylinder" size="{g.diameter_mm / 2 * MM:.12g} 0.05" {where} '
+                'rgba="0.3 0.6 0.9 0.4"/>']
+    angle = math.radians(g.normal_deg)
+    return [f'    <geom name="object" type="plane" size="0.2 0.2 0.01" {where} '
+            f'zaxis="{math.cos(angle):.12g} {math.sin(angle):.12g} 0" rgba="0.3 0.6 0.9 0.4"/>']
+
+
 def to_mjcf(design: Design, tension_N: float | None = None) -> tuple[str, str]:
     """The MJCF text of a design, and a note on how flexible pulleys were exported."""
     layout = layout_of(design)
@@ -63,13 +84,19 @@ def to_mjcf(design: Design, tension_N: float | None = None) -> tuple[str, str]:
         lines.append(f'{indent}<joint name="{JOINTS[j]}" type="hinge" axis="0 0 -1" stiffness="{k:.12g}" '
                      f'springref="{math.radians(f.neutral_deg[j]):.12g}" limited="true" '
                      f'range="{-math.pi / 2:.12g} {math.radians(f.limits_deg[j]):.12g}"/>')
-        lines.append(f'{indent}<geom type="box" pos="{lengths[j] / 2:.12g} 0 0" '
+        lines.append(f'{indent}<geom name="{BODY_NAMES[j]}" type="box" pos="{lengths[j] / 2:.12g} 0 0" '
                      f'size="{lengths[j] / 2 - f.flexure_length_mm / 2 * MM:.12g} {half:.12g} 0.005" mass="0.005"/>')
         lines += [f'{indent}<site name="{n}" pos="{x:.12g} {y:.12g} 0"/>' for n, x, y in by_body[j + 1]]
     for _ in range(3):
         indent = indent[:-2]
         lines.append(f"{indent}</body>")
+    lines += _object_lines(design)
     lines.append("  </worldbody>")
+    if design.grasped is not None:  # each phalanx's bone against the object, frictionless as in tpsopt
+        lines.append("  <contact>")
+        lines += [f'    <pair geom1="{b}" geom2="object" condim="1" solref="{CONTACT_SOLREF}" '
+                  f'solimp="{CONTACT_SOLIMP}"/>' for b in BODY_NAMES]
+        lines.append("  </contact>")
     lines.append("  <tendon>")
     for t in layout.tendons:
         path = tendon_site_names(layout, t)

@@ -44,8 +44,11 @@ def local_sites(design: Design, tension_N: float | None = None, target: str = "M
         arc = (f"the arc joints (flexures bending at constant curvature) are exported as their pin equivalent, "
                f"hinges at the flexure centres: {target} joints rotate about a fixed axis")
         note = f"{note}; {arc}" if note else arc
-    if layout.extensor is not None or layout.loads:
-        extra = f"the extensor and external loads are not exported: {target} gets the flexor tendons alone"
+    left_out = [what for what, present in (("the extensor", layout.extensor is not None),
+                                          ("external loads", layout.loads),
+                                          ("the object", layout.contact and target != "MJCF")) if present]
+    if left_out:
+        extra = f"{' and '.join(left_out)} not exported to {target}"
         note = f"{note}; {extra}" if note else extra
     # local coordinates do not depend on the joint angles (for either joint model): the straight finger
     state[:3] = 0.0
