@@ -175,3 +175,57 @@ def test_check_tests_grasp_fingertip_and_rest_requirements():
     assert not result.passed and result.requirements[0].value == pytest.approx(grasp)
     with pytest.raises(RuntimeError, match="grasp_force_N_min needs an object"):
         check(unmet, load_design(ROW10), suggest=False)
+
+
+def _both_tendons_grasp(share):
+    data = yaml.safe_load((PROBLEMS / "both-tendons.yaml").read_text())
+    for p in data["pulleys"]:
+        if isinstance(p["at"], dict):
+            p["at"] = p["at"]["start"]
+    for key in ("objective", "constraints", "starts"):
+        data.pop(key)
+    data["loading"] = {"tension_N": 8.0, "fds_share": share}
+    data["object"] = CYLINDER
+    return read_design(data)
+
+
+def test_each_tendon_has_its_share_of_the_grasp():
+    """Both tendons on a cylinder: ``grasp_share_N`` splits the grasp force by the moments that
+    cause it (FDP, FDS, springs), the parts summing to it (1e-9 N); as the FDS takes more of the
+    tension (``fds_share`` 0.2 to 0.8) the FDP's part falls, the FDS's rises past it, and the
+    posture changes (the DIP, which only the FDP spans, opens)."""
+    rows = []
+    for share in (0.2, 0.4, 0.6, 0.8):
+        summary = simulate(_both_tendons_grasp(share)).summary
+        parts = summary["grasp_share_N"]
+        assert set(parts) == {"FDP", "FDS", "springs and loads"}
+        assert sum(parts.values()) == pytest.approx(summary["grasp_force_N"], abs=1e-9)
+        rows.append((parts["FDP"], parts["FDS"], summary["theta_deg"]["DIP"]))
+    fdp, fds, dip = (np.array(c) for c in zip(*rows, strict=True))
+    assert (np.diff(fdp) < 0).all() and fds[0] < fdp[0] and fds[-1] > fdp[-1]
+    assert (np.diff(dip) < 0).all()
+
+
+def test_a_sweep_of_the_fds_share_with_an_object_has_the_grasp_columns(tmp_path):
+    """``sweep`` over ``loading.fds_share`` with an object: the batch's grasp and fingertip forces
+    and posture are simulate's."""
+    import pandas as pd
+
+    from tpsopt.output.sweep_runs import run_sweep
+    from tpsopt.studies.sweep import load_sweep
+
+    data = yaml.safe_load((PROBLEMS / "both-tendons.yaml").read_text())
+    for p in data["pulleys"]:
+        if isinstance(p["at"], dict):
+            p["at"] = p["at"]["start"]
+    sweep = {"name": "share-grasp", "pulleys": data["pulleys"], "tendons": data["tendons"], "object": CYLINDER,
+             "loading": {"tension_N": 8.0, "fds_share": {"uniform": [0.2, 0.8]}},
+             "samples": {"count": 8, "method": "sobol", "seed": 0}}
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump(sweep))
+    summary = run_sweep(load_sweep(tmp_path / "s.yaml"), tmp_path / "out", workers=1)
+    assert summary["evaluated"] == 8 and summary["failed"] == 0
+    row = pd.read_parquet(tmp_path / "out" / "results.parquet").iloc[5]
+    one = simulate(_both_tendons_grasp(float(row["value:loading.fds_share"]))).summary
+    assert row["grasp_force_N"] == pytest.approx(one["grasp_force_N"], abs=1e-9)
+    assert row["fingertip_force_N"] == pytest.approx(one["fingertip_force_N"], abs=1e-9)
+    assert row["theta_DIP_deg"] == pytest.approx(one["theta_deg"]["DIP"], abs=1e-9)

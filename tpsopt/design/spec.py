@@ -42,23 +42,11 @@ def read_spec(data, *, name="spec", source="") -> Spec:
     tension = number(data["tension_N"], "tension_N", within="tension_N")
     req = data["requirements"]
     check_keys(req, "requirements", REQUIREMENT_KEYS)
-    out = {}
-    for key in ("bowstringing_mm_max", "pulley_stress_MPa_max", "rof_deg_min"):
-        if key in req:
-            out[key] = number(req[key], f"requirements.{key}", within=key)
-    if "full_flexion_tension_N_max" in req:
-        out["full_flexion_tension_N_max"] = number(req["full_flexion_tension_N_max"],
-                                                   "requirements.full_flexion_tension_N_max", within="tension_N")
-    if "release_hysteresis_deg_max" in req:
-        out["release_hysteresis_deg_max"] = number(req["release_hysteresis_deg_max"],
-                                                   "requirements.release_hysteresis_deg_max", minimum=0.0,
-                                                   maximum=270.0)
-    if "release_extends_N_min" in req:
-        out["release_extends_N_min"] = number(req["release_extends_N_min"], "requirements.release_extends_N_min",
-                                              within="tension_N")
-    for key in BEYOND_KEYS:
-        if key in req:
-            out[key] = number(req[key], f"requirements.{key}", within=key)
+    ranges = {"full_flexion_tension_N_max": {"within": "tension_N"}, "release_extends_N_min": {"within": "tension_N"},
+              "release_hysteresis_deg_max": {"minimum": 0.0, "maximum": 270.0}}
+    out = {key: number(req[key], f"requirements.{key}", **ranges.get(key, {"within": key}))
+           for key in ("bowstringing_mm_max", "pulley_stress_MPa_max", "rof_deg_min", *ranges, *BEYOND_KEYS)
+           if key in req}
     if "bowstringing_joints" in req and "bowstringing_mm_max" not in req:
         raise ConfigError("requirements.bowstringing_joints", "limits nothing without bowstringing_mm_max; add the "
                           "limit or remove the key")

@@ -61,6 +61,9 @@ def _external_lines(summary: dict) -> list[str]:
         touching = "  ".join(f"{p} {c['force_N']:.3g} N at {c['at_mm']:.1f} mm" for p, c in summary["contacts"].items()
                              if c["force_N"] > CONTACT_SHOWN_N) or "none"
         lines.append(f"  grasp force         {summary['grasp_force_N']:.3g} N (normal, frictionless): {touching}")
+        if summary.get("grasp_share_N"):
+            parts = "  ".join(f"{k} {v:.3g} N" for k, v in summary["grasp_share_N"].items())
+            lines.append(f"  grasp from          {parts}")
     return lines
 
 

@@ -28,6 +28,7 @@ from tpsopt.solvers.compiled import (
     jacobian_function,
     residual_function,
 )
+from tpsopt.solvers.grasp import grasp_shares
 from tpsopt.solvers.inputs import layout_of, parameter_vector, parameters_of
 
 # Scaled residual (rad for joints, dimensionless for pulleys) below which a state is in equilibrium:
@@ -392,6 +393,10 @@ def finish_loading(plan: LoadingPlan, x0, settled, steps_recorded: bool = True) 
         failure = f"{failure}; the curve stops at {tensions_N.max():.4g} N"
     result = LoadingResult(design, tensions_N, x, locked, events, y, names, {}, failure)
     result.summary.update(summarize(result, layout, target, at, run.contacts))
+    if layout.contact and len(tensions_N):  # what each tendon contributes to the grasp at the end
+        final = exact_index(events, tensions_N, target)
+        result.summary["grasp_share_N"] = grasp_shares(layout, parameters_of(design), x[:, final],
+                                                       float(tensions_N[final]), design.loading.fds_share)
     return result
 
 
@@ -571,6 +576,12 @@ def _exact_states(run: _Run, rows, tensions):
         else:
             missing.append(t)
     return out, missing
+
+
+def exact_index(events, tensions_N, target: float) -> int:
+    """The recorded state at ``target`` (the exact one if solved there), else the last."""
+    hits = [k for k, (e, t) in enumerate(zip(events, tensions_N, strict=True)) if e == "at" and t == target]
+    return hits[-1] if hits else len(tensions_N) - 1
 
 
 def _failed(design, message):

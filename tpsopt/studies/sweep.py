@@ -22,7 +22,7 @@ import numpy as np
 
 from tpsopt.design import keypaths
 from tpsopt.design.errors import LIMITS, ConfigError, check_keys, number, show, whole
-from tpsopt.design.schema import read_design, read_yaml
+from tpsopt.design.schema import DESIGN_KEYS, read_design, read_yaml
 from tpsopt.names import JOINTS, PHALANGES
 from tpsopt.optimize.sobol import sobol
 
@@ -99,7 +99,7 @@ def _representative(r: Range):
 
 def read_sweep(data, *, name="sweep", source="") -> Sweep:
     """Validate a sweep from parsed YAML; errors name the key path."""
-    check_keys(data, "", ("name", "finger", "pulleys", "tendons", "loading") + SWEEP_KEYS, required=("tendons",))
+    check_keys(data, "", DESIGN_KEYS + SWEEP_KEYS, required=("tendons",))
     ranges = []
 
     def representative(node, path):
