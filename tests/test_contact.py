@@ -229,3 +229,61 @@ def test_a_sweep_of_the_fds_share_with_an_object_has_the_grasp_columns(tmp_path)
     assert row["grasp_force_N"] == pytest.approx(one["grasp_force_N"], abs=1e-9)
     assert row["fingertip_force_N"] == pytest.approx(one["fingertip_force_N"], abs=1e-9)
     assert row["theta_DIP_deg"] == pytest.approx(one["theta_deg"]["DIP"], abs=1e-9)
+
+
+THUMB = {"kind": "cylinder", "diameter_mm": 20.0, "centre_mm": [-3.28, -23.26], "friction": 0.8}
+
+
+def test_a_held_fingertip_stays_put_and_balances_by_virtual_work():
+    """``tpsopt.solvers.pinch``: a thumb pad (a 20 mm cylinder) in the fingertip's way. From the
+    bisected onset, where the frictionless loading first pushes the distal phalanx, the held
+    point stays where it touched (1e-9 mm), and at every held state the object's force F times
+    the held point's Jacobian (central differences of the geometry) balances the tendon's and the
+    springs' moments at the free joints (1e-7 N mm, the differences' round-off)."""
+    from tpsopt.model.geometry import finger_geometry
+    from tpsopt.model.statics import evaluate
+    from tpsopt.solvers.inputs import layout_of, parameters_of
+    from tpsopt.solvers.pinch import held_point, pinch
+
+    design = _design(THUMB, loading={"tension_N": 12.0})
+    loading = simulate(design)
+    held = pinch(loading, steps=40)
+    s = held.summary
+    assert s["holds"] and s["onset_N"] == pytest.approx(4.55, abs=0.01) and s["end_N"] == pytest.approx(12.0)
+    layout, params = layout_of(design), parameters_of(design)
+    before = np.nonzero(loading.column("contact_force_distal_N") > 1e-12)[0][0]
+    assert loading.tensions_N[before - 1] <= s["onset_N"] <= loading.tensions_N[before]
+    xi = float(loading.outputs_at(12.0)["contact_at_distal_mm"])  # the frictionless contact sits at the tip too
+    start = np.array(held_point(finger_geometry(layout, params, list(held.states[0])), params, xi))
+    k = np.array(design.finger.stiffness_Nmm_per_deg) * 180 / math.pi
+    for t, x, force in zip(held.tensions_N, held.states, held.force_N, strict=True):
+        here = np.array(held_point(finger_geometry(layout, params, list(x)), params, xi))
+        assert np.abs(here - start).max() <= 1e-9
+        jac = np.zeros((2, 3))
+        for j in range(3):
+            dx = np.zeros_like(x)
+            dx[j] = 1e-6
+            plus = held_point(finger_geometry(layout, params, list(x + dx)), params, xi)
+            minus = held_point(finger_geometry(layout, params, list(x - dx)), params, xi)
+            jac[:, j] = (np.array(plus) - np.array(minus)) / 2e-6
+        tendon = np.array(evaluate(layout, params, list(x), t, 0.0).tendon_moment_Nmm)
+        balance = tendon + jac.T @ force - k * x[:3]
+        free = x[:3] < np.radians(design.finger.limits_deg) - 1e-9
+        assert np.abs(balance[free]).max(initial=0.0) <= 1e-7
+    assert s["fingertip_normal_N"] > 3.0 and s["friction_needed"] < 0.8
+
+
+def test_a_held_fingertip_slips_where_the_friction_cone_ends():
+    """With less friction than the pinch needs at the end, it slips at the bisected tension where
+    |F_t| / F_n reaches the coefficient (1e-6), and ``simulate`` says so."""
+    from tpsopt.cli import main
+    from tpsopt.solvers.pinch import pinch
+
+    needed = pinch(simulate(_design(THUMB, loading={"tension_N": 12.0})), steps=40).summary["friction_needed"]
+    design = _design({**THUMB, "friction": needed / 2}, loading={"tension_N": 12.0})
+    held = pinch(simulate(design), steps=40)
+    s = held.summary
+    assert not s["holds"] and s["slips_at_N"] is not None and s["onset_N"] < s["slips_at_N"] < 12.0
+    assert held.friction_needed[-1] == pytest.approx(needed / 2, abs=1e-3)  # the last held step, just before
+    assert held.friction_needed.max() <= needed / 2
+    assert simulate(_design(THUMB)).column("contact_force_distal_N").max() > 0

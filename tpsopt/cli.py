@@ -94,6 +94,10 @@ def _run_simulate(args) -> int:
         print(f"error: {result.failure}", file=sys.stderr)
         return 1
     result.summary["tension_for_rof_N"] = tensions_for_rof(result)
+    if design.grasped is not None and design.grasped.friction > 0 and not result.failure:
+        from tpsopt.solvers.pinch import pinch
+
+        result.summary["pinch"] = pinch(result).summary
     after = None
     if (args.release or design.loading.then_tensions_N) and not result.failure:
         from tpsopt.solvers.release import follow

@@ -28,17 +28,20 @@ def load_point(geometry, params, k: int, phalanx: int):
     return geometry.frames[phalanx + 1].to_world((params[load_parameter(k, LOAD_PARAMETERS[0])], 0.0))
 
 
-def external_moments_Nmm(layout, params, state, geometry, contacts=()):
+def external_moments_Nmm(layout, params, state, geometry, contacts=(), extra_force=None):
     """Flexion moment at each joint from the external loads, the object's pushes (``contacts``,
-    from ``tpsopt.model.contact.contact_forces``) and the extensor, N mm; None when the layout has
-    none of them (the paper's model exactly)."""
-    if layout.extensor is None and not layout.loads and not contacts:
+    from ``tpsopt.model.contact.contact_forces``), one ``extra_force`` (phalanx, point, force)
+    and the extensor, N mm; None when the layout has none of them (the paper's model exactly)."""
+    if layout.extensor is None and not layout.loads and not contacts and extra_force is None:
         return None
     moments = [0.0, 0.0, 0.0]
     forces = [(load_point(geometry, params, k, phalanx), phalanx,
                (params[load_parameter(k, "force_x_N")], params[load_parameter(k, "force_y_N")]))
               for k, phalanx in enumerate(layout.loads)]
     forces += [(point, phalanx, force) for phalanx, (_, point, force, _) in enumerate(contacts)]
+    if extra_force is not None:
+        phalanx, point, force = extra_force
+        forces.append((point, phalanx, force))
     for point, phalanx, force in forces:
         for j in range(phalanx + 1):
             moments[j] = moments[j] - bk.cross(bk.sub(point, geometry.pivots[j]), force)

@@ -58,7 +58,7 @@ def stiffness_Nmm_per_rad(params, j):
     return params[f"stiffness_{JOINTS[j]}_Nmm_per_deg"] / RAD_PER_DEG
 
 
-def evaluate(layout, params, state, tension_N, fds_share, log_ratios=None):
+def evaluate(layout, params, state, tension_N, fds_share, log_ratios=None, extra_force=None):
     """Forces and moments of the finger in one state.
 
     Parameters
@@ -72,6 +72,10 @@ def evaluate(layout, params, state, tension_N, fds_share, log_ratios=None):
         Tension of the more loaded tendon, N.
     fds_share : scalar
         gamma = T_FDS / (T_FDP + T_FDS).
+    log_ratios : mapping, optional
+        Per tendon, each corner's log tension ratio (a release), instead of the pull's.
+    extra_force : (phalanx, point mm, force N), optional
+        One more external force (a held fingertip, ``tpsopt.solvers.pinch``).
     """
     geometry = finger_geometry(layout, params, state)
     paths = {t.name: tendon_path(t, geometry) for t in layout.tendons}
@@ -108,7 +112,7 @@ def evaluate(layout, params, state, tension_N, fds_share, log_ratios=None):
             flexible_balance(layout, geometry, paths, local, reach, params[f"{name}.width_mm"], i)
         )
     contacts = contact_forces(layout, params, state, geometry)
-    external = external_moments_Nmm(layout, params, state, geometry, contacts)
+    external = external_moments_Nmm(layout, params, state, geometry, contacts, extra_force)
     return Statics(geometry, paths, tensions, arms, tendon_moment, spring, flexible, factors, external, contacts)
 
 
@@ -188,7 +192,7 @@ def _limit_row(gap, moment, extension_gap=None):
     return bk.fmin(gap, bk.fmax(moment, -extension_gap))
 
 
-def residual(layout, params, state, tension_N, fds_share, locked, log_ratios=None):
+def residual(layout, params, state, tension_N, fds_share, locked, log_ratios=None, extra_force=None):
     """Scaled equilibrium residual, one entry per state unknown; zero in equilibrium.
 
     Joints: ``locked_j (theta_j - theta_jm) + (1 - locked_j) min(gap_j, c_j / K_j)``, in rad, where
@@ -196,7 +200,7 @@ def residual(layout, params, state, tension_N, fds_share, locked, log_ratios=Non
     limit's complementarity (a semismooth Newton picks the active branch). Flexible pulleys: the bar
     balance and ``min(mu, 1 - rho/h)``, both dimensionless (:func:`equilibrium_rows`).
     """
-    st = evaluate(layout, params, state, tension_N, fds_share, log_ratios)
+    st = evaluate(layout, params, state, tension_N, fds_share, log_ratios, extra_force)
     joint_pairs, pulley_rows = equilibrium_rows(layout, params, state, st)
     out = [locked[j] * (-pair[0]) + (1 - locked[j]) * _limit_row(*pair) for j, pair in enumerate(joint_pairs)]
     for balance, (gap, force) in pulley_rows:

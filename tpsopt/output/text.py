@@ -61,10 +61,29 @@ def _external_lines(summary: dict) -> list[str]:
         touching = "  ".join(f"{p} {c['force_N']:.3g} N at {c['at_mm']:.1f} mm" for p, c in summary["contacts"].items()
                              if c["force_N"] > CONTACT_SHOWN_N) or "none"
         lines.append(f"  grasp force         {summary['grasp_force_N']:.3g} N (normal, frictionless): {touching}")
+        if "pinch" in summary:
+            lines.append(_pinch_line(summary["pinch"]))
         if summary.get("grasp_share_N"):
             parts = "  ".join(f"{k} {v:.3g} N" for k, v in summary["grasp_share_N"].items())
             lines.append(f"  grasp from          {parts}")
     return lines
+
+
+def _pinch_line(p: dict) -> str:
+    """The fingertip held where it touched (friction): its force at the end, and whether it holds."""
+    if p["onset_N"] is None:
+        return "  fingertip held     it does not touch the object"
+    end = (f"at {p['end_N']:.3g} N it pushes {p['fingertip_normal_N']:.3g} N, {p['fingertip_tangential_N']:+.3g} N "
+           f"along the surface (needs friction {p['friction_needed']:.3g} of {p['friction']:g})")
+    if p["holds"]:
+        verdict = "holds"
+    elif p["slips_at_N"] is not None:
+        verdict = f"slips at {p['slips_at_N']:.4g} N"
+    elif p["lifts_off_at_N"] is not None:
+        verdict = f"lifts off at {p['lifts_off_at_N']:.4g} N"
+    else:
+        verdict = p["failure"]
+    return f"  fingertip held     from {p['onset_N']:.4g} N where it touched: {end}; {verdict}"
 
 
 def _release_line(release: dict) -> str:

@@ -1,0 +1,250 @@
+"""An isometric pinch: the fingertip held where it first touches the object, against tension.
+
+The loading (``tpsopt.solvers.loading``) treats contacts as frictionless: pulled on, a fingertip
+on a plane slides over it. With friction it sticks: from the tension at which the distal phalanx
+first touches (bisected), its contact point, a material point of the phalanx, stays at the point
+of the object it touched, and the object pushes back with whatever force F (N, both components)
+the equilibrium needs. Unknowns of a step: the state (with the distal push of the frictionless
+model held at 0) and F; equations: the equilibrium with F's joint moments added (every joint free
+to reach its limit, the other phalanges' frictionless contacts as before) and the contact point
+at its place. The pinch holds while F's tangential part is within the friction cone,
+|F_t| <= mu F_n (``object.friction``); it slips or lifts off where not, and the branch stops there
+(bisected). A semismooth Newton with exact CasADi Jacobians solves each step from the last.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+
+from tpsopt.model import backend as bk
+from tpsopt.model.contact import contact_geometry, contact_index
+from tpsopt.model.geometry import finger_geometry
+from tpsopt.model.statics import residual
+from tpsopt.solvers.compiled import Symbols
+from tpsopt.solvers.inputs import layout_of, parameter_vector, parameters_of
+from tpsopt.solvers.loading import RESIDUAL_TOLERANCE, plan_loading
+
+DISTAL = 2
+NEWTON_TOL = 1e-10
+MAX_ITERATIONS = 40
+MAX_HALVINGS = 8
+ONSET_TOL = 1e-9  # relative: the bisections of the onset and of where the pinch stops holding
+PUSHING_N = 1e-12
+
+
+@lru_cache(maxsize=32)
+def stick_function(layout) -> ca.Function:
+    """(rows, d rows / dz) of the held fingertip, z = (state, F), given the parameters, the
+    tension, the FDS share, the contact point's place P0 (mm) and its position xi0 along the
+    distal phalanx (mm)."""
+    s = Symbols(layout)
+    force, place, xi = ca.SX.sym("F_N", 2), ca.SX.sym("P0_mm", 2), ca.SX.sym("xi0_mm")
+    point = held_point(finger_geometry(layout, s.params, s.state), s.params, xi)
+    rows = residual(layout, s.params, s.state, s.tension, s.share, [0.0, 0.0, 0.0],
+                    extra_force=(DISTAL, point, (force[0], force[1])))
+    rows[contact_index(layout, DISTAL)] = s.x[contact_index(layout, DISTAL)]  # the held force replaces it
+    rows += [point[0] - place[0], point[1] - place[1]]
+    z = ca.vertcat(s.x, force)
+    f = ca.vertcat(*rows)
+    return ca.Function("pinch", [z, s.p, s.tension, s.share, place, xi], [f, ca.jacobian(f, z)])
+
+
+def held_point(geometry, params, xi_mm):
+    """World position of the distal phalanx's palmar point ``xi_mm`` from its proximal joint."""
+    return geometry.frames[DISTAL + 1].to_world((xi_mm, params["bone_width_mm"] / 2))
+
+
+@dataclass
+class PinchResult:
+    """The held fingertip from its onset: tensions (N), states, the object's force on it (N, world
+    frame), its normal and tangential parts (N) and the friction they need; ``summary``."""
+
+    onset_N: float | None
+    tensions_N: np.ndarray
+    states: np.ndarray
+    force_N: np.ndarray
+    normal_N: np.ndarray
+    tangential_N: np.ndarray
+    summary: dict = field(default_factory=dict)
+
+    @property
+    def friction_needed(self) -> np.ndarray:
+        """|F_t| / F_n at each state."""
+        return np.abs(self.tangential_N) / np.maximum(self.normal_N, 1e-300)
+
+
+def pinch(loading, tension_N: float | None = None, steps: int | None = None) -> PinchResult:
+    """Hold the fingertip where it first touches, and pull on to ``tension_N``.
+
+    Parameters
+    ----------
+    loading : LoadingResult
+        A design with an object, loaded (frictionless) at least until its fingertip touches.
+    tension_N : float, optional
+        Where the pinch ends (default the loading's final tension).
+    steps : int, optional
+        Tension steps from the onset (default the design's ``loading.steps``).
+
+    Returns
+    -------
+    PinchResult
+        ``summary``: ``onset_N``, at the end ``fingertip_normal_N``, ``fingertip_tangential_N`` and
+        ``friction_needed``, ``holds`` (within ``object.friction`` all the way), ``slips_at_N`` or
+        ``lifts_off_at_N`` where it stops holding (None if it holds).
+    """
+    design = loading.design
+    layout = layout_of(design)
+    p, params = parameter_vector(design, layout), parameters_of(design)
+    target = float(tension_N if tension_N is not None else loading.tensions_N.max())
+    onset = _onset(loading)
+    if onset is None:
+        empty = np.zeros((0,))
+        result = PinchResult(None, empty, np.zeros((0, layout.state_size)), np.zeros((0, 2)), empty, empty)
+        result.summary = {"onset_N": None, "holds": None, "note": "the fingertip does not touch the object"}
+        return result
+    t0, x0 = onset
+    geometry_fn = _contact_place(layout, params, x0)
+    place, xi, normal = geometry_fn
+    fn = stick_function(layout)
+    mu = params["object.friction"]
+    z = np.concatenate([x0, [0.0, 0.0]])
+    tensions, zs = [t0], [z.copy()]
+    stop = None
+    count = max(1, round((steps or design.loading.steps) * (target - t0) / max(target, 1e-12)))
+    for t in t0 + (target - t0) * np.arange(1, count + 1) / count:
+        z_new, norm = _step(fn, z, p, tensions[-1], float(t), design.loading.fds_share, place, xi)
+        if not norm <= NEWTON_TOL:
+            stop = ("failure", float(t))
+            break
+        reason = _broken(z_new[-2:], normal, mu)
+        if reason:
+            stop = (reason, _bisect(fn, z, tensions[-1], float(t), p, design.loading.fds_share, place, xi, normal, mu))
+            break
+        z = z_new
+        tensions.append(float(t))
+        zs.append(z.copy())
+    zs = np.array(zs)
+    forces = zs[:, -2:]
+    tangent = np.array([-normal[1], normal[0]])
+    result = PinchResult(t0, np.array(tensions), zs[:, :-2], forces, forces @ normal, forces @ tangent)
+    result.summary = _summary(result, mu, stop, target)
+    return result
+
+
+def _summary(result: PinchResult, mu: float, stop, target: float) -> dict:
+    needed = result.friction_needed
+    out = {"onset_N": result.onset_N, "friction": mu, "end_N": float(result.tensions_N[-1]),
+           "fingertip_normal_N": float(result.normal_N[-1]), "fingertip_tangential_N": float(result.tangential_N[-1]),
+           "friction_needed": float(needed[-1]) if len(needed) > 1 else 0.0,
+           "holds": stop is None, "slips_at_N": None, "lifts_off_at_N": None, "failure": None}
+    if stop is not None:
+        kind, at = stop
+        key = {"slips": "slips_at_N", "lifts off": "lifts_off_at_N", "failure": "failure"}[kind]
+        out[key] = at if kind != "failure" else f"no held equilibrium found beyond {result.tensions_N[-1]:.4g} N"
+    out["target_N"] = target
+    return out
+
+
+def _onset(loading):
+    """(tension, state) where the distal phalanx first pushes on the object, bisected from the
+    frictionless loading's recorded states; None if it never does."""
+    column = loading.column("contact_force_distal_N")
+    rows = [k for k, e in enumerate(loading.events) if e != "at"]
+    touching = [k for k in rows if column[k] > PUSHING_N]
+    if not touching:
+        return None
+    k = touching[0]
+    before = rows[rows.index(k) - 1] if rows.index(k) else k
+    low, high = float(loading.tensions_N[before]), float(loading.tensions_N[k])
+    x = loading.states[:, before].copy()
+    locked = loading.locked[:, before].astype(float)
+    run = plan_loading(loading.design).run
+    layout = run.layout
+    while high - low > ONSET_TOL * max(high, 1.0):
+        middle = (low + high) / 2
+        x_mid, r = run.solve(x, middle, locked)
+        if not r <= RESIDUAL_TOLERANCE:
+            break
+        if x_mid[contact_index(layout, DISTAL)] > PUSHING_N:
+            high = middle
+        else:
+            low, x = middle, x_mid
+    return low, x
+
+
+def _contact_place(layout, params, state):
+    """Where the fingertip touches at the onset: the object's point P0 (mm), its place along the
+    distal phalanx (mm) and the object's unit normal there (toward the finger)."""
+    geometry = finger_geometry(layout, params, list(state))
+    _, point, push = contact_geometry(layout, params, geometry, DISTAL)
+    frame = geometry.frames[DISTAL + 1]
+    xi = float(bk.dot(bk.sub(point, frame.origin), frame.axis))
+    return np.array(point, dtype=float), xi, np.array(push, dtype=float)
+
+
+def _broken(force, normal, mu):
+    """Why a held fingertip's force is not possible: it would pull ("lifts off") or leave the
+    friction cone ("slips"); None if neither."""
+    fn = float(force @ normal)
+    ft = float(force @ np.array([-normal[1], normal[0]]))
+    if fn < 0:
+        return "lifts off"
+    if abs(ft) > mu * fn:
+        return "slips"
+    return None
+
+
+def _bisect(fn, z, low, high, p, share, place, xi, normal, mu):
+    """The tension between a held state (z at ``low``) and a broken one at which the pinch stops holding."""
+    while high - low > ONSET_TOL * max(high, 1.0):
+        middle = (low + high) / 2
+        z_mid, norm = _newton(fn, z, p, middle, share, place, xi)
+        if not norm <= NEWTON_TOL or _broken(z_mid[-2:], normal, mu):
+            high = middle
+        else:
+            low, z = middle, z_mid
+    return float(low)
+
+
+def _step(fn, z, p, start, target, share, place, xi):
+    """One tension step, cut in halves (up to ``MAX_HALVINGS``) where Newton does not converge
+    (a joint reaching or leaving its limit within the step)."""
+    norm = np.inf
+    for halving in range(MAX_HALVINGS + 1):
+        pieces, trial = 2**halving, z
+        for k in range(1, pieces + 1):
+            trial, norm = _newton(fn, trial, p, start + (target - start) * k / pieces, share, place, xi)
+            if not norm <= NEWTON_TOL:
+                break
+        if norm <= NEWTON_TOL:
+            return trial, norm
+    return z, norm
+
+
+def _newton(fn, z, p, tension, share, place, xi):
+    for _ in range(MAX_ITERATIONS):
+        f, jac = (np.asarray(a) for a in fn(z, p, tension, share, place, xi))
+        f = f.ravel()
+        norm = float(np.abs(f).max()) if np.isfinite(f).all() else np.inf
+        if norm <= NEWTON_TOL:
+            return z, norm
+        try:
+            dz = np.linalg.solve(jac, -f)
+        except np.linalg.LinAlgError:
+            return z, np.inf
+        alpha = 1.0
+        while alpha > 1e-4:
+            trial = z + alpha * dz
+            f_trial = np.asarray(fn(trial, p, tension, share, place, xi)[0]).ravel()
+            if np.isfinite(f_trial).all() and np.abs(f_trial).max() < norm:
+                break
+            alpha /= 2
+        if alpha <= 1e-4:
+            return z, norm
+        z = trial
+    f = np.asarray(fn(z, p, tension, share, place, xi)[0]).ravel()
+    return z, float(np.abs(f).max())
