@@ -276,7 +276,6 @@ def test_a_held_fingertip_stays_put_and_balances_by_virtual_work():
 def test_a_held_fingertip_slips_where_the_friction_cone_ends():
     """With less friction than the pinch needs at the end, it slips at the bisected tension where
     |F_t| / F_n reaches the coefficient (1e-6), and ``simulate`` says so."""
-    from tpsopt.cli import main
     from tpsopt.solvers.pinch import pinch
 
     needed = pinch(simulate(_design(THUMB, loading={"tension_N": 12.0})), steps=40).summary["friction_needed"]
