@@ -314,8 +314,10 @@ def read_problem(data, *, name="problem", source="") -> Problem:
     paths = {f.path for f in free}
     if objective == ("minimize", "tension") and "loading.tension_N" not in paths:
         raise ConfigError("loading.tension_N", "must be free ({free: [low, high]}) to minimize the tension")
-    if objective == ("minimize", "tension") and "rof_deg_min" not in constraints:
-        raise ConfigError("constraints.rof_deg_min", "is required to minimize the tension")
+    needs = ("rof_deg_min", "grasp_force_N_min", "fingertip_force_N_min")
+    if objective == ("minimize", "tension") and not any(k in constraints for k in needs):
+        raise ConfigError("constraints.rof_deg_min", "is required to minimize the tension (or, with an object, "
+                          "grasp_force_N_min or fingertip_force_N_min)")
     _check_free_positions(data, design, free)
     if "bowstringing_joints" in (data.get("constraints") or {}) and "bowstringing_mm_max" not in constraints \
             and objective[1] != "bowstringing":
