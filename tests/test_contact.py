@@ -286,3 +286,15 @@ def test_a_held_fingertip_slips_where_the_friction_cone_ends():
     assert held.friction_needed[-1] == pytest.approx(needed / 2, abs=1e-3)  # the last held step, just before
     assert held.friction_needed.max() <= needed / 2
     assert simulate(_design(THUMB)).column("contact_force_distal_N").max() > 0
+
+
+def test_a_singular_newton_step_is_not_taken_for_convergence():
+    """With PIP and DIP at their limits and the proximal and distal phalanges both on the thumb pad,
+    the contact rows leave the Newton system singular: a step is NaN, whose max-norm CasADi's
+    norm_inf reports as 0. The unrolled Newton counts such a step as not converged, so the loading
+    falls back to its damped, step-halving Newton and goes on (it used to stop at 5.9 N with a
+    'non-finite result')."""
+    design = _design(THUMB).with_values({"A2.at_mm": 30.0, "A4.at_mm": 14.0})
+    run = simulate(design, tension_N=14.5)
+    assert run.failure is None and np.isfinite(run.outputs).all()
+    assert run.summary["max_residual_Nmm"] <= BALANCE_NMM

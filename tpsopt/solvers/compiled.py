@@ -79,7 +79,7 @@ def admissible(layout: Layout, x):
 
 def _unrolled_newton(layout: Layout, iterations: int):
     """Symbolic x_k after ``iterations`` Newton steps from x0, and the final residual's inf-norm
-    (infinite for a state that is not :func:`admissible`)."""
+    (infinite for a state that is not :func:`admissible`, or where a step was not finite)."""
     s = Symbols(layout)
     res, jac = residual_function(layout), jacobian_function(layout)
     x = s.x
@@ -87,7 +87,8 @@ def _unrolled_newton(layout: Layout, iterations: int):
         r = res(x, s.p, s.tension, s.share, s.locked)
         x = x - ca.solve(jac(x, s.p, s.tension, s.share, s.locked), r)
     r = res(x, s.p, s.tension, s.share, s.locked)
-    return s, x, ca.if_else(admissible(layout, x), ca.norm_inf(r), ca.inf)
+    finite = ca.sum1(ca.fabs(r) < ca.inf) == r.shape[0]  # norm_inf ignores a NaN (a singular step)
+    return s, x, ca.if_else(ca.logic_and(admissible(layout, x), finite), ca.norm_inf(r), ca.inf)
 
 
 @lru_cache(maxsize=256)

@@ -270,7 +270,7 @@ def simulate(design: Design, tension_N: float | None = None, at=None) -> Loading
     if overlap:  # bad input, not a failure of the loading
         raise ConfigError("object", overlap)
     x0, r0 = unloaded_state(plan.run, design)
-    if r0 > RESIDUAL_TOLERANCE:
+    if not r0 <= RESIDUAL_TOLERANCE:
         return _failed(design, f"no unloaded equilibrium found (residual {r0:.1e})")
     return finish_loading(plan, x0, settle(plan.run, x0, plan.tensions))
 
@@ -426,8 +426,8 @@ def settle(run: _Run, x0, tensions):
     """The loading's step states: all steps in one call, the unconverged ones re-solved, and
     where two pulleys meet across a joint, that joint locked there and the rest redone."""
     states, locks, residuals, gaps = _load(run, x0, tensions)
-    converged = int(np.argmax(residuals > RESIDUAL_TOLERANCE)) if (residuals > RESIDUAL_TOLERANCE).any() \
-        else len(tensions)
+    unconverged = ~(residuals <= RESIDUAL_TOLERANCE)  # a NaN (a diverged Newton) is not converged
+    converged = int(np.argmax(unconverged)) if unconverged.any() else len(tensions)
     hit = _first_contact(run, states[:, :converged], locks, gaps)  # the gaps the loading computed
     if hit is None:
         if converged == len(tensions):  # every step converged and none met a contact: done
@@ -477,7 +477,7 @@ def _polish(run: _Run, x0, tensions, states, locks, residuals):
     A step is re-solved in place from its own estimate; if that fails, or changes which joints
     are locked, the loading is redone step by step from there with smaller steps where needed.
     """
-    for k in np.flatnonzero(residuals > RESIDUAL_TOLERANCE):
+    for k in np.flatnonzero(~(residuals <= RESIDUAL_TOLERANCE)):
         lock_before = np.zeros(3) if k == 0 else locks[:, k - 1]
         x, r = run.solve(states[:, k], tensions[k], lock_before)
         lock = run.newly_locked(x, lock_before)
@@ -504,9 +504,9 @@ def _stepwise(run: _Run, x, lock, t_prev, tensions, first_step=1, steps=None):
         while reached < t - 1e-12:
             step = min(dt, t - reached)
             trial, r = run.solve(x, reached + step, lock)
-            if r > RESIDUAL_TOLERANCE and halvings == MAX_HALVINGS:
+            if not r <= RESIDUAL_TOLERANCE and halvings == MAX_HALVINGS:
                 r = run.relative(trial, r, reached + step, lock)
-            if r > RESIDUAL_TOLERANCE:
+            if not r <= RESIDUAL_TOLERANCE:
                 halvings += 1
                 if halvings > MAX_HALVINGS:
                     shape = (run.layout.state_size, len(states))
