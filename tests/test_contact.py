@@ -298,3 +298,19 @@ def test_a_singular_newton_step_is_not_taken_for_convergence():
     run = simulate(design, tension_N=14.5)
     assert run.failure is None and np.isfinite(run.outputs).all()
     assert run.summary["max_residual_Nmm"] <= BALANCE_NMM
+
+
+def test_a_rof_bound_of_zero_is_refused_where_the_program_would_divide_by_it():
+    from tpsopt.design.problem import read_problem
+
+    data = {"pulleys": [{"name": "A2", "phalanx": "proximal", "at": {"free": [2.5, 39.5], "start": "C"}}],
+            "tendons": {"FDP": {"insertion": {"phalanx": "distal", "at": "C"}}}, "object": THUMB,
+            "loading": {"tension_N": {"free": [2.0, 30.0], "start": 10.0}},
+            "objective": {"minimize": "tension"}, "constraints": {"rof_deg_min": 0.0, "fingertip_force_N_min": 1.0}}
+    with pytest.raises(ConfigError, match="^constraints.rof_deg_min: must be greater than 0"):
+        read_problem(data, name="p")
+    data["constraints"] = {"fingertip_force_N_min": 1.0}  # the least tension for a fingertip force, no ROF
+    assert read_problem(data, name="p").constraints["fingertip_force_N_min"] == 1.0
+    data["pareto"] = {"vary": {"rof_deg_min": [0.0, 200.0, 3]}}
+    with pytest.raises(ConfigError, match="^pareto.vary.rof_deg_min: must sweep ROFs greater than 0"):
+        read_problem(data, name="p")

@@ -209,4 +209,4 @@ def test_the_export_says_what_it_leaves_out(tmp_path):
 
     extensor = {"insertion": {"phalanx": "distal"}, "preload_N": 1.0}
     _, note = to_mjcf(_design(tendons={"extensor": extensor}, loads=LOADS), 8.0)
-    assert "the extensor and external loads not exported to MJCF" in note
+    assert "the extensor and external loads are not exported to MJCF" in note

@@ -57,7 +57,7 @@ RANGES = {
     "stiffness_multiplier": (0.1, 10.0),
     "bowstringing_mm_max": (0.1, 100.0),
     "pulley_stress_MPa_max": (1e-3, 1000.0),
-    "rof_deg_min": (1e-3, 270.0),  # the program scales its row by the bound
+    "rof_deg_min": (0.0, 270.0),
     "release_extends_N_min": (1e-3, 1000.0),
     "preload_N": (0.0, 1000.0),           # the extensor's
     "stiffness_N_per_mm": (0.0, 1000.0),

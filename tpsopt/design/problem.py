@@ -139,6 +139,9 @@ def read_constraints(data, path="constraints") -> dict:
     data = {} if data is None else data
     check_keys(data, path, CONSTRAINT_KEYS)
     out = {key: number(data[key], f"{path}.{key}", within=key) for key in BOUND_KEYS if key in data}
+    if out.get("rof_deg_min") == 0:  # the program scales its row by the bound
+        raise ConfigError(f"{path}.rof_deg_min", "must be greater than 0 (a ROF of at least 0 limits nothing: "
+                          "leave it out)")
     if "full_flexion_tension_N_max" in data:
         out["full_flexion_tension_N_max"] = number(data["full_flexion_tension_N_max"],
                                                    f"{path}.full_flexion_tension_N_max", within="tension_N")
@@ -177,6 +180,8 @@ def read_vary(data, path) -> dict:
             raise ConfigError(f"{path}.{key}", f"must be [first, last, points]; got {show(value)}")
         first = number(value[0], f"{path}.{key}[0]", within=key)
         last = number(value[1], f"{path}.{key}[1]", within=key)
+        if key == "rof_deg_min" and min(first, last) <= 0:
+            raise ConfigError(f"{path}.{key}", "must sweep ROFs greater than 0 (a ROF of at least 0 limits nothing)")
         out[key] = (first, last, whole(value[2], f"{path}.{key}[2]", 2, LIMITS["sweep_points"]))
     total = math.prod(points for _, _, points in out.values())
     if total > LIMITS["sweep_points"] * 5:
@@ -281,6 +286,17 @@ def _check_release_bound(design: Design, objective, constraints: dict, pareto: d
                           "friction or finger.ground_friction (0 for a release without friction)")
 
 
+def _check_least_tension(objective, constraints: dict, paths: set) -> None:
+    """The least tension needs the tension free and something that takes tension: a ROF, a grasp."""
+    if objective != ("minimize", "tension"):
+        return
+    if "loading.tension_N" not in paths:
+        raise ConfigError("loading.tension_N", "must be free ({free: [low, high]}) to minimize the tension")
+    if not any(k in constraints for k in ("rof_deg_min", "grasp_force_N_min", "fingertip_force_N_min")):
+        raise ConfigError("constraints.rof_deg_min", "is required to minimize the tension (or, with an object, "
+                          "grasp_force_N_min or fingertip_force_N_min)")
+
+
 def _check_grasp(design: Design, objective, constraints: dict, pareto: dict) -> None:
     """A grasp force objective or bound needs an object to grasp."""
     if design.grasped is not None:
@@ -312,12 +328,7 @@ def read_problem(data, *, name="problem", source="") -> Problem:
     if "spec" in (data.get("constraints") or {}):
         constraints, design = _with_spec(data, constraints, design, source)
     paths = {f.path for f in free}
-    if objective == ("minimize", "tension") and "loading.tension_N" not in paths:
-        raise ConfigError("loading.tension_N", "must be free ({free: [low, high]}) to minimize the tension")
-    needs = ("rof_deg_min", "grasp_force_N_min", "fingertip_force_N_min")
-    if objective == ("minimize", "tension") and not any(k in constraints for k in needs):
-        raise ConfigError("constraints.rof_deg_min", "is required to minimize the tension (or, with an object, "
-                          "grasp_force_N_min or fingertip_force_N_min)")
+    _check_least_tension(objective, constraints, paths)
     _check_free_positions(data, design, free)
     if "bowstringing_joints" in (data.get("constraints") or {}) and "bowstringing_mm_max" not in constraints \
             and objective[1] != "bowstringing":

@@ -81,9 +81,10 @@ def to_mjcf(design: Design, tension_N: float | None = None) -> tuple[str, str]:
         k = stiffness_Nm_per_rad(f.stiffness_Nmm_per_deg[j])
         lines.append(f'{indent}<body name="{BODY_NAMES[j]}" pos="{x0:.12g} 0 0">')
         indent += "  "
+        low = math.radians(f.extension_limits_deg[j]) if f.extension_limits_deg else -math.pi / 2  # a stop, or none
         lines.append(f'{indent}<joint name="{JOINTS[j]}" type="hinge" axis="0 0 -1" stiffness="{k:.12g}" '
                      f'springref="{math.radians(f.neutral_deg[j]):.12g}" limited="true" '
-                     f'range="{-math.pi / 2:.12g} {math.radians(f.limits_deg[j]):.12g}"/>')
+                     f'range="{low:.12g} {math.radians(f.limits_deg[j]):.12g}"/>')
         lines.append(f'{indent}<geom name="{BODY_NAMES[j]}" type="box" pos="{lengths[j] / 2:.12g} 0 0" '
                      f'size="{lengths[j] / 2 - f.flexure_length_mm / 2 * MM:.12g} {half:.12g} 0.005" mass="0.005"/>')
         lines += [f'{indent}<site name="{n}" pos="{x:.12g} {y:.12g} 0"/>' for n, x, y in by_body[j + 1]]

@@ -46,9 +46,11 @@ def local_sites(design: Design, tension_N: float | None = None, target: str = "M
         note = f"{note}; {arc}" if note else arc
     left_out = [what for what, present in (("the extensor", layout.extensor is not None),
                                           ("external loads", layout.loads),
-                                          ("the object", layout.contact and target != "MJCF")) if present]
+                                          ("the object", layout.contact and target != "MJCF"),
+                                          ("the hyperextension stops", layout.extension_stops and target != "MJCF"))
+                if present]
     if left_out:
-        extra = f"{' and '.join(left_out)} not exported to {target}"
+        extra = f"{' and '.join(left_out)} {'is' if len(left_out) == 1 else 'are'} not exported to {target}"
         note = f"{note}; {extra}" if note else extra
     # local coordinates do not depend on the joint angles (for either joint model): the straight finger
     state[:3] = 0.0
