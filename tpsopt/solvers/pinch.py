@@ -107,8 +107,7 @@ def pinch(loading, tension_N: float | None = None, steps: int | None = None) -> 
         result.summary = {"onset_N": None, "holds": None, "note": "the fingertip does not touch the object"}
         return result
     t0, x0 = onset
-    geometry_fn = _contact_place(layout, params, x0)
-    place, xi, normal = geometry_fn
+    place, xi, normal = _contact_place(layout, params, x0)
     fn = stick_function(layout)
     mu = params["object.friction"]
     z = np.concatenate([x0, [0.0, 0.0]])
