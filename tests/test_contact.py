@@ -314,3 +314,31 @@ def test_a_rof_bound_of_zero_is_refused_where_the_program_would_divide_by_it():
     data["pareto"] = {"vary": {"rof_deg_min": [0.0, 200.0, 3]}}
     with pytest.raises(ConfigError, match="^pareto.vary.rof_deg_min: must sweep ROFs greater than 0"):
         read_problem(data, name="p")
+
+
+def test_solve_finds_the_least_tension_for_a_held_pinch():
+    """problems/thumb-pinch.yaml: ``pinch_force_N_min`` in the program (the first touch at a free
+    T_on, then the held state at T with the object's force F at the touched point, F_n >= bound,
+    |F_t| <= mu F_n). The optimum's own pinch simulation holds and pushes the bound (1e-4 N); with
+    A2 free it needs less tension than with A2 at C; a pinch bound needs an object with friction."""
+    import dataclasses
+
+    from tpsopt.design.problem import load_problem, read_problem
+    from tpsopt.optimize.multistart import solve
+    from tpsopt.solvers.pinch import pinch
+
+    problem = load_problem(PROBLEMS / "thumb-pinch.yaml")
+    problem = dataclasses.replace(problem, starts={**problem.starts, "count": 2, "grid": False, "screen": 64})
+    result = solve(problem)
+    assert result.succeeded and not result.warnings
+    held = pinch(result.best.result).summary
+    assert held["holds"] and held["fingertip_normal_N"] == pytest.approx(5.0, abs=1e-4)
+    assert held["friction_needed"] <= problem.design.grasped.friction
+    at_c = pinch(simulate(problem.design.with_values({"A2.at_mm": 21.0, "tension_N": result.values["loading.tension_N"]})))
+    assert at_c.summary["fingertip_normal_N"] < 5.0  # the same tension pinches less with A2 at C
+    data = {"pulleys": [{"name": "A2", "phalanx": "proximal", "at": {"free": [15.0, 30.0], "start": "C"}}],
+            "tendons": {"FDP": {"insertion": {"phalanx": "distal", "at": "C"}}}, "object": {**THUMB, "friction": 0.0},
+            "loading": {"tension_N": {"free": [5.0, 40.0], "start": 12.0}},
+            "objective": {"minimize": "tension"}, "constraints": {"pinch_force_N_min": 5.0}}
+    with pytest.raises(ConfigError, match="^constraints.pinch_force_N_min: needs an object with friction"):
+        read_problem(data, name="p")

@@ -65,6 +65,7 @@ RANGES = {
     "residual_flexion_deg_max": (-90.0, 270.0),
     "grasp_force_N_min": (1e-3, 1000.0),
     "fingertip_force_N_min": (1e-3, 1000.0),
+    "pinch_force_N_min": (1e-3, 1000.0),
     "tension_N_max": (1e-3, 1000.0),
     "theta_deg_min": (-30.0, 180.0),
     "friction": (0.0, 2.0),          # Coulomb coefficient of a tendon on a pulley

@@ -18,7 +18,7 @@ OBJECTIVES = {"maximize": ("rof", "release_extends", "grasp_force"),
               "minimize": ("tension", "bowstringing", "pulley_stress")}
 # The constraint bounds (each also a sweepable bound for ``pareto``), then the other constraint keys.
 BOUND_KEYS = ("bowstringing_mm_max", "pulley_stress_MPa_max", "rof_deg_min", "tension_N_max", "release_extends_N_min",
-              "residual_flexion_deg_max", "grasp_force_N_min", "fingertip_force_N_min")
+              "residual_flexion_deg_max", "grasp_force_N_min", "fingertip_force_N_min", "pinch_force_N_min")
 # A spec's requirements are constraints too (``check`` then tests exactly what was solved for),
 # and ``spec:`` names a spec file whose requirements (and finger) the problem takes.
 SPEC_KEYS = ("full_flexion_tension_N_max", "posture")
@@ -292,13 +292,18 @@ def _check_least_tension(objective, constraints: dict, paths: set) -> None:
         return
     if "loading.tension_N" not in paths:
         raise ConfigError("loading.tension_N", "must be free ({free: [low, high]}) to minimize the tension")
-    if not any(k in constraints for k in ("rof_deg_min", "grasp_force_N_min", "fingertip_force_N_min")):
+    if not any(k in constraints for k in ("rof_deg_min", "grasp_force_N_min", "fingertip_force_N_min",
+                                          "pinch_force_N_min")):
         raise ConfigError("constraints.rof_deg_min", "is required to minimize the tension (or, with an object, "
-                          "grasp_force_N_min or fingertip_force_N_min)")
+                          "grasp_force_N_min, fingertip_force_N_min or pinch_force_N_min)")
 
 
 def _check_grasp(design: Design, objective, constraints: dict, pareto: dict) -> None:
     """A grasp force objective or bound needs an object to grasp."""
+    for where, keys in (("constraints", constraints), ("pareto.vary", pareto.get("vary", {}))):
+        if "pinch_force_N_min" in keys and (design.grasped is None or not design.grasped.friction > 0):
+            raise ConfigError(f"{where}.pinch_force_N_min", "needs an object with friction (object.friction > 0): "
+                              "the fingertip is held where it touches by friction")
     if design.grasped is not None:
         return
     for where, keys in (("constraints", constraints), ("pareto.vary", pareto.get("vary", {}))):

@@ -19,20 +19,21 @@ BOUND_QUANTITY = {"bowstringing_mm_max": ("bowstringing_mm", True),
                   "release_extends_N_min": ("release_extends_N", False),
                   "residual_flexion_deg_max": ("residual_flexion_deg", True),
                   "grasp_force_N_min": ("grasp_force_N", False),
-                  "fingertip_force_N_min": ("fingertip_force_N", False)}
+                  "fingertip_force_N_min": ("fingertip_force_N", False),
+                  "pinch_force_N_min": ("pinch_force_N", False)}
 OBJECTIVE_QUANTITY = {"rof": "rof_deg", "tension": "tension_N", "bowstringing": "bowstringing_mm",
                       "release_extends": "release_extends_N", "grasp_force": "grasp_force_N",
                       "pulley_stress": "pulley_stress_MPa"}
 UNITS = {"rof_deg": "deg", "tension_N": "N", "bowstringing_mm": "mm", "pulley_stress_MPa": "MPa",
          "release_extends_N": "N", "residual_flexion_deg": "deg", "grasp_force_N": "N",
-         "fingertip_force_N": "N"}
+         "fingertip_force_N": "N", "pinch_force_N": "N"}
 # Two objective values closer than this are a tie (solver noise, not a better design).
 TIE = {"rof": 0.01, "tension": 1e-3, "bowstringing": 1e-3, "pulley_stress": 1e-3, "release_extends": 1e-3,
        "grasp_force": 1e-3}
 
 
 # Metrics a model has only past the paper's assumptions: with friction, an extensor or loads, an object.
-EXTRA_METRICS = ("release_extends_N", "residual_flexion_deg", "grasp_force_N", "fingertip_force_N")
+EXTRA_METRICS = ("release_extends_N", "residual_flexion_deg", "grasp_force_N", "fingertip_force_N", "pinch_force_N")
 
 
 def extra_metrics(outputs) -> dict:
@@ -57,7 +58,11 @@ def violations(bounds: dict, metrics: dict) -> dict:
     far past it (positive)."""
     out = {}
     for key, (quantity, upper) in BOUND_QUANTITY.items():
-        if key in bounds and not meets(metrics[quantity], bounds[key], upper):
+        if key not in bounds:
+            continue
+        if quantity not in metrics:  # not computed (the screen's batch has no held pinch): not met
+            out[key] = abs(bounds[key])
+        elif not meets(metrics[quantity], bounds[key], upper):
             out[key] = -margin(metrics[quantity], bounds[key], upper)
     return out
 

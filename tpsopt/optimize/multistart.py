@@ -145,8 +145,45 @@ def verified_metrics(problem: Problem, result: LoadingResult) -> dict:
     joints = problem.constraints["bowstringing_joints"]
     bw = max(v for j, v in s["bowstringing_by_joint_mm"].items() if j in joints)
     (rof,) = s["rof_deg"].values()  # simulate(design) reports the loading tension only
-    return {"rof_deg": float(rof), "bowstringing_mm": float(bw), "pulley_stress_MPa": float(s["pulley_stress_MPa"]),
-            "tension_N": float(result.design.loading.tension_N), **extra_metrics(s)}  # s: the loading's summary
+    out = {"rof_deg": float(rof), "bowstringing_mm": float(bw), "pulley_stress_MPa": float(s["pulley_stress_MPa"]),
+           "tension_N": float(result.design.loading.tension_N), **extra_metrics(s)}  # s: the loading's summary
+    if "pinch_force_N_min" in problem.constraints or "pinch_force_N_min" in problem.pareto.get("vary", {}):
+        out.update(held_metrics(result, joints))
+    return out
+
+
+def held_metrics(result: LoadingResult, joints) -> dict:
+    """With the fingertip held where it touched (``tpsopt.solvers.pinch``): the state at the
+    loading tension is the held one, so its ROF, Bw and PS, and the fingertip's normal force (N);
+    where it does not touch, or slips or lifts off before the loading tension, that force is 0."""
+    from tpsopt.solvers.compiled import outputs_function
+    from tpsopt.solvers.inputs import layout_of, parameter_vector
+    from tpsopt.solvers.pinch import pinch
+
+    held = pinch(result)
+    if not held.summary["holds"]:
+        return {"pinch_force_N": 0.0}
+    design = result.design
+    layout = layout_of(design)
+    fn, names = outputs_function(layout)
+    y = dict(zip(names, np.asarray(fn(held.states[-1], parameter_vector(design, layout), held.tensions_N[-1],
+                                      design.loading.fds_share)).ravel(), strict=True))
+    stress = [v for n, v in y.items() if n.startswith("stress_")]
+    return {"rof_deg": float(y["rof_deg"]), "pulley_stress_MPa": float(max(stress, default=0.0)),
+            "bowstringing_mm": float(max(y[f"bowstringing_{j}_mm"] for j in joints if f"bowstringing_{j}_mm" in y)),
+            "pinch_force_N": float(held.summary["fingertip_normal_N"])}
+
+
+def pinch_start(program: Program, loaded: LoadingResult):
+    """The program's held-fingertip variables from a start's own pinch (None where it does not hold)."""
+    if not program.n_pinch:
+        return None
+    from tpsopt.solvers.pinch import pinch
+
+    held = pinch(loaded)
+    if held.onset_N is None or len(held.tensions_N) < 2:
+        return None
+    return held.onset_N, held.states[0], held.states[-1], held.force_N[-1]
 
 
 def run_start(program: Program, start: Start, bounds=None) -> None:
@@ -165,7 +202,7 @@ def run_start(program: Program, start: Start, bounds=None) -> None:
         return
     m = verified_metrics(program.problem, loaded)
     w0 = program.initial(program.space.scaled(program.space.values_of(design)), x0, m,
-                         case_states(program, design, loaded))
+                         case_states(program, design, loaded), pinch_start(program, loaded))
     w, status, iterations = program.solve(w0, bounds)
     verify_start(program, start, w, status, iterations, bounds)
 

@@ -23,7 +23,9 @@ import numpy as np
 from tpsopt.control import checkpoint, solver_output_to_stderr
 from tpsopt.design.domain import stiffness_band_corners
 from tpsopt.design.problem import BOUND_KEYS, Problem
-from tpsopt.model.contact import FORCE_SCALE_N, contact_index, contact_pairs
+from tpsopt.model import backend as bk
+from tpsopt.model.contact import FORCE_SCALE_N, contact_geometry, contact_index, contact_pairs
+from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.outputs import pulley_stress_MPa, state_outputs
 from tpsopt.model.statics import (
     RAD_PER_DEG,
@@ -36,6 +38,7 @@ from tpsopt.names import JOINTS, PHALANGES, bowstringing_column, stiffness_param
 from tpsopt.optimize.limits import BACKOFF, extra_metrics, objective_value
 from tpsopt.optimize.space import DesignSpace
 from tpsopt.solvers.inputs import layout_of, parameter_vector
+from tpsopt.solvers.pinch import DISTAL, held_point
 
 EPSILONS = (1e-4, 1e-7, 1e-9)
 SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -201,6 +204,10 @@ def loading_cases(constraints: dict) -> list[LoadingCase]:
     return cases
 
 
+def _list(x) -> list:
+    return [x[i] for i in range(x.shape[0])]
+
+
 def _scaled_stiffness(params: dict, multipliers) -> dict:
     """Parameters with each joint's stiffness scaled by its multiplier (a stiffness scenario)."""
     scaled = dict(params)
@@ -229,6 +236,7 @@ class Program:
         self.eps = ca.SX.sym("eps")
         self.bounds_sym = ca.SX.sym("bounds", len(self.active))
         params, tension, share = self._model_inputs(u)
+        self.n_pinch = 3 * self.ns if "pinch_force_N_min" in self.active else 0
         scenario = self._scenario_function(u, params, tension, share)
         xs = [ca.SX.sym(f"x{s}", self.nx) for s in range(self.ns)]
         rows, rofs, bws, stresses, comps = Rows(), [], [], [], []
@@ -238,9 +246,12 @@ class Program:
         extends, self.release_epi = self._release_target()
         self.n_pick = 3 * self.ns if extends is not None else 0
         pick = ca.SX.sym("pick", self.n_pick)
+        pinch_vars = ca.SX.sym("pinch", self.n_pinch)
+        held = self._pinch_rows(params, tension, share, pinch_vars, rows, comps)
         for s, m in enumerate(self.scenarios):
+            force, xi, place = held[s][:3] if held else (ca.DM.zeros(2), 0.0, ca.DM.zeros(2))
             g_s, rof_s, bw_s, ps_s, comp_s, release_s = scenario(u, xs[s], ca.DM(m), self.eps, self.bounds_sym,
-                                                                 0.0 if extends is None else extends)
+                                                                 0.0 if extends is None else extends, force, xi, place)
             rows.extend(Rows([g_s], self._scenario_lbg, self._scenario_ubg))
             if self.n_pick:
                 weights = pick[3 * s: 3 * s + 3]
@@ -254,6 +265,8 @@ class Program:
         if "residual_flexion_deg_max" in self.active:  # the finger let go: the equilibrium at 0 N
             self.cases.append(LoadingCase("released", 0.0))
         self._case_rows(u, params, share, xs, rows, comps)
+        xs += [h[3] for h in held]  # the first touches' states, after the cases'
+        pinch_forces = [h[4] for h in held]
         if "tension_N_max" in self.active:
             rows.add(tension / self._bound("tension_N_max") - 1, -ca.inf, -BACKOFF)
         grasps = self._contact_rows(xs[: self.ns], rows)
@@ -261,11 +274,13 @@ class Program:
         if geometry:
             rows.add(ca.vertcat(*geometry), 0.0, ca.inf)
         X = ca.vertcat(*xs)
-        self.comp_fn = ca.Function("complementarity", [u, X], [ca.mmax(ca.vertcat(*comps))])
         epi, f, user, objective_rows = self._objective(tension, rofs, bws, stresses, grasps)
         rows.extend(objective_rows)
         self.n_epi = epi.shape[0]
-        self.w = ca.vertcat(u, X, epi, pick)
+        self.w = ca.vertcat(u, X, epi, pick, pinch_vars)
+        self.comp_fn = ca.Function("complementarity", [self.w], [ca.mmax(ca.vertcat(*comps))])
+        self.pinch_force_fn = ca.Function("pinch_force", [self.w], [ca.vertcat(*pinch_forces)]) if pinch_forces \
+            else None
         self.objective_fn = ca.Function("objective", [self.w], [user])
         self.g = ca.vertcat(*rows.g)
         self.lbg, self.ubg = np.array(rows.lbg, dtype=float), np.array(rows.ubg, dtype=float)
@@ -297,6 +312,35 @@ class Program:
                 if case.kind == "released":
                     rows.add((xs[-1][0] + xs[-1][1] + xs[-1][2]) / RAD_PER_DEG
                              - self._bound("residual_flexion_deg_max"), -ca.inf, -BACKOFF)
+
+    def _pinch_rows(self, params, tension, share, extra, rows: Rows, comps: list) -> list:
+        """A fingertip held where it first touched (``tpsopt.solvers.pinch``), per scenario: the
+        first touch, an equilibrium at a tension T_on <= T with the distal gap and push zero; the
+        state at T (the scenario's own) is then the held one, with the object's force F at the
+        touched point (``_scenario_function``); F's normal part at least the bound and within the
+        friction cone. Returns per scenario (F, the touched point's place along the distal phalanx
+        mm, its place mm, the first touch's state, F_n); empty without a held fingertip."""
+        out = []
+        for s, m in enumerate(self.scenarios if self.n_pinch else ()):
+            scaled = _scaled_stiffness(params, ca.DM(m))
+            onset = ca.SX.sym("x_onset", self.nx)
+            t_on, force = extra[3 * s], extra[3 * s + 1: 3 * s + 3]
+            st_on = evaluate(self.layout, scaled, _list(onset), t_on, share)
+            gap, place, normal = contact_geometry(self.layout, scaled, st_on.geometry, DISTAL)
+            frame = st_on.geometry.frames[DISTAL + 1]
+            xi = bk.dot(bk.sub(place, frame.origin), frame.axis)
+            g, products = equilibrium_constraints(self.layout, scaled, _list(onset), st_on, self.eps)
+            rows.extend(g)
+            comps.extend(products)
+            rows.add(ca.vertcat(onset[contact_index(self.layout, DISTAL)], gap), 0.0, 0.0)  # it touches, no push
+            rows.add(tension - t_on, 0.0, ca.inf)
+            f_n = force[0] * normal[0] + force[1] * normal[1]
+            f_t = -force[0] * normal[1] + force[1] * normal[0]
+            mu = scaled["object.friction"]
+            rows.add(ca.vertcat(mu * f_n - f_t, mu * f_n + f_t), 0.0, ca.inf)
+            rows.add(f_n / self._bound("pinch_force_N_min") - 1, BACKOFF, ca.inf)
+            out.append((force, xi, ca.vertcat(place[0], place[1]), onset, f_n))
+        return out
 
     def _contact_rows(self, xs, rows: Rows) -> list:
         """The grasp force of each scenario's state (N; empty without an object), and the rows of
@@ -338,11 +382,18 @@ class Program:
         scaled = _scaled_stiffness(params, multipliers)
         x = ca.SX.sym("x", self.nx)
         state = [x[i] for i in range(self.nx)]
-        st = evaluate(self.layout, scaled, state, tension, share)
+        # a held fingertip (``_pinch_rows``): the object's force F at the touched point, which stays put
+        held_force, held_xi, held_place = ca.SX.sym("F_N", 2), ca.SX.sym("xi_mm"), ca.SX.sym("place_mm", 2)
+        point = held_point(finger_geometry(self.layout, scaled, state), scaled, held_xi) if self.n_pinch else None
+        st = evaluate(self.layout, scaled, state, tension, share,
+                      extra_force=(DISTAL, point, (held_force[0], held_force[1])) if self.n_pinch else None)
         outputs = state_outputs(self.layout, scaled, state, tension, share)
         self.output_names = tuple(outputs)
         self.outputs_fn = ca.Function("outputs", [u, x, multipliers], [ca.vertcat(*outputs.values())])
         rows, products = equilibrium_constraints(self.layout, scaled, state, st, self.eps)
+        if self.n_pinch:  # F replaces the frictionless push of the distal phalanx
+            rows.add(x[contact_index(self.layout, DISTAL)], 0.0, 0.0)
+            rows.add(ca.vertcat(point[0] - held_place[0], point[1] - held_place[1]), 0.0, 0.0)
         rof = (x[0] + x[1] + x[2]) / RAD_PER_DEG
         bw = bowstringing_terms(self.layout, outputs, self.problem.constraints["bowstringing_joints"])
         ps = stress_terms(self.layout, st, scaled)
@@ -351,7 +402,8 @@ class Program:
         extends = ca.SX.sym("extends_N")
         release = release_margins(self.layout, scaled, st, share, extends) if self.layout.friction else [0.0] * 3
         self._scenario_lbg, self._scenario_ubg = rows.lbg, rows.ubg
-        return ca.Function("scenario", [u, x, multipliers, self.eps, self.bounds_sym, extends],
+        return ca.Function("scenario", [u, x, multipliers, self.eps, self.bounds_sym, extends, held_force, held_xi,
+                                        held_place],
                            [ca.vertcat(*rows.g), rof, ca.vertcat(*bw), ca.vertcat(*ps), ca.mmax(ca.vertcat(*products)),
                             ca.vertcat(*release)])
 
@@ -419,8 +471,14 @@ class Program:
         x_high = limits + pulleys_high
         case_low = [case.angles_low_rad(limits) + pulleys_low for case in self.cases] * self.ns
         case_high = [limits + pulleys_high] * len(self.cases) * self.ns
-        return (np.r_[np.zeros(self.nu), x_low * self.ns, *case_low, [0.0] * self.n_epi, [0.0] * self.n_pick],
-                np.r_[np.ones(self.nu), x_high * self.ns, *case_high, [np.inf] * self.n_epi, [1.0] * self.n_pick])
+        pinch_low = ([-math.pi / 2] * 3 + pulleys_low) * (self.n_pinch // 3)  # the first touches
+        pinch_high = (limits + pulleys_high) * (self.n_pinch // 3)
+        force_low, force_high = [0.0, -CONTACT_FORCE_MAX_N, -CONTACT_FORCE_MAX_N], [np.inf, CONTACT_FORCE_MAX_N,
+                                                                                     CONTACT_FORCE_MAX_N]
+        return (np.r_[np.zeros(self.nu), x_low * self.ns, *case_low, pinch_low, [0.0] * self.n_epi,
+                      [0.0] * self.n_pick, force_low * (self.n_pinch // 3)],
+                np.r_[np.ones(self.nu), x_high * self.ns, *case_high, pinch_high, [np.inf] * self.n_epi,
+                      [1.0] * self.n_pick, force_high * (self.n_pinch // 3)])
 
     def bound_values(self, overrides=None) -> list[float]:
         """The constraint bounds in the order of the program's parameters."""
@@ -437,18 +495,22 @@ class Program:
         return {v.target: loading[v.target] if v.target in loading else float(p[names.index(v.target)])
                 for v in self.space.variables}
 
-    def initial(self, u0, x0, metrics: dict, case_states=()) -> np.ndarray:
+    def initial(self, u0, x0, metrics: dict, case_states=(), pinch_start=None) -> np.ndarray:
         """A program vector from design values u0, one equilibrium state x0 (every scenario), its
-        verified metrics (for the objective's epigraph variable) and one state per loading case
-        (default x0)."""
+        verified metrics (for the objective's epigraph variable), one state per loading case
+        (default x0) and, for a held fingertip, (first touch tension, its state, the held state,
+        the force) (default: half the tension, x0, x0, none; the held state replaces x0)."""
         epi = [objective_value(self.problem.objective[1], metrics)] if self.n_epi else []
         cases = [case_states[k] if k < len(case_states) else x0 for k in range(len(self.cases))]
-        return np.r_[u0, np.tile(x0, self.ns), *(cases * self.ns), epi, np.full(self.n_pick, 1 / 3)]
+        t_on, onset, held, force = pinch_start or (metrics["tension_N"] / 2, x0, x0, np.zeros(2))
+        if pinch_start is not None:  # the scenarios' states are the held ones
+            x0 = held
+        return np.r_[u0, np.tile(x0, self.ns), *(cases * self.ns), *[onset] * (self.n_pinch // 3), epi,
+                     np.full(self.n_pick, 1 / 3), [t_on, *force] * (self.n_pinch // 3)]
 
     def complementarity(self, w) -> float:
         """The largest complementarity product (gap * force) over every state of a program vector."""
-        u = w[: self.nu]
-        return float(self.comp_fn(u, w[self.nu: self.nu + self.nx * self.ns * (1 + len(self.cases))]))
+        return float(self.comp_fn(w))
 
     def case_state(self, w, scenario: int, kind: str) -> np.ndarray:
         """The state of one loading case (``full``, ``posture``, ``released``) of one scenario."""
@@ -472,6 +534,8 @@ class Program:
             y = dict(zip(self.output_names, np.asarray(self.outputs_fn(u, x, m)).ravel(), strict=True))
             if any(c.kind == "released" for c in self.cases):
                 y["residual_flexion_deg"] = float(np.degrees(self.case_state(w, s, "released")[:3].sum()))
+            if self.pinch_force_fn is not None:
+                y["pinch_force_N"] = float(np.asarray(self.pinch_force_fn(w)).ravel()[s])
             bw = [y[bowstringing_column(j)] for j in joints if bowstringing_column(j) in y]
             ps = [y[stress_column(p.name)] for p in self.layout.pulleys]
             out.append({"rof_deg": float(y["rof_deg"]), "bowstringing_mm": float(max(bw)),

@@ -93,7 +93,7 @@ def worst_of(metrics: list[dict]) -> dict:
         out["release_extends_N"] = min(m["release_extends_N"] for m in metrics)
     if "residual_flexion_deg" in metrics[0]:
         out["residual_flexion_deg"] = max(m["residual_flexion_deg"] for m in metrics)
-    for key in ("grasp_force_N", "fingertip_force_N"):
+    for key in ("grasp_force_N", "fingertip_force_N", "pinch_force_N"):
         if key in metrics[0]:
             out[key] = min(m[key] for m in metrics)
     return out

@@ -193,7 +193,7 @@ def _start_label(result) -> str:
         return "start design (feasible)"
     short = {"bowstringing_mm": "Bw", "pulley_stress_MPa": "PS", "rof_deg": "ROF", "tension_N": "T",
              "release_extends_N": "holds to", "residual_flexion_deg": "ROF at 0 N", "grasp_force_N": "grasp",
-             "fingertip_force_N": "tip"}
+             "fingertip_force_N": "tip", "pinch_force_N": "pinch"}
     parts = [f"{short[q]} {metrics[q]:.1f} {UNITS[q]} vs {result.problem.constraints[k]:g}"
              for k in broken for q in [BOUND_QUANTITY[k][0]]]
     return "start design, infeasible: " + ", ".join(parts)

@@ -1,0 +1,56 @@
+# The optimum of problems/thumb-pinch.yaml, as a plain design file.
+name: thumb-pinch
+finger:
+  lengths_mm:
+  - 42.0
+  - 27.0
+  - 19.5
+  flexure_length_mm: 5.0
+  bone_width_mm: 7.0
+  stiffness_Nmm_per_deg:
+  - 0.95
+  - 0.6
+  - 0.6
+  neutral_deg:
+  - 0.0
+  - 0.0
+  - 0.0
+  limits_deg:
+  - 90.0
+  - 100.0
+  - 80.0
+  ground_pulley_mm:
+  - -7.5
+  - -5.0
+pulleys:
+- name: A2
+  phalanx: proximal
+  at: 15.971354003
+  kind: annular
+  height_mm: 0.5
+  width_mm: 1.0
+  depth_mm: 10.0
+- name: A4
+  phalanx: middle
+  at: 13.5
+  kind: annular
+  height_mm: 0.5
+  width_mm: 1.0
+  depth_mm: 10.0
+tendons:
+  FDP:
+    insertion:
+      phalanx: distal
+      at: 9.75
+      height_mm: 0.5
+      width_mm: 1.0
+loading:
+  tension_N: 15.194527675
+  steps: 200
+object:
+  kind: cylinder
+  diameter_mm: 20.0
+  centre_mm:
+  - -3.28
+  - -23.26
+  friction: 0.8
