@@ -334,7 +334,8 @@ def test_solve_finds_the_least_tension_for_a_held_pinch():
     held = pinch(result.best.result).summary
     assert held["holds"] and held["fingertip_normal_N"] == pytest.approx(5.0, abs=1e-4)
     assert held["friction_needed"] <= problem.design.grasped.friction
-    at_c = pinch(simulate(problem.design.with_values({"A2.at_mm": 21.0, "tension_N": result.values["loading.tension_N"]})))
+    same_tension = {"A2.at_mm": 21.0, "tension_N": result.values["loading.tension_N"]}
+    at_c = pinch(simulate(problem.design.with_values(same_tension)))
     assert at_c.summary["fingertip_normal_N"] < 5.0  # the same tension pinches less with A2 at C
     data = {"pulleys": [{"name": "A2", "phalanx": "proximal", "at": {"free": [15.0, 30.0], "start": "C"}}],
             "tendons": {"FDP": {"insertion": {"phalanx": "distal", "at": "C"}}}, "object": {**THUMB, "friction": 0.0},
