@@ -343,3 +343,24 @@ def test_solve_finds_the_least_tension_for_a_held_pinch():
             "objective": {"minimize": "tension"}, "constraints": {"pinch_force_N_min": 5.0}}
     with pytest.raises(ConfigError, match="^constraints.pinch_force_N_min: needs an object with friction"):
         read_problem(data, name="p")
+
+
+def test_simulate_writes_the_held_pinch_and_check_tests_it(tmp_path, capsys):
+    """``simulate --out`` of a design whose object has friction writes ``pinch.csv`` (the held
+    states, forces and friction needed) beside curve.csv; ``check`` tests ``pinch_force_N_min``."""
+    import pandas as pd
+
+    from tpsopt.cli import main
+    from tpsopt.design.spec import read_spec
+    from tpsopt.optimize.check import check
+
+    design = _design(THUMB, loading={"tension_N": 12.0})
+    design.to_yaml(tmp_path / "d.yaml")
+    assert main(["simulate", str(tmp_path / "d.yaml"), "--out", str(tmp_path / "out")]) == 0
+    assert "fingertip held     from 4.55 N where it touched" in capsys.readouterr().out
+    held = pd.read_csv(tmp_path / "out" / "pinch.csv")
+    assert held["tension_N"].iloc[-1] == pytest.approx(12.0) and (held["friction_needed"] <= 0.8).all()
+    force = held["normal_N"].iloc[-1]
+    met = read_spec({"tension_N": 12.0, "requirements": {"pinch_force_N_min": force * 0.99}})
+    unmet = read_spec({"tension_N": 12.0, "requirements": {"pinch_force_N_min": force * 1.01}})
+    assert check(met, design, suggest=False).passed and not check(unmet, design, suggest=False).passed

@@ -97,7 +97,8 @@ def _run_simulate(args) -> int:
     if design.grasped is not None and design.grasped.friction > 0 and not result.failure:
         from tpsopt.solvers.pinch import pinch
 
-        result.summary["pinch"] = pinch(result).summary
+        held = pinch(result)
+        result.summary["pinch"] = held.summary
     after = None
     if (args.release or design.loading.then_tensions_N) and not result.failure:
         from tpsopt.solvers.release import follow
@@ -107,7 +108,7 @@ def _run_simulate(args) -> int:
     if args.out:
         from tpsopt.output.folders import write_simulation
 
-        write_simulation(result, args.out, after)
+        write_simulation(result, args.out, after, held if "pinch" in result.summary else None)
     if args.json:
         print(json_text(result.to_json()))
     else:

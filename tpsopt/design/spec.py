@@ -13,7 +13,7 @@ from tpsopt.names import JOINTS
 
 # With an object, an extensor or loads: requirements on the loading's own outputs (``check``) and
 # bounds of a problem's (``solve``), the same names.
-BEYOND_KEYS = ("grasp_force_N_min", "fingertip_force_N_min", "residual_flexion_deg_max")
+BEYOND_KEYS = ("grasp_force_N_min", "fingertip_force_N_min", "residual_flexion_deg_max", "pinch_force_N_min")
 REQUIREMENT_KEYS = ("rof_deg_min", "bowstringing_mm_max", "bowstringing_joints", "pulley_stress_MPa_max",
                     "full_flexion_tension_N_max", "posture", "release_hysteresis_deg_max", "release_extends_N_min",
                     *BEYOND_KEYS)

@@ -90,6 +90,8 @@ def _evaluate(spec: Spec, design: Design) -> list[Requirement]:
     if any(k in req for k in RELEASE_KEYS):
         out += _release_requirements(req, run, t)
     out += _beyond_requirements(req, s, t, design)
+    if "pinch_force_N_min" in req:
+        out.append(_pinch_requirement(req["pinch_force_N_min"], run, t, design))
     if posture:
         row = run.outputs_at(posture["tension_N"])
         for j, minimum in posture["theta_deg_min"].items():
@@ -115,6 +117,18 @@ def _beyond_requirements(req: dict, summary: dict, tension: float, design: Desig
         at = 0.0 if key == "residual_flexion_deg_max" else tension
         out.append(Requirement(f"{what} at {at:g} N", unit, kind, req[key], summary[value], "", at))
     return out
+
+
+def _pinch_requirement(limit: float, run, tension: float, design: Design) -> Requirement:
+    """The fingertip held where it touched (``tpsopt.solvers.pinch``): its normal force at the
+    spec's tension, 0 where it does not touch or slips or lifts off before."""
+    from tpsopt.solvers.pinch import pinch
+
+    if design.grasped is None or not design.grasped.friction > 0:
+        raise RuntimeError(f"{design.name}: the spec's pinch_force_N_min needs an object with friction in the design")
+    held = pinch(run).summary
+    value = held["fingertip_normal_N"] if held["holds"] else 0.0
+    return Requirement(f"held pinch force at {tension:g} N", "N", "min", limit, value, "", tension)
 
 
 def _release_requirements(req: dict, run, tension: float) -> list[Requirement]:

@@ -18,10 +18,13 @@ from tpsopt.output.atomic import output_folder, write_json
 from tpsopt.output.text import table2_markdown
 
 
-def write_simulation(result, folder, after=None) -> None:
+def write_simulation(result, folder, after=None, held=None) -> None:
     """``curve.csv``, ``summary.json`` and ``flexion.png`` into ``folder``, all or nothing; the
-    states ``after`` the loading (a release), if given, follow the loading's in the curve."""
+    states ``after`` the loading (a release), if given, follow the loading's in the curve, and a
+    ``held`` fingertip's (``tpsopt.solvers.pinch``) go to ``pinch.csv``."""
     with output_folder(folder) as out:
+        if held is not None and len(held.tensions_N):
+            held.curve.to_csv(out / "pinch.csv", index=False)
         curve = result.curve.copy()
         curve.insert(2, "converged", result.failure is None)
         if after is not None:

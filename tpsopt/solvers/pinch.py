@@ -24,6 +24,7 @@ from tpsopt.model import backend as bk
 from tpsopt.model.contact import contact_geometry, contact_index
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.statics import residual
+from tpsopt.names import JOINTS
 from tpsopt.solvers.compiled import Symbols
 from tpsopt.solvers.inputs import layout_of, parameter_vector, parameters_of
 from tpsopt.solvers.loading import RESIDUAL_TOLERANCE, plan_loading
@@ -75,6 +76,18 @@ class PinchResult:
     def friction_needed(self) -> np.ndarray:
         """|F_t| / F_n at each state."""
         return np.abs(self.tangential_N) / np.maximum(self.normal_N, 1e-300)
+
+    @property
+    def curve(self):
+        """The held states as a DataFrame: ``tension_N``, the joint angles (deg), the object's force
+        on the fingertip (world frame and normal / tangential, N) and the friction it needs."""
+        import pandas as pd
+
+        data = {"tension_N": self.tensions_N}
+        data.update({f"theta_{j}_deg": np.degrees(self.states[:, k]) for k, j in enumerate(JOINTS)})
+        data.update(force_x_N=self.force_N[:, 0], force_y_N=self.force_N[:, 1], normal_N=self.normal_N,
+                    tangential_N=self.tangential_N, friction_needed=self.friction_needed)
+        return pd.DataFrame(data)
 
 
 def pinch(loading, tension_N: float | None = None, steps: int | None = None) -> PinchResult:
