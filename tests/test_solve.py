@@ -82,6 +82,10 @@ def test_every_shipped_problem_solves(path, tmp_path, capsys):
     design = load_design(out / "design.yaml")
     again = simulate(design).summary
     (rof,) = again["rof_deg"].values()
+    if "pinch_force_N_min" in s["constraints"]:  # the state at the loading tension is the held fingertip's
+        from tpsopt.solvers.pinch import pinch
+
+        rof = float(np.degrees(pinch(simulate(design)).states[-1][:3].sum()))
     # with a stiffness band the reported ROF is the worst scenario's; the file's finger is the nominal one
     nominal = s["robust"]["scenarios"][0]["rof_deg"] if "robust" in s else s["rof_deg"]
     assert rof == pytest.approx(nominal, abs=1e-6)
