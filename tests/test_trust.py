@@ -16,7 +16,7 @@ import pytest
 from tests.conftest import PROBLEMS
 from tpsopt.design.errors import ConfigError
 from tpsopt.design.problem import load_problem, read_problem
-from tpsopt.design.spec import Spec, load_spec
+from tpsopt.design.spec import BEYOND_KEYS, Spec, load_spec
 from tpsopt.optimize.check import check
 from tpsopt.optimize.limits import LIMIT_TOLERANCE, TIE, meets
 from tpsopt.optimize.multistart import solve
@@ -55,13 +55,15 @@ def test_scrambled_sobol_points_keep_their_balance():
 @pytest.mark.parametrize("name", SHIPPED)
 def test_a_solved_design_passes_check_against_the_limits_it_was_solved_for(name):
     """One tolerance for both: each shipped problem's verified optimum passes ``check`` of the
-    constraints it was solved for, worst case over its stiffness band."""
+    constraints it was solved for, worst case over its stiffness band (the release from the
+    stepped release, the pinch from the held fingertip's simulation)."""
     problem = load_problem(PROBLEMS / name)
     result = solve(problem)
     assert result.succeeded, name
     c = problem.constraints
     requirements = {k: c[k] for k in ("rof_deg_min", "bowstringing_mm_max", "pulley_stress_MPa_max",
-                                      "full_flexion_tension_N_max", "posture") if k in c}
+                                      "full_flexion_tension_N_max", "posture", "release_extends_N_min",
+                                      *BEYOND_KEYS) if k in c}
     if "bowstringing_mm_max" in c:
         requirements["bowstringing_joints"] = list(c["bowstringing_joints"])
     if not requirements:
