@@ -18,6 +18,14 @@ def table2_rows() -> list[dict]:
         return list(csv.DictReader(f))
 
 
+def free_a2_problem(**keys) -> dict:
+    """A problem file's data: A2 free on the proximal phalanx, the FDP inserted at C, the most ROF;
+    ``keys`` add to or replace its top-level keys."""
+    return {"pulleys": [{"name": "A2", "phalanx": "proximal", "at": {"free": [2.5, 39.5], "start": "C"}}],
+            "tendons": {"FDP": {"insertion": {"phalanx": "distal", "at": "C"}}}, "objective": {"maximize": "rof"},
+            **keys}
+
+
 def fdp_design(a2="C", a4="C", tap="C", width_mm=1.0, extra=(), name=None) -> dict:
     """A one-pulley-per-phalanx FDP design as YAML-like data (e = 4 mm unless ``extra`` says)."""
     pulleys = [

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import yaml
 
-from tests.conftest import PROBLEMS
+from tests.conftest import PROBLEMS, free_a2_problem
 from tests.test_extensor import BALANCE_NMM, ROW10, _chain
 from tpsopt import load_design, simulate
 from tpsopt.design.errors import ConfigError
@@ -146,9 +146,7 @@ def test_solve_maximises_the_grasp_force():
 def test_a_grasp_bound_needs_an_object():
     from tpsopt.design.problem import read_problem
 
-    data = {"pulleys": [{"name": "A2", "phalanx": "proximal", "at": {"free": [2.5, 39.5], "start": "C"}}],
-            "tendons": {"FDP": {"insertion": {"phalanx": "distal", "at": "C"}}},
-            "objective": {"maximize": "rof"}, "constraints": {"grasp_force_N_min": 1.0}}
+    data = free_a2_problem(constraints={"grasp_force_N_min": 1.0})
     with pytest.raises(ConfigError, match="^constraints.grasp_force_N_min: needs an object"):
         read_problem(data, name="p")
     data["objective"], data["constraints"] = {"maximize": "grasp_force"}, {}
@@ -303,10 +301,9 @@ def test_a_singular_newton_step_is_not_taken_for_convergence():
 def test_a_rof_bound_of_zero_is_refused_where_the_program_would_divide_by_it():
     from tpsopt.design.problem import read_problem
 
-    data = {"pulleys": [{"name": "A2", "phalanx": "proximal", "at": {"free": [2.5, 39.5], "start": "C"}}],
-            "tendons": {"FDP": {"insertion": {"phalanx": "distal", "at": "C"}}}, "object": THUMB,
-            "loading": {"tension_N": {"free": [2.0, 30.0], "start": 10.0}},
-            "objective": {"minimize": "tension"}, "constraints": {"rof_deg_min": 0.0, "fingertip_force_N_min": 1.0}}
+    data = free_a2_problem(object=THUMB, loading={"tension_N": {"free": [2.0, 30.0], "start": 10.0}},
+                           objective={"minimize": "tension"},
+                           constraints={"rof_deg_min": 0.0, "fingertip_force_N_min": 1.0})
     with pytest.raises(ConfigError, match="^constraints.rof_deg_min: must be greater than 0"):
         read_problem(data, name="p")
     data["constraints"] = {"fingertip_force_N_min": 1.0}  # the least tension for a fingertip force, no ROF

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import yaml
 
-from tests.conftest import PROBLEMS
+from tests.conftest import PROBLEMS, free_a2_problem
 from tpsopt import load_design, simulate
 from tpsopt.design.errors import ConfigError
 from tpsopt.design.schema import read_design
@@ -197,9 +197,7 @@ def test_a_problem_bounds_the_flexion_left_at_rest():
     assert back.failure is None and back.summary["residual_flexion_deg"] == pytest.approx(10.0, abs=1e-4)
     weaker = result.design.with_values({"extensor.preload_N": result.values["tendons.extensor.preload_N"] * 0.9})
     assert simulate(weaker).summary["residual_flexion_deg"] > 10.0  # the band is just strong enough
-    data = {"pulleys": [{"name": "A2", "phalanx": "proximal", "at": {"free": [2.5, 39.5], "start": "C"}}],
-            "tendons": {"FDP": {"insertion": {"phalanx": "distal", "at": "C"}}},
-            "objective": {"maximize": "rof"}, "constraints": {"residual_flexion_deg_max": 5.0}}
+    data = free_a2_problem(constraints={"residual_flexion_deg_max": 5.0})
     with pytest.raises(ConfigError, match="^constraints.residual_flexion_deg_max: needs an extensor"):
         read_problem(data, name="p")
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.conftest import PROBLEMS
+from tests.conftest import PROBLEMS, free_a2_problem
 from tpsopt import load_design, simulate
 from tpsopt.cli import main
 from tpsopt.solvers.release import actuator_work_Nmm, elastic_energy_Nmm, release
@@ -101,9 +101,7 @@ def test_check_tests_release_requirements_and_solve_refuses_them(tmp_path):
     assert [r.passed for r in failed.requirements] == [False, False]
     assert "release from 8 N: ROF hysteresis" in str(failed)
     (tmp_path / "spec.yaml").write_text("tension_N: 8.0\nrequirements: {release_hysteresis_deg_max: 30.0}\n")
-    data = {"pulleys": [{"name": "A2", "phalanx": "proximal", "at": {"free": [2.5, 39.5], "start": "C"}}],
-            "tendons": {"FDP": {"insertion": {"phalanx": "distal", "at": "C"}}}, "loading": {"tension_N": 8.0},
-            "objective": {"maximize": "rof"}, "constraints": {"spec": "spec.yaml"}}
+    data = free_a2_problem(loading={"tension_N": 8.0}, constraints={"spec": "spec.yaml"})
     with pytest.raises(ConfigError, match="release_hysteresis_deg_max is tested by .check."):
         read_problem(data, name="p", source=str(tmp_path / "p.yaml"))
 
@@ -256,9 +254,7 @@ def test_a_release_bound_needs_the_friction_model():
     from tpsopt.design.errors import ConfigError
     from tpsopt.design.problem import read_problem
 
-    data = {"pulleys": [{"name": "A2", "phalanx": "proximal", "at": {"free": [2.5, 39.5], "start": "C"}}],
-            "tendons": {"FDP": {"insertion": {"phalanx": "distal", "at": "C"}}},
-            "objective": {"maximize": "rof"}, "constraints": {"release_extends_N_min": 5.0}}
+    data = free_a2_problem(constraints={"release_extends_N_min": 5.0})
     with pytest.raises(ConfigError, match="^constraints.release_extends_N_min: needs the friction model"):
         read_problem(data, name="p")
     data["finger"] = {"ground_friction": 0.0}

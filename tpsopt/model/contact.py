@@ -54,6 +54,12 @@ def contact_geometry(layout, params, geometry, phalanx: int):
     return bk.fmin(gap_a, gap_b), point, normal
 
 
+def along_phalanx(geometry, phalanx: int, point):
+    """Where a point lies along a phalanx, mm from its proximal joint (its projection on the axis)."""
+    frame = geometry.frames[phalanx + 1]
+    return bk.dot(bk.sub(point, frame.origin), frame.axis)
+
+
 def contact_index(layout, phalanx: int) -> int:
     """Where a phalanx's contact force sits in the state vector."""
     return 3 + 2 * len(layout.flexible) + phalanx

@@ -14,6 +14,7 @@ sigma_net = |sigma_axial| + |sigma_bending|; phi1, phi2 measured from the pulley
 from __future__ import annotations
 
 from tpsopt.model import backend as bk
+from tpsopt.model.contact import along_phalanx
 from tpsopt.model.loads import extensor_tension_N
 from tpsopt.model.pulley import is_taut, passing_tendons
 from tpsopt.model.statics import RAD_PER_DEG, evaluate, release_onset_N
@@ -145,10 +146,9 @@ def _beyond_the_paper(layout, params, state, st, fds_share) -> dict:
         total = 0.0
         for i, (gap, point, _, f) in enumerate(st.contacts):
             name = PHALANGES[i]
-            frame = st.geometry.frames[i + 1]
             out[f"contact_force_{name}_N"] = f
             out[f"contact_gap_{name}_mm"] = gap
-            out[f"contact_at_{name}_mm"] = bk.dot(bk.sub(point, frame.origin), frame.axis)
+            out[f"contact_at_{name}_mm"] = along_phalanx(st.geometry, i, point)
             total = total + f
         out["grasp_force_N"] = total
         out["fingertip_force_N"] = st.contacts[-1][3]  # the distal phalanx's

@@ -38,6 +38,7 @@ class Statics:
     segment_factors: dict = None  # with friction: each segment's tension per unit actuator tension
     external_moment_Nmm: list = None  # with loads, an extensor or an object (``tpsopt.model.loads``)
     contacts: list = None  # with an object: per phalanx (gap, point, force, normal force)
+    tendon_moments_Nmm: dict = None  # each tendon's part of ``tendon_moment_Nmm``
 
     def segment_tension_N(self, tendon: str, segment: int):
         """Tension of one segment of a tendon's path, N (the actuator's without friction)."""
@@ -87,7 +88,7 @@ def evaluate(layout, params, state, tension_N, fds_share, log_ratios=None, extra
         factors = {t.name: segment_factors(paths[t.name], layout, params) for t in layout.tendons} \
             if layout.friction else None
     arms = {}
-    tendon_moment = []
+    tendon_moment, by_tendon = [], {t.name: [0.0, 0.0, 0.0] for t in layout.tendons}
     for j in range(3):
         total = 0.0
         for t in layout.tendons:
@@ -96,7 +97,8 @@ def evaluate(layout, params, state, tension_N, fds_share, log_ratios=None, extra
                 tension = tensions[t.name]
                 if factors is not None:  # the tension of the segment that spans the joint
                     tension = tension * factors[t.name][spanning_index(paths[t.name], j)]
-                total = total + tension * arms[t.name, j]
+                by_tendon[t.name][j] = tension * arms[t.name, j]
+                total = total + by_tendon[t.name][j]
         tendon_moment.append(total)
     spring = [
         stiffness_Nmm_per_rad(params, j) * (state[j] - params[f"neutral_{JOINTS[j]}_deg"] * RAD_PER_DEG)
@@ -113,7 +115,8 @@ def evaluate(layout, params, state, tension_N, fds_share, log_ratios=None, extra
         )
     contacts = contact_forces(layout, params, state, geometry)
     external = external_moments_Nmm(layout, params, state, geometry, contacts, extra_force)
-    return Statics(geometry, paths, tensions, arms, tendon_moment, spring, flexible, factors, external, contacts)
+    return Statics(geometry, paths, tensions, arms, tendon_moment, spring, flexible, factors, external, contacts,
+                   by_tendon)
 
 
 def release_capacity_Nmm_per_N(layout, params, statics, fds_share) -> list:

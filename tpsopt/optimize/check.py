@@ -126,9 +126,7 @@ def _pinch_requirement(limit: float, run, tension: float, design: Design) -> Req
 
     if design.grasped is None or not design.grasped.friction > 0:
         raise RuntimeError(f"{design.name}: the spec's pinch_force_N_min needs an object with friction in the design")
-    held = pinch(run).summary
-    value = held["fingertip_normal_N"] if held["holds"] else 0.0
-    return Requirement(f"held pinch force at {tension:g} N", "N", "min", limit, value, "", tension)
+    return Requirement(f"held pinch force at {tension:g} N", "N", "min", limit, pinch(run).held_force_N, "", tension)
 
 
 def _release_requirements(req: dict, run, tension: float) -> list[Requirement]:

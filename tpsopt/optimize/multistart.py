@@ -25,7 +25,7 @@ from tpsopt.design.problem import SPEC_KEYS, Problem
 from tpsopt.design.spec import Spec
 from tpsopt.optimize import screen as screening
 from tpsopt.optimize.limits import TIE, better, extra_metrics, meets, objective_value, violations
-from tpsopt.optimize.program import SUCCESS, Program
+from tpsopt.optimize.program import SUCCESS, Program, state_metrics
 from tpsopt.optimize.space import DesignSpace
 from tpsopt.solvers.loading import LoadingResult, simulate
 
@@ -138,9 +138,10 @@ def random_starts(space: DesignSpace, tries: int = 50) -> list[tuple[dict, Desig
     return out
 
 
-def verified_metrics(problem: Problem, result: LoadingResult) -> dict:
+def verified_metrics(problem: Problem, result: LoadingResult, held=None) -> dict:
     """ROF at the loading tension, Bw over the constrained joints, PS and the tension of a loading
-    from zero."""
+    from zero; with a pinch bound those of its held fingertip (``held``, the loading's pinch, if
+    simulated already)."""
     s = result.summary
     joints = problem.constraints["bowstringing_joints"]
     bw = max(v for j, v in s["bowstringing_by_joint_mm"].items() if j in joints)
@@ -148,40 +149,37 @@ def verified_metrics(problem: Problem, result: LoadingResult) -> dict:
     out = {"rof_deg": float(rof), "bowstringing_mm": float(bw), "pulley_stress_MPa": float(s["pulley_stress_MPa"]),
            "tension_N": float(result.design.loading.tension_N), **extra_metrics(s)}  # s: the loading's summary
     if "pinch_force_N_min" in problem.constraints or "pinch_force_N_min" in problem.pareto.get("vary", {}):
-        out.update(held_metrics(result, joints))
+        out.update(held_metrics(result, held or pinch_of(result), joints))
     return out
 
 
-def held_metrics(result: LoadingResult, joints) -> dict:
-    """With the fingertip held where it touched (``tpsopt.solvers.pinch``): the state at the
-    loading tension is the held one, so its ROF, Bw and PS, and the fingertip's normal force (N);
-    where it does not touch, or slips or lifts off before the loading tension, that force is 0."""
-    from tpsopt.solvers.compiled import outputs_function
-    from tpsopt.solvers.inputs import layout_of, parameter_vector
+def pinch_of(result: LoadingResult):
+    """The loading's fingertip held where it touched (``tpsopt.solvers.pinch``)."""
     from tpsopt.solvers.pinch import pinch
 
-    held = pinch(result)
-    if not held.summary["holds"]:
+    return pinch(result)
+
+
+def held_metrics(result: LoadingResult, held, joints) -> dict:
+    """With the fingertip held where it touched: the state at the loading tension is the held one,
+    so its ROF, Bw and PS, and the fingertip's normal force (N); where it does not touch, or slips
+    or lifts off before the loading tension, that force is 0."""
+    from tpsopt.solvers.compiled import outputs_function
+    from tpsopt.solvers.inputs import layout_of, parameter_vector
+
+    if not held.summary.get("holds"):
         return {"pinch_force_N": 0.0}
     design = result.design
     layout = layout_of(design)
     fn, names = outputs_function(layout)
     y = dict(zip(names, np.asarray(fn(held.states[-1], parameter_vector(design, layout), held.tensions_N[-1],
                                       design.loading.fds_share)).ravel(), strict=True))
-    stress = [v for n, v in y.items() if n.startswith("stress_")]
-    return {"rof_deg": float(y["rof_deg"]), "pulley_stress_MPa": float(max(stress, default=0.0)),
-            "bowstringing_mm": float(max(y[f"bowstringing_{j}_mm"] for j in joints if f"bowstringing_{j}_mm" in y)),
-            "pinch_force_N": float(held.summary["fingertip_normal_N"])}
+    return {**state_metrics(layout, y, joints), "pinch_force_N": held.held_force_N}
 
 
-def pinch_start(program: Program, loaded: LoadingResult):
+def pinch_start(held):
     """The program's held-fingertip variables from a start's own pinch (None where it does not hold)."""
-    if not program.n_pinch:
-        return None
-    from tpsopt.solvers.pinch import pinch
-
-    held = pinch(loaded)
-    if held.onset_N is None or len(held.tensions_N) < 2:
+    if held is None or held.onset_N is None or len(held.tensions_N) < 2:
         return None
     return held.onset_N, held.states[0], held.states[-1], held.force_N[-1]
 
@@ -200,9 +198,10 @@ def run_start(program: Program, start: Start, bounds=None) -> None:
     except LookupError:
         start.status, start.note = "start not simulated", loaded.failure or "no state at the loading tension"
         return
-    m = verified_metrics(program.problem, loaded)
+    held = pinch_of(loaded) if program.n_pinch else None  # once: the start's metrics and its pinch variables
+    m = verified_metrics(program.problem, loaded, held)
     w0 = program.initial(program.space.scaled(program.space.values_of(design)), x0, m,
-                         case_states(program, design, loaded), pinch_start(program, loaded))
+                         case_states(program, design, loaded), pinch_start(held))
     w, status, iterations = program.solve(w0, bounds)
     verify_start(program, start, w, status, iterations, bounds)
 

@@ -23,8 +23,7 @@ import numpy as np
 from tpsopt.control import checkpoint, solver_output_to_stderr
 from tpsopt.design.domain import stiffness_band_corners
 from tpsopt.design.problem import BOUND_KEYS, Problem
-from tpsopt.model import backend as bk
-from tpsopt.model.contact import FORCE_SCALE_N, contact_geometry, contact_index, contact_pairs
+from tpsopt.model.contact import FORCE_SCALE_N, along_phalanx, contact_geometry, contact_index, contact_pairs
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.outputs import pulley_stress_MPa, state_outputs
 from tpsopt.model.statics import (
@@ -204,6 +203,14 @@ def loading_cases(constraints: dict) -> list[LoadingCase]:
     return cases
 
 
+def state_metrics(layout, outputs: dict, joints) -> dict:
+    """ROF, Bw (over ``joints``) and PS of one state's named outputs (``state_outputs``)."""
+    bw = [outputs[bowstringing_column(j)] for j in joints if bowstringing_column(j) in outputs]
+    ps = [outputs[stress_column(p.name)] for p in layout.pulleys]
+    return {"rof_deg": float(outputs["rof_deg"]), "bowstringing_mm": float(max(bw)),
+            "pulley_stress_MPa": float(max(ps)) if ps else 0.0}
+
+
 def _list(x) -> list:
     return [x[i] for i in range(x.shape[0])]
 
@@ -247,7 +254,8 @@ class Program:
         self.n_pick = 3 * self.ns if extends is not None else 0
         pick = ca.SX.sym("pick", self.n_pick)
         pinch_vars = ca.SX.sym("pinch", self.n_pinch)
-        held = self._pinch_rows(params, tension, share, pinch_vars, rows, comps)
+        equilibrium = self._equilibrium_function(u, params, share)  # at a given tension: cases, first touches
+        held = self._pinch_rows(u, params, tension, equilibrium, pinch_vars, rows, comps)
         for s, m in enumerate(self.scenarios):
             force, xi, place = held[s][:3] if held else (ca.DM.zeros(2), 0.0, ca.DM.zeros(2))
             g_s, rof_s, bw_s, ps_s, comp_s, release_s = scenario(u, xs[s], ca.DM(m), self.eps, self.bounds_sym,
@@ -264,7 +272,7 @@ class Program:
         self.cases = loading_cases(problem.constraints)
         if "residual_flexion_deg_max" in self.active:  # the finger let go: the equilibrium at 0 N
             self.cases.append(LoadingCase("released", 0.0))
-        self._case_rows(u, params, share, xs, rows, comps)
+        self._case_rows(u, equilibrium, xs, rows, comps)
         xs += [h[3] for h in held]  # the first touches' states, after the cases'
         pinch_forces = [h[4] for h in held]
         if "tension_N_max" in self.active:
@@ -299,10 +307,9 @@ class Program:
     def _bound(self, key):
         return self.bounds_sym[self.active.index(key)]
 
-    def _case_rows(self, u, params, share, xs, rows: Rows, comps: list) -> None:
+    def _case_rows(self, u, equilibrium, xs, rows: Rows, comps: list) -> None:
         """A spec's full flexion and posture, and the finger let go: one more equilibrium per case
         and scenario, at its tension (its state appended to ``xs``, its rows to ``rows``)."""
-        equilibrium = self._equilibrium_function(u, params, share)
         for m in self.scenarios:
             for case in self.cases:
                 xs.append(ca.SX.sym(f"x_{case.kind}", self.nx))
@@ -313,7 +320,7 @@ class Program:
                     rows.add((xs[-1][0] + xs[-1][1] + xs[-1][2]) / RAD_PER_DEG
                              - self._bound("residual_flexion_deg_max"), -ca.inf, -BACKOFF)
 
-    def _pinch_rows(self, params, tension, share, extra, rows: Rows, comps: list) -> list:
+    def _pinch_rows(self, u, params, tension, equilibrium, extra, rows: Rows, comps: list) -> list:
         """A fingertip held where it first touched (``tpsopt.solvers.pinch``), per scenario: the
         first touch, an equilibrium at a tension T_on <= T with the distal gap and push zero; the
         state at T (the scenario's own) is then the held one, with the object's force F at the
@@ -325,13 +332,12 @@ class Program:
             scaled = _scaled_stiffness(params, ca.DM(m))
             onset = ca.SX.sym("x_onset", self.nx)
             t_on, force = extra[3 * s], extra[3 * s + 1: 3 * s + 3]
-            st_on = evaluate(self.layout, scaled, _list(onset), t_on, share)
-            gap, place, normal = contact_geometry(self.layout, scaled, st_on.geometry, DISTAL)
-            frame = st_on.geometry.frames[DISTAL + 1]
-            xi = bk.dot(bk.sub(place, frame.origin), frame.axis)
-            g, products = equilibrium_constraints(self.layout, scaled, _list(onset), st_on, self.eps)
-            rows.extend(g)
-            comps.extend(products)
+            g, comp = equilibrium(u, onset, ca.DM(m), t_on, self.eps)
+            rows.extend(Rows([g], self._equilibrium_lbg, self._equilibrium_ubg))
+            comps.append(comp)
+            geometry = finger_geometry(self.layout, scaled, _list(onset))
+            gap, place, normal = contact_geometry(self.layout, scaled, geometry, DISTAL)
+            xi = along_phalanx(geometry, DISTAL, place)
             rows.add(ca.vertcat(onset[contact_index(self.layout, DISTAL)], gap), 0.0, 0.0)  # it touches, no push
             rows.add(tension - t_on, 0.0, ca.inf)
             f_n = force[0] * normal[0] + force[1] * normal[1]
@@ -536,11 +542,7 @@ class Program:
                 y["residual_flexion_deg"] = float(np.degrees(self.case_state(w, s, "released")[:3].sum()))
             if self.pinch_force_fn is not None:
                 y["pinch_force_N"] = float(np.asarray(self.pinch_force_fn(w)).ravel()[s])
-            bw = [y[bowstringing_column(j)] for j in joints if bowstringing_column(j) in y]
-            ps = [y[stress_column(p.name)] for p in self.layout.pulleys]
-            out.append({"rof_deg": float(y["rof_deg"]), "bowstringing_mm": float(max(bw)),
-                        "pulley_stress_MPa": float(max(ps)) if ps else 0.0, "tension_N": tension,
-                        **extra_metrics(y)})
+            out.append({**state_metrics(self.layout, y, joints), "tension_N": tension, **extra_metrics(y)})
         return out
 
     def solve(self, w0, bounds=None):

@@ -14,7 +14,6 @@ import numpy as np
 
 from tpsopt.model import backend as bk
 from tpsopt.model.statics import RAD_PER_DEG, evaluate
-from tpsopt.model.tendon import spanning_index
 from tpsopt.names import JOINTS
 
 PUSHING_N = 1e-9  # a contact pushes harder than this
@@ -35,7 +34,7 @@ def grasp_shares(layout, params, state, tension_N: float, fds_share: float) -> d
         for r, j in enumerate(free):
             if j <= i:
                 g[r, c] = -float(bk.cross(bk.sub(point, st.geometry.pivots[j]), tuple(unit)))
-    sources = {t.name: _tendon_moments(layout, st, t) for t in layout.tendons}
+    sources = {name: np.array(moments, dtype=float) for name, moments in st.tendon_moments_Nmm.items()}
     loads = np.array(st.external_moment_Nmm, dtype=float) - _push_moments(contacts, st)  # loads and extensor
     sources["springs and loads"] = loads - np.array(st.spring_moment_Nmm, dtype=float)
     inverse = np.linalg.pinv(g)
@@ -48,15 +47,6 @@ def _push_moments(contacts, st) -> np.ndarray:
     for i, point, force, _ in contacts:
         for j in range(i + 1):
             out[j] -= float(bk.cross(bk.sub(point, st.geometry.pivots[j]), force))
-    return out
-
-
-def _tendon_moments(layout, st, tendon) -> np.ndarray:
-    out = np.zeros(3)
-    for j in range(3):
-        if layout.spans(tendon, j):
-            segment = spanning_index(st.paths[tendon.name], j)
-            out[j] = float(st.segment_tension_N(tendon.name, segment) * st.moment_arms_mm[tendon.name, j])
     return out
 
 

@@ -16,6 +16,7 @@ import numpy as np
 from tpsopt.control import checkpoint
 from tpsopt.design.domain import Design
 from tpsopt.design.errors import ConfigError
+from tpsopt.model.contact import PHALANX_COUNT, contact_geometry
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.statics import unloaded_guess
 from tpsopt.model.tendon import tendon_path
@@ -30,6 +31,7 @@ from tpsopt.solvers.compiled import (
 )
 from tpsopt.solvers.grasp import grasp_shares
 from tpsopt.solvers.inputs import layout_of, parameter_vector, parameters_of
+from tpsopt.solvers.newton import bisect
 
 # Scaled residual (rad for joints, dimensionless for pulleys) below which a state is in equilibrium:
 # with joint stiffnesses of O(50 N mm/rad) this is below 1e-9 N mm.
@@ -286,9 +288,6 @@ def object_overlap(layout, design) -> str | None:
     (a loading could not start there), or None."""
     if not layout.contact:
         return None
-    from tpsopt.model.contact import PHALANX_COUNT, contact_geometry
-    from tpsopt.model.geometry import finger_geometry
-
     params = parameters_of(design)
     geometry = finger_geometry(layout, params, initial_state(design, layout))
     for i in range(PHALANX_COUNT):
@@ -303,27 +302,19 @@ def tension_for_rof(result: LoadingResult, rof_deg: float) -> float | None:
     """The actuator tension at which a loading first reaches ``rof_deg``, N (of the more loaded
     tendon): bisected to 1e-9 of it between the recorded states around it, exact at a lock (within
     ``ROF_REACHED_DEG``); None if the loading does not reach it."""
-    rows = list(range(len(result.events)))  # in order of tension, the exact states too
-    rof = result.column("rof_deg")[rows]
+    rof = result.column("rof_deg")  # in order of tension, the exact states too
     reached = np.nonzero(rof >= rof_deg - ROF_REACHED_DEG)[0]
     if not len(reached):
         return None
     k = int(reached[0])
     if k == 0 or abs(rof[k] - rof_deg) <= ROF_REACHED_DEG:
-        return float(result.tensions_N[rows[k]])
-    low, high = float(result.tensions_N[rows[k - 1]]), float(result.tensions_N[rows[k]])
-    x, locked = result.states[:, rows[k - 1]], result.locked[:, rows[k - 1]].astype(float)
+        return float(result.tensions_N[k])
+    locked = result.locked[:, k - 1].astype(float)
     run = plan_loading(result.design).run
-    while high - low > 1e-9 * high:
-        middle = (low + high) / 2
-        x_mid, r = run.solve(x, middle, locked)
-        if not r <= RESIDUAL_TOLERANCE:
-            break
-        if x_mid[:3].sum() >= np.radians(rof_deg):
-            high = middle
-        else:
-            low, x = middle, x_mid
-    return high
+    low, high = float(result.tensions_N[k - 1]), float(result.tensions_N[k])
+    _, _, high = bisect(lambda x, _, t: run.solve(x, t, locked), result.states[:, k - 1], low, high,
+                        lambda x: x[:3].sum() >= np.radians(rof_deg), RESIDUAL_TOLERANCE)
+    return float(high)
 
 
 def tensions_for_rof(result: LoadingResult) -> dict:
@@ -602,7 +593,7 @@ def summarize(result: LoadingResult, layout, target: float, at, contacts=None) -
     design, events, tension = result.design, result.events, result.tensions_N
     exact = {float(tension[i]): i for i, e in enumerate(events) if e == "at"}
     rof = result.column("rof_deg")
-    final = exact.get(target, len(tension) - 1)
+    final = exact_index(events, tension, target)
     names = result.output_names
 
     def value(name):

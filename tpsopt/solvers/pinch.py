@@ -20,14 +20,14 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from tpsopt.model import backend as bk
-from tpsopt.model.contact import contact_geometry, contact_index
+from tpsopt.model.contact import along_phalanx, contact_geometry, contact_index
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.statics import residual
 from tpsopt.names import JOINTS
 from tpsopt.solvers.compiled import Symbols
 from tpsopt.solvers.inputs import layout_of, parameter_vector, parameters_of
 from tpsopt.solvers.loading import RESIDUAL_TOLERANCE, plan_loading
+from tpsopt.solvers.newton import bisect, in_halves, newton
 
 DISTAL = 2
 NEWTON_TOL = 1e-10
@@ -78,6 +78,11 @@ class PinchResult:
         return np.abs(self.tangential_N) / np.maximum(self.normal_N, 1e-300)
 
     @property
+    def held_force_N(self) -> float:
+        """The fingertip's normal force at the end if it holds all the way there, else 0, N."""
+        return float(self.normal_N[-1]) if self.summary.get("holds") else 0.0
+
+    @property
     def curve(self):
         """The held states as a DataFrame: ``tension_N``, the joint angles (deg), the object's force
         on the fingertip (world frame and normal / tangential, N) and the friction it needs."""
@@ -121,20 +126,26 @@ def pinch(loading, tension_N: float | None = None, steps: int | None = None) -> 
         return result
     t0, x0 = onset
     place, xi, normal = _contact_place(layout, params, x0)
-    fn = stick_function(layout)
+    fn, share = stick_function(layout), design.loading.fds_share
+
+    def solve_at(z, tension):
+        return newton(lambda y: fn(y, p, tension, share, place, xi), z, NEWTON_TOL, MAX_ITERATIONS)
+
     mu = params["object.friction"]
     z = np.concatenate([x0, [0.0, 0.0]])
     tensions, zs = [t0], [z.copy()]
     stop = None
     count = max(1, round((steps or design.loading.steps) * (target - t0) / max(target, 1e-12)))
     for t in t0 + (target - t0) * np.arange(1, count + 1) / count:
-        z_new, norm = _step(fn, z, p, tensions[-1], float(t), design.loading.fds_share, place, xi)
+        z_new, norm = in_halves(solve_at, z, tensions[-1], float(t), NEWTON_TOL, MAX_HALVINGS)
         if not norm <= NEWTON_TOL:
             stop = ("failure", float(t))
             break
         reason = _broken(z_new[-2:], normal, mu)
-        if reason:
-            stop = (reason, _bisect(fn, z, tensions[-1], float(t), p, design.loading.fds_share, place, xi, normal, mu))
+        if reason:  # where it stops holding, a failed trial counted as beyond
+            before, _, _ = bisect(lambda y, _, b: solve_at(y, b), z, tensions[-1], float(t),
+                                  lambda y: _broken(y[-2:], normal, mu), NEWTON_TOL, ONSET_TOL, failure_crosses=True)
+            stop = (reason, float(before))
             break
         z = z_new
         tensions.append(float(t))
@@ -172,19 +183,11 @@ def _onset(loading):
     k = touching[0]
     before = rows[rows.index(k) - 1] if rows.index(k) else k
     low, high = float(loading.tensions_N[before]), float(loading.tensions_N[k])
-    x = loading.states[:, before].copy()
     locked = loading.locked[:, before].astype(float)
     run = plan_loading(loading.design).run
-    layout = run.layout
-    while high - low > ONSET_TOL * max(high, 1.0):
-        middle = (low + high) / 2
-        x_mid, r = run.solve(x, middle, locked)
-        if not r <= RESIDUAL_TOLERANCE:
-            break
-        if x_mid[contact_index(layout, DISTAL)] > PUSHING_N:
-            high = middle
-        else:
-            low, x = middle, x_mid
+    distal = contact_index(run.layout, DISTAL)
+    low, x, _ = bisect(lambda y, _, t: run.solve(y, t, locked), loading.states[:, before].copy(), low, high,
+                       lambda y: y[distal] > PUSHING_N, RESIDUAL_TOLERANCE, ONSET_TOL)
     return low, x
 
 
@@ -193,8 +196,7 @@ def _contact_place(layout, params, state):
     distal phalanx (mm) and the object's unit normal there (toward the finger)."""
     geometry = finger_geometry(layout, params, list(state))
     _, point, push = contact_geometry(layout, params, geometry, DISTAL)
-    frame = geometry.frames[DISTAL + 1]
-    xi = float(bk.dot(bk.sub(point, frame.origin), frame.axis))
+    xi = float(along_phalanx(geometry, DISTAL, point))
     return np.array(point, dtype=float), xi, np.array(push, dtype=float)
 
 
@@ -208,55 +210,3 @@ def _broken(force, normal, mu):
     if abs(ft) > mu * fn:
         return "slips"
     return None
-
-
-def _bisect(fn, z, low, high, p, share, place, xi, normal, mu):
-    """The tension between a held state (z at ``low``) and a broken one at which the pinch stops holding."""
-    while high - low > ONSET_TOL * max(high, 1.0):
-        middle = (low + high) / 2
-        z_mid, norm = _newton(fn, z, p, middle, share, place, xi)
-        if not norm <= NEWTON_TOL or _broken(z_mid[-2:], normal, mu):
-            high = middle
-        else:
-            low, z = middle, z_mid
-    return float(low)
-
-
-def _step(fn, z, p, start, target, share, place, xi):
-    """One tension step, cut in halves (up to ``MAX_HALVINGS``) where Newton does not converge
-    (a joint reaching or leaving its limit within the step)."""
-    norm = np.inf
-    for halving in range(MAX_HALVINGS + 1):
-        pieces, trial = 2**halving, z
-        for k in range(1, pieces + 1):
-            trial, norm = _newton(fn, trial, p, start + (target - start) * k / pieces, share, place, xi)
-            if not norm <= NEWTON_TOL:
-                break
-        if norm <= NEWTON_TOL:
-            return trial, norm
-    return z, norm
-
-
-def _newton(fn, z, p, tension, share, place, xi):
-    for _ in range(MAX_ITERATIONS):
-        f, jac = (np.asarray(a) for a in fn(z, p, tension, share, place, xi))
-        f = f.ravel()
-        norm = float(np.abs(f).max()) if np.isfinite(f).all() else np.inf
-        if norm <= NEWTON_TOL:
-            return z, norm
-        try:
-            dz = np.linalg.solve(jac, -f)
-        except np.linalg.LinAlgError:
-            return z, np.inf
-        alpha = 1.0
-        while alpha > 1e-4:
-            trial = z + alpha * dz
-            f_trial = np.asarray(fn(trial, p, tension, share, place, xi)[0]).ravel()
-            if np.isfinite(f_trial).all() and np.abs(f_trial).max() < norm:
-                break
-            alpha /= 2
-        if alpha <= 1e-4:
-            return z, norm
-        z = trial
-    f = np.asarray(fn(z, p, tension, share, place, xi)[0]).ravel()
-    return z, float(np.abs(f).max())

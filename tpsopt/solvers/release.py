@@ -25,6 +25,7 @@ from tpsopt.model.tendon import path_length, tendon_path
 from tpsopt.names import JOINTS, locked_column
 from tpsopt.solvers.compiled import Symbols, outputs_function
 from tpsopt.solvers.inputs import layout_of, parameter_vector, parameters_of
+from tpsopt.solvers.newton import bisect, in_halves, newton
 
 # rad (joint rows) and mm (corner rows); at 1e-10 a step where a locked joint lets go can stall at 3e-10
 NEWTON_TOL = 1e-9
@@ -96,34 +97,17 @@ def loading_ratios(layout, params, state) -> dict:
     return {t.name: pulling_ratios(tendon_path(t, geometry), layout, params) for t in layout.tendons}
 
 
-def _norm(fn, z, previous, p, tension, share) -> float:
-    f = np.asarray(fn(z, previous, p, tension, share)[0]).ravel()
-    return float(np.abs(f).max()) if np.isfinite(f).all() else np.inf
+def _solver(fn, p, share):
+    """``solve_at(z, tension)``: one release step's Newton from z, the friction law against z's state."""
+    size = fn.size1_in(1)
 
+    def solve_at(z, tension):
+        previous = z[:size].copy()
+        return newton(lambda y: fn(y, previous, p, tension, share), z, NEWTON_TOL, MAX_ITERATIONS,
+                      least_squares=True)  # a corner that sticks at a locked joint has no one ratio:
+        # the minimum-norm step leaves it where it was
 
-def _newton(fn, z, previous, p, tension, share):
-    """Semismooth Newton with backtracking on the residual's max-norm; (z, residual) with an
-    infinite residual where it fails."""
-    for _ in range(MAX_ITERATIONS):
-        f, jac = (np.asarray(a) for a in fn(z, previous, p, tension, share))
-        f = f.ravel()
-        norm = float(np.abs(f).max()) if np.isfinite(f).all() else np.inf
-        if norm <= NEWTON_TOL:
-            return z, norm
-        try:  # least squares: where a corner sticks at a locked joint its ratio is undetermined, and
-            # the minimum-norm step leaves it where it was
-            dz = np.linalg.lstsq(jac, -f, rcond=1e-12)[0]
-        except np.linalg.LinAlgError:
-            return z, np.inf
-        if not np.isfinite(dz).all():
-            return z, np.inf
-        alpha = 1.0
-        while alpha > 1e-4 and not _norm(fn, z + alpha * dz, previous, p, tension, share) < norm:
-            alpha /= 2
-        if alpha <= 1e-4:
-            return z, norm
-        z = z + alpha * dz
-    return z, _norm(fn, z, previous, p, tension, share)
+    return solve_at
 
 
 def release(loading, steps: int | None = None) -> ReleaseResult:
@@ -161,6 +145,7 @@ def follow(loading, targets=None, steps: int | None = None) -> ReleaseResult:
     ratios = loading_ratios(layout, params, x)
     z = np.concatenate([x, *[np.asarray(ratios[t.name], dtype=float) for t in layout.tendons]])
     fn = release_function(layout)
+    solve_at = _solver(fn, p, design.loading.fds_share)
     steps = steps or design.loading.steps
     tensions, states, rho_rows = [top], [x.copy()], [z[layout.state_size:].copy()]
     share, failure, first_leg = design.loading.fds_share, None, None
@@ -168,7 +153,7 @@ def follow(loading, targets=None, steps: int | None = None) -> ReleaseResult:
         start = tensions[-1]
         count = max(1, round(steps * abs(goal - start) / top))
         for target in start + (goal - start) * np.arange(1, count + 1) / count:
-            z_new, norm = _step(fn, z, p, tensions[-1], float(target), share)
+            z_new, norm = in_halves(solve_at, z, tensions[-1], float(target), NEWTON_TOL, MAX_HALVINGS)
             if not norm <= NEWTON_TOL:
                 failure = f"no equilibrium found from {tensions[-1]:.4g} N toward {goal:g} N (residual {norm:.1e})"
                 break
@@ -181,7 +166,7 @@ def follow(loading, targets=None, steps: int | None = None) -> ReleaseResult:
             break
     result = _result(layout, params, p, share, np.array(tensions), np.array(states), rho_rows, failure)
     falling = targets[0] < top  # the first leg is a release: where does the finger start to extend?
-    onset = _onset(fn, p, share, tensions[:first_leg], states[:first_leg], rho_rows[:first_leg]) if falling else None
+    onset = _onset(solve_at, tensions[:first_leg], states[:first_leg], rho_rows[:first_leg]) if falling else None
     result.summary = {"then_tensions_N": list(targets), **hysteresis(loading, result, onset)}
     return result
 
@@ -190,7 +175,7 @@ def _moved(x, top) -> bool:
     return float(np.abs(np.asarray(x[:3]) - top[:3]).max()) > MOVED_RAD
 
 
-def _onset(fn, p, share, tensions, states, rho_rows) -> float | None:
+def _onset(solve_at, tensions, states, rho_rows) -> float | None:
     """The tension below which the finger starts to extend, N: bisected (to ``ONSET_TOL``) between
     the last step that held the loading's posture and the first that did not; None if none moved."""
     top = states[0]
@@ -198,36 +183,10 @@ def _onset(fn, p, share, tensions, states, rho_rows) -> float | None:
     if not moving:
         return None
     k = moving[0]
-    held_t, moved_t = tensions[k - 1], tensions[k]
-    held_z = np.concatenate([states[k - 1], rho_rows[k - 1]])
-    while held_t - moved_t > ONSET_TOL * max(held_t, 1.0):
-        middle = (held_t + moved_t) / 2
-        z, norm = _step(fn, held_z, p, held_t, middle, share)
-        if not norm <= NEWTON_TOL:
-            break
-        if _moved(z, top):
-            moved_t = middle
-        else:
-            held_t, held_z = middle, z
-    return float(held_t)
-
-
-def _step(fn, z, p, start, target, share):
-    """One release step, cut in halves (up to ``MAX_HALVINGS``) where Newton does not converge."""
-    norm = np.inf
-    for halving in range(MAX_HALVINGS + 1):
-        pieces = 2**halving
-        trial, ok, norm = z.copy(), True, 0.0
-        for k in range(1, pieces + 1):
-            tension = start + (target - start) * k / pieces
-            previous = trial[: fn.size1_in(1)].copy()
-            trial, norm = _newton(fn, trial, previous, p, tension, share)
-            if not norm <= NEWTON_TOL:
-                ok = False
-                break
-        if ok:
-            return trial, norm
-    return z, norm
+    held = np.concatenate([states[k - 1], rho_rows[k - 1]])
+    before, _, _ = bisect(lambda z, a, b: in_halves(solve_at, z, a, b, NEWTON_TOL, MAX_HALVINGS), held,
+                          tensions[k - 1], tensions[k], lambda z: _moved(z, top), NEWTON_TOL, ONSET_TOL)
+    return float(before)
 
 
 def _result(layout, params, p, share, tensions, states, rho_rows, failure) -> ReleaseResult:

@@ -1,0 +1,90 @@
+"""Newton's method and two ways along a tension, shared by the solvers that step a state with it
+(the release, the held pinch, the loading's ROF levels): a step cut in halves until it converges,
+and a bisection of the tension at which something happens.
+
+Numbers only (numpy); the residuals and Jacobians come from CasADi functions of the model.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+SMALLEST_STEP = 1e-4  # of a Newton step, in the backtracking
+
+
+def max_norm(f) -> float:
+    """The largest |f_i|; infinite where any f_i is not finite."""
+    f = np.asarray(f, dtype=float).ravel()
+    return float(np.abs(f).max()) if np.isfinite(f).all() else np.inf
+
+
+def newton(fn, z, tol: float, iterations: int, least_squares: bool = False):
+    """Semismooth Newton with backtracking on the residual's max-norm.
+
+    Parameters
+    ----------
+    fn : callable
+        ``fn(z) -> (f, J)``.
+    least_squares : bool
+        Minimum-norm steps (``lstsq``) where unknowns may be undetermined (a release's sticking
+        corners); else ``solve``.
+
+    Returns
+    -------
+    (z, norm)
+        ``norm`` infinite where a step fails; compare it with ``tol``.
+    """
+    for _ in range(iterations):
+        f, jac = (np.asarray(a, dtype=float) for a in fn(z))
+        f = f.ravel()
+        norm = max_norm(f)
+        if norm <= tol:
+            return z, norm
+        try:
+            dz = np.linalg.lstsq(jac, -f, rcond=1e-12)[0] if least_squares else np.linalg.solve(jac, -f)
+        except np.linalg.LinAlgError:
+            return z, np.inf
+        if not np.isfinite(dz).all():
+            return z, np.inf
+        alpha = 1.0
+        while alpha > SMALLEST_STEP and not max_norm(fn(z + alpha * dz)[0]) < norm:
+            alpha /= 2
+        if alpha <= SMALLEST_STEP:
+            return z, norm
+        z = z + alpha * dz
+    return z, max_norm(fn(z)[0])
+
+
+def in_halves(solve_at, z, start: float, target: float, tol: float, halvings: int = 8):
+    """From ``z`` at tension ``start`` to ``target``: ``solve_at(z, tension) -> (z, norm)`` once,
+    or in 2, 4, ... equal pieces (up to ``2**halvings``) where a piece does not converge (a joint
+    reaching or leaving its limit within the step). Returns (z, norm); z unchanged where it fails."""
+    norm = np.inf
+    for halving in range(halvings + 1):
+        pieces, trial = 2**halving, z
+        for k in range(1, pieces + 1):
+            trial, norm = solve_at(trial, start + (target - start) * k / pieces)
+            if not norm <= tol:
+                break
+        if norm <= tol:
+            return trial, norm
+    return z, norm
+
+
+def bisect(solve_between, z, before: float, after: float, crossed, tol: float, relative: float = 1e-9,
+           failure_crosses: bool = False):
+    """The tension between ``before`` (state ``z``, ``crossed`` false) and ``after`` (true) at
+    which ``crossed(state)`` turns true, to ``relative`` of it; each trial solved from the last
+    state before, ``solve_between(z, its tension, the trial's) -> (z, norm)``. Where a trial does
+    not converge the bisection stops there, or with ``failure_crosses`` counts it as crossed.
+    Returns (before, its state, after)."""
+    while abs(after - before) > relative * max(abs(before), abs(after), 1.0):
+        middle = (before + after) / 2
+        z_mid, norm = solve_between(z, before, middle)
+        if not norm <= tol and not failure_crosses:
+            break
+        if not norm <= tol or crossed(z_mid):
+            after = middle
+        else:
+            before, z = middle, z_mid
+    return before, z, after
