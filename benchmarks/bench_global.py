@@ -26,10 +26,10 @@ sys.path.insert(0, str(ROOT))
 import numpy as np  # noqa: E402
 from scipy.optimize import differential_evolution  # noqa: E402
 
+from tpsopt.design import requirements as catalogue  # noqa: E402
 from tpsopt.design.domain import with_stiffness  # noqa: E402
 from tpsopt.design.errors import ConfigError  # noqa: E402
 from tpsopt.design.problem import load_problem, read_problem  # noqa: E402
-from tpsopt.optimize.limits import OBJECTIVE_QUANTITY, TIE  # noqa: E402
 from tpsopt.optimize.multistart import solve, spec_failures  # noqa: E402
 from tpsopt.optimize.program import Program  # noqa: E402
 from tpsopt.optimize.screen import candidates, rank  # noqa: E402
@@ -109,18 +109,18 @@ def compare(problem):
     solve_s = time.perf_counter() - t0
     ours = result.best.verified["objective"] if result.best else None
     box, box_s, history = black_box(problem)
-    what = problem.objective[1]
-    sign = 1.0 if problem.objective[0] == "maximize" else -1.0
+    what = problem.objective.name
+    sign = 1.0 if problem.objective.sense == "maximize" else -1.0
     close = None
     if ours is not None:
         close = next((t for t, v in history if v is not None and sign * (ours - v) <= CLOSE[what]), None)
     spec = "-"
-    if box["values"] is not None and any(k in problem.constraints for k in ("posture", "full_flexion_tension_N_max")):
+    if box["values"] is not None and any(k in problem.constraints for k in ("posture", *catalogue.case_keys())):
         spec = "fails" if spec_failures(problem, DesignSpace(problem).design(box["values"])) else "passes"
     ahead = None if ours is None or box["value"] is None else sign * (ours - box["value"])
-    return {"problem": problem.name, "quantity": OBJECTIVE_QUANTITY[what], "solve": ours, "de": box["value"],
+    return {"problem": problem.name, "quantity": problem.objective.quantity, "solve": ours, "de": box["value"],
             "solve_ahead": ahead, "solve_s": solve_s, "de_s": box_s, "de_close_s": close, "spec": spec,
-            "tie": TIE[what]}
+            "tie": problem.objective.tie}
 
 
 def fmt(v) -> str:

@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from tpsopt import load_design, simulate  # noqa: E402
-from tpsopt.solvers.compiled import clear_caches  # noqa: E402
+from tpsopt.solvers.functions import clear_caches  # noqa: E402
 
 
 def best_of(fn, repeat=30):

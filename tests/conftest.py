@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import os
 from pathlib import Path
 
 import pytest
@@ -38,6 +39,49 @@ def fdp_design(a2="C", a4="C", tap="C", width_mm=1.0, extra=(), name=None) -> di
         "pulleys": pulleys,
         "tendons": {"FDP": {"insertion": {"phalanx": "distal", "at": tap}}},
     }
+
+
+@pytest.fixture(scope="session", autouse=True)
+def compile_cache(tmp_path_factory):
+    """Every test that compiles (``TPSOPT_JIT=1``, batches, sweeps) uses the test session's own
+    cache folder, never the user's ``~/.cache/tpsopt``; subprocesses inherit it."""
+    folder = tmp_path_factory.mktemp("compile-cache")
+    before = os.environ.get("TPSOPT_CACHE")
+    os.environ["TPSOPT_CACHE"] = str(folder)
+    yield folder
+    if before is None:
+        os.environ.pop("TPSOPT_CACHE", None)
+    else:
+        os.environ["TPSOPT_CACHE"] = before
+
+
+@pytest.fixture(scope="session")
+def shipped_solve(tmp_path_factory):
+    """``solve NAME --json --out DIR`` of a shipped problem (``problems/NAME``), run once per test
+    session and shared by every test that needs it: (exit status, the printed summary, DIR, the
+    ``SolveResult`` the command computed)."""
+    from tests import golden
+    from tpsopt.optimize import multistart
+
+    runs = {}
+
+    def run(name: str):
+        if name not in runs:
+            out = tmp_path_factory.mktemp("shipped") / Path(name).stem
+            kept, solve = [], multistart.solve
+
+            def keeping(*args, **kw):
+                kept.append(solve(*args, **kw))
+                return kept[-1]
+
+            multistart.solve = keeping  # the command's own solve, kept for the tests of its result
+            try:
+                runs[name] = (*golden.run_cli(["solve", str(PROBLEMS / name), "--json"], out), out, kept[0])
+            finally:
+                multistart.solve = solve
+        return runs[name]
+
+    return run
 
 
 @pytest.fixture(scope="session")

@@ -44,7 +44,11 @@ def simulate_case(path: Path) -> dict:
 
 
 def solve_case(name: str, out_dir) -> dict:
-    code, s = run_cli(["solve", str(PROBLEMS / name), "--json"], out_dir)
+    return solve_numbers(*run_cli(["solve", str(PROBLEMS / name), "--json"], out_dir))
+
+
+def solve_numbers(code: int, s: dict) -> dict:
+    """The numbers of a solve's JSON that the golden file keeps."""
     return {"exit": code, "objective": s["objective"]["value"], "quantity": s["objective"]["quantity"],
             "rof_deg": s["rof_deg"], "bowstringing_mm": s["bowstringing_mm"],
             "pulley_stress_MPa": s["pulley_stress_MPa"], "tension_N": s["tension_N"], "design": s["design"]}

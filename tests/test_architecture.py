@@ -1,10 +1,15 @@
 """The package's shape: layers in the order data flows, no cycles, small functions, the simulation
 path free of pandas and matplotlib, and one design build per start and per verification.
 
-Layers (lowest first): ``names`` and ``control`` (run control: interrupts); ``design`` and
-``model`` (independent of each other: the model never reads files, the design never computes
-physics); ``solvers``; ``optimize``; ``studies``; ``output``; the command line and the package's
-public API. A module may import its own layer and those below, never one above.
+Layers (lowest first): ``names``, ``control`` (run control: interrupts) and ``settings`` (from the
+environment); ``design`` and ``model`` (independent of each other: the model never reads files,
+the design never computes physics); ``solvers``; ``specs`` (checking a design against a spec) and
+``optimize``; ``studies``; ``output``; the command line and the package's public API. A module may
+import its own layer and those below, never one above, and no import (at module level or inside a
+function) closes a circle.
+
+One source for each requirement: each key of the requirement catalogue
+(``tpsopt.design.requirements``) is spelled in at most two files of the package.
 """
 
 from __future__ import annotations
@@ -20,10 +25,10 @@ from radon.complexity import cc_visit
 from tests.conftest import PROBLEMS, ROOT
 
 PACKAGE = ROOT / "tpsopt"
-LAYERS = {"names": 0, "control": 0, "design": 1, "model": 1, "solvers": 2, "optimize": 3, "studies": 4, "output": 5,
-          "cli": 6, "__init__": 6, "__main__": 6}
+LAYERS = {"names": 0, "control": 0, "settings": 0, "design": 1, "model": 1, "solvers": 2, "specs": 3, "optimize": 3,
+          "studies": 4, "output": 5, "cli": 6, "__init__": 6, "__main__": 6}
 # radon's cyclomatic complexity, the issue's limit
-MAX_COMPLEXITY = 20
+MAX_COMPLEXITY = 15
 
 
 def _modules():
@@ -68,10 +73,9 @@ def test_no_import_from_a_layer_above(module):
 
 
 def test_no_import_cycles():
-    """No cycle among the imports a module makes when it is imported (module level); a function
-    may import a module of its own layer lazily (``Design.from_dict`` reads with the schema),
-    and the layer test above still checks those."""
-    graph = {m: _imports(p, module_level_only=True) for m, p in MODULES.items()}
+    """No cycle among the imports modules make, at module level or inside functions (a lazy
+    import that closes a circle is a circle too)."""
+    graph = {m: _imports(p) for m, p in MODULES.items()}
     state = {}
 
     def visit(m, trail):
@@ -88,12 +92,39 @@ def test_no_import_cycles():
         visit(m, [])
 
 
+def test_each_requirement_key_is_spelled_in_at_most_two_files():
+    """A requirement is one catalogue entry: its key appears in the catalogue and at most one more
+    file of the package (the schema, if it must); solve, check, pareto, sweep and the reports read
+    the catalogue."""
+    from tpsopt.design.requirements import CATALOGUE
+
+    texts = {path: path.read_text() for path in PACKAGE.rglob("*.py")}
+    for key in CATALOGUE:
+        files = sorted(str(p.relative_to(ROOT)) for p, text in texts.items() if key in text)
+        assert "tpsopt/design/requirements.py" not in files or len(files) <= 2, f"{key}: {files}"
+        assert len(files) <= 2, f"{key} is spelled in {len(files)} files: {', '.join(files)}"
+
+
+def test_settings_from_the_environment_are_read_in_one_module():
+    """``TPSOPT_*`` variables and ``CC`` are read by ``tpsopt.settings`` only (solvers ask it)."""
+    readers = [str(p.relative_to(ROOT)) for p in PACKAGE.rglob("*.py") if p.name != "settings.py"
+               and any(f'environ.get("{v}' in p.read_text() or f'environ["{v}' in p.read_text()
+                       for v in ("TPSOPT_", "CC"))]
+    assert not readers, f"read the environment's settings: {readers}"
+
+
+def test_the_compile_cache_is_the_test_sessions_own(compile_cache):
+    from tpsopt.solvers.functions import cache_folder
+
+    assert cache_folder() == compile_cache
+
+
 def test_no_function_above_the_complexity_limit():
     """Cyclomatic complexity (radon's measure) of every function and method in tpsopt/."""
     too_complex = [f"{path.relative_to(ROOT)}:{block.lineno} {block.name} ({block.complexity})"
                    for path in PACKAGE.rglob("*.py") for block in cc_visit(path.read_text())
                    if block.complexity > MAX_COMPLEXITY]
-    assert not too_complex, "functions above complexity 20: " + ", ".join(too_complex)
+    assert not too_complex, f"functions above complexity {MAX_COMPLEXITY}: " + ", ".join(too_complex)
 
 
 def _imported_modules(code: str) -> set[str]:

@@ -13,7 +13,7 @@ from tpsopt import load_design, simulate
 from tpsopt.cli import main
 from tpsopt.design.errors import ConfigError
 from tpsopt.design.spec import read_spec
-from tpsopt.optimize.check import check
+from tpsopt.specs.check import check
 
 ROW4 = PROBLEMS / "paper" / "table2" / "row04.yaml"    # CD~-CD~-C: ROF 176.9/255.7, Bw 9.01 MCP, PS 1.00 C1
 ROW10 = PROBLEMS / "paper" / "table2" / "row10.yaml"   # C-C-C: Bw 13.59 PIP, PS 2.44 A4

@@ -154,4 +154,4 @@ def test_design_round_trip_through_yaml(tmp_path):
     design.to_yaml(tmp_path / "d.yaml")
     again = load_design(tmp_path / "d.yaml")
     assert again == design
-    assert tpsopt.Design.from_dict(design.to_dict(), name=design.name) == design
+    assert tpsopt.design_from_dict(design.to_dict(), name=design.name) == design

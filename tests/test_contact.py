@@ -159,7 +159,7 @@ def test_check_tests_grasp_fingertip_and_rest_requirements():
     ``residual_flexion_deg_max`` from the loading's summary; a design without what they need is
     an error that says so."""
     from tpsopt.design.spec import read_spec
-    from tpsopt.optimize.check import check
+    from tpsopt.specs.check import check
 
     design = _design()
     summary = simulate(design).summary
@@ -171,7 +171,7 @@ def test_check_tests_grasp_fingertip_and_rest_requirements():
     unmet = read_spec({"tension_N": 8.0, "requirements": {"grasp_force_N_min": grasp * 1.01}})
     result = check(unmet, design, suggest=False)
     assert not result.passed and result.requirements[0].value == pytest.approx(grasp)
-    with pytest.raises(RuntimeError, match="grasp_force_N_min needs an object"):
+    with pytest.raises(ConfigError, match="^requirements.grasp_force_N_min: needs an object"):
         check(unmet, load_design(ROW10), suggest=False)
 
 
@@ -209,7 +209,7 @@ def test_a_sweep_of_the_fds_share_with_an_object_has_the_grasp_columns(tmp_path)
     and posture are simulate's."""
     import pandas as pd
 
-    from tpsopt.output.sweep_runs import run_sweep
+    from tpsopt.output.sweep_folder import run_sweep
     from tpsopt.studies.sweep import load_sweep
 
     data = yaml.safe_load((PROBLEMS / "both-tendons.yaml").read_text())
@@ -240,7 +240,7 @@ def test_a_held_fingertip_stays_put_and_balances_by_virtual_work():
     springs' moments at the free joints (1e-7 N mm, the differences' round-off)."""
     from tpsopt.model.geometry import finger_geometry
     from tpsopt.model.statics import evaluate
-    from tpsopt.solvers.inputs import layout_of, parameters_of
+    from tpsopt.solvers.model_inputs import layout_of, parameters_of
     from tpsopt.solvers.pinch import held_point, pinch
 
     design = _design(THUMB, loading={"tension_N": 12.0})
@@ -349,7 +349,7 @@ def test_simulate_writes_the_held_pinch_and_check_tests_it(tmp_path, capsys):
 
     from tpsopt.cli import main
     from tpsopt.design.spec import read_spec
-    from tpsopt.optimize.check import check
+    from tpsopt.specs.check import check
 
     design = _design(THUMB, loading={"tension_N": 12.0})
     design.to_yaml(tmp_path / "d.yaml")

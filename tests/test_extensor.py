@@ -22,7 +22,7 @@ from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.loads import load_point
 from tpsopt.model.statics import evaluate
 from tpsopt.names import JOINTS
-from tpsopt.solvers.inputs import layout_of, parameters_of
+from tpsopt.solvers.model_inputs import layout_of, parameters_of
 
 ROW10 = PROBLEMS / "paper" / "table2" / "row10.yaml"
 BALANCE_NMM = 1e-9  # the loading's Newton tolerance is 1e-11 rad of K-scaled moment

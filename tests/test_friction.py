@@ -23,7 +23,7 @@ from tpsopt.model.friction import ACTUATOR_DIRECTION
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.statics import evaluate
 from tpsopt.model.tendon import tendon_path
-from tpsopt.solvers.inputs import layout_of, parameters_of
+from tpsopt.solvers.model_inputs import layout_of, parameters_of
 
 TABLE2 = sorted((PROBLEMS / "paper" / "table2").glob("row*.yaml"))
 ROW10 = PROBLEMS / "paper" / "table2" / "row10.yaml"
@@ -159,7 +159,7 @@ def test_the_shipped_friction_problem_needs_more_tension_than_without_friction()
 
 def test_friction_coefficients_can_be_swept(tmp_path):
     """A sweep over the guides' coefficients: the batch evaluator gives what simulate gives."""
-    from tpsopt.output.sweep_runs import run_sweep
+    from tpsopt.output.sweep_folder import run_sweep
     from tpsopt.studies.sweep import load_sweep
 
     (tmp_path / "s.yaml").write_text(

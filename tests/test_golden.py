@@ -49,9 +49,10 @@ def test_simulate_matches_golden(name):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", golden.SOLVE_PROBLEMS)
-def test_solve_matches_golden(name, tmp_path):
+def test_solve_matches_golden(name, shipped_solve):
     want = _golden("solve")[name]
-    got = golden.solve_case(name, tmp_path / "out")
+    code, summary, _, _ = shipped_solve(name)
+    got = golden.solve_numbers(code, summary)
     assert got["exit"] == want["exit"] and got["quantity"] == want["quantity"]
     assert got["objective"] == pytest.approx(want["objective"], abs=OBJECTIVE_TOL[want["quantity"]])
     assert set(got["design"]) == set(want["design"])

@@ -22,7 +22,7 @@ from tpsopt.design.errors import ConfigError
 from tpsopt.design.schema import read_design
 from tpsopt.model.geometry import SMALL_ANGLE, _arc_ratios, finger_geometry
 from tpsopt.model.tendon import moment_arm, path_length, tendon_path
-from tpsopt.solvers.inputs import layout_of, parameters_of
+from tpsopt.solvers.model_inputs import layout_of, parameters_of
 
 FDP = PROBLEMS / "validation" / "prototype-fdp.yaml"
 FDS = PROBLEMS / "validation" / "prototype-fds.yaml"

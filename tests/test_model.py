@@ -19,7 +19,7 @@ from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.outputs import pulley_angles
 from tpsopt.model.tendon import moment_arm, tendon_path
 from tpsopt.names import JOINTS
-from tpsopt.solvers.inputs import layout_of, parameters_of
+from tpsopt.solvers.model_inputs import layout_of, parameters_of
 
 
 def _geometry(design, theta_deg, flexible=()):

@@ -27,7 +27,7 @@ from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.tendon import moment_arm, path_length, tendon_path
 from tpsopt.names import JOINTS
 from tpsopt.output.mjcf import to_mjcf
-from tpsopt.solvers.inputs import layout_of, parameters_of
+from tpsopt.solvers.model_inputs import layout_of, parameters_of
 
 mujoco = pytest.importorskip("mujoco")
 

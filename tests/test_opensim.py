@@ -32,7 +32,7 @@ from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.tendon import moment_arm, path_length, tendon_path
 from tpsopt.names import JOINTS
 from tpsopt.output.osim import run_opensim, to_osim
-from tpsopt.solvers.inputs import layout_of, parameters_of
+from tpsopt.solvers.model_inputs import layout_of, parameters_of
 
 pytestmark = pytest.mark.skipif(importlib.util.find_spec("opensim") is None,
                                 reason="the opensim package (test extra) is not installed")

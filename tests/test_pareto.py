@@ -76,7 +76,8 @@ def test_cli_bad_vary(capsys):
     assert main(["pareto", str(FRONT), "--vary", "bowstringing=7:9"]) == 2
     assert "must be BOUND=first:last:points" in capsys.readouterr().err
     assert main(["pareto", str(FRONT), "--vary", "width_mm=1:2:3"]) == 2
-    assert "--vary.width_mm: must be bowstringing_mm_max" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "--vary.width_mm: must be " in err and "bowstringing_mm_max" in err and "tension_N_max" in err
 
 
 def test_robust_optimum_worst_case_is_the_worst_scenario(tmp_path, capsys):

@@ -21,9 +21,9 @@ from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.outputs import state_outputs
 from tpsopt.model.tendon import moment_arm, path_length, tendon_path
 from tpsopt.names import JOINTS
-from tpsopt.solvers.compiled import outputs_function, residual_function
-from tpsopt.solvers.inputs import layout_of, parameter_vector, parameters_of
+from tpsopt.solvers.functions import outputs_function, residual_function
 from tpsopt.solvers.loading import max_residual_Nmm, simulate
+from tpsopt.solvers.model_inputs import layout_of, parameter_vector, parameters_of
 
 # derandomize: CI runs the same examples every time (a fixed seed), so a red run is reproducible
 SETTINGS = settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])

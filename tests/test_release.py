@@ -89,7 +89,7 @@ def test_check_tests_release_requirements_and_solve_refuses_them(tmp_path):
     from tpsopt.design.errors import ConfigError
     from tpsopt.design.problem import read_problem
     from tpsopt.design.spec import read_spec
-    from tpsopt.optimize.check import check
+    from tpsopt.specs.check import check
 
     design = _design(0.2)
     loose = read_spec({"tension_N": 8.0, "requirements": {"release_hysteresis_deg_max": 120.0,
@@ -99,7 +99,9 @@ def test_check_tests_release_requirements_and_solve_refuses_them(tmp_path):
     assert check(loose, design).passed
     failed = check(tight, design)
     assert [r.passed for r in failed.requirements] == [False, False]
-    assert "release from 8 N: ROF hysteresis" in str(failed)
+    from tpsopt.output.text import format_check
+
+    assert "release from 8 N: ROF hysteresis" in format_check(failed)
     (tmp_path / "spec.yaml").write_text("tension_N: 8.0\nrequirements: {release_hysteresis_deg_max: 30.0}\n")
     data = free_a2_problem(loading={"tension_N": 8.0}, constraints={"spec": "spec.yaml"})
     with pytest.raises(ConfigError, match="release_hysteresis_deg_max is tested by .check."):
@@ -234,7 +236,7 @@ def test_solve_bounds_the_release_and_the_stepped_release_meets_the_bound():
     import dataclasses
 
     from tpsopt.design.problem import load_problem
-    from tpsopt.optimize.limits import meets
+    from tpsopt.design.requirements import meets
     from tpsopt.optimize.multistart import solve
 
     problem = load_problem(PROBLEMS / "friction-glove.yaml")

@@ -26,8 +26,8 @@ PROBLEM_FILES = sorted(p for p in PROBLEMS.glob("*.yaml"))
 
 
 @pytest.fixture(scope="module")
-def orthosis():
-    return solve(load_problem(ORTHOSIS))
+def orthosis(shipped_solve):
+    return shipped_solve(ORTHOSIS.name)[3]
 
 
 def test_orthosis_is_verified(orthosis):
@@ -68,10 +68,9 @@ def test_starts_are_all_kept(orthosis):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("path", PROBLEM_FILES, ids=[p.stem for p in PROBLEM_FILES])
-def test_every_shipped_problem_solves(path, tmp_path, capsys):
-    out = tmp_path / path.stem
-    assert main(["solve", str(path), "--out", str(out), "--json"]) == 0
-    s = json.loads(capsys.readouterr().out)
+def test_every_shipped_problem_solves(path, shipped_solve):
+    code, s, out, _ = shipped_solve(path.name)
+    assert code == 0
     for key in ("status", "objective", "rof_deg", "bowstringing_mm", "pulley_stress_MPa", "tension_N", "verified",
                 "design", "starts", "solve_seconds"):
         assert key in s
@@ -92,8 +91,8 @@ def test_every_shipped_problem_solves(path, tmp_path, capsys):
 
 
 @pytest.mark.slow
-def test_min_tension_for_full_flexion_beats_the_paper():
-    s = solve(load_problem(PROBLEMS / "min-tension-full-flexion.yaml")).summary
+def test_min_tension_for_full_flexion_beats_the_paper(shipped_solve):
+    s = shipped_solve("min-tension-full-flexion.yaml")[3].summary
     assert s["verified"] and s["rof_deg"] >= 270 - 1e-3
     assert s["tension_N"] < 10.1  # the paper's CD~-CD~-C needs 10.1 N
     assert s["bowstringing_mm"] <= 9.0 + 1e-3

@@ -2,7 +2,7 @@
 pareto, reports that say what binds, deterministic ties.
 
 References: scipy's own Sobol sampler (bit for bit, unscrambled); the limits' single tolerance
-(``tpsopt.optimize.limits.LIMIT_TOLERANCE``); the tie tolerances (``limits.TIE``).
+(``tpsopt.design.requirements.LIMIT_TOLERANCE``); the tie tolerances (the catalogue's objectives).
 """
 
 from __future__ import annotations
@@ -14,14 +14,16 @@ import numpy as np
 import pytest
 
 from tests.conftest import PROBLEMS
+from tpsopt.design import requirements as catalogue
 from tpsopt.design.errors import ConfigError
 from tpsopt.design.problem import load_problem, read_problem
-from tpsopt.design.spec import BEYOND_KEYS, Spec, load_spec
-from tpsopt.optimize.check import check
-from tpsopt.optimize.limits import LIMIT_TOLERANCE, TIE, meets
+from tpsopt.design.requirements import LIMIT_TOLERANCE, OBJECTIVES, meets
+from tpsopt.design.spec import Spec, load_spec
 from tpsopt.optimize.multistart import solve
 from tpsopt.optimize.pareto import front_tolerances, non_dominated, pareto
 from tpsopt.optimize.sobol import sobol
+from tpsopt.output.text import format_check, format_solve
+from tpsopt.specs.check import check
 from tpsopt.studies.paper import best_design
 
 SHIPPED = sorted(p.name for p in PROBLEMS.glob("*.yaml"))
@@ -53,26 +55,27 @@ def test_scrambled_sobol_points_keep_their_balance():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", SHIPPED)
-def test_a_solved_design_passes_check_against_the_limits_it_was_solved_for(name):
-    """One tolerance for both: each shipped problem's verified optimum passes ``check`` of the
-    constraints it was solved for, worst case over its stiffness band (the release from the
-    stepped release, the pinch from the held fingertip's simulation)."""
+def test_a_solved_design_passes_check_against_the_limits_it_was_solved_for(name, shipped_solve):
+    """One tolerance for both: each shipped problem's verified optimum (the design file ``solve``
+    wrote) passes ``check`` of the constraints it was solved for, worst case over its stiffness
+    band (the release from the stepped release, the pinch from the held fingertip's simulation)."""
+    from tpsopt import load_design
+
     problem = load_problem(PROBLEMS / name)
-    result = solve(problem)
-    assert result.succeeded, name
+    code, summary, out, _ = shipped_solve(name)
+    assert code == 0 and summary["verified"], name
+    design = load_design(out / "design.yaml")
     c = problem.constraints
-    requirements = {k: c[k] for k in ("rof_deg_min", "bowstringing_mm_max", "pulley_stress_MPa_max",
-                                      "full_flexion_tension_N_max", "posture", "release_extends_N_min",
-                                      *BEYOND_KEYS) if k in c}
+    requirements = {k: c[k] for k in (*catalogue.spec_keys(), "posture") if k in c}
     if "bowstringing_mm_max" in c:
         requirements["bowstringing_joints"] = list(c["bowstringing_joints"])
     if not requirements:
         pytest.skip(f"{name} has no limit a spec can state")
-    spec = Spec(f"{name} limits", result.design.loading.tension_N, requirements)
-    checked = check(spec, result.design, problem.robust.get("stiffness_band"), suggest=False)
-    assert checked.passed, str(checked)
+    spec = Spec(f"{name} limits", design.loading.tension_N, requirements)
+    checked = check(spec, design, problem.robust.get("stiffness_band"), suggest=False)
+    assert checked.passed, format_check(checked)
     # and the summary's margins are never past the tolerance
-    for key, row in result.summary["binding"]["constraints"].items():
+    for key, row in summary["binding"]["constraints"].items():
         assert row["margin"] >= -LIMIT_TOLERANCE * max(abs(row["limit"]), 1.0), key
 
 
@@ -154,7 +157,7 @@ def test_check_suggestions_are_rechecked_and_say_when_the_linearisation_is_off()
     assert abs(predicted - simulated) > 0.5 * abs(simulated)
     assert f"{simulated:+.1f} deg ROF (simulated" in s["change"]
     assert set(s["rechecked"]) == {r.name for r in result.requirements}
-    assert "suggestion:" in str(result)
+    assert "suggestion:" in format_check(result)
 
 
 def test_a_suggestion_that_breaks_another_requirement_says_so():
@@ -175,35 +178,35 @@ def test_a_suggestion_that_breaks_another_requirement_says_so():
     assert [b.split(":")[0] for b in rof.suggestion["breaks"]] == broken
 
 
-def test_robust_summary_reports_nominal_and_worst_case_and_the_worst_corner():
-    result = solve(load_problem(PROBLEMS / "robust-orthosis.yaml"))
+def test_robust_summary_reports_nominal_and_worst_case_and_the_worst_corner(shipped_solve):
+    result = shipped_solve("robust-orthosis.yaml")[3]
     r = result.summary["robust"]
     assert r["worst_case"]["rof_deg"] == pytest.approx(result.summary["rof_deg"])
     assert r["nominal"]["rof_deg"] > r["worst_case"]["rof_deg"] + 1.0
     corner = r["worst_stiffness_multipliers"]["rof_deg"]
     worst = min(result.best.scenarios, key=lambda s: s["rof_deg"])
     assert corner == worst["stiffness_multipliers"] and corner != [1.0, 1.0, 1.0]
-    text = repr(result)
+    text = format_solve(result.summary)
     assert "nominal / worst case" in text and f"{r['nominal']['rof_deg']:.2f}" in text
     # the tie-break held the worst case within the band and cut the stress (the issue's 1.566 MPa design)
     t = result.summary["tie_break"]
-    assert t and t["gave_up"] <= TIE["rof"] and t["stress_MPa"] < 0.7 * t["best_stress_MPa"]
+    assert t and t["gave_up"] <= OBJECTIVES["rof"].tie and t["stress_MPa"] < 0.7 * t["best_stress_MPa"]
 
 
-def test_the_solve_report_says_what_binds_and_how_sure_it_is():
-    result = solve(load_problem(PROBLEMS / "orthosis.yaml"))
+def test_the_solve_report_says_what_binds_and_how_sure_it_is(shipped_solve):
+    result = shipped_solve("orthosis.yaml")[3]
     s = result.summary
     bw = s["binding"]["constraints"]["bowstringing_mm_max"]
     assert bw["active"] and 0 <= bw["margin"] < 1e-4
     assert s["loading"]["lock_tension_N"] and s["loading"]["bowstringing_joint"] in ("MCP", "PIP", "DIP")
     a = s["agreement"]
-    assert a["starts_at_best"] >= 2 and a["best"] - s["objective"]["value"] <= TIE["rof"]
+    assert a["starts_at_best"] >= 2 and a["best"] - s["objective"]["value"] <= OBJECTIVES["rof"].tie
     assert s["screen"]["samples"] == 1024 and s["screen"]["feasible"] > 0
     assert s["objective"]["value"] >= 255.78  # the best start's 255.789 less at most the tie
     assert result.values.keys() == {fv.path for fv in result.problem.free}
     assert all(isinstance(v, float) for v in result.values.values())
     assert result.loading is result.best_result and result.design is result.best.design
-    text = repr(result)
+    text = format_solve(result.summary)
     for phrase in ("locked", "critical", "active", "starts:", "screen:", "tie-break"):
         assert phrase in text
     json.dumps(s, allow_nan=False, default=list)
@@ -211,7 +214,7 @@ def test_the_solve_report_says_what_binds_and_how_sure_it_is():
 
 def test_a_lone_best_start_is_warned_about():
     from tpsopt.optimize.multistart import SolveResult, Start
-    from tpsopt.optimize.report import agreement
+    from tpsopt.optimize.summary import agreement
 
     problem = load_problem(PROBLEMS / "orthosis.yaml")
     starts = []
@@ -246,7 +249,7 @@ def test_the_shipped_front_is_monotone_non_dominated_and_finds_its_knee():
     t = result.table.sort_values("bound_bowstringing_mm_max")
     assert t["verified"].all()
     rof = t["objective_rof_deg"].to_numpy()
-    assert (np.diff(rof) >= -TIE["rof"]).all()
+    assert (np.diff(rof) >= -OBJECTIVES["rof"].tie).all()
     metrics = [{"rof_deg": r.objective_rof_deg, "bowstringing_mm": r.verified_bowstringing_mm}
                for r in t.itertuples()]
     senses = {"rof_deg": False, "bowstringing_mm": True}
@@ -256,7 +259,7 @@ def test_the_shipped_front_is_monotone_non_dominated_and_finds_its_knee():
     assert len(knee) == 1
     assert knee["objective_rof_deg"].iloc[0] == pytest.approx(255.906, abs=0.01)
     assert knee["bound_bowstringing_mm_max"].iloc[0] == pytest.approx(9.014, abs=0.002)
-    assert math.isclose(rof.max(), knee["objective_rof_deg"].iloc[0], abs_tol=TIE["rof"])
+    assert math.isclose(rof.max(), knee["objective_rof_deg"].iloc[0], abs_tol=OBJECTIVES["rof"].tie)
 
 
 def test_the_exact_final_state_is_sought_from_the_highest_tension_state():
@@ -291,13 +294,13 @@ def test_a_missing_requested_tension_is_a_failure_not_a_converged_result(monkeyp
 
 
 @pytest.mark.slow
-def test_both_tendons_starts_converge_inside_the_iteration_cap():
+def test_both_tendons_starts_converge_inside_the_iteration_cap(shipped_solve):
     """Issue 13: 2 of 8 both-tendons starts hit IPOPT's 400-iteration cap and the rest used
     383-392. With the exact Hessian capped at 150 per stage and a quasi-Newton retry of a stalled
     start, most starts verify, and the best is reached by several."""
     from tpsopt.optimize.program import EXACT_ITERATIONS
 
-    result = solve(load_problem(PROBLEMS / "both-tendons.yaml"))
+    result = shipped_solve("both-tendons.yaml")[3]
     starts = [s for s in result.starts if s.label.startswith(("start", "random", "screen"))]
     verified = [s for s in starts if s.is_verified]
     assert len(verified) >= 0.8 * len(starts)
@@ -306,12 +309,12 @@ def test_both_tendons_starts_converge_inside_the_iteration_cap():
     assert result.summary["objective"]["value"] == pytest.approx(6.323, abs=0.002)
 
 
-def test_the_committed_summary_holds_no_timing(tmp_path):
+def test_the_committed_summary_holds_no_timing(tmp_path, shipped_solve):
     """Timings differ from run to run: none in summary.json (the README's first command leaves the
     clone clean), though the terminal and --json report them."""
     from tpsopt.output.folders import write_solve
 
-    result = solve(load_problem(PROBLEMS / "orthosis.yaml"))
+    result = shipped_solve("orthosis.yaml")[3]
     assert result.summary["solve_seconds"] > 0 and result.summary["screen"]["seconds"] > 0
     write_solve(result, tmp_path / "out")
     text = (tmp_path / "out" / "summary.json").read_text()

@@ -12,13 +12,14 @@ flexor tendon pulley system using a computational analysis"). Units: mm, N, degr
 from tpsopt.design.domain import Design
 from tpsopt.design.errors import ConfigError
 from tpsopt.design.problem import Problem, load_problem
-from tpsopt.design.schema import load_design
+from tpsopt.design.schema import design_from_dict, load_design
 from tpsopt.design.spec import load_spec
-from tpsopt.optimize.check import check
 from tpsopt.optimize.multistart import SolveResult, solve
 from tpsopt.optimize.pareto import pareto
 from tpsopt.solvers.batch import evaluate
-from tpsopt.solvers.loading import LoadingResult, simulate
+from tpsopt.solvers.loading import LoadingResult
+from tpsopt.solvers.simulation import simulate
+from tpsopt.specs.check import check
 
 
 def _version() -> str:
@@ -33,9 +34,9 @@ def _version() -> str:
 
 __version__ = _version()
 
-__all__ = ["__version__", "ConfigError", "Design", "LoadingResult", "Problem", "SolveResult", "check", "draw_finger",
-           "evaluate", "load_design", "load_problem", "load_spec", "pareto", "plot_flexion", "plot_front", "simulate",
-           "solve"]
+__all__ = ["__version__", "ConfigError", "Design", "LoadingResult", "Problem", "SolveResult", "check",
+           "design_from_dict", "draw_finger", "evaluate", "load_design", "load_problem", "load_spec", "pareto",
+           "plot_flexion", "plot_front", "simulate", "solve"]
 _VIEWS = ("draw_finger", "plot_flexion", "plot_front")
 
 

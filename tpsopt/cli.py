@@ -11,6 +11,7 @@ import os
 import sys
 from pathlib import Path
 
+from tpsopt import settings
 from tpsopt.control import Interrupted, interruptible
 from tpsopt.design.errors import LIMITS, RANGES, ConfigError
 from tpsopt.design.schema import load_design
@@ -83,32 +84,20 @@ def _setup_simulate(p):
 
 def _run_simulate(args) -> int:
     from tpsopt.output.text import format_summary
-    from tpsopt.solvers.loading import simulate, tensions_for_rof
+    from tpsopt.solvers.simulation import simulate
 
     _at_most(args.at, "--at", LIMITS["tensions"])
     design = load_design(args.design)
     if args.out:
         _writable_folder(args.out, "--out")
-    result = simulate(design, tension_N=args.tension, at=args.at)
+    result = simulate(design, tension_N=args.tension, at=args.at, release=True if args.release else None)
     if not len(result.tensions_N):
         print(f"error: {result.failure}", file=sys.stderr)
         return 1
-    result.summary["tension_for_rof_N"] = tensions_for_rof(result)
-    if design.grasped is not None and design.grasped.friction > 0 and not result.failure:
-        from tpsopt.solvers.pinch import pinch
-
-        held = pinch(result)
-        result.summary["pinch"] = held.summary
-    after = None
-    if (args.release or design.loading.then_tensions_N) and not result.failure:
-        from tpsopt.solvers.release import follow
-
-        after = follow(result, (0.0,) if args.release else None)
-        result.summary["release"] = after.summary
     if args.out:
         from tpsopt.output.folders import write_simulation
 
-        write_simulation(result, args.out, after, held if "pinch" in result.summary else None)
+        write_simulation(result, args.out, result.after, result.held)
     if args.json:
         print(json_text(result.to_json()))
     else:
@@ -209,7 +198,7 @@ class _Progress:
 def _run_solve(args) -> int:
     from tpsopt.design.problem import load_problem
     from tpsopt.optimize.multistart import solve
-    from tpsopt.optimize.report import format_solve
+    from tpsopt.output.text import format_solve
 
     problem = load_problem(args.problem)
     out = _writable_folder(args.out or Path("results") / _folder_name(problem.name), "--out")
@@ -246,7 +235,9 @@ def _vary(text):
         first, last, points = spec.split(":")
         return key, [float(first), float(last), int(points)]
     except ValueError:
-        raise argparse.ArgumentTypeError(f"must be BOUND=first:last:points, like bowstringing_mm_max=7:14:15; "
+        from tpsopt.design.requirements import bound_keys
+
+        raise argparse.ArgumentTypeError(f"must be BOUND=first:last:points, like {bound_keys()[1]}=7:14:15; "
                                          f"got {text!r}") from None
 
 
@@ -306,8 +297,8 @@ def _setup_check(p):
 
 def _run_check(args) -> int:
     from tpsopt.design.spec import load_spec
-    from tpsopt.optimize.check import check
-    from tpsopt.optimize.report import format_check
+    from tpsopt.output.text import format_check
+    from tpsopt.specs.check import check
 
     spec = load_spec(args.spec)
     design = load_design(args.design)
@@ -333,10 +324,8 @@ def _setup_export(p):
                    "tpsopt's finger (needs the mujoco or opensim package)")
 
 
-def _run_export(args) -> int:
-    from tpsopt.output.atomic import write_file_atomic
-
-    design = load_design(args.design)
+def _export_targets(args) -> list:
+    """The files ``export`` writes, as (option, path, suffix), each checked before any computing."""
     targets = [(option, path, suffix) for option, path, suffix in (("--mjcf", args.mjcf, ".xml"),
                                                                     ("--osim", args.osim, ".osim")) if path]
     if not targets:
@@ -349,6 +338,14 @@ def _run_export(args) -> int:
         if len(targets) > 1:
             raise UsageError("--png: draws one engine's sites; give it with --mjcf or with --osim, not both")
         _writable_file(args.png, "--png")
+    return targets
+
+
+def _run_export(args) -> int:
+    from tpsopt.output.atomic import write_file_atomic
+
+    design = load_design(args.design)
+    targets = _export_targets(args)
     try:
         texts = {path: _export_text(option, design, args.tension) for option, path, _ in targets}
     except RuntimeError as exc:
@@ -470,7 +467,7 @@ def _setup_sweep(p):
 def _run_sweep(args) -> int:
     import dataclasses
 
-    from tpsopt.output.sweep_runs import run_sweep
+    from tpsopt.output.sweep_folder import run_sweep
     from tpsopt.output.text import format_sweep
     from tpsopt.studies.sweep import MAX_DESIGNS, load_sweep
 
@@ -494,14 +491,33 @@ def _run_sweep(args) -> int:
 # compile
 
 
+def _setup_requirements(p):
+    p.add_argument("--json", action="store_true", help="the catalogue as JSON instead of a Markdown table")
+
+
+def _run_requirements(args) -> int:
+    from tpsopt.design import requirements as catalogue
+
+    if args.json:
+        print(json_text({"requirements": [{"key": r.key, "quantity": r.quantity, "unit": r.unit, "sense": r.sense,
+                                           "range": list(r.range), "solve": r.solve or None, "spec": r.spec,
+                                           "sweep": r.sweep, "label": r.label, "doc": r.doc}
+                                          for r in catalogue.CATALOGUE.values()],
+                         "objectives": [{"name": o.name, "sense": o.sense, "quantity": o.quantity, "tie": o.tie}
+                                        for o in catalogue.OBJECTIVES.values()]}))
+    else:
+        print(catalogue.markdown_table())
+    return 0
+
+
 def _setup_compile(p):
     p.add_argument("designs", nargs="+", help="design or sweep files (YAML) whose layouts to compile")
 
 
 def _run_compile(args) -> int:
     from tpsopt.design.schema import read_design, read_yaml
-    from tpsopt.solvers.compiled import cache_folder, evaluators
-    from tpsopt.solvers.inputs import layout_of
+    from tpsopt.solvers.functions import cache_folder, evaluators
+    from tpsopt.solvers.model_inputs import layout_of
     from tpsopt.studies.sweep import load_sweep
 
     designs = []
@@ -530,6 +546,8 @@ COMMANDS = {
     "draw": (_setup_draw, _run_draw, "draw the finger at one or more tensions"),
     "sweep": (_setup_sweep, _run_sweep, "evaluate a design space or a patient population in compiled batches"),
     "compile": (_setup_compile, _run_compile, "compile the loading of designs' layouts ahead of time (cached on disk)"),
+    "requirements": (_setup_requirements, _run_requirements, "the requirements and objectives solve, check, pareto "
+                     "and sweep know"),
 }
 
 
@@ -556,6 +574,7 @@ def main(argv=None) -> int:
     3 no verified optimum, 130/143 interrupted by SIGINT/SIGTERM)."""
     try:
         with interruptible():
+            settings.start(settings.Settings.from_environment())  # read once, for the whole run
             parser = build_parser()
             args = parser.parse_args(argv)
             if args.command is None:  # no command: the command table, as git and pip print it
@@ -575,7 +594,7 @@ def main(argv=None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     except Exception as exc:  # a bug: one line, not a traceback (TPSOPT_DEBUG=1 shows it)
-        if os.environ.get("TPSOPT_DEBUG") == "1":
+        if settings.current().debug:
             raise
         print(f"error: internal error ({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}); "
               "please report it with the input file (TPSOPT_DEBUG=1 shows the traceback)", file=sys.stderr)

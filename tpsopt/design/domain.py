@@ -7,6 +7,7 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 from tpsopt.design.errors import RANGES, ConfigError, number
 from tpsopt.names import (
@@ -197,8 +198,8 @@ class Design:
     """A validated design: constructing one (directly, with ``dataclasses.replace`` or
     :meth:`with_values`) checks it as a design file is checked, raising the same one-line
     :class:`~tpsopt.design.errors.ConfigError`. ``pulleys`` are sorted along the tendon (by
-    phalanx, then position). Build one from YAML-like data with :meth:`from_dict`, write it with
-    :meth:`to_yaml`."""
+    phalanx, then position). Build one from YAML-like data with
+    :func:`tpsopt.design_from_dict`, write it with :meth:`to_yaml`."""
 
     name: str
     finger: Finger
@@ -218,25 +219,27 @@ class Design:
         object.__setattr__(self, "pulleys", tuple(sorted(pulleys, key=lambda p: (p.phalanx_index, p.at_mm))))
         object.__setattr__(self, "tendons", tendons)
 
-    @classmethod
-    def from_dict(cls, data: dict, name: str = "design") -> Design:
-        """A design from YAML-like data (the schema of a design file), validated like a file.
-
-        Raises
-        ------
-        ConfigError
-            With a one-line message naming the key path and what is allowed.
-        """
-        from tpsopt.design.schema import read_design
-
-        return read_design(data, name=name)
-
     def to_yaml(self, path) -> None:
         """Write the design as a design file that :func:`~tpsopt.load_design` reads back
         (whole or not at all)."""
-        from tpsopt.design.schema import write_design
+        import os
+        import tempfile
 
-        write_design(self, path)
+        import yaml
+
+        path = Path(path)
+        text = f"# {self.name}: a tpsopt design file (mm, N, deg, MPa)\n" + yaml.safe_dump(self.to_dict(),
+                                                                                         sort_keys=False)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}-", dir=path.parent if str(path.parent) else ".")
+        try:
+            with os.fdopen(fd, "w") as f:
+                f.write(text)
+            mask = os.umask(0)
+            os.umask(mask)
+            os.chmod(tmp, 0o666 & ~mask)
+            os.replace(tmp, path)
+        finally:
+            Path(tmp).unlink(missing_ok=True)
 
     @property
     def insertions(self) -> dict[str, Insertion]:
@@ -253,6 +256,13 @@ class Design:
             out["ground_friction"] = self.finger.ground_friction or 0.0
         for name, ins in self.tendons:
             out.update({f"{name}.insertion.{k}": getattr(ins, k) for k in INSERTION_PARAMETERS})
+        out.update(self._extra_values())
+        out.update(tension_N=self.loading.tension_N, fds_share=self.loading.fds_share)
+        return out
+
+    def _extra_values(self) -> dict[str, float]:
+        """The values past the paper's model: stops, extensor, loads, object."""
+        out = {}
         if self.finger.extension_limits_deg is not None:
             out.update({extension_limit_parameter(j): e for j, e in zip(JOINTS, self.finger.extension_limits_deg,
                                                                         strict=True)})
@@ -262,7 +272,6 @@ class Design:
             out.update({load_parameter(k, key): getattr(load, key) for key in LOAD_PARAMETERS})
         if self.grasped is not None:
             out.update({f"object.{k}": getattr(self.grasped, k) for k in OBJECT_PARAMETERS})
-        out.update(tension_N=self.loading.tension_N, fds_share=self.loading.fds_share)
         return out
 
     @property
@@ -293,51 +302,16 @@ class Design:
 
     def to_dict(self) -> dict:
         """The design as plain YAML-ready data that :func:`load_design` accepts back."""
-        f = self.finger
         return {
             "name": self.name,
-            "finger": {
-                "lengths_mm": list(f.lengths_mm),
-                "flexure_length_mm": f.flexure_length_mm,
-                "bone_width_mm": f.bone_width_mm,
-                **({} if f.flexures else {"stiffness_Nmm_per_deg": list(f.stiffness_Nmm_per_deg)}),
-                "neutral_deg": list(f.neutral_deg),
-                "limits_deg": list(f.limits_deg),
-                "ground_pulley_mm": list(f.ground_pulley_mm),
-                # copies: three equal strips as one dict would be written as YAML aliases
-                **({"flexures": [dict(vars(x)) for x in f.flexures],
-                    "bone_youngs_modulus_MPa": f.bone_youngs_modulus_MPa,
-                    "bone_depth_mm": f.bone_depth_mm} if f.flexures else {}),
-                **({"joint_model": f.joint_model} if f.joint_model != "pin" else {}),
-                **({"ground_friction": f.ground_friction} if f.ground_friction is not None else {}),
-                **({"extension_limits_deg": list(f.extension_limits_deg)} if f.extension_limits_deg else {}),
-            },
-            "pulleys": [
-                {
-                    "name": p.name,
-                    "phalanx": p.phalanx,
-                    "at": _round(p.at_mm),
-                    "kind": p.kind,
-                    "height_mm": _round(p.height_mm),
-                    "width_mm": _round(p.width_mm),
-                    "depth_mm": _round(p.depth_mm),
-                    **({"friction": p.friction} if p.friction is not None else {}),
-                }
-                for p in self.pulleys
-            ],
-            "tendons": {
-                name: {
-                    "insertion": {
-                        "phalanx": ins.phalanx,
-                        "at": _round(ins.at_mm),
-                        "height_mm": _round(ins.height_mm),
-                        "width_mm": _round(ins.width_mm),
-                    }
-                }
-                for name, ins in self.tendons
-            } | ({"extensor": {"insertion": {"phalanx": self.extensor.phalanx},
-                               **{k: _round(getattr(self.extensor, k)) for k in EXTENSOR_PARAMETERS}}}
-                 if self.extensor is not None else {}),
+            "finger": _finger_yaml(self.finger),
+            "pulleys": [_pulley_yaml(p) for p in self.pulleys],
+            "tendons": {name: {"insertion": {"phalanx": ins.phalanx, "at": _round(ins.at_mm),
+                                             "height_mm": _round(ins.height_mm), "width_mm": _round(ins.width_mm)}}
+                        for name, ins in self.tendons}
+            | ({"extensor": {"insertion": {"phalanx": self.extensor.phalanx},
+                             **{k: _round(getattr(self.extensor, k)) for k in EXTENSOR_PARAMETERS}}}
+               if self.extensor is not None else {}),
             "loading": {
                 **_tension_yaml(self.loading),
                 **({"fds_share": _round(self.loading.fds_share)} if len(self.tendons) == 2 else {}),
@@ -348,6 +322,31 @@ class Design:
                if self.loads else {}),
             **({"object": _object_yaml(self.grasped)} if self.grasped is not None else {}),
         }
+
+
+def _finger_yaml(f: Finger) -> dict:
+    return {
+        "lengths_mm": list(f.lengths_mm),
+        "flexure_length_mm": f.flexure_length_mm,
+        "bone_width_mm": f.bone_width_mm,
+        **({} if f.flexures else {"stiffness_Nmm_per_deg": list(f.stiffness_Nmm_per_deg)}),
+        "neutral_deg": list(f.neutral_deg),
+        "limits_deg": list(f.limits_deg),
+        "ground_pulley_mm": list(f.ground_pulley_mm),
+        # copies: three equal strips as one dict would be written as YAML aliases
+        **({"flexures": [dict(vars(x)) for x in f.flexures],
+            "bone_youngs_modulus_MPa": f.bone_youngs_modulus_MPa,
+            "bone_depth_mm": f.bone_depth_mm} if f.flexures else {}),
+        **({"joint_model": f.joint_model} if f.joint_model != "pin" else {}),
+        **({"ground_friction": f.ground_friction} if f.ground_friction is not None else {}),
+        **({"extension_limits_deg": list(f.extension_limits_deg)} if f.extension_limits_deg else {}),
+    }
+
+
+def _pulley_yaml(p: Pulley) -> dict:
+    return {"name": p.name, "phalanx": p.phalanx, "at": _round(p.at_mm), "kind": p.kind,
+            "height_mm": _round(p.height_mm), "width_mm": _round(p.width_mm), "depth_mm": _round(p.depth_mm),
+            **({"friction": p.friction} if p.friction is not None else {})}
 
 
 def _object_yaml(grasped: GraspedObject) -> dict:
@@ -471,6 +470,16 @@ def check_history(loading: Loading) -> None:
 def check_design_values(finger: Finger, pulleys, tendons, loading) -> None:
     """The checks a design file gets, on values changed in Python: sizes, positions on bone,
     arrangement and loading. Raises ConfigError naming the key path."""
+    _check_finger(finger)
+    _check_pulleys(pulleys)
+    _check_parts(finger, pulleys, tendons)
+    check_arrangement(pulleys, tendons)
+    number(loading.tension_N, "loading.tension_N", positive=True)
+    number(loading.fds_share, "loading.fds_share", minimum=0.0, maximum=1.0)
+    check_history(loading)
+
+
+def _check_finger(finger: Finger) -> None:
     sizes = {"finger.flexure_length_mm": finger.flexure_length_mm, "finger.bone_width_mm": finger.bone_width_mm}
     for j in range(3):
         sizes[f"finger.lengths_mm[{j}]"] = finger.lengths_mm[j]
@@ -486,6 +495,9 @@ def check_design_values(finger: Finger, pulleys, tendons, loading) -> None:
                               f"({finger.limits_deg[j]:g} deg); got {finger.neutral_deg[j]:g}")
     if finger.ground_friction is not None:
         number(finger.ground_friction, "finger.ground_friction", within="friction")
+
+
+def _check_pulleys(pulleys) -> None:
     for i, p in enumerate(pulleys):
         if p.friction is not None:
             number(p.friction, f"pulleys[{i}].friction", within="friction")
@@ -495,6 +507,10 @@ def check_design_values(finger: Finger, pulleys, tendons, loading) -> None:
         if p.phalanx not in PHALANGES or p.kind not in KINDS:
             raise ConfigError(f"pulleys[{i}]", f"phalanx must be one of {', '.join(PHALANGES)} and kind one of "
                               f"{', '.join(KINDS)}; got {p.phalanx!r}, {p.kind!r}")
+
+
+def _check_parts(finger: Finger, pulleys, tendons) -> None:
+    """Each insertion on its tendon's phalanx; every bar's sizes positive and its position on bone."""
     for name, ins in tendons:
         if ins.phalanx != {"FDP": "distal", "FDS": "middle"}.get(name):
             raise ConfigError(f"tendons.{name}.insertion.phalanx", f"the {name} inserts on the "
@@ -505,10 +521,6 @@ def check_design_values(finger: Finger, pulleys, tendons, loading) -> None:
         for key in sizes:
             number(getattr(item, key), f"{path}.{key}", positive=True)
         check_on_bone(item.at_mm, f"{path}.at", finger, item.phalanx_index)
-    check_arrangement(pulleys, tendons)
-    number(loading.tension_N, "loading.tension_N", positive=True)
-    number(loading.fds_share, "loading.fds_share", minimum=0.0, maximum=1.0)
-    check_history(loading)
 
 
 def with_stiffness(design: Design, multipliers) -> Design:
@@ -549,12 +561,21 @@ def check_on_bone(x: float, path: str, finger: Finger, phalanx: int) -> float:
 def check_arrangement(pulleys, tendons, path="pulleys"):
     """Pulleys on one phalanx must not overlap, pulleys on the distal phalanx must be proximal to the
     FDP insertion, and each pulley must be passed by some tendon."""
+    _check_overlaps(pulleys, path)
+    _check_names(pulleys, tendons, path)
+    _check_insertions(pulleys, tendons, path)
+
+
+def _check_overlaps(pulleys, path) -> None:
     indexed = sorted(enumerate(pulleys), key=lambda ip: (ip[1].phalanx_index, ip[1].at_mm))
     for (_, a), (ib, b) in zip(indexed[:-1], indexed[1:], strict=True):
         if a.phalanx == b.phalanx and b.at_mm - a.at_mm < (a.width_mm + b.width_mm) / 2:
             raise ConfigError(f"{path}[{ib}]", f"{b.name} overlaps {a.name} on the {a.phalanx} phalanx: their bars "
                               f"need {(a.width_mm + b.width_mm) / 2:g} mm between centres, they have "
                               f"{b.at_mm - a.at_mm:g}")
+
+
+def _check_names(pulleys, tendons, path) -> None:
     names = [p.name for p in pulleys]
     for i, p in enumerate(pulleys):
         if names.index(p.name) != i:
@@ -563,6 +584,9 @@ def check_arrangement(pulleys, tendons, path="pulleys"):
             raise ConfigError(f"{path}[{i}].name", "FDP and FDS name tendons; choose another pulley name")
         if not any(passes(p, ins) for _, ins in tendons):
             raise ConfigError(f"{path}[{i}].at", f"no tendon passes {p.name}: it lies distal to every insertion")
+
+
+def _check_insertions(pulleys, tendons, path) -> None:
     for name, ins in tendons:
         for p in pulleys:
             if passes(p, ins) and p.phalanx == ins.phalanx and p.at_mm + p.width_mm / 2 > ins.at_mm - ins.width_mm / 2:

@@ -55,18 +55,9 @@ RANGES = {
     "youngs_modulus_MPa": (1e-3, 1e6),
     "bone_depth_mm": (1.0, 100.0),
     "stiffness_multiplier": (0.1, 10.0),
-    "bowstringing_mm_max": (0.1, 100.0),
-    "pulley_stress_MPa_max": (1e-3, 1000.0),
-    "rof_deg_min": (0.0, 270.0),
-    "release_extends_N_min": (1e-3, 1000.0),
     "preload_N": (0.0, 1000.0),           # the extensor's
     "stiffness_N_per_mm": (0.0, 1000.0),
     "moment_arm_mm": (0.1, 50.0),
-    "residual_flexion_deg_max": (-90.0, 270.0),
-    "grasp_force_N_min": (1e-3, 1000.0),
-    "fingertip_force_N_min": (1e-3, 1000.0),
-    "pinch_force_N_min": (1e-3, 1000.0),
-    "tension_N_max": (1e-3, 1000.0),
     "theta_deg_min": (-30.0, 180.0),
     "friction": (0.0, 2.0),          # Coulomb coefficient of a tendon on a pulley
 }
@@ -74,7 +65,7 @@ RANGES = {
 LIMITS = {"loads": 10, "steps": 10_000, "starts": 1_000, "sweep_points": 200, "name_length": 100, "tensions": 100,
           "fem_elements": 200, "fem_steps": 2_000,
           "screen": 100_000}
-_UNITS = {"_mm": " mm", "_deg": " deg", "_N": " N", "_MPa": " MPa", "_Nmm_per_deg": " N mm/deg"}
+_UNITS = {"_Nmm_per_deg": " N mm/deg", "_mm": " mm", "_deg": " deg", "_N": " N", "_MPa": " MPa"}
 
 
 def _unit(kind: str) -> str:
@@ -83,14 +74,14 @@ def _unit(kind: str) -> str:
 
 def number(value, path, *, positive=False, minimum=None, maximum=None, within=None):
     """A finite real number (not a bool), optionally > 0, within [minimum, maximum], or within the
-    physical range ``RANGES[within]``."""
+    physical range ``RANGES[within]`` (or ``within = (low, high, unit)``, a catalogued bound's)."""
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
         raise ConfigError(path, f"must be a number; got {show(value)}")
     value = float(value)
     if within is not None:
-        low, high = RANGES[within]
+        low, high, unit = (*RANGES[within], _unit(within)) if isinstance(within, str) else within
         if not low <= value <= high:
-            raise ConfigError(path, f"must be from {low:g} to {high:g}{_unit(within)}; got {value:g}")
+            raise ConfigError(path, f"must be from {low:g} to {high:g}{unit}; got {value:g}")
     if positive and value <= 0:
         raise ConfigError(path, f"must be greater than 0; got {value:g}")
     if minimum is not None and value < minimum:

@@ -4,25 +4,29 @@ constraints, solver options and a multi-start. Validated into an immutable :clas
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from tpsopt.design import keypaths
+from tpsopt.design import requirements as catalogue
 from tpsopt.design.domain import INSERTION_DEFAULTS, PULLEY_DEFAULTS, Design, check_on_bone
 from tpsopt.design.errors import LIMITS, ConfigError, check_keys, choice, number, show, whole
+from tpsopt.design.requirements import Objective
 from tpsopt.design.schema import DESIGN_KEYS, placement_mm, read_band, read_design, read_yaml
-from tpsopt.design.spec import RELEASE_KEYS, load_spec, on_finger, read_posture
-from tpsopt.names import JOINTS, PHALANGES
+from tpsopt.design.spec import load_spec, on_finger, read_joints, read_limits, read_posture
+from tpsopt.names import PHALANGES
 
-OBJECTIVES = {"maximize": ("rof", "release_extends", "grasp_force"),
-              "minimize": ("tension", "bowstringing", "pulley_stress")}
-# The constraint bounds (each also a sweepable bound for ``pareto``), then the other constraint keys.
-BOUND_KEYS = ("bowstringing_mm_max", "pulley_stress_MPa_max", "rof_deg_min", "tension_N_max", "release_extends_N_min",
-              "residual_flexion_deg_max", "grasp_force_N_min", "fingertip_force_N_min", "pinch_force_N_min")
-# A spec's requirements are constraints too (``check`` then tests exactly what was solved for),
-# and ``spec:`` names a spec file whose requirements (and finger) the problem takes.
-SPEC_KEYS = ("full_flexion_tension_N_max", "posture")
-CONSTRAINT_KEYS = BOUND_KEYS + ("bowstringing_joints",) + SPEC_KEYS + ("spec",)
+# Besides the catalogue's bounds and cases (``tpsopt.design.requirements``): the joints the
+# bowstringing limit covers, a spec's grasp posture, and ``spec:``, a spec file whose requirements
+# (and finger) the problem takes (``check`` then tests exactly what was solved for).
+OTHER_CONSTRAINT_KEYS = ("bowstringing_joints", "posture", "spec")
+
+
+def constraint_keys() -> tuple[str, ...]:
+    """Every key a problem's ``constraints`` may hold."""
+    return (*catalogue.bound_keys(), *catalogue.case_keys(), *OTHER_CONSTRAINT_KEYS)
+
+
 PROBLEM_KEYS = ("objective", "constraints", "solver", "starts", "robust", "pareto")
 FREE_KEYS = ("free", "start")
 # Where a value may be free: (section, key) patterns, by the YAML path's shape.
@@ -51,12 +55,20 @@ IPOPT_OPTIONS = {
 
 @dataclass(frozen=True)
 class FreeValue:
-    """A free design value: its YAML key path, bounds and start, in the key's units (mm, N, -)."""
+    """A free design value: its YAML key path, bounds and start, in the key's units (mm, N, -), and
+    the model value it sets (``target``: a parameter name, ``tension_N`` or ``fds_share``) as
+    ``base + gain * value`` (a free offset of a D placement is ``length - offset``); a position's
+    ``phalanx`` and, for a start given as P, C or D, the ``offset`` it is placed with (mm)."""
 
     path: str
     low: float
     high: float
     start: float | str
+    target: str = ""
+    base: float = 0.0
+    gain: float = 1.0
+    phalanx: int | None = None
+    offset: float | None = None
 
 
 @dataclass(frozen=True)
@@ -66,12 +78,11 @@ class Problem:
     name: str
     design: Design
     free: tuple[FreeValue, ...]
-    objective: tuple[str, str]
+    objective: Objective
     constraints: dict = field(default_factory=dict)
     solver: dict = field(default_factory=dict)
     starts: dict = field(default_factory=dict)
     source: str = ""
-    raw: dict = field(default_factory=dict, compare=False, repr=False)
     robust: dict = field(default_factory=dict)
     pareto: dict = field(default_factory=dict)
 
@@ -124,33 +135,35 @@ def _check_free_allowed(path: str) -> None:
                           "stiffness_N_per_mm/moment_arm_mm, loading.fds_share and loading.tension_N")
 
 
-def read_objective(data, path="objective") -> tuple[str, str]:
-    check_keys(data, path, tuple(OBJECTIVES))
+def read_objective(data, path="objective") -> Objective:
+    """The catalogue's objective a problem names (``maximize: rof``, ``minimize: tension``, ...)."""
+    senses = {"maximize": [], "minimize": []}
+    for o in catalogue.OBJECTIVES.values():
+        senses[o.sense].append(o.name)
+    check_keys(data, path, tuple(senses))
     if len(data) != 1:
-        raise ConfigError(path, "needs exactly one of maximize: rof|release_extends|grasp_force or minimize: "
-                          "tension|bowstringing|pulley_stress")
+        raise ConfigError(path, "needs exactly one of " + " or ".join(f"{s}: {'|'.join(n)}" for s, n in senses.items()))
     sense, what = next(iter(data.items()))
-    if what not in OBJECTIVES[sense]:
-        raise ConfigError(f"{path}.{sense}", f"must be one of {', '.join(OBJECTIVES[sense])}; got {show(what)}")
-    return sense, what
+    if what not in senses[sense]:
+        raise ConfigError(f"{path}.{sense}", f"must be one of {', '.join(senses[sense])}; got {show(what)}")
+    return catalogue.OBJECTIVES[what]
 
 
-def read_constraints(data, path="constraints") -> dict:
+def read_constraints(data, objective: Objective | None = None, path="constraints") -> dict:
+    """The catalogue's bounds and cases, a posture and the bowstringing joints (which limit nothing
+    without a bowstringing bound, unless the bowstringing is the objective)."""
     data = {} if data is None else data
-    check_keys(data, path, CONSTRAINT_KEYS)
-    out = {key: number(data[key], f"{path}.{key}", within=key) for key in BOUND_KEYS if key in data}
-    if out.get("rof_deg_min") == 0:  # the program scales its row by the bound
-        raise ConfigError(f"{path}.rof_deg_min", "must be greater than 0 (a ROF of at least 0 limits nothing: "
-                          "leave it out)")
-    if "full_flexion_tension_N_max" in data:
-        out["full_flexion_tension_N_max"] = number(data["full_flexion_tension_N_max"],
-                                                   f"{path}.full_flexion_tension_N_max", within="tension_N")
+    check_keys(data, path, constraint_keys())
+    out = read_limits(data, path, (*catalogue.bound_keys(), *catalogue.case_keys()))
+    rof = catalogue.by_quantity("rof_deg").key
+    if out.get(rof) == 0:  # the program scales its row by the bound
+        raise ConfigError(f"{path}.{rof}", "must be greater than 0 (a ROF of at least 0 limits nothing: leave it out)")
     if "posture" in data:
         out["posture"] = read_posture(data["posture"], f"{path}.posture")
-    joints = data.get("bowstringing_joints", list(JOINTS))
-    if not isinstance(joints, list) or not joints or any(j not in JOINTS for j in joints):
-        raise ConfigError(f"{path}.bowstringing_joints", f"must be a list from MCP, PIP, DIP; got {show(joints)}")
-    out["bowstringing_joints"] = tuple(joints)
+    # the joints limit the objective's bowstringing, or a spec's limit
+    bowstringing = "spec" in data or (objective is not None and objective.quantity == "bowstringing_mm")
+    limited = {catalogue.by_quantity("bowstringing_mm").key: 1} if bowstringing else {}
+    out["bowstringing_joints"] = read_joints({**data, **limited}, path)
     return out
 
 
@@ -172,15 +185,16 @@ def read_vary(data, path) -> dict:
     """Sweeps ``{constraint: [first, last, points]}`` for ``pareto``; at most two."""
     if not isinstance(data, dict) or not 1 <= len(data) <= 2:
         raise ConfigError(path, "must map one or two constraint bounds to [first, last, points]")
-    out = {}
+    out, keys = {}, catalogue.bound_keys()
     for key, value in data.items():
-        if key not in BOUND_KEYS:
-            raise ConfigError(f"{path}.{key}", f"must be {', '.join(BOUND_KEYS[:-1])} or {BOUND_KEYS[-1]}")
+        if key not in keys:
+            raise ConfigError(f"{path}.{key}", f"must be {', '.join(keys[:-1])} or {keys[-1]}")
         if not isinstance(value, list) or len(value) != 3:
             raise ConfigError(f"{path}.{key}", f"must be [first, last, points]; got {show(value)}")
-        first = number(value[0], f"{path}.{key}[0]", within=key)
-        last = number(value[1], f"{path}.{key}[1]", within=key)
-        if key == "rof_deg_min" and min(first, last) <= 0:
+        span = catalogue.requirement(key).span
+        first = number(value[0], f"{path}.{key}[0]", within=span)
+        last = number(value[1], f"{path}.{key}[1]", within=span)
+        if catalogue.requirement(key).quantity == "rof_deg" and min(first, last) <= 0:
             raise ConfigError(f"{path}.{key}", "must sweep ROFs greater than 0 (a ROF of at least 0 limits nothing)")
         out[key] = (first, last, whole(value[2], f"{path}.{key}[2]", 2, LIMITS["sweep_points"]))
     total = math.prod(points for _, _, points in out.values())
@@ -209,37 +223,50 @@ def read_solver(data, path="solver") -> dict:
     return out
 
 
-def _check_free_positions(problem_data, design, free) -> None:
-    """Free positions and offsets keep their pulley or insertion on bone at both bounds, and a
-    start given as P, C or D lies within the bounds."""
-    finger = design.finger
-    for fv in free:
-        parts = keypaths.parse(fv.path)
-        key = parts[-1]
-        if parts[0] == "loading" or key not in ("at", "offset"):
-            continue
-        node = problem_data
-        for part in parts[:-1]:
-            node = node[part]
-        phalanx = PHALANGES.index(node["phalanx"])
-        if key == "offset":
-            if node.get("at") not in ("P", "D"):
-                raise ConfigError(fv.path, "a free offset needs at: P or D")
-            positions = [placement_mm(node["at"], e, finger, phalanx, fv.path) for e in (fv.low, fv.high)]
-        else:
-            positions = [fv.low, fv.high]
-        for x in positions:
-            check_on_bone(x, f"{fv.path}.free", finger, phalanx)
-        if key == "at" and isinstance(fv.start, str):
-            defaults = INSERTION_DEFAULTS if parts[0] == "tendons" else PULLEY_DEFAULTS
-            x = placement_mm(fv.start, node.get("offset", defaults["offset"]), finger, phalanx, fv.path)
-            if not fv.low <= x <= fv.high:
-                raise ConfigError(f"{fv.path}.start", f"{fv.start} puts it at {x:g} mm, outside the free bounds "
-                                  f"[{fv.low:g}, {fv.high:g}]")
+def _node(data, parts):
+    for part in parts:
+        data = data[part]
+    return data
 
 
-def _with_spec(data, constraints: dict, design: Design, source: str):
-    """The problem's constraints with a spec file's requirements, and its design on the spec's finger."""
+def _with_target(fv: FreeValue, data, design: Design) -> FreeValue:
+    """The free value with the model value it sets (see :class:`FreeValue`), read from the problem's
+    YAML (``data``) and its validated start design; free positions and offsets keep their pulley or
+    insertion on bone at both bounds, and a start given as P, C or D lies within the bounds."""
+    parts = keypaths.parse(fv.path)
+    if parts[0] == "loading":
+        return replace(fv, target=parts[1])
+    if tuple(parts[:2]) == ("tendons", "extensor"):
+        return replace(fv, target=f"extensor.{parts[2]}")
+    node = _node(data, parts[:-1])
+    if parts[0] == "pulleys":
+        prefix, defaults = node["name"], PULLEY_DEFAULTS
+    else:
+        prefix, defaults = f"{parts[1]}.insertion", INSERTION_DEFAULTS
+    key, finger = parts[-1], design.finger
+    phalanx = PHALANGES.index(node["phalanx"])
+    if key == "offset":
+        if node.get("at") not in ("P", "D"):
+            raise ConfigError(fv.path, "a free offset needs at: P or D")
+        for e in (fv.low, fv.high):
+            check_on_bone(placement_mm(node["at"], e, finger, phalanx, fv.path), f"{fv.path}.free", finger, phalanx)
+        base, gain = (0.0, 1.0) if node["at"] == "P" else (finger.lengths_mm[phalanx], -1.0)
+        return replace(fv, target=f"{prefix}.at_mm", base=base, gain=gain, phalanx=phalanx)
+    if key != "at":
+        return replace(fv, target=f"{prefix}.{key}", phalanx=phalanx)
+    for x in (fv.low, fv.high):
+        check_on_bone(x, f"{fv.path}.free", finger, phalanx)
+    offset = node.get("offset", defaults["offset"])
+    if isinstance(fv.start, str):
+        x = placement_mm(fv.start, offset, finger, phalanx, fv.path)
+        if not fv.low <= x <= fv.high:
+            raise ConfigError(f"{fv.path}.start", f"{fv.start} puts it at {x:g} mm, outside the free bounds "
+                              f"[{fv.low:g}, {fv.high:g}]")
+    return replace(fv, target=f"{prefix}.at_mm", phalanx=phalanx, offset=offset)
+
+
+def _spec_file(data, source: str):
+    """The spec file a problem's ``constraints.spec`` names (relative to the problem file), read."""
     where = "constraints.spec"
     given = data["constraints"]["spec"]
     if not isinstance(given, str) or not given:
@@ -251,15 +278,22 @@ def _with_spec(data, constraints: dict, design: Design, source: str):
         spec = load_spec(path)
     except ConfigError as exc:
         raise ConfigError(where, f"{path}: {exc}") from None
+    return path, spec
+
+
+def _with_spec(data, constraints: dict, design: Design, source: str):
+    """The problem's constraints with a spec file's requirements, and its design on the spec's finger."""
+    where = "constraints.spec"
+    path, spec = _spec_file(data, source)
     tension = (data.get("loading") or {}).get("tension_N", design.loading.tension_N)
     if isinstance(tension, dict) or abs(design.loading.tension_N - spec.tension_N) > 1e-12:
         raise ConfigError("loading.tension_N", f"must be the spec's tension_N ({spec.tension_N:g} N), fixed, so that "
                           "the problem is solved at the tension the spec is checked at")
-    release = [k for k in RELEASE_KEYS if k in spec.requirements and k not in BOUND_KEYS]
-    if release:
-        raise ConfigError(where, f"{path}: {', '.join(release)} is tested by `check` (a release simulated "
-                          "step by step); `solve` cannot optimise for it (release_extends_N_min it can): give a "
-                          "spec without it")
+    checked_only = [k for k in spec.requirements if k in catalogue.CATALOGUE and not catalogue.requirement(k).solve]
+    if checked_only:
+        raise ConfigError(where, f"{path}: {', '.join(checked_only)} is tested by `check` only (simulated step by "
+                          f"step); `solve` cannot optimise for it (it can bound {', '.join(catalogue.bound_keys())}): "
+                          "give a spec without it")
     out = dict(constraints)
     for key, value in spec.requirements.items():
         if key == "bowstringing_joints":
@@ -273,53 +307,28 @@ def _with_spec(data, constraints: dict, design: Design, source: str):
     return out, on_finger(design, spec.finger)
 
 
-def _check_release_bound(design: Design, objective, constraints: dict, pareto: dict) -> None:
-    """A release bound or objective needs the model's friction terms (the release holds by friction)."""
-    if design.has_friction:
-        return
+def _check_needs(design: Design, objective: Objective, constraints: dict, pareto: dict) -> None:
+    """Each bound, swept bound and the objective: what the catalogue says it needs of the design."""
     for where, keys in (("constraints", constraints), ("pareto.vary", pareto.get("vary", {}))):
-        if "release_extends_N_min" in keys:
-            raise ConfigError(f"{where}.release_extends_N_min", "needs the friction model: give the pulleys' friction "
-                              "or finger.ground_friction (0 for a release without friction)")
-    if objective[1] == "release_extends":
-        raise ConfigError("objective.maximize", "release_extends needs the friction model: give the pulleys' "
-                          "friction or finger.ground_friction (0 for a release without friction)")
+        for key in keys:
+            lack = catalogue.missing(key, design)
+            if lack:
+                raise ConfigError(f"{where}.{key}", lack)
+    lack = catalogue.missing(objective.name, design)
+    if lack:
+        raise ConfigError(f"objective.{objective.sense}", f"{objective.name} {lack}")
 
 
-def _check_least_tension(objective, constraints: dict, paths: set) -> None:
+def _check_least_tension(objective: Objective, constraints: dict, paths: set) -> None:
     """The least tension needs the tension free and something that takes tension: a ROF, a grasp."""
-    if objective != ("minimize", "tension"):
+    if objective.quantity != "tension_N":
         return
     if "loading.tension_N" not in paths:
         raise ConfigError("loading.tension_N", "must be free ({free: [low, high]}) to minimize the tension")
-    if not any(k in constraints for k in ("rof_deg_min", "grasp_force_N_min", "fingertip_force_N_min",
-                                          "pinch_force_N_min")):
-        raise ConfigError("constraints.rof_deg_min", "is required to minimize the tension (or, with an object, "
-                          "grasp_force_N_min, fingertip_force_N_min or pinch_force_N_min)")
-
-
-def _check_grasp(design: Design, objective, constraints: dict, pareto: dict) -> None:
-    """A grasp force objective or bound needs an object to grasp."""
-    for where, keys in (("constraints", constraints), ("pareto.vary", pareto.get("vary", {}))):
-        if "pinch_force_N_min" in keys and (design.grasped is None or not design.grasped.friction > 0):
-            raise ConfigError(f"{where}.pinch_force_N_min", "needs an object with friction (object.friction > 0): "
-                              "the fingertip is held where it touches by friction")
-    if design.grasped is not None:
-        return
-    for where, keys in (("constraints", constraints), ("pareto.vary", pareto.get("vary", {}))):
-        for key in ("grasp_force_N_min", "fingertip_force_N_min"):
-            if key in keys:
-                raise ConfigError(f"{where}.{key}", "needs an object (object: {kind: cylinder|plane, ...})")
-    if objective[1] == "grasp_force":
-        raise ConfigError("objective.maximize", "grasp_force needs an object (object: {kind: cylinder|plane, ...})")
-
-
-def _check_residual_bound(design: Design, constraints: dict, pareto: dict) -> None:
-    """A bound on the flexion at 0 N needs something that moves the finger there."""
-    for where, keys in (("constraints", constraints), ("pareto.vary", pareto.get("vary", {}))):
-        if "residual_flexion_deg_max" in keys and design.extensor is None and not design.loads:
-            raise ConfigError(f"{where}.residual_flexion_deg_max", "needs an extensor (tendons.extensor) or loads: "
-                              "without them the ROF at 0 N is the sum of the neutral angles, fixed")
+    takes = [k for k, r in catalogue.CATALOGUE.items() if r.takes_tension and r.solve == "bound"]
+    if not any(k in constraints for k in takes):
+        raise ConfigError(f"constraints.{takes[0]}", f"is required to minimize the tension (or, with an object, "
+                          f"{', '.join(takes[1:-1])} or {takes[-1]})")
 
 
 def read_problem(data, *, name="problem", source="") -> Problem:
@@ -329,16 +338,12 @@ def read_problem(data, *, name="problem", source="") -> Problem:
     substituted, free = _substitute(data)
     design = read_design(substituted, name=name, source=source, extra_keys=PROBLEM_KEYS)
     objective = read_objective(data["objective"])
-    constraints = read_constraints(data.get("constraints"))
+    constraints = read_constraints(data.get("constraints"), objective)
     if "spec" in (data.get("constraints") or {}):
         constraints, design = _with_spec(data, constraints, design, source)
+    free = [_with_target(fv, data, design) for fv in free]
     paths = {f.path for f in free}
     _check_least_tension(objective, constraints, paths)
-    _check_free_positions(data, design, free)
-    if "bowstringing_joints" in (data.get("constraints") or {}) and "bowstringing_mm_max" not in constraints \
-            and objective[1] != "bowstringing":
-        raise ConfigError("constraints.bowstringing_joints", "limits nothing without bowstringing_mm_max (or "
-                          "minimize: bowstringing); add the limit or remove the key")
     if "loading.fds_share" in paths and len(design.tendons) != 2:
         raise ConfigError("loading.fds_share", "can be free only with both tendons")
     solver = read_solver(data.get("solver"))
@@ -350,11 +355,9 @@ def read_problem(data, *, name="problem", source="") -> Problem:
     pareto = data.get("pareto") or {}
     check_keys(pareto, "pareto", ("vary",), required=("vary",) if pareto else ())
     pareto = {"vary": read_vary(pareto["vary"], "pareto.vary")} if pareto else {}
-    _check_release_bound(design, objective, constraints, pareto)
-    _check_residual_bound(design, constraints, pareto)
-    _check_grasp(design, objective, constraints, pareto)
+    _check_needs(design, objective, constraints, pareto)
     return Problem(design.name, design, tuple(free), objective, constraints, dict(solver),
-                   read_starts(data.get("starts")), source, data, robust, pareto)
+                   read_starts(data.get("starts")), source, robust, pareto)
 
 
 def load_problem(path) -> Problem:

@@ -77,11 +77,8 @@ def read_flexures(data, path) -> tuple[Flexure, Flexure, Flexure]:
     return tuple(flexures * 3 if len(flexures) == 1 else flexures)
 
 
-def read_finger(data, path="finger") -> Finger:
-    data = {} if data is None else data
-    check_keys(data, path, FINGER_KEYS)
-    lengths = _numbers(data.get("lengths_mm", TABLE1["lengths_mm"]), f"{path}.lengths_mm", 3, within="length_mm")
-    flexures = read_flexures(data["flexures"], f"{path}.flexures") if "flexures" in data else None
+def _flexure_length(data, path, lengths, flexures) -> float:
+    """The flexure length, mm: the flexures' one length where they are given, shorter than every phalanx."""
     default_flexure = flexures[0].length_mm if flexures else TABLE1["flexure_length_mm"]
     if flexures and len({f.length_mm for f in flexures}) > 1:
         raise ConfigError(f"{path}.flexures", "all flexures must have one length (the model has one flexure length)")
@@ -93,14 +90,39 @@ def read_finger(data, path="finger") -> Finger:
     if flexure >= min(lengths):
         raise ConfigError(f"{path}.flexure_length_mm",
                           f"must be shorter than the shortest phalanx ({min(lengths):g} mm); got {flexure:g}")
-    bone = number(data.get("bone_width_mm", TABLE1["bone_width_mm"]), f"{path}.bone_width_mm", within="bone_width_mm")
+    return flexure
+
+
+def _stiffness(data, path, flexures) -> tuple:
+    """The joint stiffnesses, N mm/deg: given, or those of the flexures (K = E I / L)."""
     if flexures and "stiffness_Nmm_per_deg" in data:
         raise ConfigError(f"{path}.stiffness_Nmm_per_deg", "give either stiffnesses or flexures, not both")
     if flexures:
-        stiffness = tuple(f.stiffness_Nmm_per_deg for f in flexures)
-    else:
-        stiffness = _numbers(data.get("stiffness_Nmm_per_deg", TABLE1["stiffness_Nmm_per_deg"]),
-                             f"{path}.stiffness_Nmm_per_deg", 3, within="stiffness_Nmm_per_deg")
+        return tuple(f.stiffness_Nmm_per_deg for f in flexures)
+    return _numbers(data.get("stiffness_Nmm_per_deg", TABLE1["stiffness_Nmm_per_deg"]),
+                    f"{path}.stiffness_Nmm_per_deg", 3, within="stiffness_Nmm_per_deg")
+
+
+def _extension_limits(data, path, limits):
+    """The hyperextension stops, deg, each below its flexion limit (None where not given)."""
+    if "extension_limits_deg" not in data:
+        return None
+    stops = _numbers(data["extension_limits_deg"], f"{path}.extension_limits_deg", 3, minimum=-90.0, maximum=90.0)
+    for j in range(3):
+        if stops[j] >= limits[j]:
+            raise ConfigError(f"{path}.extension_limits_deg[{j}]", f"the {JOINTS[j]} hyperextension stop must be "
+                              f"below its flexion limit ({limits[j]:g} deg); got {stops[j]:g}")
+    return stops
+
+
+def read_finger(data, path="finger") -> Finger:
+    data = {} if data is None else data
+    check_keys(data, path, FINGER_KEYS)
+    lengths = _numbers(data.get("lengths_mm", TABLE1["lengths_mm"]), f"{path}.lengths_mm", 3, within="length_mm")
+    flexures = read_flexures(data["flexures"], f"{path}.flexures") if "flexures" in data else None
+    flexure = _flexure_length(data, path, lengths, flexures)
+    bone = number(data.get("bone_width_mm", TABLE1["bone_width_mm"]), f"{path}.bone_width_mm", within="bone_width_mm")
+    stiffness = _stiffness(data, path, flexures)
     neutral = _numbers(data.get("neutral_deg", TABLE1["neutral_deg"]), f"{path}.neutral_deg", 3,
                        within="neutral_deg")
     limits = _numbers(data.get("limits_deg", TABLE1["limits_deg"]), f"{path}.limits_deg", 3,
@@ -118,13 +140,7 @@ def read_finger(data, path="finger") -> Finger:
     joint_model = _choice(data.get("joint_model", "pin"), f"{path}.joint_model", JOINT_MODELS)
     ground_friction = number(data["ground_friction"], f"{path}.ground_friction", within="friction") \
         if "ground_friction" in data else None
-    stops = None
-    if "extension_limits_deg" in data:
-        stops = _numbers(data["extension_limits_deg"], f"{path}.extension_limits_deg", 3, minimum=-90.0, maximum=90.0)
-        for j in range(3):
-            if stops[j] >= limits[j]:
-                raise ConfigError(f"{path}.extension_limits_deg[{j}]", f"the {JOINTS[j]} hyperextension stop must be "
-                                  f"below its flexion limit ({limits[j]:g} deg); got {stops[j]:g}")
+    stops = _extension_limits(data, path, limits)
     return Finger(lengths, flexure, bone, stiffness, neutral, limits, ground, flexures, bone_e, bone_depth, joint_model,
                   ground_friction, stops)
 
@@ -384,24 +400,15 @@ def read_yaml(path, kind: str = "design") -> dict:
     return data
 
 
-def write_design(design: Design, path) -> None:
-    """Write a design file that :func:`load_design` reads back, whole or not at all."""
-    import os
-    import tempfile
+def design_from_dict(data: dict, name: str = "design") -> Design:
+    """A design from YAML-like data (the schema of a design file), validated like a file.
 
-    path = Path(path)
-    text = f"# {design.name}: a tpsopt design file (mm, N, deg, MPa)\n" + yaml.safe_dump(design.to_dict(),
-                                                                                       sort_keys=False)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}-", dir=path.parent if str(path.parent) else ".")
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        mask = os.umask(0)
-        os.umask(mask)
-        os.chmod(tmp, 0o666 & ~mask)
-        os.replace(tmp, path)
-    finally:
-        Path(tmp).unlink(missing_ok=True)
+    Raises
+    ------
+    ConfigError
+        With a one-line message naming the key path and what is allowed.
+    """
+    return read_design(data, name=name)
 
 
 def load_design(path) -> Design:

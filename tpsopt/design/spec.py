@@ -5,21 +5,43 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from tpsopt.design import requirements as catalogue
 from tpsopt.design.domain import Design, finger_values
 from tpsopt.design.errors import LIMITS, ConfigError, check_keys, number, show
 from tpsopt.design.errors import name as valid_name
 from tpsopt.design.schema import read_finger, read_yaml
 from tpsopt.names import JOINTS
 
-# With an object, an extensor or loads: requirements on the loading's own outputs (``check``) and
-# bounds of a problem's (``solve``), the same names.
-BEYOND_KEYS = ("grasp_force_N_min", "fingertip_force_N_min", "residual_flexion_deg_max", "pinch_force_N_min")
-REQUIREMENT_KEYS = ("rof_deg_min", "bowstringing_mm_max", "bowstringing_joints", "pulley_stress_MPa_max",
-                    "full_flexion_tension_N_max", "posture", "release_hysteresis_deg_max", "release_extends_N_min",
-                    *BEYOND_KEYS)
-# Requirements on releasing the tendon from the spec's tension back to zero (``simulate --release``):
-# ``check`` tests them; ``solve`` bounds release_extends_N_min only (see tpsopt.design.problem).
-RELEASE_KEYS = ("release_hysteresis_deg_max", "release_extends_N_min")
+# Besides the catalogue's scalar requirements (``tpsopt.design.requirements``): which joints the
+# bowstringing limit covers, and a grasp posture (least joint angles at a tension).
+OTHER_KEYS = ("bowstringing_joints", "posture")
+
+
+def requirement_keys() -> tuple[str, ...]:
+    """Every key a spec's ``requirements`` may hold."""
+    return (*catalogue.spec_keys(), *OTHER_KEYS)
+
+
+def read_joints(req: dict, path: str) -> tuple[str, ...]:
+    """The joints a bowstringing limit covers (default all); the key limits nothing alone."""
+    joints = req.get("bowstringing_joints", list(JOINTS))
+    if not isinstance(joints, list) or not joints or any(j not in JOINTS for j in joints):
+        raise ConfigError(f"{path}.bowstringing_joints", f"must be a list from MCP, PIP, DIP; got {show(joints)}")
+    bw = catalogue.by_quantity("bowstringing_mm").key
+    if "bowstringing_joints" in req and bw not in req:
+        raise ConfigError(f"{path}.bowstringing_joints", f"limits nothing without {bw}; add the limit or remove the "
+                          "key")
+    return tuple(joints)
+
+
+def read_limits(req: dict, path: str, keys) -> dict:
+    """Each catalogued bound among ``keys`` that ``req`` holds, checked against its physical range."""
+    out = {}
+    for key in keys:
+        if key in req:
+            entry = catalogue.requirement(key)
+            out[key] = number(req[key], f"{path}.{key}", within=(*entry.range, f" {entry.unit}" if entry.unit else ""))
+    return out
 
 
 @dataclass(frozen=True)
@@ -41,23 +63,13 @@ def read_spec(data, *, name="spec", source="") -> Spec:
     check_keys(data, "", ("name", "tension_N", "requirements", "finger"), required=("tension_N", "requirements"))
     tension = number(data["tension_N"], "tension_N", within="tension_N")
     req = data["requirements"]
-    check_keys(req, "requirements", REQUIREMENT_KEYS)
-    ranges = {"full_flexion_tension_N_max": {"within": "tension_N"}, "release_extends_N_min": {"within": "tension_N"},
-              "release_hysteresis_deg_max": {"minimum": 0.0, "maximum": 270.0}}
-    out = {key: number(req[key], f"requirements.{key}", **ranges.get(key, {"within": key}))
-           for key in ("bowstringing_mm_max", "pulley_stress_MPa_max", "rof_deg_min", *ranges, *BEYOND_KEYS)
-           if key in req}
-    if "bowstringing_joints" in req and "bowstringing_mm_max" not in req:
-        raise ConfigError("requirements.bowstringing_joints", "limits nothing without bowstringing_mm_max; add the "
-                          "limit or remove the key")
-    joints = req.get("bowstringing_joints", list(JOINTS))
-    if not isinstance(joints, list) or not joints or any(j not in JOINTS for j in joints):
-        raise ConfigError("requirements.bowstringing_joints", f"must be a list from MCP, PIP, DIP; got {show(joints)}")
-    out["bowstringing_joints"] = tuple(joints)
+    check_keys(req, "requirements", requirement_keys())
+    out = read_limits(req, "requirements", catalogue.spec_keys())
+    out["bowstringing_joints"] = read_joints(req, "requirements")
     if "posture" in req:
         out["posture"] = read_posture(req["posture"], "requirements.posture")
     if len(out) == 1:  # only the joints' default: nothing to check
-        limits = ", ".join(k for k in REQUIREMENT_KEYS if k != "bowstringing_joints")
+        limits = ", ".join(k for k in requirement_keys() if k != "bowstringing_joints")
         raise ConfigError("requirements", f"needs at least one of {limits}")
     finger = data.get("finger")
     if finger is not None:

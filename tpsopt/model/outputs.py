@@ -103,16 +103,7 @@ def state_outputs(layout, params, state, tension_N, fds_share, log_ratios=None):
         for j, joint in enumerate(JOINTS):
             if layout.spans(t, j):
                 out[f"moment_arm_{t.name}_{joint}_mm"] = st.moment_arms_mm[t.name, j]
-    for j, joint in enumerate(JOINTS):
-        worst = None
-        for t in layout.tendons:
-            if layout.spans(t, j):
-                start, end = spanning_chord(st.paths[t.name], j, taut)
-                b = clamped_distance(st.geometry.joints[j], start, end)
-                out[f"bowstringing_{t.name}_{joint}_mm"] = b
-                worst = b if worst is None else bk.fmax(worst, b)
-        if worst is not None:
-            out[bowstringing_column(joint)] = worst
+    out.update(_bowstringing(layout, st, taut))
     for i, pulley in enumerate(layout.pulleys):
         axial, bending, net = pulley_stress_MPa(layout, st, params, i)
         out[stress_column(pulley.name)] = net
@@ -128,6 +119,22 @@ def state_outputs(layout, params, state, tension_N, fds_share, log_ratios=None):
     for t in layout.tendons:
         out[f"path_length_{t.name}_mm"] = path_length(st.paths[t.name])
     out.update(pulley_gaps(layout, st.paths))
+    return out
+
+
+def _bowstringing(layout, st, taut) -> dict:
+    """Bowstringing of each tendon at each joint it spans and the worst at each joint, mm."""
+    out = {}
+    for j, joint in enumerate(JOINTS):
+        worst = None
+        for t in layout.tendons:
+            if layout.spans(t, j):
+                start, end = spanning_chord(st.paths[t.name], j, taut)
+                b = clamped_distance(st.geometry.joints[j], start, end)
+                out[f"bowstringing_{t.name}_{joint}_mm"] = b
+                worst = b if worst is None else bk.fmax(worst, b)
+        if worst is not None:
+            out[bowstringing_column(joint)] = worst
     return out
 
 

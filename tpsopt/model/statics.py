@@ -87,6 +87,21 @@ def evaluate(layout, params, state, tension_N, fds_share, log_ratios=None, extra
     else:
         factors = {t.name: segment_factors(paths[t.name], layout, params) for t in layout.tendons} \
             if layout.friction else None
+    arms, tendon_moment, by_tendon = _tendon_moments(layout, geometry, paths, tensions, factors)
+    spring = [
+        stiffness_Nmm_per_rad(params, j) * (state[j] - params[f"neutral_{JOINTS[j]}_deg"] * RAD_PER_DEG)
+        for j in range(3)
+    ]
+    flexible = _flexible_balances(layout, params, state, geometry, paths, weights, factors)
+    contacts = contact_forces(layout, params, state, geometry)
+    external = external_moments_Nmm(layout, params, state, geometry, contacts, extra_force)
+    return Statics(geometry, paths, tensions, arms, tendon_moment, spring, flexible, factors, external, contacts,
+                   by_tendon)
+
+
+def _tendon_moments(layout, geometry, paths, tensions, factors):
+    """Each spanning tendon's moment arm at each joint (mm), the joints' tendon moments and each
+    tendon's share of them (N mm), with friction the tension of the segment that spans the joint."""
     arms = {}
     tendon_moment, by_tendon = [], {t.name: [0.0, 0.0, 0.0] for t in layout.tendons}
     for j in range(3):
@@ -100,10 +115,11 @@ def evaluate(layout, params, state, tension_N, fds_share, log_ratios=None, extra
                 by_tendon[t.name][j] = tension * arms[t.name, j]
                 total = total + by_tendon[t.name][j]
         tendon_moment.append(total)
-    spring = [
-        stiffness_Nmm_per_rad(params, j) * (state[j] - params[f"neutral_{JOINTS[j]}_deg"] * RAD_PER_DEG)
-        for j in range(3)
-    ]
+    return arms, tendon_moment, by_tendon
+
+
+def _flexible_balances(layout, params, state, geometry, paths, weights, factors) -> list:
+    """Each flexible pulley's bar balance (``flexible_balance``) at its reach."""
     flexible = []
     for k, i in enumerate(layout.flexible):
         name = layout.pulleys[i].name
@@ -113,10 +129,7 @@ def evaluate(layout, params, state, tension_N, fds_share, log_ratios=None, extra
         flexible.append(
             flexible_balance(layout, geometry, paths, local, reach, params[f"{name}.width_mm"], i)
         )
-    contacts = contact_forces(layout, params, state, geometry)
-    external = external_moments_Nmm(layout, params, state, geometry, contacts, extra_force)
-    return Statics(geometry, paths, tensions, arms, tendon_moment, spring, flexible, factors, external, contacts,
-                   by_tendon)
+    return flexible
 
 
 def release_capacity_Nmm_per_N(layout, params, statics, fds_share) -> list:

@@ -19,20 +19,22 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from tpsopt.design import requirements as catalogue
 from tpsopt.design.domain import Design, with_stiffness
 from tpsopt.design.errors import ConfigError
-from tpsopt.design.problem import SPEC_KEYS, Problem
+from tpsopt.design.problem import Problem
+from tpsopt.design.requirements import meets, violations
 from tpsopt.design.spec import Spec
 from tpsopt.optimize import screen as screening
-from tpsopt.optimize.limits import TIE, better, extra_metrics, meets, objective_value, violations
-from tpsopt.optimize.program import SUCCESS, Program, state_metrics
+from tpsopt.optimize.program import SUCCESS, Program
 from tpsopt.optimize.space import DesignSpace
+from tpsopt.optimize.summary import SCREENED, summarize
 from tpsopt.solvers.loading import LoadingResult, simulate
+from tpsopt.specs.check import check
 
 # A start verifies when the program and the loading from zero agree this closely.
 RELEASE_AGREEMENT_N = 1e-4  # the stepped release's onset against the closed form (they agree to 1e-6 N)
 VERIFY_TOL = {"rof_deg": 0.5, "bowstringing_mm": 0.05, "pulley_stress_MPa": 0.05}
-SCREENED = "screened design"  # the status of a screened design reported as it is
 
 
 @dataclass
@@ -105,9 +107,9 @@ class SolveResult:
         return self.best_result
 
     def __repr__(self) -> str:
-        from tpsopt.optimize.report import format_solve
-
-        return format_solve(self.summary) if self.summary else f"SolveResult({self.problem.name}, not summarised)"
+        value = self.summary.get("objective", {}).get("value") if self.summary else None
+        shown = "no verified optimum" if value is None else f"{self.problem.objective.name} = {value:.6g}"
+        return f"SolveResult({self.problem.name!r}, {shown}; tpsopt.output.text.format_solve reports it)"
 
 
 def grid_starts(problem: Problem) -> list[dict]:
@@ -138,17 +140,19 @@ def random_starts(space: DesignSpace, tries: int = 50) -> list[tuple[dict, Desig
     return out
 
 
+def holds_pinch(problem: Problem) -> bool:
+    """Whether a problem bounds (or sweeps) a catalogued quantity of the held fingertip."""
+    keys = {*problem.constraints, *problem.pareto.get("vary", {})}
+    return any(k in catalogue.CATALOGUE and catalogue.requirement(k).stage == "pinch" for k in keys)
+
+
 def verified_metrics(problem: Problem, result: LoadingResult, held=None) -> dict:
-    """ROF at the loading tension, Bw over the constrained joints, PS and the tension of a loading
-    from zero; with a pinch bound those of its held fingertip (``held``, the loading's pinch, if
-    simulated already)."""
-    s = result.summary
+    """The catalogued quantities (ROF, Bw over the constrained joints, PS, tension, ...) of a
+    loading from zero at its tension; with a pinch bound those of its held fingertip (``held``, the
+    loading's pinch, if simulated already)."""
     joints = problem.constraints["bowstringing_joints"]
-    bw = max(v for j, v in s["bowstringing_by_joint_mm"].items() if j in joints)
-    (rof,) = s["rof_deg"].values()  # simulate(design) reports the loading tension only
-    out = {"rof_deg": float(rof), "bowstringing_mm": float(bw), "pulley_stress_MPa": float(s["pulley_stress_MPa"]),
-           "tension_N": float(result.design.loading.tension_N), **extra_metrics(s)}  # s: the loading's summary
-    if "pinch_force_N_min" in problem.constraints or "pinch_force_N_min" in problem.pareto.get("vary", {}):
+    out = catalogue.measure(result.state_row(result.design.loading.tension_N), joints)
+    if holds_pinch(problem):
         out.update(held_metrics(result, held or pinch_of(result), joints))
     return out
 
@@ -164,8 +168,8 @@ def held_metrics(result: LoadingResult, held, joints) -> dict:
     """With the fingertip held where it touched: the state at the loading tension is the held one,
     so its ROF, Bw and PS, and the fingertip's normal force (N); where it does not touch, or slips
     or lifts off before the loading tension, that force is 0."""
-    from tpsopt.solvers.compiled import outputs_function
-    from tpsopt.solvers.inputs import layout_of, parameter_vector
+    from tpsopt.solvers.functions import outputs_function
+    from tpsopt.solvers.model_inputs import layout_of, parameter_vector
 
     if not held.summary.get("holds"):
         return {"pinch_force_N": 0.0}
@@ -174,7 +178,9 @@ def held_metrics(result: LoadingResult, held, joints) -> dict:
     fn, names = outputs_function(layout)
     y = dict(zip(names, np.asarray(fn(held.states[-1], parameter_vector(design, layout), held.tensions_N[-1],
                                       design.loading.fds_share)).ravel(), strict=True))
-    return {**state_metrics(layout, y, joints), "pinch_force_N": held.held_force_N}
+    state = catalogue.measure(y, joints)
+    return {**{q: state[q] for q in ("rof_deg", "bowstringing_mm", "pulley_stress_MPa") if q in state},
+            "pinch_force_N": held.held_force_N}
 
 
 def pinch_start(held):
@@ -198,7 +204,8 @@ def run_start(program: Program, start: Start, bounds=None) -> None:
     except LookupError:
         start.status, start.note = "start not simulated", loaded.failure or "no state at the loading tension"
         return
-    held = pinch_of(loaded) if program.n_pinch else None  # once: the start's metrics and its pinch variables
+    # once: the start's metrics and its pinch variables
+    held = pinch_of(loaded) if program.pinch_force_fn is not None else None
     m = verified_metrics(program.problem, loaded, held)
     w0 = program.initial(program.space.scaled(program.space.values_of(design)), x0, m,
                          case_states(program, design, loaded), pinch_start(held))
@@ -227,11 +234,9 @@ def case_states(program: Program, design: Design, loaded: LoadingResult) -> list
 def spec_check(problem: Problem, design: Design):
     """``check`` of the design against the problem's spec requirements (full flexion, posture),
     worst case over the stiffness band; None if the problem has none."""
-    wanted = {k: problem.constraints[k] for k in SPEC_KEYS if k in problem.constraints}
+    wanted = {k: problem.constraints[k] for k in (*catalogue.case_keys(), "posture") if k in problem.constraints}
     if not wanted:
         return None
-    from tpsopt.optimize.check import check
-
     spec = Spec(f"{problem.name} constraints", design.loading.tension_N, wanted)
     return check(spec, design, problem.robust.get("stiffness_band"), suggest=False)
 
@@ -258,8 +263,8 @@ def _load_scenarios(program: Program, start: Start, design: Design) -> list[dict
         start.note = f"verification failed: {failed[0]}"
         return None
     verified = [verified_metrics(problem, r) for r in results]
-    start.verified = screening.worst_of(verified)
-    start.verified["objective"] = objective_value(problem.objective[1], start.verified)
+    start.verified = catalogue.worst_of(verified)
+    start.verified["objective"] = start.verified[problem.objective.quantity]
     if len(results) > 1:
         start.scenarios = [{"stiffness_multipliers": list(m), **v}
                            for m, v in zip(program.scenarios, verified, strict=True)]
@@ -274,7 +279,7 @@ def verify_start(program: Program, start: Start, w, status: str, iterations: int
     u, _ = program.split(w)
     start.status, start.iterations, start.solution = status, iterations, w
     per_scenario = program.program_metrics(w)
-    start.program = screening.worst_of(per_scenario)
+    start.program = catalogue.worst_of(per_scenario)
     start.complementarity = program.complementarity(w)
     start.values = program.space.unscaled(u)
     try:
@@ -284,16 +289,27 @@ def verify_start(program: Program, start: Start, w, status: str, iterations: int
         return
     start.design = design
     start.design_values = program.model_values(u)
-    start.objective = objective_value(problem.objective[1], start.program)
+    start.objective = start.program[problem.objective.quantity]
     verified = _load_scenarios(program, start, design)
-    if verified is None:
-        return
-    disagree = [f"{k} {p[k]:.2f} vs {v[k]:.2f}" for p, v in zip(per_scenario, verified, strict=True)
-                for k, tol in VERIFY_TOL.items() if abs(v[k] - p[k]) > tol]
+    if verified is not None:
+        _judge(problem, start, per_scenario, verified, bounds)
+
+
+def disagreements(program: list[dict], verified: list[dict]) -> list[str]:
+    """Where the program's and the loading's values of each scenario differ past ``VERIFY_TOL``."""
+    return [f"{k} {p[k]:.2f} vs {v[k]:.2f}" for p, v in zip(program, verified, strict=True)
+            for k, tol in VERIFY_TOL.items() if abs(v[k] - p[k]) > tol]
+
+
+def _judge(problem: Problem, start: Start, per_scenario: list, verified: list, bounds) -> None:
+    """Whether a loaded optimum counts: the program and the loading agree (``VERIFY_TOL``), the
+    verified design meets the bounds and the problem's spec requirements; the note says why not."""
+    succeeded = start.status in SUCCESS
+    disagree = disagreements(per_scenario, verified)
     broken = violations({**problem.constraints, **(bounds or {})}, start.verified)
-    failing = spec_failures(problem, design) if status in SUCCESS and not disagree and not broken else []
-    start.is_verified = status in SUCCESS and not disagree and not broken and not failing
-    if status in SUCCESS and disagree:
+    failing = spec_failures(problem, start.design) if succeeded and not (disagree or broken) else []
+    start.is_verified = succeeded and not (disagree or broken or failing)
+    if succeeded and disagree:
         start.note = f"loading from zero reaches another equilibrium ({', '.join(disagree[:3])})"
     elif broken:
         start.note = "verified design violates " + ", ".join(f"{k} by {v:.3g}" for k, v in broken.items())
@@ -336,8 +352,8 @@ def best_verified(problem: Problem, starts: list[Start]) -> Start | None:
     """The verified start with the best objective; the first such start of equals."""
     best = None
     for s in starts:
-        if s.is_verified and (best is None or better(problem.objective[0], s.verified["objective"],
-                                                     best.verified["objective"])):
+        if s.is_verified and (best is None or problem.objective.better(s.verified["objective"],
+                                                                       best.verified["objective"])):
             best = s
     return best
 
@@ -371,40 +387,44 @@ def solve(problem: Problem, progress=None) -> SolveResult:
         ``loading`` (its verified loading), every start, the screen, the warnings and the
         JSON-ready ``summary`` (what binds, how sure it is, all in their units).
     """
-    from tpsopt.optimize.report import summarize
-
     t0 = time.perf_counter()
     program = Program(problem)
     screened = screening.screen(program.space, program.scenarios)
     starts = multistart(program, progress=progress, screened=screened)
-    best = best_verified(problem, starts)
-    tie = TIE[problem.objective[1]]
-    warnings = []
-    nlp_best = best.verified["objective"] if best else None
-    if screening.beats(problem, screened.best, nlp_best, tie):
-        adopted = adopt_screened(program, screened.best)
-        starts.append(adopted)
-        if adopted.is_verified:  # (the screen does not rank a spec's posture or full flexion)
-            shown = "none verified" if nlp_best is None else f"{nlp_best:.4g}"
-            warnings.append(f"defect: the screened sample's best ({screened.best.objective:.4g}) beats every IPOPT "
-                            f"optimum ({shown}); the screened design is reported")
-            best = adopted
+    best, warnings = _screen_or_program(program, screened, starts)
     tie_break = {}
     if best is not None and best.status != SCREENED:
         best, tie_break = _tie_break(program, problem, best, starts)
     start_result = simulate(problem.design)
     result = SolveResult(problem, best, starts, start_result, best.result if best else None, tie_break,
                          time.perf_counter() - t0, screen=screened)
-    if best is not None and any(k in problem.constraints for k in SPEC_KEYS):
+    if best is not None and any(k in problem.constraints for k in (*catalogue.case_keys(), "posture")):
         result.spec_check = spec_check(problem, best.design)
-    if best is not None and ("release_extends_N_min" in problem.constraints
-                             or problem.objective[1] == "release_extends"):
+    if best is not None and (any(catalogue.requirement(k).stage == "release" for k in program.active)
+                             or problem.objective.epigraph == "release"):
         result.release, note = release_check(problem, best)
         warnings += [note] if note else []
     result.warnings = warnings
     result.summary = summarize(result)
     result.warnings = result.summary["warnings"]  # with the agreement's
     return result
+
+
+def _screen_or_program(program: Program, screened, starts: list[Start]):
+    """The best verified start, or the screen's best where it beats every program optimum (a
+    defect, warned about); returns (best, warnings)."""
+    problem = program.problem
+    best = best_verified(problem, starts)
+    nlp_best = best.verified["objective"] if best else None
+    if not screening.beats(problem, screened.best, nlp_best, problem.objective.tie):
+        return best, []
+    adopted = adopt_screened(program, screened.best)
+    starts.append(adopted)
+    if not adopted.is_verified:  # (the screen does not rank a spec's posture or full flexion)
+        return best, []
+    shown = "none verified" if nlp_best is None else f"{nlp_best:.4g}"
+    return adopted, [f"defect: the screened sample's best ({screened.best.objective:.4g}) beats every IPOPT optimum "
+                     f"({shown}); the screened design is reported"]
 
 
 def release_check(problem: Problem, best: Start) -> tuple[dict, str | None]:
@@ -417,7 +437,8 @@ def release_check(problem: Problem, best: Start) -> tuple[dict, str | None]:
     onset, closed = back["extends_below_N"], best.verified["release_extends_N"]
     if back["release_failure"] or onset is None:
         return back, f"the release simulation of the optimum failed: {back['release_failure'] or 'it never extends'}"
-    limit = problem.constraints.get("release_extends_N_min")
+    limit = next((v for k, v in problem.constraints.items()
+                  if k in catalogue.CATALOGUE and catalogue.requirement(k).stage == "release"), None)
     if limit is not None and not meets(onset, limit, upper=False):
         return back, (f"released step by step, the optimum extends below {onset:.6g} N, not above "
                       f"{limit:g} N (the closed form gave {closed:.6g} N)")
@@ -430,12 +451,11 @@ def release_check(problem: Problem, best: Start) -> tuple[dict, str | None]:
 def _tie_break(program: Program, problem: Problem, best: Start, starts: list[Start]):
     """Among designs within the tie tolerance of the best, the one with the least pulley stress:
     the program aims at half the tolerance, and a result within the whole tolerance is accepted."""
-    what = problem.objective[1]
-    if what == "pulley_stress" or not program.layout.pulleys:
+    if problem.objective.quantity == "pulley_stress_MPa" or not program.layout.pulleys:
         return best, {}
-    tol = TIE[what]
+    tol = problem.objective.tie
     value = best.verified["objective"]
-    aim = value - tol / 2 if problem.objective[0] == "maximize" else value + tol / 2
+    aim = value - tol / 2 if problem.objective.sense == "maximize" else value + tol / 2
     w, status, iterations = program.solve_tie_break(best.solution, aim)
     tie = Start("tie-break", dict(best.values))
     verify_start(program, tie, w, status, iterations)

@@ -20,9 +20,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from tpsopt.design import requirements as catalogue
 from tpsopt.design.problem import Problem
+from tpsopt.design.requirements import margin, meets, violations
 from tpsopt.optimize import screen as screening
-from tpsopt.optimize.limits import BOUND_QUANTITY, OBJECTIVE_QUANTITY, TIE, better, margin, meets, violations
 from tpsopt.optimize.multistart import (
     Start,
     best_verified,
@@ -33,12 +34,16 @@ from tpsopt.optimize.multistart import (
     verify_start,
 )
 from tpsopt.optimize.program import Program
-from tpsopt.optimize.report import ACTIVE
 from tpsopt.optimize.space import DesignSpace
+from tpsopt.optimize.summary import ACTIVE
 from tpsopt.solvers.loading import simulate
 
-# The bounds whose quantity the program can minimise among ties (``Program.solve_tie_break``).
-LEAST = {"bowstringing_mm_max": "bowstringing", "pulley_stress_MPa_max": "pulley_stress"}
+
+def least_objective(key: str) -> str | None:
+    """The objective (``bowstringing``, ``pulley_stress``) the program can minimise among ties
+    (``Program.solve_tie_break``) for a bound's quantity, or None."""
+    quantity = catalogue.requirement(key).quantity
+    return next((o.name for o in catalogue.OBJECTIVES.values() if o.least and o.quantity == quantity), None)
 
 
 @dataclass
@@ -89,7 +94,7 @@ def non_dominated(metrics: list[dict], senses: dict, tolerances: dict | None = N
 
 def front_tolerances(problem: Problem) -> dict:
     """Equal on a front: every quantity within its tie tolerance (0.01 deg, 1e-3 N, mm, MPa)."""
-    return {OBJECTIVE_QUANTITY[what]: tol for what, tol in TIE.items()}
+    return {o.quantity: o.tie for o in catalogue.OBJECTIVES.values()}
 
 
 def _warm(program: Program, start: Start, bounds: dict, label: str) -> Start:
@@ -128,19 +133,19 @@ def repair(program: Program, points: list) -> int:
     from that design's optimum; take that design itself if the re-solve falls short. Returns
     the number of points changed."""
     problem = program.problem
-    sense, tie = problem.objective[0], TIE[problem.objective[1]]
+    objective, tie = problem.objective, problem.objective.tie
     changed = 0
     for i, (bounds, start) in enumerate(points):
         rivals = [(j, s) for j, (_, s) in enumerate(points) if j != i and s.is_verified
-                  and (not start.is_verified or better(sense, s.verified["objective"], start.verified["objective"]))
+                  and (not start.is_verified or objective.better(s.verified["objective"], start.verified["objective"]))
                   and (not start.is_verified or abs(s.verified["objective"] - start.verified["objective"]) > tie)
                   and _meets_bounds(problem, s, bounds)]
         if not rivals:
             continue
-        j, rival = max(rivals, key=lambda r: r[1].verified["objective"] * (1 if sense == "maximize" else -1))
+        j, rival = max(rivals, key=lambda r: r[1].verified["objective"] * (1 if objective.sense == "maximize" else -1))
         again = _warm(program, rival, bounds, f"re-solved from point {j + 1}")
-        if again.is_verified and not better(sense, rival.verified["objective"] - (tie if sense == "maximize" else -tie),
-                                            again.verified["objective"]):
+        slack = tie if objective.sense == "maximize" else -tie
+        if again.is_verified and not objective.better(rival.verified["objective"] - slack, again.verified["objective"]):
             points[i][1] = again
         else:
             points[i][1] = _adopted(rival, j)
@@ -158,17 +163,17 @@ def _adopted(start: Start, j: int) -> Start:
 def least_other(program: Program, bounds: dict, start: Start, key: str) -> Start:
     """Where the bound ``key`` does not bind, the design with the least of its quantity among
     those within the tie tolerance of the objective (``start`` if none verifies)."""
-    quantity, _ = BOUND_QUANTITY[key]
-    if key not in LEAST or not start.is_verified:
+    quantity, least = catalogue.requirement(key).quantity, least_objective(key)
+    if least is None or not start.is_verified:
         return start
     if bounds[key] - start.verified[quantity] <= ACTIVE * max(abs(bounds[key]), 1.0):
         return start  # the bound binds: the point is on the front's rising part
     problem = program.problem
-    tie = TIE[problem.objective[1]]
+    tie = problem.objective.tie
     value = start.verified["objective"]
     # a tenth of the tie: the front's points keep their objective while the quantity falls
-    aim = value - tie / 10 if problem.objective[0] == "maximize" else value + tie / 10
-    w, status, iterations = program.solve_tie_break(start.solution, aim, bounds, least=LEAST[key])
+    aim = value - tie / 10 if problem.objective.sense == "maximize" else value + tie / 10
+    w, status, iterations = program.solve_tie_break(start.solution, aim, bounds, least=least)
     least = Start(f"{start.label}, least {quantity} among ties", dict(start.values))
     verify_start(program, least, w, status, iterations, bounds)
     if least.is_verified and abs(least.verified["objective"] - value) <= tie \
@@ -180,7 +185,7 @@ def least_other(program: Program, bounds: dict, start: Start, key: str) -> Start
 def _knees(program: Program, points: list, key: str) -> list:
     """Points added where the front bends: at the least bounded quantity reached by a point
     whose bound does not bind, solved from that point's design."""
-    quantity, upper = BOUND_QUANTITY[key]
+    quantity, upper = catalogue.requirement(key).quantity, catalogue.requirement(key).upper
     added = []
     for bounds, start in points:
         if not start.is_verified:
@@ -244,9 +249,9 @@ def pareto(problem: Problem, vary: dict, progress=None) -> ParetoResult:
 def _table(problem: Problem, vary: dict, points: list):
     import pandas as pd
 
-    objective = OBJECTIVE_QUANTITY[problem.objective[1]]
-    senses = {objective: problem.objective[0] == "minimize"}
-    senses.update({BOUND_QUANTITY[k][0]: BOUND_QUANTITY[k][1] for k in vary})
+    objective = problem.objective.quantity
+    senses = {objective: problem.objective.sense == "minimize"}
+    senses.update({catalogue.requirement(k).quantity: catalogue.requirement(k).upper for k in vary})
     verified = [(b, s) for b, s in points if s.is_verified]
     keep = non_dominated([_metrics(s) for _, s in verified], senses, front_tolerances(problem))
     kept = {id(s): k for (_, s), k in zip(verified, keep, strict=True)}

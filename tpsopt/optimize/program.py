@@ -14,15 +14,19 @@ The program is assembled from small row builders: :func:`equilibrium_constraints
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 
 import casadi as ca
 import numpy as np
 
 from tpsopt.control import checkpoint, solver_output_to_stderr
+from tpsopt.design import requirements as catalogue
 from tpsopt.design.domain import stiffness_band_corners
-from tpsopt.design.problem import BOUND_KEYS, Problem
+from tpsopt.design.problem import Problem
+from tpsopt.design.requirements import BACKOFF
 from tpsopt.model.contact import FORCE_SCALE_N, along_phalanx, contact_geometry, contact_index, contact_pairs
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.outputs import pulley_stress_MPa, state_outputs
@@ -33,10 +37,9 @@ from tpsopt.model.statics import (
     release_capacity_Nmm_per_N,
     stiffness_Nmm_per_rad,
 )
-from tpsopt.names import JOINTS, PHALANGES, bowstringing_column, stiffness_parameter, stress_column
-from tpsopt.optimize.limits import BACKOFF, extra_metrics, objective_value
+from tpsopt.names import JOINTS, PHALANGES, stiffness_parameter
 from tpsopt.optimize.space import DesignSpace
-from tpsopt.solvers.inputs import layout_of, parameter_vector
+from tpsopt.solvers.model_inputs import layout_of, parameter_vector
 from tpsopt.solvers.pinch import DISTAL, held_point
 
 EPSILONS = (1e-4, 1e-7, 1e-9)
@@ -121,20 +124,14 @@ def release_margins(layout, params, statics, fds_share, extends_N):
             if capacity[j] is not None else -1.0 for j in range(3)]  # a joint no tendon spans never extends first
 
 
-def requirement_constraints(bound: dict, rof, bw_terms, ps_terms, full_flexion_deg: float = math.inf) -> Rows:
-    """Bowstringing, stress and ROF limits, each scaled by its bound (a program parameter) and
-    kept ``BACKOFF`` inside it, so that the verified value meets the limit."""
+def requirement_rows(entries, bounds: dict, context) -> Rows:
+    """The rows of each catalogued requirement (``tpsopt.design.requirements``) of one program
+    stage: each term of its NLP expression against its bound (a program parameter), scaled by the
+    bound and kept ``BACKOFF`` inside it, so that the verified value meets the limit."""
     rows = Rows()
-    if "bowstringing_mm_max" in bound:
-        for b in bw_terms:
-            rows.add(b / bound["bowstringing_mm_max"] - 1, -ca.inf, -BACKOFF)
-    if "pulley_stress_MPa_max" in bound:
-        for sv in ps_terms:
-            rows.add(sv / bound["pulley_stress_MPa_max"] - 1, -ca.inf, -BACKOFF)
-    if "rof_deg_min" in bound:
-        # inside the limit, but never past full flexion (where the loading's ROF is exact)
-        aim = ca.fmin(bound["rof_deg_min"] * (1 + BACKOFF), full_flexion_deg)
-        rows.add(1 - rof / aim, -ca.inf, 0.0)
+    for entry in entries:
+        for term in entry.nlp(context):
+            rows.add(*entry.nlp_row(term, bounds[entry.key], context))
     return rows
 
 
@@ -163,6 +160,13 @@ def geometry_constraints(layout, params, free_targets) -> list:
     for (pa, a, _), (pb, b, _) in zip(pulleys[:-1], pulleys[1:], strict=True):
         if pa == pb and (free(a) or free(b)):
             exprs.append(at(b) - at(a) - (width(a) + width(b)) / 2)
+    return exprs + _insertion_clearances(layout, free, at, width)
+
+
+def _insertion_clearances(layout, free, at, width) -> list:
+    """Expressions >= 0: each insertion clear of the pulleys on its phalanx that its tendon passes,
+    and distal to those it does not (where either is free)."""
+    exprs = []
     for t in layout.tendons:
         ins = f"{t.name}.insertion."
         for i, p in enumerate(layout.pulleys):
@@ -192,23 +196,13 @@ class LoadingCase:
 
 
 def loading_cases(constraints: dict) -> list[LoadingCase]:
-    """The spec requirements of a problem's constraints as loading cases: full flexion at
-    ``full_flexion_tension_N_max`` (less ``BACKOFF``, so the lock tensions meet it), a posture."""
-    cases = []
-    if "full_flexion_tension_N_max" in constraints:
-        cases.append(LoadingCase("full", constraints["full_flexion_tension_N_max"] * (1 - BACKOFF)))
+    """The spec requirements of a problem's constraints as loading cases: full flexion at the
+    catalogue's case bound (less ``BACKOFF``, so the lock tensions meet it), a posture."""
+    cases = [LoadingCase("full", constraints[k] * (1 - BACKOFF)) for k in catalogue.case_keys() if k in constraints]
     if "posture" in constraints:
         posture = constraints["posture"]
         cases.append(LoadingCase("posture", posture["tension_N"], tuple(posture["theta_deg_min"].items())))
     return cases
-
-
-def state_metrics(layout, outputs: dict, joints) -> dict:
-    """ROF, Bw (over ``joints``) and PS of one state's named outputs (``state_outputs``)."""
-    bw = [outputs[bowstringing_column(j)] for j in joints if bowstringing_column(j) in outputs]
-    ps = [outputs[stress_column(p.name)] for p in layout.pulleys]
-    return {"rof_deg": float(outputs["rof_deg"]), "bowstringing_mm": float(max(bw)),
-            "pulley_stress_MPa": float(max(ps)) if ps else 0.0}
 
 
 def _list(x) -> list:
@@ -223,115 +217,223 @@ def _scaled_stiffness(params: dict, multipliers) -> dict:
     return scaled
 
 
+class Blocks:
+    """The program's variable vector in named blocks, so that no code slices it by offsets: each
+    block is a CasADi symbol with its lower and upper bounds; ``pack`` and ``unpack`` go between
+    a dict of arrays by block name and one vector."""
+
+    def __init__(self):
+        self.symbols: dict[str, ca.SX] = {}
+        self.low: dict[str, np.ndarray] = {}
+        self.high: dict[str, np.ndarray] = {}
+
+    def add(self, name: str, symbol, low, high):
+        """Append a block (its bounds may depend on the bounds of a Pareto point: see ``Program``)."""
+        self.symbols[name] = symbol
+        self.low[name], self.high[name] = low, high
+        return symbol
+
+    def size(self, name: str) -> int:
+        return int(self.symbols[name].shape[0])
+
+    def vector(self):
+        return ca.vertcat(*self.symbols.values())
+
+    def pack(self, values: dict) -> np.ndarray:
+        """One vector from arrays by block name (each of its block's size)."""
+        parts = [np.ravel(np.asarray(values[n], dtype=float)) for n in self.symbols]
+        for n, p in zip(self.symbols, parts, strict=True):
+            if p.size != self.size(n):
+                raise ValueError(f"block {n}: {p.size} values for {self.size(n)} variables")
+        return np.concatenate(parts) if parts else np.zeros(0)
+
+    def unpack(self, w) -> dict[str, np.ndarray]:
+        """Arrays by block name of one vector."""
+        w, out, k = np.asarray(w, dtype=float).ravel(), {}, 0
+        for n in self.symbols:
+            out[n] = w[k: k + self.size(n)]
+            k += self.size(n)
+        return out
+
+    def bounds(self, overrides: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) of the whole vector, with some blocks' bounds replaced."""
+        low = {**self.low, **{n: b[0] for n, b in (overrides or {}).items()}}
+        high = {**self.high, **{n: b[1] for n, b in (overrides or {}).items()}}
+        return self.pack(low), self.pack(high)
+
+
 class Program:
     """The NLP of one problem, built once (CasADi functions and the IPOPT solver) and solved per start.
 
     The constraint bounds are NLP parameters, so one program serves every point of a Pareto sweep.
     With a stiffness band, each stiffness scenario has its own equilibrium state and the objective
-    and constraints hold for all of them (worst case).
+    and constraints hold for all of them (worst case). Each catalogued requirement
+    (``tpsopt.design.requirements``) the problem bounds adds its rows at its stage of the assembly.
+
+    Variable blocks (``self.blocks``): ``u`` (free values scaled to [0, 1]), ``x`` (the state of each
+    scenario), ``cases`` (each scenario's state of each loading case), ``onsets`` (each scenario's
+    first touch of a held fingertip), ``epigraph``, ``pick`` (release simplex weights) and ``pinch``
+    (per scenario: first touch tension, the object's force).
     """
 
     def __init__(self, problem: Problem, extra_bounds=()):
         self.problem = problem
+        self.objective = problem.objective
         self.space = DesignSpace(problem)
         self.layout = layout_of(problem.design)
         # the nominal finger, plus the corners of the robust.stiffness_band box when there is one
         self.scenarios = stiffness_band_corners(problem.robust.get("stiffness_band"))
-        self.active = [k for k in BOUND_KEYS if k in problem.constraints or k in extra_bounds]
+        self.active = [k for k in catalogue.bound_keys() if k in problem.constraints or k in extra_bounds]
+        self.entries = [catalogue.requirement(k) for k in self.active]
         self.nu, self.nx, self.ns = len(self.space.variables), self.layout.state_size, len(self.scenarios)
-        u = ca.SX.sym("u", self.nu)
         self.eps = ca.SX.sym("eps")
         self.bounds_sym = ca.SX.sym("bounds", len(self.active))
+        self.cases = loading_cases(problem.constraints)
+        if self._stage("released"):  # the finger let go: the equilibrium at 0 N
+            self.cases.append(LoadingCase("released", 0.0))
+        self.blocks = self._variables()
+        u = self.blocks.symbols["u"]
         params, tension, share = self._model_inputs(u)
-        self.n_pinch = 3 * self.ns if "pinch_force_N_min" in self.active else 0
         scenario = self._scenario_function(u, params, tension, share)
-        xs = [ca.SX.sym(f"x{s}", self.nx) for s in range(self.ns)]
-        rows, rofs, bws, stresses, comps = Rows(), [], [], [], []
+        equilibrium = self._equilibrium_function(u, params, share)  # at a given tension: cases, first touches
+        rows, comps = Rows(), []
+        held = self._pinch_rows(u, params, tension, equilibrium, rows, comps)
+        xs = ca.vertsplit(self.blocks.symbols["x"], self.nx)
+        contexts = self._scenario_rows(scenario, u, xs, held, rows, comps)
+        self._case_rows(u, equilibrium, rows, comps)
+        program = self._program_context(tension, xs)
+        rows.extend(requirement_rows(self._stage("program"), self._bound_symbols(), program))
+        geometry = geometry_constraints(self.layout, params, {v.target for v in self.space.variables})
+        if geometry:
+            rows.add(ca.vertcat(*geometry), 0.0, ca.inf)
+        f, user, objective_rows = self._objective(contexts, program)
+        rows.extend(objective_rows)
+        self.w = self.blocks.vector()
+        self.comp_fn = ca.Function("complementarity", [self.w], [ca.mmax(ca.vertcat(*comps))])
+        self.pinch_force_fn = ca.Function("pinch_force", [self.w], [ca.vertcat(*[h[4] for h in held])]) if held \
+            else None
+        self.objective_fn = ca.Function("objective", [self.w], [user])
+        self.g = ca.vertcat(*rows.g)
+        self.lbg, self.ubg = np.array(rows.lbg, dtype=float), np.array(rows.ubg, dtype=float)
+        self.stress_all = ca.vertcat(*[t for c in contexts for t in c.stress_terms])
+        self.bw_all = ca.vertcat(*[t for c in contexts for t in c.bowstringing_terms])
+        self._build_solvers(f)
+
+    # builders
+
+    def _build_solvers(self, f) -> None:
+        """The IPOPT solver of the program (the exact Hessian, capped per stage unless the problem
+        sets the cap or the Hessian); the quasi-Newton and tie-break solvers are built when needed."""
+        solver = self.problem.solver
+        self.options = {"ipopt": {**DEFAULT_IPOPT, **solver}, "print_time": False, "error_on_fail": False}
+        self._user_hessian_or_cap = bool({"max_iter", "hessian_approximation"} & set(solver))
+        exact = dict(self.options["ipopt"]) if self._user_hessian_or_cap else \
+            {**self.options["ipopt"], "max_iter": EXACT_ITERATIONS}
+        self.solver = ca.nlpsol("tpsopt", "ipopt", {"x": self.w, "p": ca.vertcat(self.eps, self.bounds_sym),
+                                                    "f": f, "g": self.g}, {**self.options, "ipopt": exact})
+        self._f, self._quasi_newton_solver = f, None
+        self._tie = {}
+
+    def _scenario_rows(self, scenario, u, xs, held, rows: Rows, comps: list) -> list:
+        """Each stiffness scenario's rows (its equilibrium at the loading tension, its scenario-stage
+        requirements, the release's simplex weights); returns each scenario's context for the
+        objective (ROF, bowstringing and stress terms)."""
         # where the released finger starts to extend, at least ``extends`` (the bound, or the
         # objective's epigraph variable): max over joints of a margin >= 0, exactly, with a weight
         # per joint on the simplex and sum(weight * margin) >= 0 (its largest value over the simplex)
-        extends, self.release_epi = self._release_target()
-        self.n_pick = 3 * self.ns if extends is not None else 0
-        pick = ca.SX.sym("pick", self.n_pick)
-        pinch_vars = ca.SX.sym("pinch", self.n_pinch)
-        equilibrium = self._equilibrium_function(u, params, share)  # at a given tension: cases, first touches
-        held = self._pinch_rows(u, params, tension, equilibrium, pinch_vars, rows, comps)
+        extends = self._release_target()
+        picks = ca.vertsplit(self.blocks.symbols["pick"], 3) if self._releases() else []
+        contexts = []
         for s, m in enumerate(self.scenarios):
             force, xi, place = held[s][:3] if held else (ca.DM.zeros(2), 0.0, ca.DM.zeros(2))
             g_s, rof_s, bw_s, ps_s, comp_s, release_s = scenario(u, xs[s], ca.DM(m), self.eps, self.bounds_sym,
                                                                  0.0 if extends is None else extends, force, xi, place)
             rows.extend(Rows([g_s], self._scenario_lbg, self._scenario_ubg))
-            if self.n_pick:
-                weights = pick[3 * s: 3 * s + 3]
-                rows.add(ca.sum1(weights) - 1, 0.0, 0.0)
-                rows.add(ca.dot(weights, release_s), 0.0, ca.inf)
-            rofs.append(rof_s)
-            bws.append(bw_s)
-            stresses.append(ps_s)
+            if picks:
+                rows.add(ca.sum1(picks[s]) - 1, 0.0, 0.0)
+                rows.add(ca.dot(picks[s], release_s), 0.0, ca.inf)
+            contexts.append(SimpleNamespace(rof_deg=rof_s, bowstringing_terms=_list(bw_s), stress_terms=_list(ps_s)))
             comps.append(comp_s)
-        self.cases = loading_cases(problem.constraints)
-        if "residual_flexion_deg_max" in self.active:  # the finger let go: the equilibrium at 0 N
-            self.cases.append(LoadingCase("released", 0.0))
-        self._case_rows(u, equilibrium, xs, rows, comps)
-        xs += [h[3] for h in held]  # the first touches' states, after the cases'
-        pinch_forces = [h[4] for h in held]
-        if "tension_N_max" in self.active:
-            rows.add(tension / self._bound("tension_N_max") - 1, -ca.inf, -BACKOFF)
-        grasps = self._contact_rows(xs[: self.ns], rows)
-        geometry = geometry_constraints(self.layout, params, {v.target for v in self.space.variables})
-        if geometry:
-            rows.add(ca.vertcat(*geometry), 0.0, ca.inf)
-        X = ca.vertcat(*xs)
-        epi, f, user, objective_rows = self._objective(tension, rofs, bws, stresses, grasps)
-        rows.extend(objective_rows)
-        self.n_epi = epi.shape[0]
-        self.w = ca.vertcat(u, X, epi, pick, pinch_vars)
-        self.comp_fn = ca.Function("complementarity", [self.w], [ca.mmax(ca.vertcat(*comps))])
-        self.pinch_force_fn = ca.Function("pinch_force", [self.w], [ca.vertcat(*pinch_forces)]) if pinch_forces \
-            else None
-        self.objective_fn = ca.Function("objective", [self.w], [user])
-        self.g = ca.vertcat(*rows.g)
-        self.lbg, self.ubg = np.array(rows.lbg, dtype=float), np.array(rows.ubg, dtype=float)
-        self.stress_all, self.bw_all = ca.vertcat(*stresses), ca.vertcat(*bws)
-        self.options = {"ipopt": {**DEFAULT_IPOPT, **problem.solver}, "print_time": False, "error_on_fail": False}
-        self._user_hessian_or_cap = bool({"max_iter", "hessian_approximation"} & set(problem.solver))
-        exact = dict(self.options["ipopt"]) if self._user_hessian_or_cap else \
-            {**self.options["ipopt"], "max_iter": EXACT_ITERATIONS}
-        self.solver = ca.nlpsol("tpsopt", "ipopt", {"x": self.w, "p": ca.vertcat(self.eps, self.bounds_sym),
-                                                    "f": f, "g": self.g}, {**self.options, "ipopt": exact})
-        self._f, self._quasi_newton_solver, self.quasi_newton_retries = f, None, 0
-        self._tie = {}
+        return contexts
 
-    # builders
+    def _program_context(self, tension, xs):
+        """The program-stage context of the catalogue's NLP expressions (see ``tpsopt.design.requirements``)."""
+        high = max((v.high for v in self.space.variables if v.target == "tension_N"), default=1.0)
+        return SimpleNamespace(tension_N=tension, contact_forces_N=self._contact_forces(xs), tension_high_N=high)
 
-    def _bound(self, key):
-        return self.bounds_sym[self.active.index(key)]
+    def _stage(self, stage: str) -> list:
+        """The active requirements whose rows are built at one stage of the assembly."""
+        return [e for e in self.entries if e.stage == stage]
 
-    def _case_rows(self, u, equilibrium, xs, rows: Rows, comps: list) -> None:
+    def _bound_symbols(self) -> dict:
+        return {k: self.bounds_sym[i] for i, k in enumerate(self.active)}
+
+    def _variables(self) -> Blocks:
+        """The variable blocks and their bounds (the state's joint angles are set per solve: see
+        :meth:`_variable_bounds`)."""
+        limits = [math.radians(a) for a in self.problem.design.finger.limits_deg]
+        nf = len(self.layout.flexible)
+        pulleys_low, pulleys_high = [0.0, -math.pi / 2] * nf, [1.0, math.pi / 2] * nf
+        if self.layout.contact:  # the object's push on each phalanx, N
+            pulleys_low, pulleys_high = pulleys_low + [0.0] * 3, pulleys_high + [CONTACT_FORCE_MAX_N] * 3
+        self._state_bounds = (pulleys_low, pulleys_high, limits)
+        n_held = self.ns if self._stage("pinch") else 0
+        blocks = Blocks()
+        blocks.add("u", ca.SX.sym("u", self.nu), np.zeros(self.nu), np.ones(self.nu))
+        blocks.add("x", ca.SX.sym("x", self.nx * self.ns), np.tile([-math.pi / 2] * 3 + pulleys_low, self.ns),
+                   np.tile(limits + pulleys_high, self.ns))
+        blocks.add("cases", ca.SX.sym("x_cases", self.nx * self.ns * len(self.cases)),
+                   np.concatenate([case.angles_low_rad(limits) + pulleys_low for case in self.cases] * self.ns)
+                   if self.cases else np.zeros(0), np.tile(limits + pulleys_high, self.ns * len(self.cases)))
+        blocks.add("onsets", ca.SX.sym("x_onset", self.nx * n_held), np.tile([-math.pi / 2] * 3 + pulleys_low, n_held),
+                   np.tile(limits + pulleys_high, n_held))
+        n_epi = 1 if self._uses_epigraph() else 0
+        blocks.add("epigraph", ca.SX.sym("t", n_epi), np.zeros(n_epi), np.full(n_epi, np.inf))
+        n_pick = 3 * self.ns if self._releases() else 0
+        blocks.add("pick", ca.SX.sym("pick", n_pick), np.zeros(n_pick), np.ones(n_pick))
+        blocks.add("pinch", ca.SX.sym("pinch", 3 * n_held), np.tile([0.0, -CONTACT_FORCE_MAX_N, -CONTACT_FORCE_MAX_N],
+                                                                    n_held),
+                   np.tile([np.inf, CONTACT_FORCE_MAX_N, CONTACT_FORCE_MAX_N], n_held))
+        return blocks
+
+    def _releases(self) -> bool:
+        """Whether the program holds where the released finger starts to extend (a bound or the objective)."""
+        return self.objective.epigraph == "release" or bool(self._stage("release"))
+
+    def _uses_epigraph(self) -> bool:
+        o = self.objective
+        several = self.ns > 1
+        return o.epigraph in ("always", "release") or (o.epigraph == "several" and several)
+
+    def _case_rows(self, u, equilibrium, rows: Rows, comps: list) -> None:
         """A spec's full flexion and posture, and the finger let go: one more equilibrium per case
-        and scenario, at its tension (its state appended to ``xs``, its rows to ``rows``)."""
-        for m in self.scenarios:
-            for case in self.cases:
-                xs.append(ca.SX.sym(f"x_{case.kind}", self.nx))
-                g_c, comp_c = equilibrium(u, xs[-1], ca.DM(m), case.tension_N, self.eps)
-                rows.extend(Rows([g_c], self._equilibrium_lbg, self._equilibrium_ubg))
-                comps.append(comp_c)
-                if case.kind == "released":
-                    rows.add((xs[-1][0] + xs[-1][1] + xs[-1][2]) / RAD_PER_DEG
-                             - self._bound("residual_flexion_deg_max"), -ca.inf, -BACKOFF)
+        and scenario, at its tension (its state in the ``cases`` block, its rows in ``rows``)."""
+        states = ca.vertsplit(self.blocks.symbols["cases"], self.nx) if self.cases else []
+        bounds = self._bound_symbols()
+        for k, (m, case) in enumerate(itertools.product(self.scenarios, self.cases)):
+            x = states[k]
+            g_c, comp_c = equilibrium(u, x, ca.DM(m), case.tension_N, self.eps)
+            rows.extend(Rows([g_c], self._equilibrium_lbg, self._equilibrium_ubg))
+            comps.append(comp_c)
+            if case.kind == "released":
+                rows.extend(requirement_rows(self._stage("released"), bounds,
+                                             SimpleNamespace(rof_deg=(x[0] + x[1] + x[2]) / RAD_PER_DEG)))
 
-    def _pinch_rows(self, u, params, tension, equilibrium, extra, rows: Rows, comps: list) -> list:
+    def _pinch_rows(self, u, params, tension, equilibrium, rows: Rows, comps: list) -> list:
         """A fingertip held where it first touched (``tpsopt.solvers.pinch``), per scenario: the
         first touch, an equilibrium at a tension T_on <= T with the distal gap and push zero; the
         state at T (the scenario's own) is then the held one, with the object's force F at the
         touched point (``_scenario_function``); F's normal part at least the bound and within the
         friction cone. Returns per scenario (F, the touched point's place along the distal phalanx
         mm, its place mm, the first touch's state, F_n); empty without a held fingertip."""
-        out = []
-        for s, m in enumerate(self.scenarios if self.n_pinch else ()):
+        if not self._stage("pinch"):
+            return []
+        out, bounds = [], self._bound_symbols()
+        onsets = ca.vertsplit(self.blocks.symbols["onsets"], self.nx)
+        extra = ca.vertsplit(self.blocks.symbols["pinch"], 3)
+        for s, m in enumerate(self.scenarios):
             scaled = _scaled_stiffness(params, ca.DM(m))
-            onset = ca.SX.sym("x_onset", self.nx)
-            t_on, force = extra[3 * s], extra[3 * s + 1: 3 * s + 3]
+            onset, t_on, force = onsets[s], extra[s][0], extra[s][1:3]
             g, comp = equilibrium(u, onset, ca.DM(m), t_on, self.eps)
             rows.extend(Rows([g], self._equilibrium_lbg, self._equilibrium_ubg))
             comps.append(comp)
@@ -344,31 +446,25 @@ class Program:
             f_t = -force[0] * normal[1] + force[1] * normal[0]
             mu = scaled["object.friction"]
             rows.add(ca.vertcat(mu * f_n - f_t, mu * f_n + f_t), 0.0, ca.inf)
-            rows.add(f_n / self._bound("pinch_force_N_min") - 1, BACKOFF, ca.inf)
+            rows.extend(requirement_rows(self._stage("pinch"), bounds, SimpleNamespace(normal_force_N=f_n)))
             out.append((force, xi, ca.vertcat(place[0], place[1]), onset, f_n))
         return out
 
-    def _contact_rows(self, xs, rows: Rows) -> list:
-        """The grasp force of each scenario's state (N; empty without an object), and the rows of
-        the grasp and fingertip force bounds."""
+    def _contact_forces(self, xs) -> list:
+        """The object's pushes on the three phalanges of each scenario's state, N (empty without an object)."""
         if not self.layout.contact:
             return []
-        forces = [[x[contact_index(self.layout, i)] * FORCE_SCALE_N for i in range(3)] for x in xs]
-        for key, pick in (("grasp_force_N_min", sum), ("fingertip_force_N_min", lambda f: f[2])):
-            if key in self.active:
-                for f in forces:
-                    rows.add(pick(f) / self._bound(key) - 1, BACKOFF, ca.inf)
-        return [sum(f) for f in forces]
+        return [[x[contact_index(self.layout, i)] * FORCE_SCALE_N for i in range(3)] for x in xs]
 
     def _release_target(self):
-        """(the tension the released finger must start to extend above, or None; the objective's
-        epigraph variable when it maximises that tension, else an empty symbol)."""
-        epi = ca.SX.sym("t_release", 1 if self.problem.objective[1] == "release_extends" else 0)
-        if epi.shape[0]:
-            return epi[0], epi
-        if "release_extends_N_min" in self.active:
-            return self._bound("release_extends_N_min") * (1 + BACKOFF), epi
-        return None, epi
+        """The tension the released finger must start to extend above (the objective's epigraph
+        variable when it maximises that tension, the bound, or None without a release)."""
+        if self.objective.epigraph == "release":
+            return self.blocks.symbols["epigraph"][0]
+        release = self._stage("release")
+        if release:
+            return self._bound_symbols()[release[0].key] * (1 + BACKOFF)
+        return None
 
     def _model_inputs(self, u):
         """Parameters (SX, by name), tension and share with the free values set from u."""
@@ -388,29 +484,34 @@ class Program:
         scaled = _scaled_stiffness(params, multipliers)
         x = ca.SX.sym("x", self.nx)
         state = [x[i] for i in range(self.nx)]
+        pinch = bool(self._stage("pinch"))
         # a held fingertip (``_pinch_rows``): the object's force F at the touched point, which stays put
         held_force, held_xi, held_place = ca.SX.sym("F_N", 2), ca.SX.sym("xi_mm"), ca.SX.sym("place_mm", 2)
-        point = held_point(finger_geometry(self.layout, scaled, state), scaled, held_xi) if self.n_pinch else None
+        point = held_point(finger_geometry(self.layout, scaled, state), scaled, held_xi) if pinch else None
         st = evaluate(self.layout, scaled, state, tension, share,
-                      extra_force=(DISTAL, point, (held_force[0], held_force[1])) if self.n_pinch else None)
+                      extra_force=(DISTAL, point, (held_force[0], held_force[1])) if pinch else None)
         outputs = state_outputs(self.layout, scaled, state, tension, share)
         self.output_names = tuple(outputs)
         self.outputs_fn = ca.Function("outputs", [u, x, multipliers], [ca.vertcat(*outputs.values())])
         rows, products = equilibrium_constraints(self.layout, scaled, state, st, self.eps)
-        if self.n_pinch:  # F replaces the frictionless push of the distal phalanx
+        if pinch:  # F replaces the frictionless push of the distal phalanx
             rows.add(x[contact_index(self.layout, DISTAL)], 0.0, 0.0)
             rows.add(ca.vertcat(point[0] - held_place[0], point[1] - held_place[1]), 0.0, 0.0)
-        rof = (x[0] + x[1] + x[2]) / RAD_PER_DEG
-        bw = bowstringing_terms(self.layout, outputs, self.problem.constraints["bowstringing_joints"])
-        ps = stress_terms(self.layout, st, scaled)
-        bound = {k: self.bounds_sym[i] for i, k in enumerate(self.active)}
-        rows.extend(requirement_constraints(bound, rof, bw, ps, sum(self.problem.design.finger.limits_deg)))
+        joints = self.problem.constraints["bowstringing_joints"]
+        context = SimpleNamespace(
+            outputs=outputs, rof_deg=(x[0] + x[1] + x[2]) / RAD_PER_DEG, fmin=ca.fmin,
+            bowstringing_terms=bowstringing_terms(self.layout, outputs, joints),
+            stress_terms=stress_terms(self.layout, st, scaled),
+            full_flexion_deg=sum(self.problem.design.finger.limits_deg))
+        bounds = {k: self.bounds_sym[i] for i, k in enumerate(self.active)}
+        rows.extend(requirement_rows(self._stage("scenario"), bounds, context))
         extends = ca.SX.sym("extends_N")
         release = release_margins(self.layout, scaled, st, share, extends) if self.layout.friction else [0.0] * 3
         self._scenario_lbg, self._scenario_ubg = rows.lbg, rows.ubg
         return ca.Function("scenario", [u, x, multipliers, self.eps, self.bounds_sym, extends, held_force, held_xi,
                                         held_place],
-                           [ca.vertcat(*rows.g), rof, ca.vertcat(*bw), ca.vertcat(*ps), ca.mmax(ca.vertcat(*products)),
+                           [ca.vertcat(*rows.g), context.rof_deg, ca.vertcat(*context.bowstringing_terms),
+                            ca.vertcat(*context.stress_terms), ca.mmax(ca.vertcat(*products)),
                             ca.vertcat(*release)])
 
     def _equilibrium_function(self, u, params, share) -> ca.Function:
@@ -426,65 +527,37 @@ class Program:
         return ca.Function("case", [u, x, multipliers, tension, self.eps],
                            [ca.vertcat(*rows.g), ca.mmax(ca.vertcat(*products))])
 
-    def _objective(self, tension, rofs, bws, stresses, grasps):
-        """(epigraph variable, scaled objective f, objective in user units, epigraph rows)."""
-        what = self.problem.objective[1]
-        if what in ("grasp_force", "release_extends"):
-            return self._force_objective(grasps)
-        robust_rof = what == "rof" and self.ns > 1
-        epi = ca.SX.sym("t", 1 if what in ("bowstringing", "pulley_stress") or robust_rof else 0)
-        rows = Rows()
-        if what == "rof":
-            user = epi[0] if robust_rof else rofs[0]
-            if robust_rof:
-                for r in rofs:
-                    rows.add(r - epi[0], 0.0, ca.inf)
-            return epi, -user * RAD_PER_DEG, user, rows
-        if what == "tension":
-            high = max(v.high for v in self.space.variables if v.target == "tension_N")
-            return epi, tension / high, tension, rows
-        for t in (bws if what == "bowstringing" else stresses):
-            rows.add(epi[0] - t, 0.0, ca.inf)
-        return epi, epi[0] / (10 if what == "bowstringing" else 1), epi[0], rows
-
-    def _force_objective(self, grasps):
-        """The most grasp force (the least over the scenarios, as the ROF), or the latest tension
-        at which the released finger starts to extend (its rows are the scenarios' simplex weights)."""
-        if self.problem.objective[1] == "grasp_force":
-            epi, rows = ca.SX.sym("t", 1 if self.ns > 1 else 0), Rows()
-            for g in grasps if self.ns > 1 else ():
-                rows.add(g - epi[0], 0.0, ca.inf)
-            user = epi[0] if self.ns > 1 else grasps[0]
-            return epi, -user / 10, user, rows
-        rows = Rows()
-        if "release_extends_N_min" in self.active:
-            rows.add(self.release_epi[0] / self._bound("release_extends_N_min") - 1, BACKOFF, ca.inf)
-        return self.release_epi, -self.release_epi[0] / 10, self.release_epi[0], rows
+    def _objective(self, scenarios: list, program):
+        """(scaled objective f, objective in user units, epigraph rows) of the catalogue's objective:
+        its terms (one per scenario, or per joint and pulley) bounded by the epigraph variable where
+        there are several (a min-max), or the one term itself."""
+        o, rows = self.objective, Rows()
+        maximize = o.sense == "maximize"
+        epi = self.blocks.symbols["epigraph"]
+        if o.epigraph == "release":
+            release = self._stage("release")
+            if release:
+                rows.add(epi[0] / self._bound_symbols()[release[0].key] - 1, BACKOFF, ca.inf)
+            user = epi[0]
+        else:
+            terms = o.terms(scenarios, program)
+            for t in terms if epi.shape[0] else ():
+                rows.add(t - epi[0] if maximize else epi[0] - t, 0.0, ca.inf)
+            user = epi[0] if epi.shape[0] else terms[0]
+        scale = o.scale(program) if callable(o.scale) else o.scale
+        return (-user if maximize else user) / scale, user, rows
 
     def _variable_bounds(self, bounds=None):
         """Bounds of the program's variables. Where the ROF bound asks for full flexion, every
         joint angle is fixed at its limit: the state is then known, and the joint pairs (gap 0,
         reaction >= 0) are no longer complementarities; at the least tension for full flexion the
         last joint locks with no reaction, a degenerate pair the relaxation converges to slowly."""
-        limits = [math.radians(a) for a in self.problem.design.finger.limits_deg]
-        nf = len(self.layout.flexible)
-        rof_min = {**self.problem.constraints, **(bounds or {})}.get("rof_deg_min", -math.inf)
-        full = rof_min >= sum(self.problem.design.finger.limits_deg) * (1 - 1e-12)
-        pulleys_low, pulleys_high = [0.0, -math.pi / 2] * nf, [1.0, math.pi / 2] * nf
-        if self.layout.contact:  # the object's push on each phalanx, N
-            pulleys_low, pulleys_high = pulleys_low + [0.0] * 3, pulleys_high + [CONTACT_FORCE_MAX_N] * 3
-        x_low = (limits if full else [-math.pi / 2] * 3) + pulleys_low
-        x_high = limits + pulleys_high
-        case_low = [case.angles_low_rad(limits) + pulleys_low for case in self.cases] * self.ns
-        case_high = [limits + pulleys_high] * len(self.cases) * self.ns
-        pinch_low = ([-math.pi / 2] * 3 + pulleys_low) * (self.n_pinch // 3)  # the first touches
-        pinch_high = (limits + pulleys_high) * (self.n_pinch // 3)
-        force_low, force_high = [0.0, -CONTACT_FORCE_MAX_N, -CONTACT_FORCE_MAX_N], [np.inf, CONTACT_FORCE_MAX_N,
-                                                                                     CONTACT_FORCE_MAX_N]
-        return (np.r_[np.zeros(self.nu), x_low * self.ns, *case_low, pinch_low, [0.0] * self.n_epi,
-                      [0.0] * self.n_pick, force_low * (self.n_pinch // 3)],
-                np.r_[np.ones(self.nu), x_high * self.ns, *case_high, pinch_high, [np.inf] * self.n_epi,
-                      [1.0] * self.n_pick, force_high * (self.n_pinch // 3)])
+        rof_key = catalogue.by_quantity("rof_deg").key
+        rof_min = {**self.problem.constraints, **(bounds or {})}.get(rof_key, -math.inf)
+        if rof_min < sum(self.problem.design.finger.limits_deg) * (1 - 1e-12):
+            return self.blocks.bounds()
+        pulleys_low, _, limits = self._state_bounds
+        return self.blocks.bounds({"x": (np.tile(limits + pulleys_low, self.ns), self.blocks.high["x"])})
 
     def bound_values(self, overrides=None) -> list[float]:
         """The constraint bounds in the order of the program's parameters."""
@@ -506,13 +579,16 @@ class Program:
         verified metrics (for the objective's epigraph variable), one state per loading case
         (default x0) and, for a held fingertip, (first touch tension, its state, the held state,
         the force) (default: half the tension, x0, x0, none; the held state replaces x0)."""
-        epi = [objective_value(self.problem.objective[1], metrics)] if self.n_epi else []
+        n_held = self.blocks.size("onsets") // self.nx
         cases = [case_states[k] if k < len(case_states) else x0 for k in range(len(self.cases))]
         t_on, onset, held, force = pinch_start or (metrics["tension_N"] / 2, x0, x0, np.zeros(2))
         if pinch_start is not None:  # the scenarios' states are the held ones
             x0 = held
-        return np.r_[u0, np.tile(x0, self.ns), *(cases * self.ns), *[onset] * (self.n_pinch // 3), epi,
-                     np.full(self.n_pick, 1 / 3), [t_on, *force] * (self.n_pinch // 3)]
+        epi = [metrics[self.objective.quantity]] * self.blocks.size("epigraph")
+        return self.blocks.pack({
+            "u": u0, "x": np.tile(x0, self.ns), "cases": np.concatenate(cases * self.ns) if cases else [],
+            "onsets": np.tile(onset, n_held), "epigraph": epi, "pick": np.full(self.blocks.size("pick"), 1 / 3),
+            "pinch": np.tile([t_on, *force], n_held)})
 
     def complementarity(self, w) -> float:
         """The largest complementarity product (gap * force) over every state of a program vector."""
@@ -521,28 +597,29 @@ class Program:
     def case_state(self, w, scenario: int, kind: str) -> np.ndarray:
         """The state of one loading case (``full``, ``posture``, ``released``) of one scenario."""
         c = next(k for k, case in enumerate(self.cases) if case.kind == kind)
-        start = self.nu + self.nx * (self.ns + scenario * len(self.cases) + c)
-        return np.asarray(w[start: start + self.nx])
+        states = self.blocks.unpack(w)["cases"].reshape(-1, self.nx)
+        return states[scenario * len(self.cases) + c].copy()
 
     def split(self, w):
         """(u, [x per scenario]) of a program vector."""
-        u = w[: self.nu]
-        xs = [w[self.nu + s * self.nx: self.nu + (s + 1) * self.nx] for s in range(self.ns)]
-        return u, xs
+        blocks = self.blocks.unpack(w)
+        return blocks["u"], list(blocks["x"].reshape(self.ns, self.nx))
 
     def program_metrics(self, w) -> list[dict]:
-        """The program's ROF, Bw (over the constrained joints) and PS, per stiffness scenario."""
+        """The program's catalogued quantities (``tpsopt.design.requirements.measure``: ROF, Bw over
+        the constrained joints, PS, ...), per stiffness scenario."""
         u, xs = self.split(w)
         joints = self.problem.constraints["bowstringing_joints"]
         tension = float(np.asarray(self.params_fn(u)[1]).ravel()[0])
         out = []
         for s, (x, m) in enumerate(zip(xs, self.scenarios, strict=True)):
             y = dict(zip(self.output_names, np.asarray(self.outputs_fn(u, x, m)).ravel(), strict=True))
+            y["tension_N"] = tension
             if any(c.kind == "released" for c in self.cases):
                 y["residual_flexion_deg"] = float(np.degrees(self.case_state(w, s, "released")[:3].sum()))
             if self.pinch_force_fn is not None:
                 y["pinch_force_N"] = float(np.asarray(self.pinch_force_fn(w)).ravel()[s])
-            out.append({**state_metrics(self.layout, y, joints), "tension_N": tension, **extra_metrics(y)})
+            out.append(catalogue.measure(y, joints))
         return out
 
     def solve(self, w0, bounds=None):
@@ -553,13 +630,12 @@ class Program:
         Hessian indefinite, and from some starts IPOPT then stalls at a feasible point with a dual
         infeasibility of 1e-2 until its cap (both-tendons: 5 of 14 starts hit 400); such a start
         is solved again from w0 with a quasi-Newton (L-BFGS) Hessian of the same exact gradients,
-        up to the full cap. ``iterations`` counts both; ``quasi_newton_retries`` how often."""
+        up to the full cap. ``iterations`` counts both."""
         b = self.bound_values(bounds)
         lbw, ubw = self._variable_bounds(bounds)
         w, status, iterations = _relaxed(self.solver, w0, lbw, ubw, self.lbg, self.ubg, lambda eps: [eps, *b])
         if status != "Maximum_Iterations_Exceeded" or self._user_hessian_or_cap:
             return w, status, iterations
-        self.quasi_newton_retries += 1
         w2, status2, iterations2 = _relaxed(self._quasi_newton(), w0, lbw, ubw, self.lbg, self.ubg,
                                             lambda eps: [eps, *b])
         if status2 in SUCCESS:
@@ -579,12 +655,12 @@ class Program:
         ``held`` (its user units: at least that ROF, at most that tension or bowstringing)."""
         if least not in self._tie:
             t, limit = ca.SX.sym("t_tie"), ca.SX.sym("held")
-            sense = 1.0 if self.problem.objective[0] == "maximize" else -1.0
+            sense = 1.0 if self.objective.sense == "maximize" else -1.0
             terms = self.stress_all if least == "pulley_stress" else self.bw_all
             g = ca.vertcat(self.g, sense * (self.objective_fn(self.w) - limit), t - terms)
             lbg = np.r_[self.lbg, 0.0, np.zeros(terms.shape[0])]
             ubg = np.r_[self.ubg, np.inf, np.full(terms.shape[0], np.inf)]
-            scale = self.problem.constraints.get("bowstringing_mm_max", 10.0)
+            scale = self.problem.constraints.get(catalogue.by_quantity("bowstringing_mm").key, 10.0)
             f = t + 1e-3 * ca.sum1(self.bw_all) / scale if least == "pulley_stress" else t / scale
             solver = ca.nlpsol(f"tpsopt_least_{least}", "ipopt", {"x": ca.vertcat(self.w, t),
                                                                   "p": ca.vertcat(self.eps, self.bounds_sym, limit),

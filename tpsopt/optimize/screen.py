@@ -12,10 +12,11 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from tpsopt.design import requirements as catalogue
 from tpsopt.design.domain import Design, with_stiffness
 from tpsopt.design.errors import ConfigError
+from tpsopt.design.requirements import violations
 from tpsopt.names import JOINTS
-from tpsopt.optimize.limits import better, extra_metrics, objective_value, violations
 from tpsopt.optimize.sobol import sobol
 from tpsopt.optimize.space import DesignSpace
 
@@ -72,31 +73,14 @@ def sample_count(problem) -> int:
 
 
 def metrics_of(row, joints, tension_N: float) -> dict | None:
-    """ROF, Bw (over ``joints``), PS and tension of one row of :func:`tpsopt.evaluate`'s table."""
+    """The catalogued quantities (ROF, Bw over ``joints``, PS, tension, ...) of one row of
+    :func:`tpsopt.evaluate`'s table; None where it did not converge."""
     if not row["converged"]:
         return None
-    bw = [row[f"bowstringing_{j}_mm"] for j in joints if f"bowstringing_{j}_mm" in row]
+    row = {**row, "tension_N": tension_N}
     if "rof_0.0_deg" in row:
-        row = {**row, "residual_flexion_deg": row["rof_0.0_deg"]}
-    return {"rof_deg": float(sum(row[f"theta_{j}_deg"] for j in JOINTS)), "bowstringing_mm": float(max(bw)),
-            "pulley_stress_MPa": float(row["pulley_stress_MPa"]), "tension_N": tension_N, **extra_metrics(row)}
-
-
-def worst_of(metrics: list[dict]) -> dict:
-    """The worst over stiffness scenarios: least ROF, most bowstringing and pulley stress (and,
-    with friction, the least tension the finger holds down to on release)."""
-    out = {"rof_deg": min(m["rof_deg"] for m in metrics),
-           "bowstringing_mm": max(m["bowstringing_mm"] for m in metrics),
-           "pulley_stress_MPa": max(m["pulley_stress_MPa"] for m in metrics),
-           "tension_N": metrics[0]["tension_N"]}
-    if "release_extends_N" in metrics[0]:
-        out["release_extends_N"] = min(m["release_extends_N"] for m in metrics)
-    if "residual_flexion_deg" in metrics[0]:
-        out["residual_flexion_deg"] = max(m["residual_flexion_deg"] for m in metrics)
-    for key in ("grasp_force_N", "fingertip_force_N", "pinch_force_N"):
-        if key in metrics[0]:
-            out[key] = min(m[key] for m in metrics)
-    return out
+        row["residual_flexion_deg"] = row["rof_0.0_deg"]
+    return catalogue.measure(row, joints)
 
 
 def normalised_violation(bounds: dict, metrics: dict) -> float:
@@ -180,9 +164,9 @@ def candidates(problem, valid, records: list[dict], per_sample: int) -> list[Can
         metrics = [metrics_of(r, joints, design.loading.tension_N) for r in rows]
         if any(m is None for m in metrics):
             continue
-        worst = worst_of(metrics)
+        worst = catalogue.worst_of(metrics)
         locks = "+".join(j for j in JOINTS if math.isfinite(rows[0].get(f"lock_{j}_N", math.nan))) or "none"
-        out.append(Candidate(values, u, design, worst, objective_value(problem.objective[1], worst), 0.0, locks))
+        out.append(Candidate(values, u, design, worst, worst[problem.objective.quantity], 0.0, locks))
     return out
 
 
@@ -191,7 +175,7 @@ def rank(problem, loaded: list[Candidate], bounds=None) -> list[Candidate]:
     first (best objective first), then by violation."""
     limits = {**problem.constraints, **(bounds or {})}
     out = [replace(c, violation=normalised_violation(limits, c.metrics)) for c in loaded]
-    sign = -1.0 if problem.objective[0] == "maximize" else 1.0
+    sign = -1.0 if problem.objective.sense == "maximize" else 1.0
     out.sort(key=lambda c: (c.violation, sign * c.objective if c.feasible else 0.0))
     return out
 
@@ -214,5 +198,4 @@ def beats(problem, candidate: Candidate | None, value: float | None, tie: float)
         return False
     if value is None:
         return True
-    sense = problem.objective[0]
-    return better(sense, candidate.objective, value) and abs(candidate.objective - value) > tie
+    return problem.objective.better(candidate.objective, value) and abs(candidate.objective - value) > tie

@@ -13,11 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tpsopt.design import keypaths
-from tpsopt.design.domain import INSERTION_DEFAULTS, PULLEY_DEFAULTS, Design
+from tpsopt.design.domain import Design
 from tpsopt.design.problem import Problem
 from tpsopt.design.schema import placement_mm
-from tpsopt.names import PHALANGES
 
 
 @dataclass(frozen=True)
@@ -41,7 +39,7 @@ class DesignSpace:
 
     def __init__(self, problem: Problem):
         self.problem = problem
-        self.variables = tuple(_variable(problem, fv) for fv in problem.free)
+        self.variables = tuple(_variable(fv) for fv in problem.free)
 
     def targets(self, values: dict) -> dict[str, float]:
         """Model values (parameter names, ``tension_N``, ``fds_share``) of free values by path; a
@@ -87,24 +85,5 @@ class DesignSpace:
         return parameters, tension, share
 
 
-def _variable(problem: Problem, fv) -> Variable:
-    parts = keypaths.parse(fv.path)
-    if parts[0] == "loading":
-        return Variable(fv.path, parts[1], 0.0, 1.0, fv.low, fv.high, fv.start)
-    if tuple(parts[:2]) == ("tendons", "extensor"):
-        return Variable(fv.path, f"extensor.{parts[2]}", 0.0, 1.0, fv.low, fv.high, fv.start)
-    if parts[0] == "pulleys":
-        node = problem.raw["pulleys"][parts[1]]
-        prefix, key, defaults = node["name"], parts[2], PULLEY_DEFAULTS
-    else:
-        node = problem.raw["tendons"][parts[1]]["insertion"]
-        prefix, key, defaults = f"{parts[1]}.insertion", parts[3], INSERTION_DEFAULTS
-    phalanx = PHALANGES.index(node["phalanx"])
-    if key == "offset":
-        code = node["at"]  # P or D, checked when the problem was read
-        length = problem.design.finger.lengths_mm[phalanx]
-        base, gain = (0.0, 1.0) if code == "P" else (length, -1.0)
-        return Variable(fv.path, f"{prefix}.at_mm", base, gain, fv.low, fv.high, fv.start, phalanx)
-    offset = node.get("offset", defaults["offset"]) if key == "at" else None
-    target = f"{prefix}.{'at_mm' if key == 'at' else key}"
-    return Variable(fv.path, target, 0.0, 1.0, fv.low, fv.high, fv.start, phalanx, offset)
+def _variable(fv) -> Variable:
+    return Variable(fv.path, fv.target, fv.base, fv.gain, fv.low, fv.high, fv.start, fv.phalanx, fv.offset)

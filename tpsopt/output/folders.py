@@ -184,32 +184,29 @@ def write_solve(result, folder) -> None:
 
 def _start_label(result) -> str:
     """"start design", saying which constraints it breaks: an infeasible start is not a rival."""
-    from tpsopt.optimize.limits import BOUND_QUANTITY, UNITS, violations
+    from tpsopt.design import requirements as catalogue
     from tpsopt.optimize.multistart import verified_metrics
 
     start = result.start_result
     if start.failure:
         return "start design (its loading failed)"
     metrics = verified_metrics(result.problem, start)
-    broken = violations(result.problem.constraints, metrics)
+    broken = catalogue.violations(result.problem.constraints, metrics)
     if not broken:
         return "start design (feasible)"
-    short = {"bowstringing_mm": "Bw", "pulley_stress_MPa": "PS", "rof_deg": "ROF", "tension_N": "T",
-             "release_extends_N": "holds to", "residual_flexion_deg": "ROF at 0 N", "grasp_force_N": "grasp",
-             "fingertip_force_N": "tip", "pinch_force_N": "pinch"}
-    parts = [f"{short[q]} {metrics[q]:.1f} {UNITS[q]} vs {result.problem.constraints[k]:g}"
-             for k in broken for q in [BOUND_QUANTITY[k][0]]]
+    parts = [f"{e.short or e.quantity} {metrics[e.quantity]:.1f} {e.unit} vs {result.problem.constraints[k]:g}"
+             for k in broken for e in [catalogue.requirement(k)] if e.quantity in metrics]
     return "start design, infeasible: " + ", ".join(parts)
 
 
 def write_pareto(result, folder) -> None:
     """``pareto.csv``, ``front.png`` (with the P/C/D grid where the problem has one), ``gallery.png``."""
-    from tpsopt.optimize.limits import BOUND_QUANTITY, OBJECTIVE_QUANTITY
+    from tpsopt.design import requirements as catalogue
     from tpsopt.output.shapes import shapes_at_tensions
 
     table = result.table
-    objective = "verified_" + OBJECTIVE_QUANTITY[result.problem.objective[1]]
-    quantities = ["verified_" + BOUND_QUANTITY[k][0] for k in result.vary]
+    objective = "verified_" + result.problem.objective.quantity
+    quantities = ["verified_" + catalogue.requirement(k).quantity for k in result.vary]
     with output_folder(folder) as out:
         table.to_csv(out / "pareto.csv", index=False)
         if len(result.grid):
@@ -220,7 +217,7 @@ def write_pareto(result, folder) -> None:
             ax = plot_front(result)
         else:
             ax = plots.plot_front_2d(table, quantities[0], quantities[1], objective)
-        ax.set_title(f"{result.problem.name}: {result.problem.objective[0]} {result.problem.objective[1]}",
+        ax.set_title(f"{result.problem.name}: {result.problem.objective.sense} {result.problem.objective.name}",
                      fontsize="small")
         plots.save(ax, out / "front.png")
         front = [s for (_, s), keep in zip(result.points, table["non_dominated"], strict=True) if keep]
@@ -246,8 +243,8 @@ def write_engine_check(design, engine: str, text: str, tension_N, path) -> None:
     from tpsopt.output.osim import run_opensim
     from tpsopt.output.shapes import shapes_at_tensions
     from tpsopt.output.sites import tendon_site_names
-    from tpsopt.solvers.inputs import layout_of
     from tpsopt.solvers.loading import simulate
+    from tpsopt.solvers.model_inputs import layout_of
 
     tension = tension_N or design.loading.tension_N
     result = simulate(design, tension_N=tension)

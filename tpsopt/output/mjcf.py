@@ -20,7 +20,7 @@ import numpy as np
 from tpsopt.design.domain import Design
 from tpsopt.names import JOINTS, PHALANGES
 from tpsopt.output.sites import MM, local_sites, stiffness_Nm_per_rad, tendon_site_names
-from tpsopt.solvers.inputs import layout_of
+from tpsopt.solvers.model_inputs import layout_of
 
 BODY_NAMES = PHALANGES
 
@@ -50,22 +50,8 @@ def to_mjcf(design: Design, tension_N: float | None = None) -> tuple[str, str]:
     """The MJCF text of a design, and a note on how flexible pulleys were exported."""
     layout = layout_of(design)
     sites, note = local_sites(design, tension_N)
-    f = design.finger
-    lengths = [v * MM for v in f.lengths_mm]
-    half = f.bone_width_mm / 2 * MM
     by_body = {b: [(n, x, y) for n, (bb, x, y) in sites.items() if bb == b] for b in range(4)}
-    lines = ["<!--", f"  tpsopt export of design: {escape(design.name)}"]
-    if design.source:
-        lines.append(f"  from: {escape(design.source)}")
-    lines += [f"  finger: lengths {list(f.lengths_mm)} mm, stiffness {list(f.stiffness_Nmm_per_deg)} N mm/deg "
-              f"(exported in N m/rad), neutral {list(f.neutral_deg)} deg, limits {list(f.limits_deg)} deg",
-              "  pulleys: " + "; ".join(f"{p.name} {p.kind} on the {p.phalanx} phalanx at {p.at_mm:g} mm, "
-                                         f"h {p.height_mm:g} w {p.width_mm:g}" for p in design.pulleys),
-              "  units: m, N, rad. Flexion is clockwise: hinge axes are -z. A pull of T newtons on a tendon is the",
-              "  control -T (a motor's positive force lengthens its tendon)."]
-    if note:
-        lines.append(f"  {escape(note)}")
-    lines.append("-->")
+    lines = _header_lines(design, note)
     lines += ['<mujoco model="tpsopt">', '  <compiler angle="radian"/>',
               '  <option gravity="0 0 0" timestep="0.0002" integrator="implicitfast"/>',
               '  <default>',
@@ -75,22 +61,7 @@ def to_mjcf(design: Design, tension_N: float | None = None) -> tuple[str, str]:
               "  </default>",
               "  <worldbody>"]
     lines += [f'    <site name="{n}" pos="{x:.12g} {y:.12g} 0"/>' for n, x, y in by_body[0]]
-    indent = "    "
-    for j in range(3):
-        x0 = 0.0 if j == 0 else lengths[j - 1]
-        k = stiffness_Nm_per_rad(f.stiffness_Nmm_per_deg[j])
-        lines.append(f'{indent}<body name="{BODY_NAMES[j]}" pos="{x0:.12g} 0 0">')
-        indent += "  "
-        low = math.radians(f.extension_limits_deg[j]) if f.extension_limits_deg else -math.pi / 2  # a stop, or none
-        lines.append(f'{indent}<joint name="{JOINTS[j]}" type="hinge" axis="0 0 -1" stiffness="{k:.12g}" '
-                     f'springref="{math.radians(f.neutral_deg[j]):.12g}" limited="true" '
-                     f'range="{low:.12g} {math.radians(f.limits_deg[j]):.12g}"/>')
-        lines.append(f'{indent}<geom name="{BODY_NAMES[j]}" type="box" pos="{lengths[j] / 2:.12g} 0 0" '
-                     f'size="{lengths[j] / 2 - f.flexure_length_mm / 2 * MM:.12g} {half:.12g} 0.005" mass="0.005"/>')
-        lines += [f'{indent}<site name="{n}" pos="{x:.12g} {y:.12g} 0"/>' for n, x, y in by_body[j + 1]]
-    for _ in range(3):
-        indent = indent[:-2]
-        lines.append(f"{indent}</body>")
+    lines += _body_lines(design.finger, by_body)
     lines += _object_lines(design)
     lines.append("  </worldbody>")
     if design.grasped is not None:  # each phalanx's bone against the object, frictionless as in tpsopt
@@ -108,6 +79,46 @@ def to_mjcf(design: Design, tension_N: float | None = None) -> tuple[str, str]:
         lines.append(f'    <motor name="{t.name}" tendon="{t.name}" gear="1" ctrllimited="true" ctrlrange="-100 0"/>')
     lines += ["  </actuator>", "</mujoco>", ""]
     return "\n".join(lines), note
+
+
+def _header_lines(design: Design, note: str) -> list[str]:
+    """The MJCF's leading comment: the design, its finger and pulleys, units and the export's note."""
+    f = design.finger
+    lines = ["<!--", f"  tpsopt export of design: {escape(design.name)}"]
+    if design.source:
+        lines.append(f"  from: {escape(design.source)}")
+    lines += [f"  finger: lengths {list(f.lengths_mm)} mm, stiffness {list(f.stiffness_Nmm_per_deg)} N mm/deg "
+              f"(exported in N m/rad), neutral {list(f.neutral_deg)} deg, limits {list(f.limits_deg)} deg",
+              "  pulleys: " + "; ".join(f"{p.name} {p.kind} on the {p.phalanx} phalanx at {p.at_mm:g} mm, "
+                                         f"h {p.height_mm:g} w {p.width_mm:g}" for p in design.pulleys),
+              "  units: m, N, rad. Flexion is clockwise: hinge axes are -z. A pull of T newtons on a tendon is the",
+              "  control -T (a motor's positive force lengthens its tendon)."]
+    if note:
+        lines.append(f"  {escape(note)}")
+    return lines + ["-->"]
+
+
+def _body_lines(f, by_body) -> list[str]:
+    """The three phalanges as nested bodies: each hinge (spring, limits) with its bone and sites."""
+    lengths = [v * MM for v in f.lengths_mm]
+    half = f.bone_width_mm / 2 * MM
+    lines, indent = [], "    "
+    for j in range(3):
+        x0 = 0.0 if j == 0 else lengths[j - 1]
+        k = stiffness_Nm_per_rad(f.stiffness_Nmm_per_deg[j])
+        lines.append(f'{indent}<body name="{BODY_NAMES[j]}" pos="{x0:.12g} 0 0">')
+        indent += "  "
+        low = math.radians(f.extension_limits_deg[j]) if f.extension_limits_deg else -math.pi / 2  # a stop, or none
+        lines.append(f'{indent}<joint name="{JOINTS[j]}" type="hinge" axis="0 0 -1" stiffness="{k:.12g}" '
+                     f'springref="{math.radians(f.neutral_deg[j]):.12g}" limited="true" '
+                     f'range="{low:.12g} {math.radians(f.limits_deg[j]):.12g}"/>')
+        lines.append(f'{indent}<geom name="{BODY_NAMES[j]}" type="box" pos="{lengths[j] / 2:.12g} 0 0" '
+                     f'size="{lengths[j] / 2 - f.flexure_length_mm / 2 * MM:.12g} {half:.12g} 0.005" mass="0.005"/>')
+        lines += [f'{indent}<site name="{n}" pos="{x:.12g} {y:.12g} 0"/>' for n, x, y in by_body[j + 1]]
+    for _ in range(3):
+        indent = indent[:-2]
+        lines.append(f"{indent}</body>")
+    return lines
 
 
 

@@ -29,7 +29,7 @@ from xml.sax.saxutils import escape
 from tpsopt.design.domain import Design
 from tpsopt.names import JOINTS, PHALANGES
 from tpsopt.output.sites import MM, local_sites, stiffness_Nm_per_rad, tendon_site_names
-from tpsopt.solvers.inputs import layout_of
+from tpsopt.solvers.model_inputs import layout_of
 
 DENSITY_KG_PER_M3 = 1050.0  # ABS
 LIMIT_STIFFNESS_NM_PER_DEG = 10.0

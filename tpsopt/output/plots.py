@@ -231,13 +231,7 @@ def _draw_state(ax, sh, color, alpha, final):
         ax.plot(flexure[:, 0], flexure[:, 1], color="k", lw=2.5, alpha=alpha, zorder=2)
     for z in sh["joints"]:
         ax.plot(*z, "o", color="k", ms=3, zorder=4)
-    for p in sh["pulleys"]:
-        style = {"ls": "--" if p["flexible"] else "-", "alpha": alpha if p["taut"] else 0.35 * alpha}
-        colour = PULLEY_COLORS[p["flexible"]]
-        middle = (p["q"] + p["s"]) / 2
-        ax.plot(*zip(p["base"], middle, strict=True), color=colour, lw=1.2, zorder=3, **style)
-        ax.plot(*zip(p["q"], p["s"], strict=True), color=colour, lw=MIN_BAR_PT, solid_capstyle="butt", zorder=3,
-                **style)
+    _draw_pulleys(ax, sh, alpha)
     for ins in sh["insertions"]:
         ax.plot(ins[:2, 0], ins[:2, 1], color="k", lw=MIN_BAR_PT, alpha=alpha, zorder=3)
     for name, path in sh["tendons"].items():
@@ -251,6 +245,17 @@ def _draw_state(ax, sh, color, alpha, final):
                         arrowprops={"arrowstyle": "-|>", "color": "tab:red", "lw": 1.2})
     if sh.get("object") is not None and final:
         _draw_object(ax, sh["object"])
+
+
+def _draw_pulleys(ax, sh, alpha):
+    """Each pulley's post and bar (flexible ones dashed, slack ones faint)."""
+    for p in sh["pulleys"]:
+        style = {"ls": "--" if p["flexible"] else "-", "alpha": alpha if p["taut"] else 0.35 * alpha}
+        colour = PULLEY_COLORS[p["flexible"]]
+        middle = (p["q"] + p["s"]) / 2
+        ax.plot(*zip(p["base"], middle, strict=True), color=colour, lw=1.2, zorder=3, **style)
+        ax.plot(*zip(p["q"], p["s"], strict=True), color=colour, lw=MIN_BAR_PT, solid_capstyle="butt", zorder=3,
+                **style)
 
 
 def _draw_object(ax, grasped):
@@ -419,12 +424,7 @@ def plot_fem_comparison(tables: dict, axes, limits_deg=(90.0, 100.0, 80.0)):
         for joint, ls in (("MCP", "-"), ("PIP", "--"), ("DIP", ":")):
             axes[1].plot(nominal["tension_N"], nominal[f"{model}_theta_{joint}_deg"], color=FEM_COLOURS[model],
                          ls=ls, label=f"{joint}, {model.upper()}")
-    axes[0].plot([], [], color="0.4", lw=0.7, ls="--", label="other strips of the band")
-    axes[0].plot([], [], "x", color="tab:orange", label="FEM stops (a joint at its limit)")
-    axes[2].plot([], [], color="k", lw=1.6, label=f"{own + ' joints, ' if own else ''}nominal strip"
-                 f"{' (others dashed)' if len(strips) > 1 else ''}")
-    for joint, marker in LOCK_MARKERS.items():
-        axes[2].plot([], [], marker, mfc="none", color="k", ls="none", label=f"PRBM {joint} locks")
+    _fem_keys(axes, own, len(strips) > 1)
     axes[0].set_ylabel("range of flexion (deg)")
     axes[1].set_ylabel("joint angle (deg)")
     axes[2].set_ylabel("PRBM - FEM, ROF (deg)")
@@ -438,6 +438,16 @@ def plot_fem_comparison(tables: dict, axes, limits_deg=(90.0, 100.0, 80.0)):
 
 
 FEM_COLOURS = {"prbm": "tab:blue", "fem": "tab:orange"}
+
+
+def _fem_keys(axes, own: str, several_strips: bool) -> None:
+    """The legend entries of the comparison's panels that no line carries."""
+    axes[0].plot([], [], color="0.4", lw=0.7, ls="--", label="other strips of the band")
+    axes[0].plot([], [], "x", color="tab:orange", label="FEM stops (a joint at its limit)")
+    axes[2].plot([], [], color="k", lw=1.6, label=f"{own + ' joints, ' if own else ''}nominal strip"
+                 f"{' (others dashed)' if several_strips else ''}")
+    for joint, marker in LOCK_MARKERS.items():
+        axes[2].plot([], [], marker, mfc="none", color="k", ls="none", label=f"PRBM {joint} locks")
 
 
 def _other_joint_model(table, model, axes):

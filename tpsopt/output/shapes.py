@@ -15,7 +15,7 @@ from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.loads import load_point
 from tpsopt.model.tendon import tendon_path
 from tpsopt.names import JOINTS, bowstringing_column, load_parameter
-from tpsopt.solvers.inputs import layout_of, parameters_of
+from tpsopt.solvers.model_inputs import layout_of, parameters_of
 
 
 def finger_shapes(design: Design, state, row) -> dict:

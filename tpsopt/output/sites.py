@@ -10,8 +10,8 @@ import numpy as np
 
 from tpsopt.design.domain import Design
 from tpsopt.model.geometry import finger_geometry
-from tpsopt.solvers.inputs import layout_of, parameters_of
 from tpsopt.solvers.loading import simulate
+from tpsopt.solvers.model_inputs import layout_of, parameters_of
 
 MM = 1e-3
 
@@ -30,28 +30,8 @@ def local_sites(design: Design, tension_N: float | None = None, target: str = "M
     layout = layout_of(design)
     params = parameters_of(design)
     tension = design.loading.tension_N if tension_N is None else tension_N
-    state = np.zeros(layout.state_size)
-    note = ""
-    if layout.flexible:
-        result = simulate(design, tension_N=tension)
-        if result.failure:
-            raise RuntimeError(f"cannot place the flexible pulleys: {result.failure}")
-        state = result.state_at(tension)
-        names = ", ".join(layout.pulleys[i].name for i in layout.flexible)
-        note = (f"flexible pulleys ({names}) cannot be slack loops in {target}: they are exported as fixed "
-                f"sites where they sit in tpsopt's equilibrium at {tension:g} N")
-    if layout.joint_model == "arc":
-        arc = (f"the arc joints (flexures bending at constant curvature) are exported as their pin equivalent, "
-               f"hinges at the flexure centres: {target} joints rotate about a fixed axis")
-        note = f"{note}; {arc}" if note else arc
-    left_out = [what for what, present in (("the extensor", layout.extensor is not None),
-                                          ("external loads", layout.loads),
-                                          ("the object", layout.contact and target != "MJCF"),
-                                          ("the hyperextension stops", layout.extension_stops and target != "MJCF"))
-                if present]
-    if left_out:
-        extra = f"{' and '.join(left_out)} {'is' if len(left_out) == 1 else 'are'} not exported to {target}"
-        note = f"{note}; {extra}" if note else extra
+    state, note = _placed_state(design, layout, tension, target)
+    note = _left_out_note(layout, target, note)
     # local coordinates do not depend on the joint angles (for either joint model): the straight finger
     state[:3] = 0.0
     geometry = finger_geometry(layout, params, state)
@@ -68,6 +48,35 @@ def local_sites(design: Design, tension_N: float | None = None, target: str = "M
     return sites, note
 
 
+def _placed_state(design: Design, layout, tension: float, target: str):
+    """The model state that places the flexible pulleys (the loading's at ``tension``), and its note."""
+    state = np.zeros(layout.state_size)
+    if not layout.flexible:
+        return state, ""
+    result = simulate(design, tension_N=tension)
+    if result.failure:
+        raise RuntimeError(f"cannot place the flexible pulleys: {result.failure}")
+    names = ", ".join(layout.pulleys[i].name for i in layout.flexible)
+    return result.state_at(tension), (f"flexible pulleys ({names}) cannot be slack loops in {target}: they are "
+                                      f"exported as fixed sites where they sit in tpsopt's equilibrium at "
+                                      f"{tension:g} N")
+
+
+def _left_out_note(layout, target: str, note: str) -> str:
+    """The export's note, with what the engine's model leaves out (the arc joints' curvature, ...)."""
+    if layout.joint_model == "arc":
+        arc = (f"the arc joints (flexures bending at constant curvature) are exported as their pin equivalent, "
+               f"hinges at the flexure centres: {target} joints rotate about a fixed axis")
+        note = f"{note}; {arc}" if note else arc
+    left_out = [what for what, present in (("the extensor", layout.extensor is not None),
+                                          ("external loads", layout.loads),
+                                          ("the object", layout.contact and target != "MJCF"),
+                                          ("the hyperextension stops", layout.extension_stops and target != "MJCF"))
+                if present]
+    if left_out:
+        extra = f"{' and '.join(left_out)} {'is' if len(left_out) == 1 else 'are'} not exported to {target}"
+        note = f"{note}; {extra}" if note else extra
+    return note
 
 
 def tendon_site_names(layout, tendon) -> list[str]:

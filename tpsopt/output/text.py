@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from tpsopt.design import requirements as catalogue
 from tpsopt.names import JOINTS
+from tpsopt.optimize.summary import ACTIVE
 
 
 def format_summary(summary: dict) -> str:
@@ -21,8 +23,21 @@ def format_summary(summary: dict) -> str:
     for t, rof in summary["rof_deg"].items():
         lines.append(f"  ROF at {t:>5} N       {rof:7.1f} deg")
     lines += _external_lines(summary)
+    lines += _state_lines(summary)
+    needed = summary.get("tension_for_rof_N")
+    if needed:
+        lines.append(f"  tension for ROF     {'  '.join(f'{r} deg {t:.3f} N' for r, t in needed.items())} (actuator)")
+    lines.append(f"  {summary['states']} states, largest equilibrium residual {summary['max_residual_Nmm']:.1e} N mm")
+    release = summary.get("release")
+    if release:
+        lines.append(_release_line(release))
+    return "\n".join(lines)
+
+
+def _state_lines(summary: dict) -> list[str]:
+    """The final state: joint angles, locks, bowstringing and stress with the critical ones, taut pulleys."""
     angles = "  ".join(f"{j} {a:.1f}" for j, a in summary["theta_deg"].items())
-    lines.append(f"  joint angles (deg)  {angles}")
+    lines = [f"  joint angles (deg)  {angles}"]
     if summary["lock_tension_N"]:
         locks = "  ".join(f"{j} at {t:.2f} N" for j, t in summary["lock_tension_N"].items())
         lines.append(f"  locked              {locks}")
@@ -36,14 +51,7 @@ def format_summary(summary: dict) -> str:
     if summary["taut"]:
         lines.append("  flexible pulleys    " + "  ".join(f"{p} {'taut' if t else 'slack'}"
                                                       for p, t in summary["taut"].items()))
-    needed = summary.get("tension_for_rof_N")
-    if needed:
-        lines.append(f"  tension for ROF     {'  '.join(f'{r} deg {t:.3f} N' for r, t in needed.items())} (actuator)")
-    lines.append(f"  {summary['states']} states, largest equilibrium residual {summary['max_residual_Nmm']:.1e} N mm")
-    release = summary.get("release")
-    if release:
-        lines.append(_release_line(release))
-    return "\n".join(lines)
+    return lines
 
 
 CONTACT_SHOWN_N = 1e-6  # a push below this is listed as no contact (the relaxation leaves ~1e-8 N)
@@ -175,3 +183,131 @@ def format_sweep(summary: dict) -> str:
         lines.append("  ROF percentiles " + ", ".join(f"{k[1:]}th {v:.1f} deg"
                                                      for k, v in summary["rof_percentiles_deg"].items()))
     return "\n".join(lines)
+
+
+def _fmt(values: dict, digits: int = 2) -> str:
+    return "  ".join(f"{k} {v:.{digits}f}" for k, v in values.items())
+
+
+def _failed_lines(summary: dict) -> list[str]:
+    lines = [f"{summary['name']}: no verified optimum ({summary['starts']} starts)"]
+    worst = summary.get("least_infeasible")
+    if worst:
+        broken = ", ".join(f"{k} by {v:.3g}" for k, v in worst["violations"].items()) or "none"
+        lines.append(f"  least infeasible verified point ({worst['start']}): ROF {worst['rof_deg']:.1f} deg, "
+                     f"Bw {worst['bowstringing_mm']:.2f} mm, PS {worst['pulley_stress_MPa']:.2f} MPa; "
+                     f"violates {broken}")
+    return lines
+
+
+def _loading_lines(summary: dict) -> list[str]:
+    load = summary["loading"]
+    locks = ", ".join(f"{j} at {t:.2f} N" for j, t in load["lock_tension_N"].items())
+    lines = [f"  ROF {summary['rof_deg']:.1f} deg at {summary['tension_N']:.3g} N; "
+             + (f"locked {locks}" if locks else "no joint locked")]
+    if "robust" in summary and "nominal" in summary["robust"]:
+        r = summary["robust"]
+        corner = r["worst_stiffness_multipliers"]
+        lines.append(f"  stiffness x {r['stiffness_band'][0]:g}..{r['stiffness_band'][1]:g}:  nominal / worst case "
+                     f"(worst corner, multipliers MCP PIP DIP)")
+        for q, label in (("rof_deg", "ROF (deg)"), ("bowstringing_mm", "Bw (mm)"),
+                         ("pulley_stress_MPa", "PS (MPa)")):
+            lines.append(f"    {label:10s} {r['nominal'][q]:8.2f} / {r['worst_case'][q]:8.2f}   "
+                         f"({' '.join(f'{m:g}' for m in corner[q])})")
+        lines.append("  (the per-joint values below are the nominal finger's)")
+    lines.append(f"  bowstringing (mm)   {_fmt(load['bowstringing_by_joint_mm'])}   critical "
+                 f"{load['bowstringing_by_joint_mm'][load['bowstringing_joint']]:.2f} at {load['bowstringing_joint']}")
+    if load.get("stress_by_pulley_MPa"):
+        lines.append(f"  pulley stress (MPa) {_fmt(load['stress_by_pulley_MPa'])}   critical "
+                     f"{load['stress_by_pulley_MPa'][load['pulley_stress_at']]:.2f} at {load['pulley_stress_at']}")
+    return lines
+
+
+def _binding_lines(summary: dict) -> list[str]:
+    b = summary["binding"]
+    lines = []
+    if b["constraints"]:
+        lines.append(f"  {'constraint':24s} {'limit':>9s} {'value':>11s} {'margin':>11s}")
+        for key, c in b["constraints"].items():
+            lines.append(f"  {key:24s} {c['limit']:9.3f} {c['value']:11.5f} {c['margin']:+11.5f}"
+                         f"{'  active' if c['active'] else ''}")
+    for r in summary.get("spec_requirements", []):
+        active = r["margin"] <= ACTIVE * max(abs(r["limit"]), 1.0)
+        lines.append(f"  {r['requirement'] + ' (' + r['unit'] + ')':24s} {r['limit']:9.3f} {r['value']:11.5f} "
+                     f"{r['margin']:+11.5f}{'  active' if active else ''}")
+    for path, f in b["free_at_bounds"].items():
+        lines.append(f"  {path} = {f['value']:.2f}, at its {f['bound']} bound")
+    return lines
+
+
+def _confidence_lines(summary: dict) -> list[str]:
+    a, quantity = summary["agreement"], summary["objective"]["quantity"]
+    unit = catalogue.OBJECTIVES[quantity].unit
+    lines = [f"  starts: {summary['verified_starts']} of {summary['starts']} verified; {a['starts_at_best']} reached "
+             f"the best within {a['tie_tolerance']:g} {unit}"]
+    screen = summary.get("screen")
+    if screen and screen["samples"]:
+        best = "none feasible" if screen["best_objective"] is None else f"best {screen['best_objective']:.2f} {unit}"
+        lines[-1] += (f"; screen: {screen['samples']} Sobol samples, {screen['feasible']} feasible, {best}, "
+                      f"{screen['starts']} starts")
+    t = summary["tie_break"]
+    if t:
+        lines.append(f"  tie-break: within {t['tolerance']:g} {unit} of the best ({t['best_objective']:.3f} {unit}), "
+                     f"the least pulley stress: {t['stress_MPa']:.2f} vs {t['best_stress_MPa']:.2f} MPa, giving up "
+                     f"{t['gave_up']:.4f} {unit}")
+    lines += [f"  warning: {w}" for w in summary["warnings"]]
+    return lines
+
+
+def format_solve(summary: dict) -> str:
+    """The final table of ``solve``: objective, the loading, what binds, how sure it is, the design."""
+    if not summary["verified"]:
+        return "\n".join(_failed_lines(summary) + [f"  warning: {w}" for w in summary["warnings"]])
+    o = summary["objective"]
+    unit = catalogue.OBJECTIVES[o["quantity"]].unit
+    how = (f"IPOPT {summary['ipopt_status']}, {summary['iterations']} iterations, complementarity residual "
+           f"{summary['complementarity_residual']:.1e}") if summary["status"] == "verified optimum" else \
+        "the screened design as it is"
+    lines = [f"{summary['name']}: {o['sense']} {o['quantity']} = {o['value']:.3f} {unit} (verified by loading "
+             f"from zero; {how})"]
+    lines += _loading_lines(summary) + _binding_lines(summary)
+    release = summary.get("release")
+    if release and not release["release_failure"]:
+        limit = next((v for k, v in summary["constraints"].items()
+                      if k in catalogue.CATALOGUE and catalogue.requirement(k).stage == "release"), None)
+        shown = f" (limit {limit:g} N)" if limit is not None else ""
+        lines.append(f"  released step by step: it holds until {release['extends_below_N']:.6g} N{shown}, "
+                     f"ROF up to {release['hysteresis_deg']:.1f} deg above the loading's at equal tension")
+    lines += _confidence_lines(summary)
+    lines.append("  design: " + ", ".join(f"{k} = {v:.2f}" for k, v in summary["design"].items()))
+    if "solve_seconds" in summary:
+        lines.append(f"  {summary['solve_seconds']:.2f} s")
+    return "\n".join(lines)
+
+
+def format_check(result) -> str:
+    """A pass/fail table, one row per requirement, with the suggested change under each failure."""
+    band = f", worst case over stiffness x {result.band[0]:g}..{result.band[1]:g}" if result.band else ""
+    lines = [f"{result.design.name} against {result.spec.name}{band}: {'PASS' if result.passed else 'FAIL'}",
+             f"  {'requirement':44s} {'value':>9s} {'limit':>9s} {'margin':>9s}  result"]
+    for r in result.requirements:
+        value = "not reached" if r.value == float("inf") else f"{r.value:9.2f}"
+        shown = "" if r.value == float("inf") else f"{r.margin:+9.2f}"
+        lines.append(f"  {r.name + ' (' + r.unit + ')':44s} {value:>9s} {r.limit:9.2f} {shown:>9s}  "
+                     f"{'pass' if r.passed else 'FAIL'}")
+        if r.suggestion:
+            lines += [f"      {line}" for line in suggestion_lines(r)]
+    return "\n".join(lines)
+
+
+def suggestion_lines(requirement) -> list[str]:
+    """A failing requirement's suggestion: the change, its simulated effect and what it costs."""
+    s = requirement.suggestion
+    if not s.get("parameter"):
+        return [f"suggestion: {s['change']}"]
+    outcome = "fixes it" if s["fixes"] else "improves it"
+    lines = [f"suggestion: {s['change']}; simulated: {s['simulated_value']:.2f} {requirement.unit}, {outcome}"]
+    broken = s.get("breaks") or []
+    if broken:
+        lines.append("  but it breaks " + "; ".join(broken))
+    return lines

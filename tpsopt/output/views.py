@@ -65,12 +65,12 @@ def plot_front(result, ax=None):
     -------
     matplotlib Axes
     """
-    from tpsopt.optimize.pareto import BOUND_QUANTITY, OBJECTIVE_QUANTITY
+    from tpsopt.design import requirements as catalogue
 
     if len(result.vary) != 1:
         raise ValueError("plot_front draws a sweep of one bound; this one swept two")
     bound = next(iter(result.vary))
-    return plots.plot_front(result.table, "verified_" + BOUND_QUANTITY[bound][0],
-                            "verified_" + OBJECTIVE_QUANTITY[result.problem.objective[1]],
+    return plots.plot_front(result.table, "verified_" + catalogue.requirement(bound).quantity,
+                            "verified_" + result.problem.objective.quantity,
                             result.grid if len(result.grid) else None, ax=ax,
                             limit=result.problem.constraints.get(bound), limit_label=f"the problem's {bound}")

@@ -16,7 +16,7 @@ import numpy as np
 
 from tpsopt.control import checkpoint
 from tpsopt.names import JOINTS
-from tpsopt.solvers.compiled import compiled_function, evaluators, summary_function
+from tpsopt.solvers.functions import compiled_function, evaluators, summary_function
 from tpsopt.solvers.loading import (
     CONTACT_MM,
     RESIDUAL_TOLERANCE,

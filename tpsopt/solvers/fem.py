@@ -30,7 +30,7 @@ from tpsopt.model import backend as bk
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.tendon import tendon_path
 from tpsopt.names import JOINTS, theta_column
-from tpsopt.solvers.inputs import layout_of, parameters_of
+from tpsopt.solvers.model_inputs import layout_of, parameters_of
 
 MAX_ELEMENT_MM = 4.0
 # N and N mm: round-off in the stiff bones (EA ~ 2e5 N) floors the residual near 1e-9.
@@ -356,7 +356,7 @@ def fem_loading(design: Design, tension_N: float, steps: int = 40, elements_per_
     states, log = newton_loading(frame, residual, tangent, loads, progress=progress,
                                  stop=lambda u: bool((joint_angles_deg(mesh, u) > limits).any()))
     stopped = f"reached {tension_N:g} N"
-    last_load, last_u = states[-1]
+    _, last_u = states[-1]
     if (joint_angles_deg(mesh, last_u) > limits).any():
         (low, u_low), (high, _) = states[-2], states[-1]
         states = states[:-1]

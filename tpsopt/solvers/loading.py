@@ -21,7 +21,7 @@ from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.statics import unloaded_guess
 from tpsopt.model.tendon import tendon_path
 from tpsopt.names import JOINTS, PHALANGES, bowstringing_column, locked_column, stress_column, theta_column
-from tpsopt.solvers.compiled import (
+from tpsopt.solvers.functions import (
     LOCK_TOLERANCE_RAD,
     Evaluators,
     admissible_function,
@@ -30,7 +30,7 @@ from tpsopt.solvers.compiled import (
     residual_function,
 )
 from tpsopt.solvers.grasp import grasp_shares
-from tpsopt.solvers.inputs import layout_of, parameter_vector, parameters_of
+from tpsopt.solvers.model_inputs import layout_of, parameter_vector, parameters_of
 from tpsopt.solvers.newton import bisect
 
 # Scaled residual (rad for joints, dimensionless for pulleys) below which a state is in equilibrium:
@@ -64,6 +64,8 @@ class LoadingResult:
     output_names: tuple
     summary: dict
     failure: str | None = None
+    held: object = None  # the held pinch (``tpsopt.solvers.simulation.simulate``), where reported
+    after: object = None  # the release or tension history that followed, where reported
 
     @property
     def converged(self) -> bool:
@@ -96,6 +98,14 @@ class LoadingResult:
         out = {n: float(v) for n, v in zip(self.output_names, self.outputs[:, k], strict=True)}
         out.update({locked_column(j): bool(self.locked[i, k]) for i, j in enumerate(JOINTS)})
         return out
+
+    def state_row(self, tension_N: float) -> dict[str, float]:
+        """What the requirement catalogue measures (``tpsopt.design.requirements.measure``): the
+        named outputs at a requested tension, the tension, and the ROF at 0 N where reported."""
+        row = {**self.outputs_at(tension_N), "tension_N": float(tension_N)}
+        if "residual_flexion_deg" in self.summary:
+            row["residual_flexion_deg"] = self.summary["residual_flexion_deg"]
+        return row
 
     def to_json(self) -> dict:
         """The summary, as documented for ``simulate --json`` (tension keys as strings)."""
@@ -601,9 +611,6 @@ def summarize(result: LoadingResult, layout, target: float, at, contacts=None) -
 
     lock_tension = {e.split()[1]: float(t) for e, t in zip(events, tension, strict=True)
                     if e.startswith("lock") and t <= target + 1e-9}
-    bw = {j: value(bowstringing_column(j)) for j in JOINTS if bowstringing_column(j) in names}
-    stress = {p.name: value(stress_column(p.name)) for p in layout.pulleys}
-    bw_joint = max(bw, key=bw.get)
     return {
         "name": design.name,
         "tension_N": target,
@@ -614,12 +621,7 @@ def summarize(result: LoadingResult, layout, target: float, at, contacts=None) -
         "rof_deg": {tension_key(t): float(rof[exact[t]]) for t in at if t in exact},
         "theta_deg": {j: value(theta_column(j)) for j in JOINTS},
         "lock_tension_N": lock_tension,
-        "bowstringing_mm": bw[bw_joint],
-        "bowstringing_joint": bw_joint,
-        "bowstringing_by_joint_mm": bw,
-        "pulley_stress_MPa": max(stress.values()) if stress else 0.0,
-        "pulley_stress_at": max(stress, key=stress.get) if stress else None,
-        "stress_by_pulley_MPa": stress,
+        **_critical(layout, value, names),
         "taut": {layout.pulleys[i].name: bool(value(f"taut_{layout.pulleys[i].name}")) for i in layout.flexible},
         "steps": design.loading.steps,
         "states": int(len(tension)),
@@ -629,6 +631,16 @@ def summarize(result: LoadingResult, layout, target: float, at, contacts=None) -
         **({"pulley_contacts": contacts} if contacts else {}),
         **_beyond_the_paper(layout, value, rof),
     }
+
+
+def _critical(layout, value, names) -> dict:
+    """Bowstringing per joint and stress per pulley at the final state, each with its critical one."""
+    bw = {j: value(bowstringing_column(j)) for j in JOINTS if bowstringing_column(j) in names}
+    stress = {p.name: value(stress_column(p.name)) for p in layout.pulleys}
+    bw_joint = max(bw, key=bw.get)
+    return {"bowstringing_mm": bw[bw_joint], "bowstringing_joint": bw_joint, "bowstringing_by_joint_mm": bw,
+            "pulley_stress_MPa": max(stress.values()) if stress else 0.0,
+            "pulley_stress_at": max(stress, key=stress.get) if stress else None, "stress_by_pulley_MPa": stress}
 
 
 def _beyond_the_paper(layout, value, rof) -> dict:

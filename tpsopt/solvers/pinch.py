@@ -24,9 +24,9 @@ from tpsopt.model.contact import along_phalanx, contact_geometry, contact_index
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.statics import residual
 from tpsopt.names import JOINTS
-from tpsopt.solvers.compiled import Symbols
-from tpsopt.solvers.inputs import layout_of, parameter_vector, parameters_of
+from tpsopt.solvers.functions import Symbols
 from tpsopt.solvers.loading import RESIDUAL_TOLERANCE, plan_loading
+from tpsopt.solvers.model_inputs import layout_of, parameter_vector, parameters_of
 from tpsopt.solvers.newton import bisect, in_halves, newton
 
 DISTAL = 2

@@ -23,8 +23,8 @@ from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.statics import RAD_PER_DEG, residual
 from tpsopt.model.tendon import path_length, tendon_path
 from tpsopt.names import JOINTS, locked_column
-from tpsopt.solvers.compiled import Symbols, outputs_function
-from tpsopt.solvers.inputs import layout_of, parameter_vector, parameters_of
+from tpsopt.solvers.functions import Symbols, outputs_function
+from tpsopt.solvers.model_inputs import layout_of, parameter_vector, parameters_of
 from tpsopt.solvers.newton import bisect, in_halves, newton
 
 # rad (joint rows) and mm (corner rows); at 1e-10 a step where a locked joint lets go can stall at 3e-10

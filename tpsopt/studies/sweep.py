@@ -4,8 +4,8 @@ A sweep file is a design file whose values may be ranges: ``{grid: [low, high, n
 ``{uniform: [low, high]}``, ``{normal: [mean, sd]}`` (patient populations) or ``{choice: [...]}``
 (a pulley's kind), with ``samples: {count, method: sobol | latin | random, seed}`` for the drawn
 ones (the grid is crossed with the samples), ``tensions_N`` at which to report the ROF, and
-``constraints`` (``bowstringing_mm_max``, ``pulley_stress_MPa_max``) for the best designs and
-the non-dominated set. Samples are evaluated in chunks (``tpsopt.solvers.batch.evaluate``); each
+``constraints`` (the catalogue's sweep filters, ``tpsopt.design.requirements.sweep_keys``) for
+the best designs and the non-dominated set. Samples are evaluated in chunks (``tpsopt.solvers.batch.evaluate``); each
 finished chunk is written whole, so an interrupted sweep resumes where it stopped. Values that
 break a design rule are counted by reason, not fatal.
 """
@@ -21,8 +21,10 @@ from pathlib import Path
 import numpy as np
 
 from tpsopt.design import keypaths
+from tpsopt.design import requirements as catalogue
 from tpsopt.design.errors import LIMITS, ConfigError, check_keys, number, show, whole
 from tpsopt.design.schema import DESIGN_KEYS, read_design, read_yaml
+from tpsopt.design.spec import read_limits
 from tpsopt.names import JOINTS, PHALANGES
 from tpsopt.optimize.sobol import sobol
 
@@ -125,8 +127,8 @@ def read_sweep(data, *, name="sweep", source="") -> Sweep:
         raise ConfigError("tensions_N", f"must be a list of at most {LIMITS['tensions']} tensions in N")
     tensions = tuple(number(t, f"tensions_N[{i}]", within="tension_N") for i, t in enumerate(tensions))
     constraints = data.get("constraints") or {}
-    check_keys(constraints, "constraints", ("bowstringing_mm_max", "pulley_stress_MPa_max"))
-    constraints = {k: number(v, f"constraints.{k}", within=k) for k, v in constraints.items()}
+    check_keys(constraints, "constraints", catalogue.sweep_keys())
+    constraints = read_limits(constraints, "constraints", catalogue.sweep_keys())
     design_data = {k: v for k, v in base.items() if k not in SWEEP_KEYS}
     read_design(design_data, name=name, source=source)  # the representative design must be valid
     sweep = Sweep(design_data.get("name", name), design_data, tuple(ranges), count, method, seed, tensions,

@@ -73,8 +73,8 @@ CHUNK_COMPILE_FROM = 200
 
 def _compile_first(sweep: Sweep) -> None:
     from tpsopt.design.schema import read_design
-    from tpsopt.solvers.compiled import evaluators
-    from tpsopt.solvers.inputs import layout_of
+    from tpsopt.solvers.functions import evaluators
+    from tpsopt.solvers.model_inputs import layout_of
 
     design = read_design(sweep.data, name=sweep.name)
     evaluators(layout_of(design), compiled=True).loading(design.loading.steps)
@@ -195,10 +195,12 @@ def _rof_column(sweep: Sweep, table) -> str:
 
 def feasible(sweep: Sweep, table):
     """Converged designs within the sweep's constraints."""
+    from tpsopt.design import requirements as catalogue
+
     ok = table["converged"].fillna(False).astype(bool)
-    for key, column in (("bowstringing_mm_max", "bowstringing_mm"), ("pulley_stress_MPa_max", "pulley_stress_MPa")):
-        if key in sweep.constraints:
-            ok &= table[column] <= sweep.constraints[key] + 1e-9
+    for key, limit in sweep.constraints.items():
+        entry = catalogue.requirement(key)
+        ok &= table[entry.quantity] <= limit + 1e-9 if entry.upper else table[entry.quantity] >= limit - 1e-9
     return table[ok]
 
 
@@ -232,20 +234,24 @@ def summarize(sweep: Sweep, table) -> dict:
                "ranges": [{"path": r.path, "kind": r.kind, "args": list(r.args)} for r in sweep.ranges],
                "samples": {"count": sweep.count, "method": sweep.method, "seed": sweep.seed}}
     if len(ok):
-        best = {}
-        for name, (column, less) in OBJECTIVES.items():
-            column = rof if column == "rof" else column
-            row = ok.loc[ok[column].idxmin() if less else ok[column].idxmax()]
-            best[name] = _plain_row(row)
-        summary["best"] = best
-        points = np.column_stack([-ok[rof].to_numpy(), ok["bowstringing_mm"].to_numpy(),
-                                  ok["pulley_stress_MPa"].to_numpy()])
-        mask = non_dominated(points)
-        summary["non_dominated"] = {"count": int(mask.sum()), "samples": [int(s) for s in ok["sample"][mask]]}
+        summary.update(_best(ok, rof))
     if any(r.kind == "normal" for r in sweep.ranges) and len(evaluated) and rof:
         values = evaluated.loc[evaluated["converged"].astype(bool), rof]
         summary["rof_percentiles_deg"] = {f"p{q}": float(np.percentile(values, q)) for q in (5, 50, 95)}
     return summary
+
+
+def _best(ok, rof: str) -> dict:
+    """The best feasible design per objective and the non-dominated set (ROF up, Bw and PS down)."""
+    best = {}
+    for name, (column, less) in OBJECTIVES.items():
+        column = rof if column == "rof" else column
+        row = ok.loc[ok[column].idxmin() if less else ok[column].idxmax()]
+        best[name] = _plain_row(row)
+    points = np.column_stack([-ok[rof].to_numpy(), ok["bowstringing_mm"].to_numpy(),
+                              ok["pulley_stress_MPa"].to_numpy()])
+    mask = non_dominated(points)
+    return {"best": best, "non_dominated": {"count": int(mask.sum()), "samples": [int(s) for s in ok["sample"][mask]]}}
 
 
 def _plain_row(row) -> dict:
@@ -270,9 +276,11 @@ def _plots(sweep: Sweep, table, summary, folder: Path) -> None:
     front = ok[ok["sample"].isin(summary.get("non_dominated", {}).get("samples", []))]
     ax.scatter(front["bowstringing_mm"], front[rof], s=16, facecolors="none", edgecolors="tab:red",
                label="non-dominated (ROF, Bw, PS; within the constraints)")
-    if "bowstringing_mm_max" in sweep.constraints:
-        ax.axvline(sweep.constraints["bowstringing_mm_max"], color="0.3", ls="--", lw=0.8,
-                   label=f"Bw limit ({sweep.constraints['bowstringing_mm_max']:g} mm)")
+    from tpsopt.design import requirements as catalogue
+
+    for key, limit in sweep.constraints.items():  # the limit on the figure's x axis
+        if catalogue.requirement(key).quantity == "bowstringing_mm":
+            ax.axvline(limit, color="0.3", ls="--", lw=0.8, label=f"Bw limit ({limit:g} mm)")
     ax.set_xlabel("bowstringing (mm)")
     ax.set_ylabel(f"ROF at {rof[4:-4]} N (deg)")
     ax.set_title(f"{sweep.name}: {summary['evaluated']:,} designs evaluated", fontsize="small")

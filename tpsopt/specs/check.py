@@ -11,22 +11,26 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
+from tpsopt.design import requirements as catalogue
 from tpsopt.design.domain import Design, stiffness_band_corners, with_stiffness
 from tpsopt.design.errors import ConfigError
-from tpsopt.design.spec import RELEASE_KEYS, Spec, on_finger
-from tpsopt.names import JOINTS, bowstringing_column, locked_column, stress_column, theta_column
-from tpsopt.optimize.limits import meets
-from tpsopt.solvers.compiled import sensitivity_function
-from tpsopt.solvers.inputs import layout_of, parameter_vector
-from tpsopt.solvers.loading import simulate, tension_key
+from tpsopt.design.requirements import meets
+from tpsopt.design.spec import Spec, on_finger
+from tpsopt.names import JOINTS, locked_column, theta_column
+from tpsopt.solvers.functions import sensitivity_function
+from tpsopt.solvers.loading import simulate
+from tpsopt.solvers.model_inputs import layout_of, parameter_vector
 
 
 @dataclass
 class Requirement:
-    """One line of a check: the requirement, its value (worst case over the stiffness band), the limit."""
+    """One line of a check: the requirement, its value (worst case over the stiffness band), the
+    limit; ``entry`` is its catalogue entry (``tpsopt.design.requirements``; None for a posture's
+    joint angle, whose output is ``quantity``), and ``quantity`` the output a suggestion follows."""
 
     name: str
     unit: str
@@ -38,11 +42,12 @@ class Requirement:
     worst_stiffness: tuple = (1.0, 1.0, 1.0)
     suggestion: dict = field(default_factory=dict)
     joints: tuple = ()
+    entry: catalogue.Requirement | None = None
 
     def value_in(self, row) -> float:
-        """This requirement's value in a curve row (the worst of its joints for bowstringing)."""
-        if self.joints:
-            return max(float(row[bowstringing_column(j)]) for j in self.joints if bowstringing_column(j) in row)
+        """This requirement's value in a curve row (the catalogue's measure of it)."""
+        if self.entry is not None:
+            return float(self.entry.measure(row, self.joints))
         return float(row[self.quantity])
 
     @property
@@ -59,91 +64,64 @@ class Requirement:
                 "worst_stiffness_multipliers": list(self.worst_stiffness), "suggestion": self.suggestion or None}
 
 
+class Probe:
+    """What ``check`` measures besides the state at the spec's tension, each computed once when a
+    requirement asks (``tpsopt.design.requirements.Requirement.checked``)."""
+
+    def __init__(self, design: Design, run):
+        self.design, self.run = design, run
+
+    @cached_property
+    def release(self) -> dict:
+        """The tendon released from the spec's tension to zero, step by step: its summary."""
+        from tpsopt.solvers.release import release
+
+        back = release(self.run)
+        if back.failure:
+            raise RuntimeError(f"{self.design.name}: {back.failure}")
+        return back.summary
+
+    @cached_property
+    def pinch_force_N(self) -> float:
+        """The fingertip held where it touched (``tpsopt.solvers.pinch``): its normal force at the
+        spec's tension, 0 where it does not touch or slips or lifts off before."""
+        from tpsopt.solvers.pinch import pinch
+
+        return pinch(self.run).held_force_N
+
+    def full_flexion_tension_N(self, limit: float) -> float:
+        """The tension at which the last joint locks, loading up to ``limit`` (inf if it does not)."""
+        locks = simulate(self.design, tension_N=limit).summary["lock_tension_N"]
+        return max(locks.values()) if len(locks) == 3 else math.inf
+
+
 def _evaluate(spec: Spec, design: Design) -> list[Requirement]:
-    """Requirements' values for one finger."""
+    """Requirements' values for one finger: each catalogued requirement of the spec, in the
+    catalogue's order, then the posture's joint angles."""
     req, t = spec.requirements, spec.tension_N
     posture = req.get("posture")
     tensions = sorted({t, *([posture["tension_N"]] if posture else [])})
     run = simulate(design, tension_N=t, at=tensions)
     if run.failure:
         raise RuntimeError(f"{design.name}: {run.failure}")
-    s = run.summary
+    row, probe, joints = run.state_row(t), Probe(design, run), tuple(req.get("bowstringing_joints", JOINTS))
     out = []
-    if "rof_deg_min" in req:
-        out.append(Requirement(f"ROF at {t:g} N", "deg", "min", req["rof_deg_min"], s["rof_deg"][tension_key(t)],
-                               "rof_deg", t))
-    if "bowstringing_mm_max" in req:
-        bw = {j: v for j, v in s["bowstringing_by_joint_mm"].items() if j in req["bowstringing_joints"]}
-        joint = max(bw, key=bw.get)
-        out.append(Requirement(f"bowstringing at {t:g} N ({', '.join(req['bowstringing_joints'])})", "mm", "max",
-                               req["bowstringing_mm_max"], bw[joint], bowstringing_column(joint), t,
-                               joints=tuple(req["bowstringing_joints"])))
-    if "pulley_stress_MPa_max" in req and s["stress_by_pulley_MPa"]:
-        out.append(Requirement(f"pulley stress at {t:g} N", "MPa", "max", req["pulley_stress_MPa_max"],
-                               s["pulley_stress_MPa"], stress_column(s['pulley_stress_at']), t))
-    if "full_flexion_tension_N_max" in req:
-        limit = req["full_flexion_tension_N_max"]
-        full = simulate(design, tension_N=limit)
-        locks = full.summary["lock_tension_N"]
-        value = max(locks.values()) if len(locks) == 3 else math.inf
-        out.append(Requirement("tension for full flexion", "N", "max", limit, value, "", limit))
-    if any(k in req for k in RELEASE_KEYS):
-        out += _release_requirements(req, run, t)
-    out += _beyond_requirements(req, s, t, design)
-    if "pinch_force_N_min" in req:
-        out.append(_pinch_requirement(req["pinch_force_N_min"], run, t, design))
+    for key, entry in catalogue.CATALOGUE.items():
+        if key not in req or not entry.spec:
+            continue
+        lack = catalogue.missing(key, design)
+        if lack:
+            raise ConfigError(f"requirements.{key}", lack)
+        value = entry.checked(probe, req[key]) if entry.checked else entry.measure(row, joints)
+        at = 0.0 if entry.at_zero else req[key] if entry.solve == "case" else t
+        out.append(Requirement(entry.label.format(t=at, joints=", ".join(joints)), entry.unit, entry.sense, req[key],
+                               float(value), entry.column(row, joints) or "" if entry.column else "", at,
+                               joints=joints, entry=entry))
     if posture:
         row = run.outputs_at(posture["tension_N"])
         for j, minimum in posture["theta_deg_min"].items():
             out.append(Requirement(f"{j} angle at {posture['tension_N']:g} N", "deg", "min", minimum,
                                    float(row[theta_column(j)]), theta_column(j), posture["tension_N"]))
-    return out
-
-
-# Spec key: (what it checks, the loading summary's value, unit, min or max, what the design needs).
-BEYOND = {"grasp_force_N_min": ("grasp force", "grasp_force_N", "N", "min", "an object"),
-          "fingertip_force_N_min": ("fingertip force", "fingertip_force_N", "N", "min", "an object"),
-          "residual_flexion_deg_max": ("ROF at 0 N", "residual_flexion_deg", "deg", "max", "an extensor or loads")}
-
-
-def _beyond_requirements(req: dict, summary: dict, tension: float, design: Design) -> list[Requirement]:
-    """The grasp and fingertip forces and the ROF left at 0 N, from the loading's summary."""
-    out = []
-    for key, (what, value, unit, kind, needs) in BEYOND.items():
-        if key not in req:
-            continue
-        if value not in summary:
-            raise RuntimeError(f"{design.name}: the spec's {key} needs {needs} in the design")
-        at = 0.0 if key == "residual_flexion_deg_max" else tension
-        out.append(Requirement(f"{what} at {at:g} N", unit, kind, req[key], summary[value], "", at))
-    return out
-
-
-def _pinch_requirement(limit: float, run, tension: float, design: Design) -> Requirement:
-    """The fingertip held where it touched (``tpsopt.solvers.pinch``): its normal force at the
-    spec's tension, 0 where it does not touch or slips or lifts off before."""
-    from tpsopt.solvers.pinch import pinch
-
-    if design.grasped is None or not design.grasped.friction > 0:
-        raise RuntimeError(f"{design.name}: the spec's pinch_force_N_min needs an object with friction in the design")
-    return Requirement(f"held pinch force at {tension:g} N", "N", "min", limit, pinch(run).held_force_N, "", tension)
-
-
-def _release_requirements(req: dict, run, tension: float) -> list[Requirement]:
-    """The tendon released from the spec's tension to zero: its hysteresis and the tension at
-    which the finger starts to extend again."""
-    from tpsopt.solvers.release import release
-
-    back = release(run)
-    if back.failure:
-        raise RuntimeError(f"{run.design.name}: {back.failure}")
-    s, out = back.summary, []
-    if "release_hysteresis_deg_max" in req:
-        out.append(Requirement(f"release from {tension:g} N: ROF hysteresis", "deg", "max",
-                               req["release_hysteresis_deg_max"], s["hysteresis_deg"], "", tension))
-    if "release_extends_N_min" in req:
-        out.append(Requirement(f"release from {tension:g} N: extends below", "N", "min",
-                               req["release_extends_N_min"], s["extends_below_N"], "", tension))
     return out
 
 
@@ -158,11 +136,9 @@ class CheckResult:
     def passed(self) -> bool:
         return all(r.passed for r in self.requirements)
 
-    def __str__(self) -> str:
-        """The table ``python -m tpsopt check`` prints."""
-        from tpsopt.optimize.report import format_check
-
-        return format_check(self)
+    def __repr__(self) -> str:
+        return (f"CheckResult({self.design.name!r} against {self.spec.name!r}: {'PASS' if self.passed else 'FAIL'}; "
+                "tpsopt.output.text.format_check(result) prints the table)")
 
     def as_dict(self) -> dict:
         return {"spec": self.spec.name, "design": self.design.name, "passed": self.passed,
@@ -244,56 +220,63 @@ def _phrase(label, kind, delta) -> str:
     return f"{verb[0] if delta > 0 else verb[1]} {label} by {size:.2f} mm"
 
 
+def _linearised(design: Design, tension_N: float):
+    """The loading's state row at a tension and the derivatives of every output by every design
+    parameter there (implicit function theorem on the equilibrium, its locks held): (row, dy,
+    output names, parameter names)."""
+    layout = layout_of(design)
+    run = simulate(design, tension_N=tension_N)
+    row = run.outputs_at(tension_N)
+    x = run.state_at(tension_N)
+    locked = [float(row[locked_column(j)]) or float(row[theta_column(j)] >= lim - 1e-7)
+              for j, lim in zip(JOINTS, design.finger.limits_deg, strict=True)]
+    fn, names = sensitivity_function(layout)
+    dy = np.asarray(fn(x, parameter_vector(design, layout), tension_N, design.loading.fds_share, locked))
+    return row, dy, names, layout.parameter_names()
+
+
 def suggest_change(design: Design, requirement: Requirement, candidates: int = 4) -> dict:
     """The single design change that the linearised equilibrium says fixes a failing requirement.
 
     Candidates are ranked by the size of the change (mm); each is simulated, and the first that
     improves the requirement is returned with its predicted and simulated effects.
     """
-    layout = layout_of(design)
-    run = simulate(design, tension_N=requirement.tension_N)
-    row = run.outputs_at(requirement.tension_N)
-    x = run.state_at(requirement.tension_N)
-    locked = [float(row[locked_column(j)]) or float(row[theta_column(j)] >= lim - 1e-7)
-              for j, lim in zip(JOINTS, design.finger.limits_deg, strict=True)]
-    fn, names = sensitivity_function(layout)
-    dy = np.asarray(fn(x, parameter_vector(design, layout), requirement.tension_N, design.loading.fds_share, locked))
-    pnames = layout.parameter_names()
-    bw_cols = [n for n in names if n.startswith("bowstringing_") and n.count("_") == 2]
+    t = requirement.tension_N
+    row, dy, names, pnames = _linearised(design, t)
     needed = -requirement.margin if requirement.sense == "min" else requirement.margin
-    options = []
-    values = design.values()
+    options, values = [], design.values()
     for label, param, kind in _design_values(design):
         d = dy[names.index(requirement.quantity), pnames.index(param)]
-        if abs(d) < 1e-9:
-            continue
-        delta = needed / d
-        options.append((abs(delta), label, param, kind, delta, values[param]))
+        if abs(d) >= 1e-9:
+            options.append((abs(needed / d), label, param, kind, needed / d, values[param]))
     options.sort()
     for _, label, param, kind, delta, current in options[:candidates]:
         try:
             changed = design.with_values({param: current + delta})
         except ConfigError:
             continue
-        t = requirement.tension_N
         changed_row = simulate(changed, tension_N=t).outputs_at(t)
         value = requirement.value_in(changed_row)
-        improves = value > requirement.value if requirement.sense == "min" else value < requirement.value
-        if not improves:
-            continue
-        k = pnames.index(param)
-        worst_bw = max(bw_cols, key=lambda c: float(row[c])) if bw_cols else None
-        effects = {"rof_deg": "rof_deg", requirement.quantity: requirement.quantity}
-        if worst_bw:
-            effects["bowstringing_mm"] = worst_bw
-        predicted = {q: float(dy[names.index(col), k] * delta) for q, col in effects.items()}
-        simulated = {q: float(changed_row[col]) - float(row[col]) for q, col in effects.items()}
-        parts = [_effect(q, predicted[q], simulated[q], requirement) for q in effects
-                 if q in ("rof_deg", "bowstringing_mm") or q.startswith(("stress_", "theta_"))]
-        return {"change": f"{_phrase(label, kind, delta)}: {', '.join(parts)}", "parameter": param,
-                "from": current, "to": current + delta, "predicted": predicted, "simulated": simulated,
-                "simulated_value": value, "fixes": bool(_meets(requirement, value))}
+        if value > requirement.value if requirement.sense == "min" else value < requirement.value:
+            effects = _effects(requirement, row, changed_row, dy[:, pnames.index(param)] * delta, names)
+            return {"change": f"{_phrase(label, kind, delta)}: {effects.pop('text')}", "parameter": param,
+                    "from": current, "to": current + delta, **effects,
+                    "simulated_value": value, "fixes": bool(_meets(requirement, value))}
     return _search_change(design, requirement)
+
+
+def _effects(requirement: Requirement, row, changed_row, change, names) -> dict:
+    """A change's predicted (linearised, ``change`` of every output) and simulated effects on the
+    ROF, the requirement's own output and the worst bowstringing, and their text."""
+    bw_cols = [n for n in names if n.startswith("bowstringing_") and n.count("_") == 2]
+    effects = {"rof_deg": "rof_deg", requirement.quantity: requirement.quantity}
+    if bw_cols:
+        effects["bowstringing_mm"] = max(bw_cols, key=lambda c: float(row[c]))
+    predicted = {q: float(change[names.index(col)]) for q, col in effects.items()}
+    simulated = {q: float(changed_row[col]) - float(row[col]) for q, col in effects.items()}
+    parts = [_effect(q, predicted[q], simulated[q], requirement) for q in effects
+             if q in ("rof_deg", "bowstringing_mm") or q.startswith(("stress_", "theta_"))]
+    return {"predicted": predicted, "simulated": simulated, "text": ", ".join(parts)}
 
 
 SEARCH_STEPS_MM = (0.5, 1.0, 2.0, 4.0, 8.0)

@@ -27,6 +27,7 @@ from tpsopt.model.outputs import state_outputs
 from tpsopt.model.statics import RAD_PER_DEG, evaluate, residual, unloaded_guess
 from tpsopt.model.tendon import tendon_path
 from tpsopt.names import JOINTS
+from tpsopt.settings import current as run_settings
 
 # Newton iterations unrolled in one loading step. The extrapolated start is second-order accurate;
 # with two iterations 26 of 94 random flexible-pulley designs (tests/random_designs.py, seed 5) had
@@ -264,8 +265,8 @@ COMPILE_FLAGS = ("-O2", "-fPIC", "-shared")
 
 
 def cache_folder() -> Path:
-    """Where compiled functions are kept: ``$TPSOPT_CACHE``, else ``~/.cache/tpsopt``."""
-    return Path(os.environ.get("TPSOPT_CACHE") or Path.home() / ".cache" / "tpsopt")
+    """Where compiled functions are kept: ``$TPSOPT_CACHE``, else ``~/.cache/tpsopt`` (``tpsopt.settings``)."""
+    return run_settings().cache
 
 
 _COMPILED: dict = {}
@@ -294,7 +295,7 @@ def compiled_function(fn: ca.Function, log=sys.stderr) -> ca.Function:
                 generator.add(fn)
                 generator.generate(str(Path(tmp)) + os.sep)
                 built = Path(tmp) / library.name
-                subprocess.run([os.environ.get("CC", "cc"), *COMPILE_FLAGS, str(source), "-o", str(built)],
+                subprocess.run([run_settings().compiler, *COMPILE_FLAGS, str(source), "-o", str(built)],
                                check=True, capture_output=True, timeout=600)
                 os.replace(built, library)
         except (OSError, subprocess.SubprocessError) as exc:
@@ -334,7 +335,7 @@ class Evaluators:
 def evaluators(layout: Layout, compiled: bool | None = None) -> Evaluators:
     """The layout's :class:`Evaluators`; ``compiled`` None follows ``TPSOPT_JIT`` (``1``: compiled,
     cached on disk; default: the virtual machine, so a one-off run never waits for a compiler)."""
-    return Evaluators(layout, os.environ.get("TPSOPT_JIT") == "1" if compiled is None else compiled)
+    return Evaluators(layout, run_settings().jit if compiled is None else compiled)
 
 
 @lru_cache(maxsize=64)

@@ -1,0 +1,1 @@
+"""Checking a design against a spec: requirements, margins and suggested fixes."""
