@@ -1,12 +1,12 @@
 """The package's shape: layers in the order data flows, no cycles, small functions, the simulation
 path free of pandas and matplotlib, and one design build per start and per verification.
 
-Layers (lowest first): ``names``, ``control`` (run control: interrupts) and ``settings`` (from the
-environment); ``design`` and ``model`` (independent of each other: the model never reads files,
-the design never computes physics); ``solvers``; ``specs`` (checking a design against a spec) and
-``optimize``; ``studies``; ``output``; the command line and the package's public API. A module may
-import its own layer and those below, never one above, and no import (at module level or inside a
-function) closes a circle.
+Layers (lowest first): ``names``, ``control`` (run control: interrupts), ``settings`` (from the
+environment) and ``files`` (one file written whole); ``design`` and ``model`` (independent of each
+other: the model never reads files, the design never computes physics); ``solvers``; ``specs``
+(checking a design against a spec) and ``optimize``; ``studies``; ``output``; the command line and
+the package's public API. A module may import its own layer and those below, never one above, and
+no import (at module level or inside a function) closes a circle.
 
 One source for each requirement: each key of the requirement catalogue
 (``tpsopt.design.requirements``) is spelled in at most two files of the package.
@@ -25,8 +25,8 @@ from radon.complexity import cc_visit
 from tests.conftest import PROBLEMS, ROOT
 
 PACKAGE = ROOT / "tpsopt"
-LAYERS = {"names": 0, "control": 0, "settings": 0, "design": 1, "model": 1, "solvers": 2, "specs": 3, "optimize": 3,
-          "studies": 4, "output": 5, "cli": 6, "__init__": 6, "__main__": 6}
+LAYERS = {"names": 0, "control": 0, "settings": 0, "files": 0, "design": 1, "model": 1, "solvers": 2, "specs": 3,
+          "optimize": 3, "studies": 4, "output": 5, "cli": 6, "__init__": 6, "__main__": 6}
 # radon's cyclomatic complexity, the issue's limit
 MAX_COMPLEXITY = 15
 

@@ -18,6 +18,7 @@ import signal
 import stat
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -71,35 +72,85 @@ def _child(args, cwd):
                             env={**os.environ, "PYTHONPATH": str(ROOT)})
 
 
-def _interrupt(proc, delay, sig):
-    """Signal the child's process group ``delay`` seconds after it started, while it works."""
-    time.sleep(delay)
-    assert proc.poll() is None, "the run ended before the signal: the test would check nothing"
+def _logging(problem: Path, folder: Path) -> Path:
+    """A copy of a problem file whose IPOPT writes its iteration log (to standard error): the
+    markers the interrupt tests wait for."""
+    data = yaml.safe_load(problem.read_text())
+    data["solver"] = {**(data.get("solver") or {}), "print_level": 5}
+    copy = folder / problem.name
+    copy.write_text(yaml.safe_dump(data, sort_keys=False))
+    return copy
+
+
+def _interrupt_at(proc, marker: str, count: int, sig, seconds: float = 300.0):
+    """Signal the child's process group once ``marker`` has appeared ``count`` times on its standard
+    error (however loaded the machine: no fixed delay); then its exit status and standard error."""
+    lines, seen = [], threading.Event()
+
+    def read():
+        for raw in proc.stderr:
+            lines.append(raw.decode(errors="replace"))
+            if sum(marker in line for line in lines) >= count:
+                seen.set()
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    deadline = time.monotonic() + seconds
+    while not seen.wait(0.05):
+        assert proc.poll() is None, "the run ended before the marker: the test would check nothing"
+        assert time.monotonic() < deadline, f"no {marker!r} x {count} on standard error"
     os.killpg(proc.pid, sig)
-    _, err = proc.communicate(timeout=60)
-    return proc.returncode, err.decode()
+    proc.wait(timeout=120)
+    reader.join(timeout=60)
+    return proc.returncode, "".join(lines)
+
+
+def _group_gone(pid: int, seconds: float = 60.0) -> bool:
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        try:
+            os.killpg(pid, 0)
+        except ProcessLookupError:
+            return True
+        time.sleep(0.05)
+    return False
+
+
+ITERATION = "iter    objective"  # the head of each IPOPT solve's log
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize(("sig", "status"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
-@pytest.mark.parametrize("delay", [0.6, 1.0, 1.4])  # imports take about 0.5 s, the solve about 1.5 s
-def test_interrupted_solve_writes_nothing(tmp_path, sig, status, delay):
+@pytest.mark.parametrize("solves", [1, 60, 150])  # in the first IPOPT solve, mid-way, late in the starts
+def test_interrupted_solve_writes_nothing(tmp_path, sig, status, solves):
     out = tmp_path / "results" / "orthosis"
     out.mkdir(parents=True)
     (out / "summary.json").write_text('{"earlier": true}\n')
     before = snapshot(tmp_path / "results")
-    code, err = _interrupt(_child(["solve", ORTHOSIS, "--out", out], tmp_path), delay, sig)
-    assert code == status, err
+    problem = _logging(ORTHOSIS, tmp_path)
+    code, err = _interrupt_at(_child(["solve", problem, "--out", out], tmp_path), ITERATION, solves, sig)
+    assert code == status, err[-2000:]
     assert f"interrupted by {signal.Signals(sig).name}" in err and "Traceback" not in err
     assert snapshot(tmp_path / "results") == before and no_hidden(tmp_path)
+
+
+def test_a_signal_while_modules_load_is_acted_on_cleanly(tmp_path):
+    """The command line records signals before its heavy imports: one that arrives while they load
+    (here sent by the child itself, at that moment) ends the run at the first checkpoint."""
+    script = ("import os, signal, sys; sys.argv = ['-m']; import tpsopt; os.kill(os.getpid(), signal.SIGINT); "
+              f"from tpsopt.cli import main; sys.exit(main(['simulate', {str(ROW4)!r}]))")
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=tmp_path,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=300)
+    assert done.returncode == 130, done.stderr
+    assert done.stderr == "error: interrupted by SIGINT; nothing was written (earlier results are kept)\n"
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_interrupted_pareto_writes_nothing(tmp_path, sig):
     out = tmp_path / "front"
-    code, err = _interrupt(_child(["pareto", PROBLEMS / "pareto" / "orthosis-front.yaml", "--out", out], tmp_path),
-                           1.0, sig)
+    problem = _logging(PROBLEMS / "pareto" / "orthosis-front.yaml", tmp_path)
+    code, err = _interrupt_at(_child(["pareto", problem, "--out", out], tmp_path), ITERATION, 5, sig)
     assert code == 128 + sig and "Traceback" not in err
     assert not out.exists() and no_hidden(tmp_path)
 
@@ -111,18 +162,15 @@ def test_sigterm_during_reproduce_ends_its_drawing_workers(tmp_path):
     out = tmp_path / "paper"
     proc = _child(["reproduce", "--problems", PROBLEMS / "paper", "--literature", PROBLEMS / "literature",
                    "--out", out], tmp_path)
-    # signal once the figures are being drawn (the staging folder exists), however fast the machine
-    deadline = time.monotonic() + 60
-    while not list(tmp_path.glob(".paper-*")) and proc.poll() is None and time.monotonic() < deadline:
+    # signal once the figures are being drawn (the staging folder has its first file), however fast the machine
+    deadline = time.monotonic() + 300
+    while not [p for p in tmp_path.glob(".paper-*/*")] and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.01)
-    time.sleep(0.3)
     assert proc.poll() is None, "the run ended before the signal: the test would check nothing"
     os.killpg(proc.pid, signal.SIGTERM)
-    _, err = proc.communicate(timeout=60)
+    _, err = proc.communicate(timeout=120)
     assert proc.returncode == 143, err.decode()
-    time.sleep(0.5)
-    with pytest.raises(ProcessLookupError):
-        os.killpg(proc.pid, 0)  # the whole group is gone
+    assert _group_gone(proc.pid), "a process of the run's group is left"
     assert not out.exists() and no_hidden(tmp_path)
 
 

@@ -9,7 +9,14 @@ flexor tendon pulley system using a computational analysis"). Units: mm, N, degr
     report = tpsopt.check(tpsopt.load_spec("problems/specs/orthosis-grasp.yaml"), design)
 """
 
-from tpsopt.design.domain import Design
+import sys as _sys
+
+if _sys.argv and (_sys.argv[0] == "-m" or _sys.argv[0].endswith("/tpsopt")):  # the command line starts
+    from tpsopt.control import record_signals as _record_signals
+
+    _record_signals()  # before the heavy imports below: a Ctrl-C while they load is acted on cleanly
+
+from tpsopt.design.domain import Design  # noqa: E402
 from tpsopt.design.errors import ConfigError
 from tpsopt.design.problem import Problem, load_problem
 from tpsopt.design.schema import design_from_dict, load_design

@@ -7,6 +7,7 @@ Exit status: 0 success, 1 a solver failure (partial results kept and marked), 2 
 from __future__ import annotations
 
 import argparse
+import errno
 import os
 import sys
 from pathlib import Path
@@ -15,7 +16,8 @@ from tpsopt import settings
 from tpsopt.control import Interrupted, interruptible
 from tpsopt.design.errors import LIMITS, RANGES, ConfigError
 from tpsopt.design.schema import load_design
-from tpsopt.output.atomic import WriteError, json_text
+from tpsopt.files import WriteError, is_special
+from tpsopt.output.atomic import json_text
 
 
 class UsageError(Exception):
@@ -50,10 +52,30 @@ def _writable_folder(path: Path, option: str) -> Path:
     return path
 
 
+# The errors of a write that the disk or device refused (full, quota, too large, I/O).
+WRITE_ERRNOS = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO)
+
+
+def _flush_output() -> None:
+    """Standard output written out now, so that a full disk or a closed reader is this run's error
+    (a write failure, exit 1; a closed pipe ends quietly), not an exception at exit."""
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:
+        raise
+    except OSError as exc:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # the exit's own flush then succeeds
+        raise WriteError(f"cannot write the standard output: {exc.strerror or exc}") from None
+
+
 def _writable_file(path: Path, option: str) -> Path:
     """Check an output file before any work: not a folder, and in a writable folder."""
     if path.is_dir():
         raise UsageError(f"{option}: {path} is a folder; give a file name")
+    if is_special(path):  # a device or FIFO: written to, not replaced (tpsopt.files)
+        if not os.access(path, os.W_OK):
+            raise UsageError(f"{option}: cannot write {path} (permission denied)")
+        return path
     _writable_parent(path.parent, option)
     return path
 
@@ -223,7 +245,8 @@ def _run_solve(args) -> int:
 
 
 def _folder_name(name: str) -> str:
-    return "".join(c if c.isalnum() or c in "-_." else "-" for c in name).strip("-") or "problem"
+    # no separators, and no leading dots (``..``, ``.x``): a results folder stays inside results/
+    return "".join(c if c.isalnum() or c in "-_." else "-" for c in name).strip("-.") or "problem"
 
 
 # pareto
@@ -249,13 +272,13 @@ def _setup_pareto(p):
 
 
 def _run_pareto(args) -> int:
-    from tpsopt.design.problem import load_problem, read_vary
+    from tpsopt.design.problem import load_problem, vary_for
     from tpsopt.optimize.pareto import pareto
     from tpsopt.output.text import format_pareto
 
     problem = load_problem(args.problem)
     if args.vary:
-        vary = read_vary(dict(args.vary), "--vary")
+        vary = vary_for(problem, dict(args.vary), "--vary")
     elif problem.pareto:
         vary = problem.pareto["vary"]
     else:
@@ -573,14 +596,15 @@ def main(argv=None) -> int:
     """Run one command; returns the exit status (0, 1 solver failure or failed write, 2 bad input,
     3 no verified optimum, 130/143 interrupted by SIGINT/SIGTERM)."""
     try:
-        with interruptible():
-            settings.start(settings.Settings.from_environment())  # read once, for the whole run
+        with interruptible(), settings.run_with(settings.Settings.from_environment()):  # read once, for the run
             parser = build_parser()
             args = parser.parse_args(argv)
             if args.command is None:  # no command: the command table, as git and pip print it
                 parser.print_help()
                 return 2
-            return COMMANDS[args.command][1](args)
+            status = COMMANDS[args.command][1](args)
+            _flush_output()
+            return status
     except (ConfigError, UsageError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -593,9 +617,19 @@ def main(argv=None) -> int:
     except BrokenPipeError:  # the reader went away (``... --json | head``): stop quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
-    except Exception as exc:  # a bug: one line, not a traceback (TPSOPT_DEBUG=1 shows it)
-        if settings.current().debug:
-            raise
-        print(f"error: internal error ({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}); "
-              "please report it with the input file (TPSOPT_DEBUG=1 shows the traceback)", file=sys.stderr)
+    except Exception as exc:
+        return _unexpected(exc)
+
+
+def _unexpected(exc: Exception) -> int:
+    """A write the disk or device refused while printing (``> /dev/full``): a write failure, exit 1;
+    anything else is a bug: one line, not a traceback (TPSOPT_DEBUG=1 shows it)."""
+    if isinstance(exc, OSError) and exc.errno in WRITE_ERRNOS:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # the exit's own flush must not fail again
+        print(f"error: cannot write the output: {exc.strerror or exc}", file=sys.stderr)
         return 1
+    if settings.current().debug:
+        raise exc
+    print(f"error: internal error ({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}); "
+          "please report it with the input file (TPSOPT_DEBUG=1 shows the traceback)", file=sys.stderr)
+    return 1

@@ -33,12 +33,20 @@ def _record(signum, frame):
     _pending.append(signum)
 
 
+def record_signals() -> None:
+    """Record SIGINT and SIGTERM from now on (the command line calls this before its heavy imports,
+    so that a signal while modules load is acted on at the first checkpoint, not a traceback)."""
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, _record)
+
+
 @contextmanager
 def interruptible():
-    """Within this block SIGINT and SIGTERM are recorded and raised at the next checkpoint."""
+    """Within this block SIGINT and SIGTERM are recorded and raised at the next checkpoint (one
+    recorded since :func:`record_signals`, before the block, is raised at once)."""
     previous = {s: signal.signal(s, _record) for s in (signal.SIGINT, signal.SIGTERM)}
-    _pending.clear()
     try:
+        checkpoint()
         yield
         checkpoint()
     finally:
@@ -60,6 +68,21 @@ def worker_signals() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
+
+
+def die_with_parent(parent: int) -> None:
+    """For worker processes: end when the parent process ends, however it ends (SIGKILL too):
+    Linux's PR_SET_PDEATHSIG; a parent already gone ends the worker at once."""
+    import ctypes
+    import ctypes.util
+
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+        libc.prctl(1, signal.SIGTERM, 0, 0, 0)  # PR_SET_PDEATHSIG = 1
+    except (OSError, AttributeError):  # not Linux: the pool's own checks remain
+        pass
+    if os.getppid() != parent:
+        os._exit(143)
 
 
 @contextmanager

@@ -1,5 +1,5 @@
 """Run settings that come from the environment, read in one place: where a run starts (the command
-line reads them once and :func:`start` keeps them for the run), or, for a call of the Python API
+line reads them once and :func:`run_with` keeps them for the run), or, for a call of the Python API
 outside such a run, when a solver asks (:func:`current`). Solvers never read ``os.environ``.
 
 - ``TPSOPT_JIT=1``: compile the loading's functions to machine code (cached on disk);
@@ -11,6 +11,7 @@ outside such a run, when a solver asks (:func:`current`). Solvers never read ``o
 from __future__ import annotations
 
 import os
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -35,12 +36,17 @@ class Settings:
 _RUN: list[Settings] = []
 
 
-def start(settings: Settings) -> Settings:
-    """Keep ``settings`` for the run that starts now (the command line calls this once)."""
-    _RUN[:] = [settings]
-    return settings
+@contextmanager
+def run_with(settings: Settings):
+    """Keep ``settings`` for the run inside this block (the command line's, read once at its start);
+    after it, :func:`current` reads the environment again."""
+    _RUN.append(settings)
+    try:
+        yield settings
+    finally:
+        _RUN.pop()
 
 
 def current() -> Settings:
     """The settings of the run in progress, or, outside one, the environment's as it is now."""
-    return _RUN[0] if _RUN else Settings.from_environment()
+    return _RUN[-1] if _RUN else Settings.from_environment()

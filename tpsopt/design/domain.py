@@ -9,7 +9,8 @@ import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from tpsopt.design.errors import RANGES, ConfigError, number
+from tpsopt.design.errors import LIMITS, RANGES, ConfigError, number, show, whole
+from tpsopt.design.errors import name as valid_name
 from tpsopt.names import (
     EXTENSOR_PARAMETERS,
     FINGER_PARAMETERS,
@@ -212,6 +213,7 @@ class Design:
     grasped: GraspedObject | None = None
 
     def __post_init__(self):
+        _check_types(self)
         pulleys, tendons = tuple(self.pulleys), tuple(self.tendons)
         check_design_values(self.finger, pulleys, tendons, self.loading)
         check_extras(self.finger, self.extensor, tuple(self.loads))
@@ -222,24 +224,13 @@ class Design:
     def to_yaml(self, path) -> None:
         """Write the design as a design file that :func:`~tpsopt.load_design` reads back
         (whole or not at all)."""
-        import os
-        import tempfile
-
         import yaml
 
-        path = Path(path)
+        from tpsopt.files import write_file_atomic
+
         text = f"# {self.name}: a tpsopt design file (mm, N, deg, MPa)\n" + yaml.safe_dump(self.to_dict(),
                                                                                          sort_keys=False)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}-", dir=path.parent if str(path.parent) else ".")
-        try:
-            with os.fdopen(fd, "w") as f:
-                f.write(text)
-            mask = os.umask(0)
-            os.umask(mask)
-            os.chmod(tmp, 0o666 & ~mask)
-            os.replace(tmp, path)
-        finally:
-            Path(tmp).unlink(missing_ok=True)
+        write_file_atomic(path, lambda tmp: Path(tmp).write_text(text))
 
     @property
     def insertions(self) -> dict[str, Insertion]:
@@ -443,6 +434,41 @@ def _changed_finger(finger: Finger, values: dict) -> Finger:
                    ground_pulley_mm=tuple(v[14:16]), flexures=flexures, ground_friction=ground_friction)
 
 
+def _check_types(design: Design) -> None:
+    """Each part of a design is what it must be (a ``dataclasses.replace`` may put anything there)."""
+    valid_name(design.name, "name")
+    parts = [("finger", design.finger, Finger), ("loading", design.loading, Loading)]
+    parts += [(f"pulleys[{i}]", p, Pulley) for i, p in enumerate(design.pulleys)]
+    parts += [(f"loads[{k}]", load, Load) for k, load in enumerate(design.loads)]
+    parts += [("tendons.extensor", design.extensor, Extensor)] if design.extensor is not None else []
+    parts += [("object", design.grasped, GraspedObject)] if design.grasped is not None else []
+    for path, value, kind in parts:
+        if not isinstance(value, kind):
+            raise ConfigError(path, f"must be a {kind.__name__} (tpsopt.design.domain); got {show(value)}")
+    _check_tendon_pairs(design.tendons)
+    if design.grasped is not None:
+        _check_object(design.grasped)
+
+
+def _check_tendon_pairs(tendons) -> None:
+    for item in tendons:
+        if not (isinstance(item, tuple) and len(item) == 2 and item[0] in TENDONS and isinstance(item[1], Insertion)):
+            raise ConfigError("tendons", f"must be (FDP or FDS, Insertion) pairs; got {show(item)}")
+    if not 1 <= len(tendons) <= 2 or len({n for n, _ in tendons}) != len(tendons):
+        raise ConfigError("tendons", "must name FDP, FDS or both, each once")
+
+
+def _check_object(grasped: GraspedObject) -> None:
+    if grasped.kind not in ("cylinder", "plane"):
+        raise ConfigError("object.kind", f"must be cylinder or plane; got {show(grasped.kind)}")
+    number(grasped.friction, "object.friction", within="friction")
+    for key in ("x_mm", "y_mm"):
+        number(getattr(grasped, key), f"object.{key}", minimum=-500.0, maximum=500.0)
+    number(grasped.normal_deg, "object.normal_deg", minimum=-360.0, maximum=360.0)
+    if grasped.kind == "cylinder":
+        number(grasped.diameter_mm, "object.diameter_mm", positive=True, maximum=500.0)
+
+
 def check_extras(finger: Finger, extensor: Extensor | None, loads: tuple) -> None:
     """The extensor's sizes and each load's position on its phalanx (forces may be any numbers)."""
     if extensor is not None:
@@ -474,18 +500,39 @@ def check_design_values(finger: Finger, pulleys, tendons, loading) -> None:
     _check_pulleys(pulleys)
     _check_parts(finger, pulleys, tendons)
     check_arrangement(pulleys, tendons)
-    number(loading.tension_N, "loading.tension_N", positive=True)
-    number(loading.fds_share, "loading.fds_share", minimum=0.0, maximum=1.0)
+    number(loading.tension_N, "loading.tension_N", within="tension_N")
+    number(loading.fds_share, "loading.fds_share", within="fds_share")
+    whole(loading.steps, "loading.steps", 1, LIMITS["steps"])
     check_history(loading)
 
 
+FINGER_RANGES = {"lengths_mm": "length_mm", "flexure_length_mm": "flexure_length_mm",
+                 "bone_width_mm": "bone_width_mm", "stiffness_Nmm_per_deg": "stiffness_Nmm_per_deg",
+                 "neutral_deg": "neutral_deg", "limits_deg": "limits_deg", "ground_pulley_mm": "ground_pulley_mm",
+                 "bone_youngs_modulus_MPa": "youngs_modulus_MPa", "bone_depth_mm": "bone_depth_mm"}
+FLEXURE_RANGES = {"length_mm": "strip_length_mm", "width_mm": "flexure_width_mm",
+                  "thickness_mm": "flexure_thickness_mm", "youngs_modulus_MPa": "youngs_modulus_MPa"}
+
+
 def _check_finger(finger: Finger) -> None:
-    sizes = {"finger.flexure_length_mm": finger.flexure_length_mm, "finger.bone_width_mm": finger.bone_width_mm}
-    for j in range(3):
-        sizes[f"finger.lengths_mm[{j}]"] = finger.lengths_mm[j]
-        sizes[f"finger.stiffness_Nmm_per_deg[{j}]"] = finger.stiffness_Nmm_per_deg[j]
-    for key, value in sizes.items():
-        number(value, key, positive=True)
+    """Every value of the finger within its physical range (``RANGES``), as a design file's."""
+    for key, kind in FINGER_RANGES.items():
+        value = getattr(finger, key)
+        if isinstance(value, tuple | list):
+            for j, v in enumerate(value):
+                number(v, f"finger.{key}[{j}]", within=kind)
+        else:
+            number(value, f"finger.{key}", within=kind)
+    for j, f in enumerate(finger.flexures or ()):
+        for key, kind in FLEXURE_RANGES.items():
+            number(getattr(f, key), f"finger.flexures[{j}].{key}", within=kind)
+    if finger.joint_model not in ("pin", "arc"):
+        raise ConfigError("finger.joint_model", f"must be pin or arc; got {finger.joint_model!r}")
+    for j, stop in enumerate(finger.extension_limits_deg or ()):
+        number(stop, f"finger.extension_limits_deg[{j}]", minimum=-90.0, maximum=90.0)
+        if stop >= finger.limits_deg[j]:
+            raise ConfigError(f"finger.extension_limits_deg[{j}]", f"the {JOINTS[j]} hyperextension stop must be "
+                              f"below its flexion limit ({finger.limits_deg[j]:g} deg); got {stop:g}")
     if finger.flexure_length_mm >= min(finger.lengths_mm):
         raise ConfigError("finger.flexure_length_mm", f"must be shorter than the shortest phalanx "
                           f"({min(finger.lengths_mm):g} mm); got {finger.flexure_length_mm:g}")
@@ -519,7 +566,7 @@ def _check_parts(finger: Finger, pulleys, tendons) -> None:
     items += [(f"tendons.{n}.insertion", ins, ("height_mm", "width_mm")) for n, ins in tendons]
     for path, item, sizes in items:
         for key in sizes:
-            number(getattr(item, key), f"{path}.{key}", positive=True)
+            number(getattr(item, key), f"{path}.{key}", within=key)
         check_on_bone(item.at_mm, f"{path}.at", finger, item.phalanx_index)
 
 

@@ -189,7 +189,7 @@ def read_vary(data, path) -> dict:
     for key, value in data.items():
         if key not in keys:
             raise ConfigError(f"{path}.{key}", f"must be {', '.join(keys[:-1])} or {keys[-1]}")
-        if not isinstance(value, list) or len(value) != 3:
+        if not isinstance(value, list | tuple) or len(value) != 3:
             raise ConfigError(f"{path}.{key}", f"must be [first, last, points]; got {show(value)}")
         span = catalogue.requirement(key).span
         first = number(value[0], f"{path}.{key}[0]", within=span)
@@ -201,6 +201,16 @@ def read_vary(data, path) -> dict:
     if total > LIMITS["sweep_points"] * 5:
         raise ConfigError(path, f"asks for {total} points; at most {LIMITS['sweep_points'] * 5} in all")
     return out
+
+
+def vary_for(problem: Problem, data, path="vary") -> dict:
+    """The bounds a ``pareto`` of this problem sweeps (``read_vary``), each one the design can have."""
+    vary = read_vary(data, path)
+    for key in vary:
+        lack = catalogue.missing(key, problem.design)
+        if lack:
+            raise ConfigError(f"{path}.{key}", lack)
+    return vary
 
 
 def read_solver(data, path="solver") -> dict:

@@ -13,6 +13,7 @@ from pathlib import Path
 import yaml
 
 from tpsopt.design.domain import (
+    FLEXURE_RANGES,
     INSERTION_DEFAULTS,
     KINDS,
     LOADING_DEFAULTS,
@@ -53,8 +54,6 @@ def read_band(value, path) -> tuple[float, float]:
 
 
 FLEXURE_KEYS = ("length_mm", "width_mm", "thickness_mm", "youngs_modulus_MPa")
-FLEXURE_RANGES = {"length_mm": "strip_length_mm", "width_mm": "flexure_width_mm",
-                  "thickness_mm": "flexure_thickness_mm", "youngs_modulus_MPa": "youngs_modulus_MPa"}
 
 
 FINGER_KEYS = tuple(TABLE1) + ("flexures", "bone_youngs_modulus_MPa", "bone_depth_mm", "joint_model",
@@ -98,6 +97,12 @@ def _stiffness(data, path, flexures) -> tuple:
     if flexures and "stiffness_Nmm_per_deg" in data:
         raise ConfigError(f"{path}.stiffness_Nmm_per_deg", "give either stiffnesses or flexures, not both")
     if flexures:
+        low, high = RANGES["stiffness_Nmm_per_deg"]
+        for j, f in enumerate(flexures):
+            if not low <= f.stiffness_Nmm_per_deg <= high:
+                raise ConfigError(f"{path}.flexures[{j}]", f"gives the {JOINTS[j]} joint a stiffness of "
+                                  f"{f.stiffness_Nmm_per_deg:.4g} N mm/deg (K = E I / L); a finger's is {low:g} to "
+                                  f"{high:g} N mm/deg")
         return tuple(f.stiffness_Nmm_per_deg for f in flexures)
     return _numbers(data.get("stiffness_Nmm_per_deg", TABLE1["stiffness_Nmm_per_deg"]),
                     f"{path}.stiffness_Nmm_per_deg", 3, within="stiffness_Nmm_per_deg")
@@ -351,9 +356,10 @@ def read_design(data, *, name="design", source="", extra_keys=()) -> Design:
 
 
 class _Loader(yaml.SafeLoader):
-    """Safe YAML that reads the numbers a user writes (YAML 1.2's ``1e-9``, ``1.0e6``; PyYAML's
-    YAML 1.1 reads them as strings) and refuses aliases (``*a``: a few lines of nested aliases
-    expand to billions of nodes)."""
+    """Safe YAML with YAML 1.2's core schema numbers (``1e-9``, ``1.0e6``, ``0o10``, ``0x1F``;
+    not YAML 1.1's ``010`` = 8, ``1:30`` = 90 or ``1_000``, which PyYAML reads by default), no
+    duplicate keys (a second ``tension_N`` would silently win) and no aliases (``*a``: a few lines
+    of nested aliases expand to billions of nodes)."""
 
     def compose_node(self, parent, index):
         if self.check_event(yaml.AliasEvent):
@@ -362,12 +368,67 @@ class _Loader(yaml.SafeLoader):
                                  "accepted; write the values out")
         return super().compose_node(parent, index)
 
+    def construct_mapping(self, node, deep=False):
+        seen = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=True)
+            line = key_node.start_mark.line + 1
+            if isinstance(key, str | int | float | bool) and key in seen:
+                raise yaml.YAMLError(f"line {line}: the key {key!r} is given twice (lines {seen[key]} and {line}); "
+                                     "give it once")
+            if isinstance(key, str | int | float | bool):
+                seen[key] = line
+        return super().construct_mapping(node, deep)
 
-_Loader.yaml_implicit_resolvers = {k: list(v) for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
-_Loader.add_implicit_resolver("tag:yaml.org,2002:float",
-                              re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
-                              list("-+0123456789."))
+
+# YAML 1.2 core schema (https://yaml.org/spec/1.2.2/#1032-tag-resolution): the only numbers.
+_INT = re.compile(r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$")
+_FLOAT = re.compile(r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?|[-+]?\.(?:inf|Inf|INF)"
+                    r"|\.(?:nan|NaN|NAN))$")
+
+
+def _core_int(loader, node):
+    text = loader.construct_scalar(node)
+    return int(text[2:], 8) if text.startswith("0o") else int(text, 16) if text.startswith("0x") else int(text)
+
+
+_SPECIAL_FLOATS = {".inf": math.inf, "+.inf": math.inf, "-.inf": -math.inf, ".nan": math.nan}
+
+
+def _core_float(loader, node):
+    text = loader.construct_scalar(node)
+    return _SPECIAL_FLOATS[text.lower()] if text.lower() in _SPECIAL_FLOATS else float(text)
+
+
+_Loader.yaml_implicit_resolvers = {
+    first: [(tag, regexp) for tag, regexp in resolvers if tag not in ("tag:yaml.org,2002:int",
+                                                                      "tag:yaml.org,2002:float")]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+_Loader.yaml_implicit_resolvers = {  # booleans too: true and false (YAML 1.1's yes, no, on, off are words)
+    first: [(tag, regexp) for tag, regexp in resolvers if tag != "tag:yaml.org,2002:bool"]
+    for first, resolvers in _Loader.yaml_implicit_resolvers.items()}
+_Loader.add_implicit_resolver("tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
+                              list("tTfF"))
+_Loader.add_implicit_resolver("tag:yaml.org,2002:int", _INT, list("-+0123456789"))
+_Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT, list("-+0123456789."))
+_Loader.add_constructor("tag:yaml.org,2002:int", _core_int)
+_Loader.add_constructor("tag:yaml.org,2002:float", _core_float)
 MAX_FILE_BYTES = 1_000_000
+# A design, problem, spec or sweep file holds tens of values; past this many (commas and lines,
+# counted before parsing, which for a 400,000-element list takes a minute) it is not one.
+MAX_FILE_ITEMS = 20_000
+
+
+def _plain_text(path: Path, kind: str) -> str:
+    """The file's text, if it can be a tpsopt file: no NUL byte, not hundreds of thousands of
+    values (counted before parsing, which would take a minute)."""
+    text = path.read_text(encoding="utf-8")
+    if "\x00" in text:
+        raise ConfigError("", f"{path}: holds a NUL byte, so it is not a text file (a {kind} file is YAML text)")
+    items = text.count(",") + text.count("\n")
+    if items > MAX_FILE_ITEMS:
+        raise ConfigError("", f"{path}: holds about {items:,} values; a {kind} file holds at most {MAX_FILE_ITEMS:,}")
+    return text
 
 
 def read_yaml(path, kind: str = "design") -> dict:
@@ -381,7 +442,7 @@ def read_yaml(path, kind: str = "design") -> dict:
     try:
         if path.stat().st_size > MAX_FILE_BYTES:
             raise ConfigError("", f"{path}: larger than {MAX_FILE_BYTES // 1000} kB, too large for a {kind} file")
-        data = yaml.load(path.read_text(encoding="utf-8"), Loader=_Loader)  # noqa: S506 (a safe loader)
+        data = yaml.load(_plain_text(path, kind), Loader=_Loader)  # noqa: S506 (a safe loader)
     except UnicodeDecodeError:
         raise ConfigError("", f"{path}: not UTF-8 text (a {kind} file is YAML text)") from None
     except OSError as exc:
@@ -391,7 +452,7 @@ def read_yaml(path, kind: str = "design") -> dict:
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
-        detail = "" if mark or not str(exc) else f": {exc}"
+        detail = "" if mark or not str(exc) else f": {' '.join(str(exc).split())}"
         raise ConfigError("", f"{path}: not valid YAML{where}{detail}") from None
     if data is None:
         raise ConfigError("", f"{path}: is empty; a {kind} file holds a mapping of keys")

@@ -387,6 +387,8 @@ def solve(problem: Problem, progress=None) -> SolveResult:
         ``loading`` (its verified loading), every start, the screen, the warnings and the
         JSON-ready ``summary`` (what binds, how sure it is, all in their units).
     """
+    if not isinstance(problem, Problem):
+        raise ConfigError("problem", f"must be a Problem (tpsopt.load_problem); got {type(problem).__name__}")
     t0 = time.perf_counter()
     program = Program(problem)
     screened = screening.screen(program.space, program.scenarios)

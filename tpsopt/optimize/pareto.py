@@ -21,7 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from tpsopt.design import requirements as catalogue
-from tpsopt.design.problem import Problem
+from tpsopt.design.errors import ConfigError
+from tpsopt.design.problem import Problem, vary_for
 from tpsopt.design.requirements import margin, meets, violations
 from tpsopt.optimize import screen as screening
 from tpsopt.optimize.multistart import (
@@ -221,7 +222,10 @@ def pareto(problem: Problem, vary: dict, progress=None) -> ParetoResult:
         verified values, non-dominated flag, design values), the points' starts and the P/C/D
         ``grid`` for comparison.
     """
+    if not isinstance(problem, Problem):
+        raise ConfigError("problem", f"must be a Problem (tpsopt.load_problem); got {type(problem).__name__}")
     t0 = time.perf_counter()
+    vary = vary_for(problem, vary)  # checked as a file's pareto.vary (ConfigError naming the key)
     program = Program(problem, extra_bounds=tuple(vary))
     sample = screening.load_sample(program.space, program.scenarios)
     combos = sweep_values(vary)

@@ -1,4 +1,5 @@
-"""Writing results whole or not at all: every file goes to a temporary name, then is renamed.
+"""Writing results whole or not at all: every file goes to a temporary name, then is renamed
+(one file: ``tpsopt.files.write_file_atomic``; a folder: :func:`output_folder`).
 
 An interrupt (``tpsopt.control``) or a failed write leaves the destination as it was and no
 staging files behind; a failed write is raised as :class:`WriteError` with a one-line message.
@@ -15,16 +16,9 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from tpsopt.control import checkpoint
+from tpsopt.files import WriteError, write_file_atomic
 
-
-class WriteError(Exception):
-    """A result could not be written (disk full, read-only file system, ...); nothing was written."""
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
+__all__ = ["WriteError", "json_text", "output_folder", "write_file_atomic", "write_json"]
 
 
 @contextmanager
@@ -91,24 +85,3 @@ def _plain(value):
     if isinstance(value, set | tuple):
         return list(value)
     raise TypeError(f"cannot write {type(value).__name__} as JSON")
-
-
-def write_file_atomic(path, write) -> None:
-    """Call ``write(tmp_path)`` and move the result onto ``path`` only if it succeeds; the file
-    gets the usual permissions (those the umask gives a new file)."""
-    path = Path(path)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}-", suffix=path.suffix, dir=path.parent)
-        os.close(fd)
-    except OSError as exc:
-        raise WriteError(f"cannot write {path}: {exc.strerror or exc}") from None
-    try:
-        write(tmp)
-        checkpoint()
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, path)
-    except OSError as exc:
-        raise WriteError(f"cannot write {path}: {exc.strerror or exc}; nothing was written") from None
-    finally:
-        Path(tmp).unlink(missing_ok=True)

@@ -12,13 +12,15 @@ written whole as it finishes (Parquet) so that a second run resumes, then the me
 from __future__ import annotations
 
 import os
+import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 
-from tpsopt.control import checkpoint, worker_signals
+from tpsopt.control import checkpoint, die_with_parent, worker_signals
 from tpsopt.output.atomic import output_folder, write_file_atomic, write_json
 from tpsopt.studies.sweep import CHUNK, Sweep, evaluate_chunk, reason, unit_samples
 
@@ -30,14 +32,62 @@ def chunk_path(out: Path, chunk: int) -> Path:
     return out / "chunks" / f"chunk-{chunk:06d}.parquet"
 
 
-def run_chunk(sweep: Sweep, chunk: int, chunk_size: int, out: str) -> tuple[int, int, float]:
-    """Evaluate one chunk and write it whole; (chunk, designs, CPU seconds). Runs in a worker."""
+def run_chunk(sweep: Sweep, chunk: int, chunk_size: int, out: str, key: str = "") -> tuple[int, int, float]:
+    """Evaluate one chunk and write it whole, with its identity (the sweep's ``fingerprint``, the
+    chunk and its samples) in the Parquet metadata and its SHA-256 digest beside it; (chunk,
+    designs, CPU seconds). Runs in a worker."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
     started = time.process_time()
     table = evaluate_chunk(sweep, chunk, chunk_size)
     path = chunk_path(Path(out), chunk)
     path.parent.mkdir(parents=True, exist_ok=True)
-    write_file_atomic(path, lambda tmp: table.to_parquet(tmp, index=False))
+    arrow = pa.Table.from_pandas(table, preserve_index=False)
+    arrow = arrow.replace_schema_metadata({**(arrow.schema.metadata or {}),
+                                           CHUNK_IDENTITY: _identity(key or fingerprint(sweep, chunk_size), chunk,
+                                                                     chunk_size, sweep)})
+    write_file_atomic(path, lambda tmp: pq.write_table(arrow, tmp))
+    write_file_atomic(_digest_path(path), lambda tmp: Path(tmp).write_text(_digest(path) + "\n"))
     return chunk, len(table), time.process_time() - started
+
+
+CHUNK_IDENTITY = b"tpsopt_chunk"
+
+
+def _identity(key: str, chunk: int, chunk_size: int, sweep: Sweep) -> bytes:
+    first = chunk * chunk_size
+    return f"{key} chunk {chunk} samples {first}-{min(first + chunk_size, sweep.size) - 1}".encode()
+
+
+def _digest_path(path: Path) -> Path:
+    return path.with_suffix(".sha256")
+
+
+def _digest(path: Path) -> str:
+    import hashlib
+
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def chunk_fault(sweep: Sweep, out: Path, chunk: int, chunk_size: int, key: str) -> str:
+    """Why a chunk on disk cannot be merged ("missing", "damaged", "from another sweep"), or "".
+    A chunk is used only if its digest matches and its metadata names this sweep and its samples."""
+    import pyarrow.parquet as pq
+
+    path = chunk_path(out, chunk)
+    if not path.is_file():
+        return "missing"
+    try:
+        whole = _digest_path(path).read_text().strip() == _digest(path)
+        metadata = pq.read_schema(path).metadata or {} if whole else {}
+    except (OSError, ValueError) as exc:  # pyarrow's ArrowInvalid is a ValueError
+        return f"unreadable ({type(exc).__name__})"
+    if not whole:
+        return "damaged (its digest differs or is missing)"
+    if metadata.get(CHUNK_IDENTITY) != _identity(key, chunk, chunk_size, sweep):
+        return "from another sweep"
+    return ""
 
 
 def fingerprint(sweep: Sweep, chunk_size: int) -> str:
@@ -55,7 +105,7 @@ def fingerprint(sweep: Sweep, chunk_size: int) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def _claim_chunks(sweep: Sweep, out: Path, chunk_size: int) -> None:
+def _claim_chunks(sweep: Sweep, out: Path, chunk_size: int) -> str:
     from tpsopt.design.errors import ConfigError
 
     marker = out / "chunks" / "sweep.txt"
@@ -66,22 +116,28 @@ def _claim_chunks(sweep: Sweep, out: Path, chunk_size: int) -> None:
     marker.parent.mkdir(parents=True, exist_ok=True)
     if not marker.is_file():
         write_file_atomic(marker, lambda tmp: Path(tmp).write_text(key + "\n"))
+    return key
 
 
 CHUNK_COMPILE_FROM = 200
 
 
 def _compile_first(sweep: Sweep) -> None:
+    """Compile what the chunks call (the batch's summary function and the loading's functions) in
+    this process, once, before the workers start: they then load it from the disk cache."""
     from tpsopt.design.schema import read_design
+    from tpsopt.solvers.batch import evaluate_rows
     from tpsopt.solvers.functions import evaluators
     from tpsopt.solvers.model_inputs import layout_of
 
     design = read_design(sweep.data, name=sweep.name)
-    evaluators(layout_of(design), compiled=True).loading(design.loading.steps)
+    evaluate_rows([design], at=sweep.tensions_N, compile_code=True)
+    evaluators(layout_of(design), compiled=True).loading(design.loading.steps)  # a design that falls back
 
 
-def _worker_setup():
+def _worker_setup(parent: int):
     worker_signals()
+    die_with_parent(parent)
     for name in THREAD_VARIABLES:  # one BLAS thread per worker: the cores are the workers'
         os.environ[name] = "1"
 
@@ -95,16 +151,49 @@ def run_sweep(sweep: Sweep, out, workers: int | None = None, scheduler: str | No
     ``progress(designs_done, designs_to_do)`` is called as chunks finish. Returns the summary.
     """
     out = Path(out)
-    _claim_chunks(sweep, out, chunk_size)
+    with _locked(out):
+        return _run_locked(sweep, out, workers, scheduler, chunk_size, progress)
+
+
+@contextmanager
+def _locked(out: Path):
+    """The sweep folder for this run alone: a lock (``fcntl.flock``) on ``chunks/.lock`` held while
+    it runs; a second sweep into the same folder is refused, not mixed in."""
+    import fcntl
+
+    from tpsopt.design.errors import ConfigError
+
+    (out / "chunks").mkdir(parents=True, exist_ok=True)
+    with open(out / "chunks" / ".lock", "a+") as handle:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise ConfigError("--out", f"{out} is in use by another sweep running now; wait for it to end or "
+                              "give another --out") from None
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def _run_locked(sweep: Sweep, out: Path, workers, scheduler, chunk_size: int, progress) -> dict:
+    key = _claim_chunks(sweep, out, chunk_size)
     chunks = range(-(-sweep.size // chunk_size))
-    todo = [c for c in chunks if not chunk_path(out, c).is_file()]
+    todo = []
+    for c in chunks:
+        fault = chunk_fault(sweep, out, c, chunk_size, key)
+        if fault and fault != "missing":
+            print(f"note: chunk {c} on disk is {fault}; computing it again", file=sys.stderr)
+            chunk_path(out, c).unlink(missing_ok=True)
+        if fault:
+            todo.append(c)
     started, designs = time.perf_counter(), 0
     if todo and sweep.size > CHUNK_COMPILE_FROM:
         _compile_first(sweep)  # once here, not in every worker at once
     if todo:
         runner = _dask if scheduler else _processes
         total = sum(min(chunk_size, sweep.size - c * chunk_size) for c in todo)
-        for _, n, _ in runner(sweep, todo, chunk_size, out, workers, scheduler):
+        for _, n, _ in runner(sweep, todo, chunk_size, out, workers, scheduler, key):
             designs += n
             if progress:
                 progress(designs, total)
@@ -114,31 +203,29 @@ def run_sweep(sweep: Sweep, out, workers: int | None = None, scheduler: str | No
     return summary
 
 
-def _processes(sweep, todo, chunk_size, out, workers, _):
+def _processes(sweep, todo, chunk_size, out, workers, _, key):
     import multiprocessing
 
     workers = max(1, min(workers or os.cpu_count() or 1, len(todo)))
     if workers == 1:
         for chunk in todo:
             checkpoint()
-            yield run_chunk(sweep, chunk, chunk_size, str(out))
+            yield run_chunk(sweep, chunk, chunk_size, str(out), key)
         return
     saved = {name: os.environ.get(name) for name in THREAD_VARIABLES}
     os.environ.update({name: "1" for name in THREAD_VARIABLES})
     try:
-        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
-                                 initializer=_worker_setup) as pool:
-            futures = [pool.submit(run_chunk, sweep, chunk, chunk_size, str(out)) for chunk in todo]
-            try:
-                for future in as_completed(futures):
-                    checkpoint()
-                    yield future.result()
-            except BaseException:
-                for future in futures:
-                    future.cancel()
-                for process in list(pool._processes.values()):  # noqa: SLF001 (end the running chunks now)
-                    process.terminate()
-                raise
+        pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                                   initializer=_worker_setup, initargs=(os.getpid(),))
+        futures = [pool.submit(run_chunk, sweep, chunk, chunk_size, str(out), key) for chunk in todo]
+        try:
+            for future in as_completed(futures):
+                checkpoint()
+                yield future.result()
+        except BaseException:
+            _stop(pool)
+            raise
+        pool.shutdown()
     finally:
         for name, value in saved.items():
             if value is None:
@@ -147,7 +234,21 @@ def _processes(sweep, todo, chunk_size, out, workers, _):
                 os.environ[name] = value
 
 
-def _dask(sweep, todo, chunk_size, out, workers, scheduler):
+def _stop(pool) -> None:
+    """End a pool's running chunks now: the queue is dropped first, then the workers terminated, and
+    the pool's manager thread is waited for (so that it has nothing left to report)."""
+    processes = list(pool._processes.values())  # noqa: SLF001 (end the running chunks now)
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        process.terminate()
+    for process in processes:
+        process.join(timeout=10)
+    thread = getattr(pool, "_executor_manager_thread", None)
+    if thread is not None:
+        thread.join(timeout=10)
+
+
+def _dask(sweep, todo, chunk_size, out, workers, scheduler, key):
     from distributed import Client, LocalCluster
     from distributed import as_completed as dask_completed
 
@@ -155,7 +256,7 @@ def _dask(sweep, todo, chunk_size, out, workers, scheduler):
                            dashboard_address=None) if scheduler == "local" else None
     client = Client(cluster if cluster is not None else scheduler)
     try:
-        futures = [client.submit(run_chunk, sweep, chunk, chunk_size, str(out), pure=False) for chunk in todo]
+        futures = [client.submit(run_chunk, sweep, chunk, chunk_size, str(out), key, pure=False) for chunk in todo]
         for future in dask_completed(futures):
             checkpoint()
             yield future.result()
@@ -188,8 +289,16 @@ OBJECTIVES = {"max_rof": ("rof", False), "min_bowstringing": ("bowstringing_mm",
               "min_pulley_stress": ("pulley_stress_MPa", True)}
 
 
+def _rof_label(rof: str) -> str:
+    return "ROF at each design's tension (deg)" if rof == "rof_deg" else f"ROF at {rof[4:-4]} N (deg)"
+
+
 def _rof_column(sweep: Sweep, table) -> str:
-    columns = [c for c in table if c.startswith("rof_") and c.endswith("_deg")]
+    """The ROF every design has: at the highest of the sweep's tensions, or with a swept loading
+    tension at each design's own (``rof_deg``)."""
+    if sweep.swept_tension:
+        return "rof_deg"
+    columns = [c for c in table if c.startswith("rof_") and c.endswith("_deg") and c != "rof_deg"]
     return max(columns, key=lambda c: float(c[4:-4]))
 
 
@@ -282,7 +391,7 @@ def _plots(sweep: Sweep, table, summary, folder: Path) -> None:
         if catalogue.requirement(key).quantity == "bowstringing_mm":
             ax.axvline(limit, color="0.3", ls="--", lw=0.8, label=f"Bw limit ({limit:g} mm)")
     ax.set_xlabel("bowstringing (mm)")
-    ax.set_ylabel(f"ROF at {rof[4:-4]} N (deg)")
+    ax.set_ylabel(_rof_label(rof))
     ax.set_title(f"{sweep.name}: {summary['evaluated']:,} designs evaluated", fontsize="small")
     ax.legend(fontsize="x-small", loc="lower right")
     ax.grid(True, alpha=0.3)
@@ -293,7 +402,7 @@ def _plots(sweep: Sweep, table, summary, folder: Path) -> None:
         for name, value in summary["rof_percentiles_deg"].items():
             ax.axvline(value, color="tab:red", ls={"p5": ":", "p50": "-", "p95": "--"}[name], lw=1,
                        label=f"{name[1:]}th percentile: {value:.1f} deg")
-        ax.set_xlabel(f"ROF at {rof[4:-4]} N (deg)")
+        ax.set_xlabel(_rof_label(rof))
         ax.set_ylabel("designs (-)")
         ax.set_title(f"{sweep.name}: ROF over the population", fontsize="small")
         ax.legend(fontsize="x-small")

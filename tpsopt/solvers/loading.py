@@ -8,6 +8,7 @@ tension at which it reaches the limit is found exactly, in order, and that state
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -15,7 +16,7 @@ import numpy as np
 
 from tpsopt.control import checkpoint
 from tpsopt.design.domain import Design
-from tpsopt.design.errors import ConfigError
+from tpsopt.design.errors import LIMITS, RANGES, ConfigError, number, show
 from tpsopt.model.contact import PHALANX_COUNT, contact_geometry
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.statics import unloaded_guess
@@ -255,6 +256,19 @@ def unloaded_state(run: _Run, design: Design, continuation_steps: int = 10):
     return x, r
 
 
+def _bent_back(run: _Run, x) -> str:
+    """Why an unloaded state failed where the finger bends back past straight (an extensor or
+    loads with no stops) and a slack flexible pulley's bar would sit below its base: the tendon
+    would rest on the bone there, which the model does not represent (README, Known limitations)."""
+    below = [run.layout.pulleys[i].name for k, i in enumerate(run.layout.flexible) if x[3 + 2 * k] < -1e-9]
+    if not below or not (np.asarray(x[:3]) < 0).any():
+        return ""
+    angles = ", ".join(f"{j} {math.degrees(a):.1f}" for j, a in zip(JOINTS, x[:3], strict=True))
+    return (f": at 0 N the finger bends back past straight ({angles} deg) and {', '.join(below)} would sit below "
+            "its base, where the tendon would rest on the bone (not modelled); give finger.extension_limits_deg "
+            "(stops, such as [0, 0, 0])")
+
+
 def simulate(design: Design, tension_N: float | None = None, at=None) -> LoadingResult:
     """Load a design from zero and record its equilibrium states.
 
@@ -283,7 +297,7 @@ def simulate(design: Design, tension_N: float | None = None, at=None) -> Loading
         raise ConfigError("object", overlap)
     x0, r0 = unloaded_state(plan.run, design)
     if not r0 <= RESIDUAL_TOLERANCE:
-        return _failed(design, f"no unloaded equilibrium found (residual {r0:.1e})")
+        return _failed(design, f"no unloaded equilibrium found (residual {r0:.1e}){_bent_back(plan.run, x0)}")
     return finish_loading(plan, x0, settle(plan.run, x0, plan.tensions))
 
 
@@ -347,12 +361,23 @@ class LoadingPlan:
     tensions: np.ndarray
 
 
+def loading_arguments(design, tension_N, at) -> tuple[float, list[float]]:
+    """The final tension (N; the design's by default) and the sorted exact tensions of a loading,
+    checked: a ``Design``, tensions from 0.001 to 1000 N (``at`` from 0), at most 100 of them."""
+    if not isinstance(design, Design):
+        raise ConfigError("design", f"must be a Design (tpsopt.load_design); got {type(design).__name__}")
+    target = design.loading.tension_N if tension_N is None else number(tension_N, "tension_N", within="tension_N")
+    given = [] if at is None else at
+    if isinstance(given, str) or not hasattr(given, "__iter__") or len(list(given)) > LIMITS["tensions"]:
+        raise ConfigError("at", f"must be a list of at most {LIMITS['tensions']} tensions in N; got {show(at)}")
+    high = RANGES["tension_N"][1]
+    return target, sorted({target, *(number(t, f"at[{k}]", minimum=0.0, maximum=high) for k, t in enumerate(given))})
+
+
 def plan_loading(design: Design, tension_N: float | None = None, at=None) -> LoadingPlan:
-    """The loading of :func:`simulate`, planned: tensions and the model's inputs."""
-    target = float(tension_N if tension_N is not None else design.loading.tension_N)
-    at = sorted({target, *(float(t) for t in (at if at is not None else []))})
-    if target <= 0 or any(t < 0 for t in at):
-        raise ValueError("tensions must be positive")
+    """The loading of :func:`simulate`, planned: tensions and the model's inputs (each argument
+    checked as a file's value is: ConfigError naming it)."""
+    target, at = loading_arguments(design, tension_N, at)
     end = max([target, *at])
     layout = layout_of(design)
     run = _Run(layout, parameter_vector(design, layout), design.loading.fds_share,

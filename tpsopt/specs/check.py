@@ -19,6 +19,7 @@ from tpsopt.design import requirements as catalogue
 from tpsopt.design.domain import Design, stiffness_band_corners, with_stiffness
 from tpsopt.design.errors import ConfigError
 from tpsopt.design.requirements import meets
+from tpsopt.design.schema import read_band
 from tpsopt.design.spec import Spec, on_finger
 from tpsopt.names import JOINTS, locked_column, theta_column
 from tpsopt.solvers.functions import sensitivity_function
@@ -165,6 +166,11 @@ def check(spec: Spec, design: Design, stiffness_band=None, suggest=True) -> Chec
     CheckResult
         ``passed``, and per requirement its value, limit, margin (units in its name) and suggestion.
     """
+    if not isinstance(spec, Spec):
+        raise ConfigError("spec", f"must be a Spec (tpsopt.load_spec); got {type(spec).__name__}")
+    if not isinstance(design, Design):
+        raise ConfigError("design", f"must be a Design (tpsopt.load_design); got {type(design).__name__}")
+    stiffness_band = read_band(stiffness_band, "stiffness_band") if stiffness_band is not None else None
     base = on_finger(design, spec.finger)
     worst = _worst(spec, base, stiffness_band)
     if suggest:

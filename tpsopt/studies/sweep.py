@@ -22,6 +22,7 @@ import numpy as np
 
 from tpsopt.design import keypaths
 from tpsopt.design import requirements as catalogue
+from tpsopt.design.domain import KINDS
 from tpsopt.design.errors import LIMITS, ConfigError, check_keys, number, show, whole
 from tpsopt.design.schema import DESIGN_KEYS, read_design, read_yaml
 from tpsopt.design.spec import read_limits
@@ -68,19 +69,35 @@ class Sweep:
         return [r for r in self.ranges if r.kind != "grid"]
 
     @property
+    def swept_tension(self) -> bool:
+        """Whether the loading tension is one of the swept values (then each design's ROF is at its own)."""
+        return any(r.path == "loading.tension_N" for r in self.ranges)
+
+    @property
     def size(self) -> int:
         """How many designs the sweep evaluates."""
         return math.prod(int(r.args[2]) for r in self.grid) * (self.count if self.drawn else 1)
 
 
-def _range(node, path) -> Range:
+def _kinds(args, where) -> tuple:
+    if not isinstance(args, list) or not args or any(not isinstance(a, str) or a not in KINDS for a in args):
+        raise ConfigError(where, f"must be a non-empty list of pulley kinds ({', '.join(KINDS)}); got {show(args)}")
+    return tuple(args)
+
+
+def _range(node, path, kind_path: bool) -> Range:
+    """A range of values; ``choice`` (of pulley kinds) only where a pulley's kind is swept, and
+    numbers everywhere else."""
     check_keys(node, path, RANGE_KINDS)
+    if len(node) != 1:
+        raise ConfigError(path, f"must be one range ({' or '.join(RANGE_KINDS)}); got {', '.join(node)}")
     (kind, args), = node.items()
     where = keypaths.join(path, kind)
+    if kind_path != (kind == "choice"):
+        raise ConfigError(where, "a pulley's kind is swept as {choice: [annular, flexible, ...]}, every other value "
+                          "as {grid: ...}, {uniform: ...} or {normal: ...}")
     if kind == "choice":
-        if not isinstance(args, list) or not args:
-            raise ConfigError(where, f"must be a non-empty list of values; got {show(args)}")
-        return Range(path, kind, tuple(args))
+        return Range(path, kind, _kinds(args, where))
     count = 3 if kind == "grid" else 2
     if not isinstance(args, list) or len(args) != count:
         form = {"grid": "[low, high, points]", "uniform": "[low, high]", "normal": "[mean, sd]"}[kind]
@@ -105,8 +122,7 @@ def read_sweep(data, *, name="sweep", source="") -> Sweep:
     ranges = []
 
     def representative(node, path):
-        r = _range(node, path)
-        _target(data, r.path)  # a path tpsopt can sweep
+        r = _range(node, path, _target(data, path).startswith("kind:"))  # a path tpsopt can sweep
         ranges.append(r)
         return _representative(r)
 
@@ -284,6 +300,10 @@ def evaluate_chunk(sweep: Sweep, chunk: int, chunk_size: int = CHUNK):
     valid = [i for i, d in enumerate(built) if d is not None]
     table = evaluate([built[i] for i in valid], at=sweep.tensions_N) if valid else pd.DataFrame()
     table.index = valid
+    if sweep.swept_tension and valid:  # each design's ROF at its own loading tension, one column for all
+        from tpsopt.solvers.loading import tension_key
+
+        table["rof_deg"] = [table.at[i, f"rof_{tension_key(built[i].loading.tension_N)}_deg"] for i in valid]
     head = pd.DataFrame({"sample": range(start, start + len(values)),
                          **{f"value:{r.path}": [v[r.path] for v in values] for r in sweep.ranges}, "invalid": reasons})
     return pd.concat([head, table.reindex(range(len(values)))], axis=1)
