@@ -30,10 +30,11 @@ from tpsopt.design import requirements as catalogue  # noqa: E402
 from tpsopt.design.domain import with_stiffness  # noqa: E402
 from tpsopt.design.errors import ConfigError  # noqa: E402
 from tpsopt.design.problem import load_problem, read_problem  # noqa: E402
-from tpsopt.optimize.multistart import solve, spec_failures  # noqa: E402
+from tpsopt.optimize.multistart import solve  # noqa: E402
 from tpsopt.optimize.program import Program  # noqa: E402
 from tpsopt.optimize.screen import candidates, rank  # noqa: E402
 from tpsopt.optimize.space import DesignSpace  # noqa: E402
+from tpsopt.optimize.verification import spec_failures  # noqa: E402
 from tpsopt.solvers.batch import evaluate_rows  # noqa: E402
 
 BUDGET = 4000
@@ -65,7 +66,7 @@ def black_box(problem, budget=BUDGET, seed=0):
     seconds, seconds to within CLOSE of ``target`` set later, history)."""
     space = DesignSpace(problem)
     scenarios = Program(problem).scenarios
-    sense, what = problem.objective
+    sense = problem.objective.sense
     sign = -1.0 if sense == "maximize" else 1.0
     history = []  # (seconds, best feasible objective so far)
     best = {"value": None, "values": None}

@@ -141,3 +141,34 @@ def test_sweep_figures(tmp_path, saved):
         assert main(["sweep", str(PROBLEMS / "sweeps" / f"{name}.yaml"), "--samples", "64", "--workers", "1",
                      "--out", str(tmp_path / name)]) == 0
     _assert_readable(saved, 3)
+
+
+def test_a_drawing_in_a_users_subplot_keeps_its_key_and_values_inside():
+    """``draw_finger(ax=...)`` in a subplot: its legend and its values' text lie inside that axes."""
+    import matplotlib.pyplot as plt
+
+    import tpsopt
+
+    result = tpsopt.simulate(tpsopt.load_design(PROBLEMS / "paper" / "table2" / "row04.yaml"), at=[5.0])
+    fig, (ax, other) = plt.subplots(1, 2, figsize=(10, 4))
+    tpsopt.draw_finger(result, [5.0, 8.0], ax=ax)
+    fig.canvas.draw()
+    renderer, box = fig.canvas.get_renderer(), ax.get_window_extent()
+    pieces = [ax.get_legend(), *[t for t in ax.texts if t.get_text().startswith("joint angles")]]
+    assert len(pieces) == 2
+    for piece in pieces:
+        extent = piece.get_window_extent(renderer)
+        assert box.x0 - 1 <= extent.x0 and extent.x1 <= box.x1 + 1 and box.y0 - 1 <= extent.y0, piece
+    plt.close(fig)
+
+
+def test_an_unverified_pareto_point_is_drawn_at_its_loadings_values_never_the_programs():
+    import pandas as pd
+
+    table = pd.DataFrame({"bound_bowstringing_mm_max": [8.0, 9.0], "verified": [True, False],
+                          "non_dominated": [True, False], "program_objective": [230.0, 203.0],
+                          "verified_bowstringing_mm": [8.0, 9.4], "verified_rof_deg": [230.0, 161.2]})
+    ax = plots.plot_front(table, "verified_bowstringing_mm", "verified_rof_deg")
+    crosses = [line for line in ax.get_lines() if line.get_marker() == "x"]
+    assert len(crosses) == 1 and list(crosses[0].get_ydata()) == [161.2] and list(crosses[0].get_xdata()) == [9.4]
+    assert all(203.0 not in list(line.get_ydata()) for line in ax.get_lines())

@@ -161,21 +161,21 @@ def test_check_suggestions_are_rechecked_and_say_when_the_linearisation_is_off()
 
 
 def test_a_suggestion_that_breaks_another_requirement_says_so():
-    """Moving the pulley for stress raises the bowstringing past a limit that passed: the cost is shown."""
+    """Lowering C3 for bowstringing costs ROF past a limit that passed: the cost is shown, re-checked,
+    and the change is not offered as a fix."""
     from tpsopt import load_design
 
     design = load_design(PROBLEMS / "literature" / "iii-PD-PD-C-jung-xu.yaml")
-    spec = Spec("tight", 8.0, {"rof_deg_min": 200.0, "bowstringing_mm_max": 5.33,
+    spec = Spec("tight", 8.0, {"rof_deg_min": 174.0, "bowstringing_mm_max": 5.0,
                                "bowstringing_joints": ("MCP", "PIP", "DIP")})
     result = check(spec, design)
-    rof = result.requirements[0]
-    assert not rof.passed and rof.suggestion.get("parameter")
-    before = {r.name: r.passed for r in result.requirements}
-    after = rof.suggestion["rechecked"]
-    broken = [n for n, ok in before.items() if ok and not meets(after[n], next(r.limit for r in result.requirements
-                                                                               if r.name == n),
-                                                                     upper=n.startswith("bow"))]
-    assert [b.split(":")[0] for b in rof.suggestion["breaks"]] == broken
+    rof, bw = result.requirements
+    assert rof.passed and not bw.passed and bw.suggestion.get("parameter")
+    after = bw.suggestion["rechecked"]
+    assert not meets(after[rof.name], rof.limit, upper=False)  # re-simulated: it breaks the ROF
+    assert [b.split(":")[0] for b in bw.suggestion["breaks"]] == [rof.name]
+    assert not bw.suggestion["fixes"] and "fixes it" not in format_check(result)
+    assert "but it breaks ROF at 8 N" in format_check(result)
 
 
 def test_robust_summary_reports_nominal_and_worst_case_and_the_worst_corner(shipped_solve):
@@ -213,8 +213,9 @@ def test_the_solve_report_says_what_binds_and_how_sure_it_is(shipped_solve):
 
 
 def test_a_lone_best_start_is_warned_about():
-    from tpsopt.optimize.multistart import SolveResult, Start
+    from tpsopt.optimize.multistart import SolveResult
     from tpsopt.optimize.summary import agreement
+    from tpsopt.optimize.verification import Start
 
     problem = load_problem(PROBLEMS / "orthosis.yaml")
     starts = []

@@ -39,7 +39,7 @@ pulleys:
   depth_mm: 10.0
 - name: A4
   phalanx: middle
-  at: 16.988872144
+  at: 16.988872151
   kind: annular
   height_mm: 0.5
   width_mm: 2.0

@@ -46,7 +46,7 @@ pulleys:
   depth_mm: 10.0
 - name: C3
   phalanx: middle
-  at: 15.108578745
+  at: 15.108578747
   kind: flexible
   height_mm: 2.0
   width_mm: 1.0

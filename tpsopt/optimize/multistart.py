@@ -4,10 +4,13 @@ verified by the loading simulation.
 A Sobol sample of the free values is loaded from zero in compiled batches
 (``tpsopt.optimize.screen``); its best distinct feasible and least infeasible designs start the
 program besides the P/C/D grid and random starts. The simulation then loads each optimum from
-zero; a start counts only if the two agree (ROF 0.5 deg, Bw 0.05 mm, PS 0.05 MPa) and the
-verified design meets the constraints (``tpsopt.optimize.limits``). The best verified start
-wins; a tie-break solve then picks, among designs within the tie tolerance of it (0.01 deg,
-1e-3 N, mm or MPa), the one with the least pulley stress.
+zero (``tpsopt.optimize.verification``); a start counts if its loaded design meets every limit,
+at its loading's values (whether the program's equilibrium agreed is recorded: ROF 0.5 deg, Bw
+0.05 mm, PS 0.05 MPa). For the least tension, a design that did not verify at its tension is
+loaded at the least tension that meets its limits instead (``least_tension``). Where the best is
+not a program optimum the loading agrees with, a Nelder-Mead polish on the loading moves it
+(``tpsopt.optimize.polish``). The best verified start wins; a tie-break solve then picks, among
+designs within the tie tolerance of it (0.01 deg, 1e-3 N, mm or MPa), the least pulley stress.
 """
 
 from __future__ import annotations
@@ -20,53 +23,28 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tpsopt.design import requirements as catalogue
-from tpsopt.design.domain import Design, with_stiffness
+from tpsopt.design.domain import Design
 from tpsopt.design.errors import ConfigError
 from tpsopt.design.problem import Problem
 from tpsopt.design.requirements import meets, violations
-from tpsopt.design.spec import Spec
 from tpsopt.optimize import screen as screening
-from tpsopt.optimize.program import SUCCESS, Program
+from tpsopt.optimize.polish import polish
+from tpsopt.optimize.program import Program
 from tpsopt.optimize.space import DesignSpace
 from tpsopt.optimize.summary import SCREENED, summarize
+from tpsopt.optimize.verification import (
+    Start,
+    judge,
+    least_tension,
+    load_scenarios,
+    pinch_of,
+    spec_check,
+    spec_failures,
+    verified_metrics,
+)
 from tpsopt.solvers.loading import LoadingResult, simulate
-from tpsopt.specs.check import check
 
-# A start verifies when the program and the loading from zero agree this closely.
 RELEASE_AGREEMENT_N = 1e-4  # the stepped release's onset against the closed form (they agree to 1e-6 N)
-VERIFY_TOL = {"rof_deg": 0.5, "bowstringing_mm": 0.05, "pulley_stress_MPa": 0.05}
-
-
-@dataclass
-class Start:
-    """One start of the multi-start and what became of it: where it started (``start_values``),
-    the IPOPT status and iterations, the program's and the verified metrics, the optimum's free
-    values (``values``, by key path), its design and its loading from zero."""
-
-    label: str
-    start_values: dict
-    status: str = "not run"
-    iterations: int = 0
-    objective: float = math.nan
-    program: dict = field(default_factory=dict)
-    verified: dict = field(default_factory=dict)
-    is_verified: bool = False
-    design: Design | None = None
-    solution: np.ndarray | None = None
-    complementarity: float = math.nan
-    note: str = ""
-    result: LoadingResult | None = None
-    scenario_results: list = field(default_factory=list)  # the loading on each stiffness scenario's finger
-    scenarios: list = field(default_factory=list)
-    design_values: dict = field(default_factory=dict)
-    start_design: Design | None = None
-    values: dict = field(default_factory=dict)
-
-    def __repr__(self) -> str:
-        value = self.verified.get("objective")
-        shown = f"{value:.4g}" if value is not None else "none"
-        return (f"Start({self.label!r}, {self.status}, {self.iterations} iterations, verified objective {shown}"
-                f"{'' if self.is_verified else ', not verified'})")
 
 
 @dataclass
@@ -140,49 +118,6 @@ def random_starts(space: DesignSpace, tries: int = 50) -> list[tuple[dict, Desig
     return out
 
 
-def holds_pinch(problem: Problem) -> bool:
-    """Whether a problem bounds (or sweeps) a catalogued quantity of the held fingertip."""
-    keys = {*problem.constraints, *problem.pareto.get("vary", {})}
-    return any(k in catalogue.CATALOGUE and catalogue.requirement(k).stage == "pinch" for k in keys)
-
-
-def verified_metrics(problem: Problem, result: LoadingResult, held=None) -> dict:
-    """The catalogued quantities (ROF, Bw over the constrained joints, PS, tension, ...) of a
-    loading from zero at its tension; with a pinch bound those of its held fingertip (``held``, the
-    loading's pinch, if simulated already)."""
-    joints = problem.constraints["bowstringing_joints"]
-    out = catalogue.measure(result.state_row(result.design.loading.tension_N), joints)
-    if holds_pinch(problem):
-        out.update(held_metrics(result, held or pinch_of(result), joints))
-    return out
-
-
-def pinch_of(result: LoadingResult):
-    """The loading's fingertip held where it touched (``tpsopt.solvers.pinch``)."""
-    from tpsopt.solvers.pinch import pinch
-
-    return pinch(result)
-
-
-def held_metrics(result: LoadingResult, held, joints) -> dict:
-    """With the fingertip held where it touched: the state at the loading tension is the held one,
-    so its ROF, Bw and PS, and the fingertip's normal force (N); where it does not touch, or slips
-    or lifts off before the loading tension, that force is 0."""
-    from tpsopt.solvers.functions import outputs_function
-    from tpsopt.solvers.model_inputs import layout_of, parameter_vector
-
-    if not held.summary.get("holds"):
-        return {"pinch_force_N": 0.0}
-    design = result.design
-    layout = layout_of(design)
-    fn, names = outputs_function(layout)
-    y = dict(zip(names, np.asarray(fn(held.states[-1], parameter_vector(design, layout), held.tensions_N[-1],
-                                      design.loading.fds_share)).ravel(), strict=True))
-    state = catalogue.measure(y, joints)
-    return {**{q: state[q] for q in ("rof_deg", "bowstringing_mm", "pulley_stress_MPa") if q in state},
-            "pinch_force_N": held.held_force_N}
-
-
 def pinch_start(held):
     """The program's held-fingertip variables from a start's own pinch (None where it does not hold)."""
     if held is None or held.onset_N is None or len(held.tensions_N) < 2:
@@ -231,46 +166,6 @@ def case_states(program: Program, design: Design, loaded: LoadingResult) -> list
     return out
 
 
-def spec_check(problem: Problem, design: Design):
-    """``check`` of the design against the problem's spec requirements (full flexion, posture),
-    worst case over the stiffness band; None if the problem has none."""
-    wanted = {k: problem.constraints[k] for k in (*catalogue.case_keys(), "posture") if k in problem.constraints}
-    if not wanted:
-        return None
-    spec = Spec(f"{problem.name} constraints", design.loading.tension_N, wanted)
-    return check(spec, design, problem.robust.get("stiffness_band"), suggest=False)
-
-
-def spec_failures(problem: Problem, design: Design) -> list[str]:
-    """The problem's spec requirements the design fails (see :func:`spec_check`); empty if none."""
-    try:
-        result = spec_check(problem, design)
-    except RuntimeError as exc:
-        return [f"check failed: {exc}"]
-    if result is None:
-        return []
-    return [f"{r.name} {r.value:.4g} vs {r.limit:g} {r.unit}" for r in result.requirements if not r.passed]
-
-
-def _load_scenarios(program: Program, start: Start, design: Design) -> list[dict] | None:
-    """Load the design from zero on every scenario's finger; record the nominal loading and the
-    verified (worst-case) metrics on ``start``. None (with a note) if a loading fails."""
-    problem = program.problem
-    results = [simulate(with_stiffness(design, m)) for m in program.scenarios]
-    start.result, start.scenario_results = results[0], results
-    failed = [r.failure for r in results if r.failure]
-    if failed:
-        start.note = f"verification failed: {failed[0]}"
-        return None
-    verified = [verified_metrics(problem, r) for r in results]
-    start.verified = catalogue.worst_of(verified)
-    start.verified["objective"] = start.verified[problem.objective.quantity]
-    if len(results) > 1:
-        start.scenarios = [{"stiffness_multipliers": list(m), **v}
-                           for m, v in zip(program.scenarios, verified, strict=True)]
-    return verified
-
-
 def verify_start(program: Program, start: Start, w, status: str, iterations: int, bounds=None) -> None:
     """Record a program solution on ``start`` and verify it: the optimum design is loaded from zero
     on every stiffness scenario's finger, and counts only if program and loading agree
@@ -290,31 +185,23 @@ def verify_start(program: Program, start: Start, w, status: str, iterations: int
     start.design = design
     start.design_values = program.model_values(u)
     start.objective = start.program[problem.objective.quantity]
-    verified = _load_scenarios(program, start, design)
+    verified = load_scenarios(program, start, design)
     if verified is not None:
-        _judge(problem, start, per_scenario, verified, bounds)
+        judge(problem, start, per_scenario, verified, bounds)
 
 
-def disagreements(program: list[dict], verified: list[dict]) -> list[str]:
-    """Where the program's and the loading's values of each scenario differ past ``VERIFY_TOL``."""
-    return [f"{k} {p[k]:.2f} vs {v[k]:.2f}" for p, v in zip(program, verified, strict=True)
-            for k, tol in VERIFY_TOL.items() if abs(v[k] - p[k]) > tol]
-
-
-def _judge(problem: Problem, start: Start, per_scenario: list, verified: list, bounds) -> None:
-    """Whether a loaded optimum counts: the program and the loading agree (``VERIFY_TOL``), the
-    verified design meets the bounds and the problem's spec requirements; the note says why not."""
-    succeeded = start.status in SUCCESS
-    disagree = disagreements(per_scenario, verified)
-    broken = violations({**problem.constraints, **(bounds or {})}, start.verified)
-    failing = spec_failures(problem, start.design) if succeeded and not (disagree or broken) else []
-    start.is_verified = succeeded and not (disagree or broken or failing)
-    if succeeded and disagree:
-        start.note = f"loading from zero reaches another equilibrium ({', '.join(disagree[:3])})"
-    elif broken:
-        start.note = "verified design violates " + ", ".join(f"{k} by {v:.3g}" for k, v in broken.items())
-    elif failing:
-        start.note = "verified design fails " + "; ".join(failing)
+def repaired_starts(program: Program, starts: list[Start], bounds=None) -> list[Start]:
+    """:func:`least_tension` of every start that did not verify or whose program disagreed with
+    the loading (least-tension problems only); the repairs that verified."""
+    if program.objective.quantity != "tension_N":
+        return []
+    out = []
+    for s in starts:
+        if s.design is not None and not (s.is_verified and s.agrees):
+            repaired = least_tension(program, s, bounds)
+            if repaired is not None and repaired.is_verified:
+                out.append(repaired)
+    return out
 
 
 def adopt_screened(program: Program, candidate: screening.Candidate, bounds=None) -> Start:
@@ -324,7 +211,7 @@ def adopt_screened(program: Program, candidate: screening.Candidate, bounds=None
     start.design = candidate.design
     u = program.space.scaled(candidate.values)
     start.design_values = program.model_values(u)
-    if _load_scenarios(program, start, candidate.design) is None:
+    if load_scenarios(program, start, candidate.design) is None:
         return start
     start.objective = start.verified["objective"]
     x0 = start.result.state_at(candidate.design.loading.tension_N)
@@ -393,23 +280,46 @@ def solve(problem: Problem, progress=None) -> SolveResult:
     program = Program(problem)
     screened = screening.screen(program.space, program.scenarios)
     starts = multistart(program, progress=progress, screened=screened)
+    starts += repaired_starts(program, starts)
     best, warnings = _screen_or_program(program, screened, starts)
+    best = _polished(program, best, starts)
     tie_break = {}
     if best is not None and best.status != SCREENED:
         best, tie_break = _tie_break(program, problem, best, starts)
     start_result = simulate(problem.design)
     result = SolveResult(problem, best, starts, start_result, best.result if best else None, tie_break,
                          time.perf_counter() - t0, screen=screened)
-    if best is not None and any(k in problem.constraints for k in (*catalogue.case_keys(), "posture")):
-        result.spec_check = spec_check(problem, best.design)
-    if best is not None and (any(catalogue.requirement(k).stage == "release" for k in program.active)
-                             or problem.objective.epigraph == "release"):
-        result.release, note = release_check(problem, best)
-        warnings += [note] if note else []
+    if best is not None:
+        warnings += _checks_of(program, result)
     result.warnings = warnings
     result.summary = summarize(result)
     result.warnings = result.summary["warnings"]  # with the agreement's
     return result
+
+
+def _polished(program: Program, best: Start | None, starts: list[Start]) -> Start | None:
+    """Where the best is not a program optimum the loading agrees with (the program does not see
+    this finger truly), the polish on the loading, if it is better."""
+    if best is None or best.agrees:
+        return best
+    polished = polish(program, best)
+    if polished is None or not program.objective.better(polished.verified["objective"], best.verified["objective"]):
+        return best
+    starts.append(polished)
+    return polished
+
+
+def _checks_of(program: Program, result: SolveResult) -> list[str]:
+    """The optimum checked for what the program bounds by another model: the problem's spec
+    requirements (``check``) and the release step by step; the warnings they give."""
+    problem, best = program.problem, result.best
+    if any(k in problem.constraints for k in (*catalogue.case_keys(), "posture")):
+        result.spec_check = spec_check(problem, best.design)
+    if any(catalogue.requirement(k).stage == "release" for k in program.active) or \
+            problem.objective.epigraph == "release":
+        result.release, note = release_check(problem, best)
+        return [note] if note else []
+    return []
 
 
 def _screen_or_program(program: Program, screened, starts: list[Start]):

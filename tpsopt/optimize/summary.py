@@ -10,6 +10,7 @@ import math
 
 from tpsopt.design import requirements as catalogue
 from tpsopt.design.requirements import margin, violations
+from tpsopt.optimize.verification import LEAST_TENSION, POLISHED
 
 SCREENED = "screened design"  # the status of a screened design reported as it is
 
@@ -26,12 +27,19 @@ def agreement(result) -> dict:
     problem = result.problem
     objective = problem.objective
     tie, unit = objective.tie, objective.unit
-    verified = [s.verified["objective"] for s in result.starts if s.is_verified and s.label != "tie-break"]
+    verified = [s.verified["objective"] for s in counted_starts(result)]
     out = {"tie_tolerance": tie, "verified_starts": len(verified), "starts_at_best": 0, "best": None,
            "median": None, "worst": None, "screened_best": None, "warnings": []}
     screen = result.screen
     if screen is not None and screen.best is not None:
         out["screened_best"] = screen.best.objective
+    if screen is not None and screen.samples and not screen.feasible:
+        out["warnings"].append(f"none of the screen's {screen.samples} samples meets every limit: the feasible region "
+                               "is thin or the loading's contacts keep the batch from it; raise starts.screen or "
+                               "widen the free values' bounds")
+    if len(verified) == 1:
+        out["warnings"].append("only 1 start verified: the optimum rests on one start; raise starts.count or "
+                               "starts.screen")
     if not verified:
         return out
     sign = 1.0 if objective.sense == "maximize" else -1.0
@@ -47,6 +55,20 @@ def agreement(result) -> dict:
                                f"{unit} from the best ({out['median']:.4g} vs {best:.4g} {unit}); the landscape has "
                                "many local optima")
     return out
+
+
+def counted_starts(result) -> list:
+    """The verified starts the summary counts (the tie-break refines the best: not a start of its own)."""
+    return [s for s in result.starts if s.is_verified and s.label != "tie-break"]
+
+
+def status_of(best) -> str:
+    """What the reported design is: a verified program optimum, or one the loading alone found."""
+    if best.status == SCREENED:
+        return "verified screened design"
+    if best.status in (LEAST_TENSION, POLISHED):
+        return f"verified design ({best.status})"
+    return "verified optimum" if best.agrees else "verified design (the program's equilibrium differed)"
 
 
 def binding(problem, best) -> dict:
@@ -107,7 +129,7 @@ def _optimum(result) -> dict:
                 "iterations": None, "complementarity_residual": None}
     spec = result.spec_check.requirements if result.spec_check else []
     binds = binding(problem, best)
-    return {"status": "verified screened design" if best.status == SCREENED else "verified optimum",
+    return {"status": status_of(best),
             "objective_value": best.verified["objective"], "rof_deg": best.verified["rof_deg"],
             "bowstringing_mm": best.verified["bowstringing_mm"],
             "pulley_stress_MPa": best.verified["pulley_stress_MPa"],
@@ -133,7 +155,7 @@ def summarize(result) -> dict:
     summary.update({
         "tie_break": result.tie_break or None,
         "starts": len(result.starts),
-        "verified_starts": sum(s.is_verified for s in result.starts),
+        "verified_starts": len(counted_starts(result)),
         "agreement": {k: v for k, v in agree.items() if k != "warnings"},
         "screen": result.screen.as_dict() if result.screen else None,
         "warnings": list(result.warnings) + agree["warnings"],

@@ -35,16 +35,11 @@ def write_simulation(result, folder, after=None, held=None) -> None:
         write_json(out / "summary.json", result.summary)
         fig, axes = plt.subplots(1, 3, figsize=(11, 3.4), layout="constrained")
         at = [float(t) for t in result.summary["rof_deg"]]
-        plots.plot_loading(curve, axes, at=at, bowstringing_limit_mm=PAPER_BW_LIMIT_MM)
+        plots.plot_loading(curve, axes, at=at)  # a design file states no limit: none is drawn
         after_text = "; thin dashed: after the loading" if after is not None else ""
-        fig.suptitle(f"{result.design.name} (dotted: the requested tensions; dashed red: the paper's 9 mm limit"
-                     f"{after_text})", fontsize="small")
+        fig.suptitle(f"{result.design.name} (dotted: the requested tensions{after_text})", fontsize="small")
         plots.save(fig, out / "flexion.png")
         write_drawing(result, [result.summary["tension_N"]], out / "finger.png")
-
-
-# The bowstringing limit the paper's orthosis discussion uses: a reference line where a design has none.
-PAPER_BW_LIMIT_MM = 9.0
 
 
 def write_drawing(result, tensions, path) -> None:
@@ -185,7 +180,7 @@ def write_solve(result, folder) -> None:
 def _start_label(result) -> str:
     """"start design", saying which constraints it breaks: an infeasible start is not a rival."""
     from tpsopt.design import requirements as catalogue
-    from tpsopt.optimize.multistart import verified_metrics
+    from tpsopt.optimize.verification import verified_metrics
 
     start = result.start_result
     if start.failure:

@@ -140,7 +140,8 @@ def _label(column: str) -> str:
 
 def save(ax_or_fig, path, **kw) -> None:
     fig = ax_or_fig.figure if hasattr(ax_or_fig, "figure") and not hasattr(ax_or_fig, "savefig") else ax_or_fig
-    fig.savefig(path, dpi=kw.pop("dpi", 120), **kw)
+    # "tight": the saved image takes in every legend and label placed beside the axes (nothing clips)
+    fig.savefig(path, dpi=kw.pop("dpi", 120), bbox_inches=kw.pop("bbox_inches", "tight"), pad_inches=0.08, **kw)
     plt.close(fig)
 
 
@@ -157,8 +158,11 @@ def draw_finger(shapes, ax=None, annotate=True, colors=None, key=True, limits=No
     colour per state; the ground pulley a circle. With ``annotate`` each state's joint angles
     and bowstringing are listed beside the drawing; with ``key`` a legend explains the symbols.
     ``limits`` ((xmin, xmax), (ymin, ymax)) in mm gives several drawings one scale (a gallery).
-    Returns the Axes (titled ``title``, with a note where the bones overlap).
+    On a figure of its own the key and the values stand beside the drawing; on a given ``ax`` (a
+    user's subplot) they stay inside it. Returns the Axes (titled ``title``, with a note where
+    the bones overlap).
     """
+    beside = ax is None
     if ax is None:  # the drawing on the left, its key and values on the right
         ax = plt.figure(figsize=(7.6, 5.0)).add_axes((0.08, 0.1, 0.56, 0.8))
     states = shapes if isinstance(shapes, list) else [shapes]
@@ -175,14 +179,17 @@ def draw_finger(shapes, ax=None, annotate=True, colors=None, key=True, limits=No
     ax.grid(True, alpha=0.2)
     _name_pulleys(ax, states[-1])
     if annotate:
-        ax.text(1.03, 0.0, "\n".join(["joint angles; Bw at MCP / PIP / DIP", *(_state_lines(sh) for sh in states)]),
-                transform=ax.transAxes, fontsize=6.5, va="bottom", ha="left", family="monospace")
+        text = "\n".join(["joint angles; Bw at MCP / PIP / DIP", *(_state_lines(sh) for sh in states)])
+        where = {"x": 1.03, "y": 0.0, "ha": "left"} if beside else {
+            "x": 0.99, "y": 0.01, "ha": "right", "bbox": {"fc": "white", "ec": "0.8", "alpha": 0.85}}
+        ax.text(where.pop("x"), where.pop("y"), text, transform=ax.transAxes, fontsize=6.5, va="bottom",
+                family="monospace", **where)
     note = "\n(bones overlap: no phalanx contact in the model)" if _bones_overlap(states[-1]) \
         else ""
     if title or note:
         ax.set_title(f"{title or ''}{note}", fontsize="x-small", loc="left")
     if key:
-        _finger_key(ax, states, colors)
+        _finger_key(ax, states, colors, beside)
     return ax
 
 
@@ -296,7 +303,7 @@ def _name_pulleys(ax, sh):
             text.remove()
 
 
-def _finger_key(ax, states, colors):
+def _finger_key(ax, states, colors, beside=True):
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
@@ -316,13 +323,17 @@ def _finger_key(ax, states, colors):
         handles.append(Line2D([], [], color="tab:red", marker=">", lw=1.2, label="external load (10 mm/N)"))
     handles += [Line2D([], [], color=colors[k % len(colors)], lw=1.3,
                        label=f"{sh['tension_N']:.3g} N: ROF {sh['rof_deg']:.0f}°") for k, sh in enumerate(states)]
-    ax.legend(handles=handles, fontsize=6.5, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
+    if beside:
+        ax.legend(handles=handles, fontsize=6.5, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
+    else:  # inside a given subplot
+        ax.legend(handles=handles, fontsize=5.5, loc="upper left", framealpha=0.85)
 
 
 def plot_front(table: pd.DataFrame, x: str, y: str, grid: pd.DataFrame | None = None, ax=None, limit=None,
                limit_label="limit"):
     """A one-bound trade-off front: non-dominated verified points joined, dominated ones open,
-    unverified ones (not results) as crosses at the bound and the program's value; the P/C/D
+    unverified ones (not results) as crosses at their own loading's values where they have them
+    (never the program's value, which the loading did not confirm); the P/C/D
     grid of the free positions, if given, as grey squares at their own values, its own front named.
 
     ``table`` has ``verified``, ``non_dominated``, ``program_objective``, a ``bound_*`` column and
@@ -338,9 +349,10 @@ def plot_front(table: pd.DataFrame, x: str, y: str, grid: pd.DataFrame | None = 
     ax.plot(front[x], front[y], "o-", color="tab:blue", ms=5, label="front: verified, non-dominated")
     if len(dominated):
         ax.plot(dominated[x], dominated[y], "o", mfc="none", ms=5, color="tab:blue", label="verified, dominated")
-    if len(failed):
-        ax.plot(failed.filter(like="bound_").iloc[:, 0], failed["program_objective"], "x", color="tab:red",
-                label="unverified (not a result): at its bound, the program's value")
+    loaded = failed.dropna(subset=[x, y]) if x in failed and y in failed else failed.iloc[:0]
+    if len(loaded):
+        ax.plot(loaded[x], loaded[y], "x", color="tab:red",
+                label=f"not a result ({len(loaded)}): its loading's values break a limit")
     gx, gy = x.replace("verified_", ""), y.replace("verified_", "")
     if grid is not None and len(grid):
         ax.plot(grid[gx], grid[gy], "s", color="0.6", ms=4, label="P/C/D grid of the free positions (named: its front)")

@@ -267,7 +267,7 @@ def format_solve(summary: dict) -> str:
     unit = catalogue.OBJECTIVES[o["quantity"]].unit
     how = (f"IPOPT {summary['ipopt_status']}, {summary['iterations']} iterations, complementarity residual "
            f"{summary['complementarity_residual']:.1e}") if summary["status"] == "verified optimum" else \
-        "the screened design as it is"
+        summary["status"].removeprefix("verified ").replace("screened design", "the screened design as it is")
     lines = [f"{summary['name']}: {o['sense']} {o['quantity']} = {o['value']:.3f} {unit} (verified by loading "
              f"from zero; {how})"]
     lines += _loading_lines(summary) + _binding_lines(summary)

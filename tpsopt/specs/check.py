@@ -206,6 +206,7 @@ def _recheck(spec: Spec, design: Design, stiffness_band, before: list[Requiremen
     s["rechecked"] = {r.name: r.value for r in after}
     s["breaks"] = [f"{a.name}: {a.value:.2f} vs {a.limit:g} {a.unit}" for b, a in zip(before, after, strict=True)
                    if b.passed and not a.passed]
+    s["fixes"] = bool(s.get("fixes")) and not s["breaks"]  # a fix that breaks another limit is no fix
 
 
 def _design_values(design: Design):
@@ -253,7 +254,7 @@ def suggest_change(design: Design, requirement: Requirement, candidates: int = 4
     options, values = [], design.values()
     for label, param, kind in _design_values(design):
         d = dy[names.index(requirement.quantity), pnames.index(param)]
-        if abs(d) >= 1e-9:
+        if abs(d) >= 1e-9 and abs(needed / d) >= SMALLEST_CHANGE_MM:
             options.append((abs(needed / d), label, param, kind, needed / d, values[param]))
     options.sort()
     for _, label, param, kind, delta, current in options[:candidates]:
@@ -286,6 +287,7 @@ def _effects(requirement: Requirement, row, changed_row, change, names) -> dict:
 
 
 SEARCH_STEPS_MM = (0.5, 1.0, 2.0, 4.0, 8.0)
+SMALLEST_CHANGE_MM = 0.005  # a change that rounds to 0.00 mm cannot be made: not offered
 # A linearised effect is shown only where the simulated change agrees with it this closely.
 LINEAR_AGREEMENT = 0.5
 EFFECT_UNITS = {"rof_deg": ("deg ROF", 1), "bowstringing_mm": ("mm Bw", 2)}

@@ -1,20 +1,20 @@
-# The optimum of /tmp/mr.yaml, as a plain design file.
-name: release-early
+# The optimum of problems/patient-child-rof.yaml, as a plain design file.
+name: patient-child-rof
 finger:
   lengths_mm:
-  - 42.0
-  - 27.0
-  - 19.5
+  - 32.0
+  - 20.0
+  - 16.0
   flexure_length_mm: 5.0
-  bone_width_mm: 7.0
+  bone_width_mm: 6.0
   stiffness_Nmm_per_deg:
-  - 0.95
-  - 0.6
-  - 0.6
+  - 1.2
+  - 0.8
+  - 0.8
   neutral_deg:
-  - 0.0
-  - 0.0
-  - 0.0
+  - 10.0
+  - 15.0
+  - 5.0
   limits_deg:
   - 90.0
   - 100.0
@@ -22,32 +22,35 @@ finger:
   ground_pulley_mm:
   - -7.5
   - -5.0
-  ground_friction: 0.2
 pulleys:
 - name: A2
   phalanx: proximal
-  at: 5.296409963
+  at: 7.633241172
   kind: annular
   height_mm: 0.5
   width_mm: 2.0
   depth_mm: 10.0
-  friction: 0.2
 - name: A4
   phalanx: middle
-  at: 10.165140588
+  at: 7.633241183
   kind: annular
   height_mm: 0.5
   width_mm: 2.0
   depth_mm: 10.0
-  friction: 0.2
 tendons:
   FDP:
     insertion:
       phalanx: distal
-      at: 8.539431168
+      at: 8.0
+      height_mm: 0.5
+      width_mm: 1.0
+  FDS:
+    insertion:
+      phalanx: middle
+      at: 13.266537085
       height_mm: 0.5
       width_mm: 1.0
 loading:
   tension_N: 10.0
-  release: true
+  fds_share: 0.62212628
   steps: 200

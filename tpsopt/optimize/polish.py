@@ -1,0 +1,144 @@
+"""A derivative-free polish on the loading itself, for the designs the program cannot see truly.
+
+Where the best verified design is not a program optimum that the loading agrees with (a least
+tension found by loading the design, ``multistart.least_tension``; an equilibrium the loading from
+zero does not reach; pulleys that meet across a joint), IPOPT's derivatives describe another
+finger than the one the loading verifies. Then a Nelder-Mead search (scipy) moves the free
+values from that design, each point judged by the loading from zero: its verified objective if it
+meets every limit, else a penalty. For the least tension the tension is not one of the searched
+values: each point's objective is the least tension at which its loading meets every limit
+(:func:`least_tension_N`). The polished design is verified like every start.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from tpsopt.control import checkpoint
+from tpsopt.design import requirements as catalogue
+from tpsopt.design.domain import with_stiffness
+from tpsopt.design.errors import ConfigError
+from tpsopt.optimize.verification import POLISHED, Start, judge, least_tension, load_scenarios, verified_metrics
+from tpsopt.solvers.loading import simulate
+
+# Nelder-Mead's budget and stopping rule; the first simplex steps this far (scaled free values).
+MAX_EVALUATIONS = 240
+SIMPLEX_STEP = 0.05
+# The least tension is bracketed by loadings reporting this many exact states each, to this width.
+BRACKET_STATES = 24
+BRACKET_WIDTH_N = 2e-4
+PENALTY = 1e6
+
+
+def least_tension_N(problem, design, scenarios, low: float, high: float) -> float | None:
+    """The least tension in [low, high] at which the design's loading from zero meets every limit
+    of the problem (worst over the stiffness scenarios), to ``BRACKET_WIDTH_N``: each pass loads
+    to the bracket's top and reads ``BRACKET_STATES`` exact states inside it (no bisection of
+    whole loadings); None where no tension of the range meets them."""
+    joints = problem.constraints["bowstringing_joints"]
+    limits = {k: v for k, v in problem.constraints.items() if k in catalogue.CATALOGUE}
+    while True:
+        checkpoint()
+        tensions = np.linspace(low, high, BRACKET_STATES + 1)[1:]
+        meets = np.ones(len(tensions), dtype=bool)
+        for m in scenarios:
+            run = simulate(with_stiffness(design, m).with_values({"tension_N": high}), at=list(tensions))
+            if run.failure:
+                return None
+            for i, t in enumerate(tensions):
+                metrics = catalogue.measure(run.state_row(float(t)), joints)
+                meets[i] &= not catalogue.violations(limits, metrics)
+        if not meets.any():
+            return None
+        first = int(np.argmax(meets))
+        below = low if first == 0 else float(tensions[first - 1])
+        if tensions[first] - below <= BRACKET_WIDTH_N:
+            return float(tensions[first])
+        low, high = below, float(tensions[first])
+
+
+def polish(program, best):
+    """A Nelder-Mead search on the loading from ``best``'s free values (see the module's
+    docstring); the polished start (verified like every start), or None where it found nothing
+    better than ``best``'s verified objective."""
+    from scipy.optimize import minimize
+
+    problem, space = program.problem, program.space
+    objective = problem.objective
+    tension = next((v for v in space.variables if v.target == "tension_N"), None)
+    least = objective.quantity == "tension_N" and tension is not None
+    searched = [v for v in space.variables if not (least and v is tension)]
+    if not searched:
+        return None
+    sign = 1.0 if objective.sense == "minimize" else -1.0
+    u_best = np.array([(best.values[v.path] - v.low) / (v.high - v.low) for v in searched])
+
+    def values_of(u):
+        return {**best.values, **{v.path: v.low + (v.high - v.low) * float(np.clip(x, 0.0, 1.0))
+                                  for v, x in zip(searched, u, strict=True)}}
+
+    def cost(u) -> float:
+        try:
+            design = space.design(values_of(u))
+        except ConfigError:
+            return PENALTY
+        if least:
+            t = least_tension_N(problem, design, program.scenarios, tension.low, tension.high)
+            return PENALTY if t is None else t
+        return _loaded_cost(program, design, sign)
+
+    start_cost = cost(u_best)
+    found = minimize(cost, u_best, method="Nelder-Mead",
+                     options={"maxfev": MAX_EVALUATIONS, "xatol": 1e-4, "fatol": 1e-5, "initial_simplex":
+                              _simplex(u_best)})
+    if not found.fun < start_cost - 1e-6 or found.fun >= PENALTY:
+        return None
+    values = values_of(found.x)
+    polished = Start("polished on the loading", dict(best.start_values), status=POLISHED, values=values)
+    polished.design = space.design(values)
+    if least:  # the least tension to the program's tolerance, then verified there
+        repaired = least_tension(program, polished)
+        if repaired is None:
+            return None
+        repaired.label, repaired.status = polished.label, POLISHED
+        return repaired if repaired.is_verified else None
+    return _verified(program, polished)
+
+
+def _simplex(u):
+    """The first simplex: the point, and a step along each free value (inward at an upper bound)."""
+    points = [np.array(u, dtype=float)]
+    for k in range(len(u)):
+        p = np.array(u, dtype=float)
+        p[k] += SIMPLEX_STEP if p[k] + SIMPLEX_STEP <= 1.0 else -SIMPLEX_STEP
+        points.append(p)
+    return np.array(points)
+
+
+def _loaded_cost(program, design, sign: float) -> float:
+    """The design's verified objective (signed to be minimised), or a penalty if it breaks a limit."""
+    runs = [simulate(with_stiffness(design, m)) for m in program.scenarios]
+    if any(r.failure for r in runs):
+        return PENALTY
+    metrics = catalogue.worst_of([verified_metrics(program.problem, r) for r in runs])
+    if catalogue.violations(program.problem.constraints, metrics):
+        return PENALTY
+    value = metrics.get(program.objective.quantity)
+    return PENALTY if value is None or not math.isfinite(value) else sign * value
+
+
+def _verified(program, start):
+    """A polished design of a fixed-tension objective, loaded and judged like every start."""
+    u = program.space.scaled(start.values)
+    start.design_values = program.model_values(u)
+    verified = load_scenarios(program, start, start.design)
+    if verified is None:
+        return None
+    start.objective = start.verified["objective"]
+    start.solution = program.initial(u, start.result.state_at(start.design.loading.tension_N), start.verified)
+    judge(program.problem, start, verified, verified, None)
+    start.agrees = False
+    start.note = "found by Nelder-Mead on the loading from zero" + (f"; {start.note}" if start.note else "")
+    return start if start.is_verified else None

@@ -1,0 +1,233 @@
+"""Verification: a design loaded from zero on every stiffness scenario's finger, and judged.
+
+Every optimum of the program, every screened design and every repaired or polished design counts
+only through this module: its loading's values (``verified_metrics``, the catalogue's measures)
+against the problem's limits and spec requirements (``judge``). ``least_tension`` finds, for a
+least-tension problem, the tension at which a design's loading from zero meets its limits.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from tpsopt.control import checkpoint
+from tpsopt.design import requirements as catalogue
+from tpsopt.design.domain import Design, with_stiffness
+from tpsopt.design.problem import Problem
+from tpsopt.design.requirements import violations
+from tpsopt.design.spec import Spec
+from tpsopt.optimize.program import SUCCESS, Program
+from tpsopt.solvers.loading import LoadingResult, simulate
+from tpsopt.specs.check import check
+
+# A start's program and the loading from zero agree when this close.
+VERIFY_TOL = {"rof_deg": 0.5, "bowstringing_mm": 0.05, "pulley_stress_MPa": 0.05}
+
+
+@dataclass
+class Start:
+    """One start of the multi-start and what became of it: where it started (``start_values``),
+    the IPOPT status and iterations, the program's and the verified metrics, the optimum's free
+    values (``values``, by key path), its design and its loading from zero."""
+
+    label: str
+    start_values: dict
+    status: str = "not run"
+    iterations: int = 0
+    objective: float = math.nan
+    program: dict = field(default_factory=dict)
+    verified: dict = field(default_factory=dict)
+    is_verified: bool = False
+    design: Design | None = None
+    solution: np.ndarray | None = None
+    complementarity: float = math.nan
+    note: str = ""
+    result: LoadingResult | None = None
+    scenario_results: list = field(default_factory=list)  # the loading on each stiffness scenario's finger
+    scenarios: list = field(default_factory=list)
+    design_values: dict = field(default_factory=dict)
+    start_design: Design | None = None
+    values: dict = field(default_factory=dict)
+    agrees: bool = True  # the program's equilibrium is the loading's (within VERIFY_TOL), IPOPT converged
+
+    def __repr__(self) -> str:
+        value = self.verified.get("objective")
+        shown = f"{value:.4g}" if value is not None else "none"
+        return (f"Start({self.label!r}, {self.status}, {self.iterations} iterations, verified objective {shown}"
+                f"{'' if self.is_verified else ', not verified'})")
+
+
+def holds_pinch(problem: Problem) -> bool:
+    """Whether a problem bounds (or sweeps) a catalogued quantity of the held fingertip."""
+    keys = {*problem.constraints, *problem.pareto.get("vary", {})}
+    return any(k in catalogue.CATALOGUE and catalogue.requirement(k).stage == "pinch" for k in keys)
+
+
+def verified_metrics(problem: Problem, result: LoadingResult, held=None) -> dict:
+    """The catalogued quantities (ROF, Bw over the constrained joints, PS, tension, ...) of a
+    loading from zero at its tension; with a pinch bound those of its held fingertip (``held``, the
+    loading's pinch, if simulated already)."""
+    joints = problem.constraints["bowstringing_joints"]
+    out = catalogue.measure(result.state_row(result.design.loading.tension_N), joints)
+    if holds_pinch(problem):
+        out.update(held_metrics(result, held or pinch_of(result), joints))
+    return out
+
+
+def pinch_of(result: LoadingResult):
+    """The loading's fingertip held where it touched (``tpsopt.solvers.pinch``)."""
+    from tpsopt.solvers.pinch import pinch
+
+    return pinch(result)
+
+
+def held_metrics(result: LoadingResult, held, joints) -> dict:
+    """With the fingertip held where it touched: the state at the loading tension is the held one,
+    so its ROF, Bw and PS, and the fingertip's normal force (N); where it does not touch, or slips
+    or lifts off before the loading tension, that force is 0."""
+    from tpsopt.solvers.functions import outputs_function
+    from tpsopt.solvers.model_inputs import layout_of, parameter_vector
+
+    if not held.summary.get("holds"):
+        return {"pinch_force_N": 0.0}
+    design = result.design
+    layout = layout_of(design)
+    fn, names = outputs_function(layout)
+    y = dict(zip(names, np.asarray(fn(held.states[-1], parameter_vector(design, layout), held.tensions_N[-1],
+                                      design.loading.fds_share)).ravel(), strict=True))
+    state = catalogue.measure(y, joints)
+    return {**{q: state[q] for q in ("rof_deg", "bowstringing_mm", "pulley_stress_MPa") if q in state},
+            "pinch_force_N": held.held_force_N}
+
+
+def spec_check(problem: Problem, design: Design):
+    """``check`` of the design against the problem's spec requirements (full flexion, posture),
+    worst case over the stiffness band; None if the problem has none."""
+    wanted = {k: problem.constraints[k] for k in (*catalogue.case_keys(), "posture") if k in problem.constraints}
+    if not wanted:
+        return None
+    spec = Spec(f"{problem.name} constraints", design.loading.tension_N, wanted)
+    return check(spec, design, problem.robust.get("stiffness_band"), suggest=False)
+
+
+def spec_failures(problem: Problem, design: Design) -> list[str]:
+    """The problem's spec requirements the design fails (see :func:`spec_check`); empty if none."""
+    try:
+        result = spec_check(problem, design)
+    except RuntimeError as exc:
+        return [f"check failed: {exc}"]
+    if result is None:
+        return []
+    return [f"{r.name} {r.value:.4g} vs {r.limit:g} {r.unit}" for r in result.requirements if not r.passed]
+
+
+def load_scenarios(program: Program, start: Start, design: Design) -> list[dict] | None:
+    """Load the design from zero on every scenario's finger; record the nominal loading and the
+    verified (worst-case) metrics on ``start``. None (with a note) if a loading fails."""
+    problem = program.problem
+    results = [simulate(with_stiffness(design, m)) for m in program.scenarios]
+    start.result, start.scenario_results = results[0], results
+    failed = [r.failure for r in results if r.failure]
+    if failed:
+        start.note = f"verification failed: {failed[0]}"
+        return None
+    verified = [verified_metrics(problem, r) for r in results]
+    start.verified = catalogue.worst_of(verified)
+    start.verified["objective"] = start.verified[problem.objective.quantity]
+    if len(results) > 1:
+        start.scenarios = [{"stiffness_multipliers": list(m), **v}
+                           for m, v in zip(program.scenarios, verified, strict=True)]
+    return verified
+
+
+def disagreements(program: list[dict], verified: list[dict]) -> list[str]:
+    """Where the program's and the loading's values of each scenario differ past ``VERIFY_TOL``."""
+    return [f"{k} {p[k]:.2f} vs {v[k]:.2f}" for p, v in zip(program, verified, strict=True)
+            for k, tol in VERIFY_TOL.items() if abs(v[k] - p[k]) > tol]
+
+
+def judge(problem: Problem, start: Start, per_scenario: list, verified: list, bounds) -> None:
+    """Whether a loaded optimum counts: its design, loaded from zero, meets the bounds and the
+    problem's spec requirements (a design that meets every limit is feasible, whatever the program
+    said). Where the program's equilibrium and the loading's differ (``VERIFY_TOL``) or IPOPT did
+    not converge, the design still counts at its loading's values, and ``agrees`` says it did not;
+    the note says why."""
+    disagree = disagreements(per_scenario, verified)
+    broken = violations({**problem.constraints, **(bounds or {})}, start.verified)
+    failing = spec_failures(problem, start.design) if not broken else []
+    start.is_verified = not (broken or failing)
+    start.agrees = start.status in SUCCESS and not disagree
+    if broken:
+        start.note = "verified design violates " + ", ".join(f"{k} by {v:.3g}" for k, v in broken.items())
+    elif failing:
+        start.note = "verified design fails " + "; ".join(failing)
+    elif disagree:
+        start.note = (f"loading from zero reaches another equilibrium ({', '.join(disagree[:3])}); the design "
+                      "meets every limit and counts at its loading's values")
+    elif not start.agrees:
+        start.note = f"IPOPT {start.status}; the design meets every limit and counts at its loading's values"
+
+
+POLISHED = "polished on the loading"  # the status of a start found by ``tpsopt.optimize.polish``
+LEAST_TENSION = "least tension by loading"  # the status of a start repaired by :func:`least_tension`
+
+
+TENSION_TOL_N = 1e-5  # the bisection's width: far inside the 1e-3 N tie
+
+
+def _least_meeting(meets_at, low: float, high: float) -> float | None:
+    """The least tension in [low, high] (to ``TENSION_TOL_N``, from above) at which ``meets_at``
+    holds, by bisection (it holds from there up); None where it does not hold at ``high``."""
+    if not meets_at(high):
+        return None
+    while high - low > TENSION_TOL_N:
+        checkpoint()
+        mid = (low + high) / 2
+        low, high = (low, mid) if meets_at(mid) else (mid, high)
+    return high
+
+
+def least_tension(program: Program, start: Start, bounds=None) -> Start | None:
+    """For a least-tension problem, a start whose design did not verify at its tension, or whose
+    program equilibrium is not the loading's (a full flexion the loading from zero never reaches at
+    that tension: flexed neutral angles, two tendons sharing the moment): the same design at the
+    least tension at which its loading from zero meets the bounds that take tension (a ROF, a
+    grasp, a pinch), bisected to ``TENSION_TOL_N``, then verified against every limit there. None
+    where even the tension's upper bound does not meet them."""
+    problem, space = program.problem, program.space
+    tension = next((v for v in space.variables if v.target == "tension_N"), None)
+    limits = {**problem.constraints, **(bounds or {})}
+    takes = {k: v for k, v in limits.items() if k in catalogue.CATALOGUE and catalogue.requirement(k).takes_tension
+             and catalogue.requirement(k).solve == "bound"}
+    if tension is None or not takes or start.design is None:
+        return None
+
+    def design_at(t):
+        return space.design({**start.values, tension.path: t})
+
+    def meets_at(t) -> bool:
+        runs = [simulate(with_stiffness(design_at(t), m)) for m in program.scenarios]
+        return not any(r.failure for r in runs) and not violations(
+            takes, catalogue.worst_of([verified_metrics(problem, r) for r in runs]))
+
+    high = _least_meeting(meets_at, tension.low, tension.high)
+    if high is None:
+        return None
+    values = {**start.values, tension.path: high}
+    repaired = Start(f"{start.label}, {LEAST_TENSION}", dict(start.start_values), status=LEAST_TENSION, values=values)
+    repaired.design = design_at(high)
+    u = space.scaled(values)
+    repaired.design_values = program.model_values(u)
+    verified = load_scenarios(program, repaired, repaired.design)
+    if verified is None:
+        return None
+    repaired.objective = repaired.verified["objective"]
+    repaired.solution = program.initial(u, repaired.result.state_at(high), repaired.verified)
+    judge(problem, repaired, verified, verified, bounds)
+    repaired.agrees = False  # not a program optimum: the loading's least tension for this design
+    repaired.note = (f"the least tension at which the loading from zero meets {', '.join(takes)} (bisected to "
+                     f"{TENSION_TOL_N:g} N), from {start.label}" + (f"; {repaired.note}" if repaired.note else ""))
+    return repaired
