@@ -95,13 +95,17 @@ def test_check_tests_a_new_requirement(toy):
 
 
 @pytest.mark.slow
-def test_pareto_sweeps_a_new_requirement(toy):
-    """Each verified point meets its own bound of the toy, and the front trades ROF for it."""
-    from tpsopt.optimize.pareto import pareto
+def test_pareto_sweeps_a_new_requirement(toy, tmp_path):
+    """``pareto --vary theta_DIP_deg_max=60:80:2``: each verified point meets its own bound of the
+    toy, the front trades ROF for it, and the table and its text name the bound."""
+    import pandas as pd
+    import yaml
 
-    problem = read_problem(ORTHOSIS)
-    result = pareto(problem, {toy.key: (60.0, 80.0, 2)})
-    table = result.table
+    problem = tmp_path / "orthosis.yaml"
+    problem.write_text(yaml.safe_dump(ORTHOSIS))
+    code, printed = run_cli(["pareto", str(problem), "--vary", f"{toy.key}=60:80:2"], tmp_path / "front")
+    assert code == 0 and toy.key in printed["text"]
+    table = pd.read_csv(tmp_path / "front" / "pareto.csv")
     assert list(table[f"bound_{toy.key}"]) == [60.0, 80.0]
     verified = table[table["verified"]]
     assert len(verified) == 2

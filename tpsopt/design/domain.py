@@ -7,6 +7,7 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 from pathlib import Path
 
 from tpsopt.design.errors import LIMITS, RANGES, ConfigError, number, show, whole
@@ -514,6 +515,7 @@ FLEXURE_RANGES = {"length_mm": "strip_length_mm", "width_mm": "flexure_width_mm"
                   "thickness_mm": "flexure_thickness_mm", "youngs_modulus_MPa": "youngs_modulus_MPa"}
 
 
+@lru_cache(maxsize=1024)  # a valid finger is valid again: sweeps build 10^5 designs on one finger
 def _check_finger(finger: Finger) -> None:
     """Every value of the finger within its physical range (``RANGES``), as a design file's."""
     for key, kind in FINGER_RANGES.items():
@@ -544,6 +546,7 @@ def _check_finger(finger: Finger) -> None:
         number(finger.ground_friction, "finger.ground_friction", within="friction")
 
 
+@lru_cache(maxsize=4096)
 def _check_pulleys(pulleys) -> None:
     for i, p in enumerate(pulleys):
         if p.friction is not None:

@@ -79,8 +79,9 @@ def number(value, path, *, positive=False, minimum=None, maximum=None, within=No
         raise ConfigError(path, f"must be a number; got {show(value)}")
     value = float(value)
     if within is not None:
-        low, high, unit = (*RANGES[within], _unit(within)) if isinstance(within, str) else within
-        if not low <= value <= high:
+        low, high = RANGES[within] if isinstance(within, str) else within[:2]
+        if not low <= value <= high:  # the unit only for the message (this check runs per design built)
+            unit = _unit(within) if isinstance(within, str) else within[2]
             raise ConfigError(path, f"must be from {low:g} to {high:g}{unit}; got {value:g}")
     if positive and value <= 0:
         raise ConfigError(path, f"must be greater than 0; got {value:g}")

@@ -33,13 +33,7 @@ def agreement(result) -> dict:
     screen = result.screen
     if screen is not None and screen.best is not None:
         out["screened_best"] = screen.best.objective
-    if screen is not None and screen.samples and not screen.feasible:
-        out["warnings"].append(f"none of the screen's {screen.samples} samples meets every limit: the feasible region "
-                               "is thin or the loading's contacts keep the batch from it; raise starts.screen or "
-                               "widen the free values' bounds")
-    if len(verified) == 1:
-        out["warnings"].append("only 1 start verified: the optimum rests on one start; raise starts.count or "
-                               "starts.screen")
+    out["warnings"] += _thin_warnings(problem, screen, len(verified))
     if not verified:
         return out
     sign = 1.0 if objective.sense == "maximize" else -1.0
@@ -54,6 +48,21 @@ def agreement(result) -> dict:
         out["warnings"].append(f"the starts disagree: half the verified starts end more than {objective.disagree:g} "
                                f"{unit} from the best ({out['median']:.4g} vs {best:.4g} {unit}); the landscape has "
                                "many local optima")
+    return out
+
+
+def _thin_warnings(problem, screen, verified: int) -> list[str]:
+    """Warnings of a thin feasible region: no screened sample feasible, one start verified."""
+    out = []
+    # (the batch cannot hold a fingertip: with a pinch bound no screened sample is ever feasible)
+    judged = not any(k in catalogue.CATALOGUE and catalogue.requirement(k).stage == "pinch"
+                     for k in problem.constraints)
+    if screen is not None and screen.samples and not screen.feasible and judged:
+        out.append(f"none of the screen's {screen.samples} samples meets every limit: the feasible region is thin or "
+                   "the loading's contacts keep the batch from it; raise starts.screen or widen the free values' "
+                   "bounds")
+    if verified == 1:
+        out.append("only 1 start verified: the optimum rests on one start; raise starts.count or starts.screen")
     return out
 
 
