@@ -70,7 +70,8 @@ def polish(program, best):
     tension = next((v for v in space.variables if v.target == "tension_N"), None)
     least = objective.quantity == "tension_N" and tension is not None
     searched = [v for v in space.variables if not (least and v is tension)]
-    if not searched:
+    held = any(k in catalogue.CATALOGUE and catalogue.requirement(k).stage == "pinch" for k in problem.constraints)
+    if not searched or held:  # (a held pinch is simulated apart: its points would all be penalties)
         return None
     sign = 1.0 if objective.sense == "minimize" else -1.0
     u_best = np.array([(best.values[v.path] - v.low) / (v.high - v.low) for v in searched])
@@ -95,16 +96,21 @@ def polish(program, best):
                               _simplex(u_best)})
     if not found.fun < start_cost - 1e-6 or found.fun >= PENALTY:
         return None
-    values = values_of(found.x)
+    return _polished_start(program, best, values_of(found.x), least)
+
+
+def _polished_start(program, best, values: dict, least: bool):
+    """The polished design as a verified start (for the least tension: at its least tension to the
+    program's tolerance), or None where it does not verify."""
     polished = Start("polished on the loading", dict(best.start_values), status=POLISHED, values=values)
-    polished.design = space.design(values)
-    if least:  # the least tension to the program's tolerance, then verified there
-        repaired = least_tension(program, polished)
-        if repaired is None:
-            return None
-        repaired.label, repaired.status = polished.label, POLISHED
-        return repaired if repaired.is_verified else None
-    return _verified(program, polished)
+    polished.design = program.space.design(values)
+    if not least:
+        return _verified(program, polished)
+    repaired = least_tension(program, polished)
+    if repaired is None:
+        return None
+    repaired.label, repaired.status = polished.label, POLISHED
+    return repaired if repaired.is_verified else None
 
 
 def _simplex(u):
