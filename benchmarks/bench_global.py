@@ -128,9 +128,11 @@ def fmt(v) -> str:
     return "none" if v is None else f"{v:.3f}"
 
 
-def main(quick=False):
-    problems = [load_problem(p) for p in sorted((ROOT / "problems").glob("*.yaml"))]
-    problems += [random_problem(seed) for seed in range(5 if quick else 20)]
+def main(quick=False, only=()):
+    """Every shipped problem and 20 random ones (5 with ``--quick``); ``--only NAME ...``: those
+    shipped problems alone (their file names without .yaml)."""
+    problems = [load_problem(p) for p in sorted((ROOT / "problems").glob("*.yaml")) if not only or p.stem in only]
+    problems += [] if only else [random_problem(seed) for seed in range(5 if quick else 20)]
     print("| problem | objective | solve | DE (4,000 designs) | solve ahead by | solve (s) | DE (s) | "
           "DE within 0.1 deg / 0.01 N of solve after (s) | DE's best vs spec |")
     print("|---|---|---|---|---|---|---|---|---|")
@@ -150,4 +152,5 @@ def main(quick=False):
 
 
 if __name__ == "__main__":
-    main("--quick" in sys.argv)
+    names = sys.argv[sys.argv.index("--only") + 1:] if "--only" in sys.argv else ()
+    main("--quick" in sys.argv, tuple(names))
