@@ -92,21 +92,14 @@ def test_the_least_tension_for_full_flexion_is_where_the_loading_reaches_it(fing
 
 
 @pytest.mark.slow
-def test_a_repaired_or_screened_result_reports_its_own_loading():
-    """Whatever status the best has, the summary's numbers are those of its design loaded from zero."""
-    from tpsopt.optimize.multistart import solve
-
-    problem = read_problem({**_small(), "starts": {"count": 1, "screen": 64}})
-    result = solve(problem)
+def test_a_repaired_result_reports_its_own_loading(shipped_solve):
+    """Whatever status the best has (here a least tension found by loading, then polished), the
+    summary's numbers are those of its design loaded from zero, and one count of verified starts."""
+    _, summary, _, result = shipped_solve("patient-child-least-tension.yaml")
     assert result.succeeded
     run = simulate(result.design)
     (rof,) = run.summary["rof_deg"].values()
-    assert result.summary["rof_deg"] == pytest.approx(rof, abs=1e-9)
-    assert result.summary["tension_N"] == result.design.loading.tension_N
-    assert result.summary["verified_starts"] == result.summary["agreement"]["verified_starts"]
-
-
-def _small() -> dict:
-    import yaml
-
-    return yaml.safe_load((PROBLEMS / "patient-child-least-tension.yaml").read_text())
+    assert summary["rof_deg"] == pytest.approx(rof, abs=1e-9)
+    assert summary["tension_N"] == result.design.loading.tension_N
+    assert summary["verified_starts"] == summary["agreement"]["verified_starts"]
+    assert any(s.status in ("least tension by loading", "polished on the loading") for s in result.starts)
