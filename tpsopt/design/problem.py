@@ -160,10 +160,9 @@ def read_constraints(data, objective: Objective | None = None, path="constraints
         raise ConfigError(f"{path}.{rof}", "must be greater than 0 (a ROF of at least 0 limits nothing: leave it out)")
     if "posture" in data:
         out["posture"] = read_posture(data["posture"], f"{path}.posture")
-    # the joints limit the objective's bowstringing, or a spec's limit
-    bowstringing = "spec" in data or (objective is not None and objective.quantity == "bowstringing_mm")
-    limited = {catalogue.by_quantity("bowstringing_mm").key: 1} if bowstringing else {}
-    out["bowstringing_joints"] = read_joints({**data, **limited}, path)
+    # the joints may limit the objective's bowstringing, or a spec's limit
+    elsewhere = "spec" in data or (objective is not None and objective.quantity == "bowstringing_mm")
+    out["bowstringing_joints"] = read_joints(data, path, limited_elsewhere=elsewhere)
     return out
 
 

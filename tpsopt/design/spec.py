@@ -22,13 +22,14 @@ def requirement_keys() -> tuple[str, ...]:
     return (*catalogue.spec_keys(), *OTHER_KEYS)
 
 
-def read_joints(req: dict, path: str) -> tuple[str, ...]:
-    """The joints a bowstringing limit covers (default all); the key limits nothing alone."""
+def read_joints(req: dict, path: str, limited_elsewhere: bool = False) -> tuple[str, ...]:
+    """The joints a bowstringing limit covers (default all); the key limits nothing alone (unless
+    the bowstringing is ``limited_elsewhere``: a problem's objective, or its spec file)."""
     joints = req.get("bowstringing_joints", list(JOINTS))
     if not isinstance(joints, list) or not joints or any(j not in JOINTS for j in joints):
         raise ConfigError(f"{path}.bowstringing_joints", f"must be a list from MCP, PIP, DIP; got {show(joints)}")
     bw = catalogue.by_quantity("bowstringing_mm").key
-    if "bowstringing_joints" in req and bw not in req:
+    if "bowstringing_joints" in req and bw not in req and not limited_elsewhere:
         raise ConfigError(f"{path}.bowstringing_joints", f"limits nothing without {bw}; add the limit or remove the "
                           "key")
     return tuple(joints)

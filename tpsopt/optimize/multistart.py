@@ -26,7 +26,7 @@ from tpsopt.design import requirements as catalogue
 from tpsopt.design.domain import Design
 from tpsopt.design.errors import ConfigError
 from tpsopt.design.problem import Problem
-from tpsopt.design.requirements import meets, violations
+from tpsopt.design.requirements import meets
 from tpsopt.optimize import screen as screening
 from tpsopt.optimize.polish import polish
 from tpsopt.optimize.program import Program
@@ -36,10 +36,10 @@ from tpsopt.optimize.verification import (
     Start,
     judge,
     least_tension,
+    load_and_judge,
     load_scenarios,
     pinch_of,
     spec_check,
-    spec_failures,
     verified_metrics,
 )
 from tpsopt.solvers.loading import LoadingResult, simulate
@@ -209,16 +209,7 @@ def adopt_screened(program: Program, candidate: screening.Candidate, bounds=None
     no program optimum is as good: the program's solution is its start vector."""
     start = Start("screened best", dict(candidate.values), status=SCREENED, values=dict(candidate.values))
     start.design = candidate.design
-    u = program.space.scaled(candidate.values)
-    start.design_values = program.model_values(u)
-    if load_scenarios(program, start, candidate.design) is None:
-        return start
-    start.objective = start.verified["objective"]
-    x0 = start.result.state_at(candidate.design.loading.tension_N)
-    start.solution = program.initial(u, x0, start.verified)
-    start.is_verified = not violations({**program.problem.constraints, **(bounds or {})}, start.verified) \
-        and not spec_failures(program.problem, candidate.design)
-    start.note = "the screened sample's best, better than every program optimum"
+    load_and_judge(program, start, "the screened sample's best, better than every program optimum", bounds)
     return start
 
 

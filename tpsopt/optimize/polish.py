@@ -20,7 +20,7 @@ from tpsopt.control import checkpoint
 from tpsopt.design import requirements as catalogue
 from tpsopt.design.domain import with_stiffness
 from tpsopt.design.errors import ConfigError
-from tpsopt.optimize.verification import POLISHED, Start, judge, least_tension, load_scenarios, verified_metrics
+from tpsopt.optimize.verification import POLISHED, Start, least_tension, load_and_judge, worst_loaded
 from tpsopt.solvers.loading import simulate
 
 # Nelder-Mead's budget and stopping rule; the first simplex steps this far (scaled free values).
@@ -105,7 +105,8 @@ def _polished_start(program, best, values: dict, least: bool):
     polished = Start("polished on the loading", dict(best.start_values), status=POLISHED, values=values)
     polished.design = program.space.design(values)
     if not least:
-        return _verified(program, polished)
+        verified = load_and_judge(program, polished, "found by Nelder-Mead on the loading from zero")
+        return polished if verified and polished.is_verified else None
     repaired = least_tension(program, polished)
     if repaired is None:
         return None
@@ -125,26 +126,8 @@ def _simplex(u):
 
 def _loaded_cost(program, design, sign: float) -> float:
     """The design's verified objective (signed to be minimised), or a penalty if it breaks a limit."""
-    runs = [simulate(with_stiffness(design, m)) for m in program.scenarios]
-    if any(r.failure for r in runs):
-        return PENALTY
-    metrics = catalogue.worst_of([verified_metrics(program.problem, r) for r in runs])
-    if catalogue.violations(program.problem.constraints, metrics):
+    metrics = worst_loaded(program, design)
+    if metrics is None or catalogue.violations(program.problem.constraints, metrics):
         return PENALTY
     value = metrics.get(program.objective.quantity)
     return PENALTY if value is None or not math.isfinite(value) else sign * value
-
-
-def _verified(program, start):
-    """A polished design of a fixed-tension objective, loaded and judged like every start."""
-    u = program.space.scaled(start.values)
-    start.design_values = program.model_values(u)
-    verified = load_scenarios(program, start, start.design)
-    if verified is None:
-        return None
-    start.objective = start.verified["objective"]
-    start.solution = program.initial(u, start.result.state_at(start.design.loading.tension_N), start.verified)
-    judge(program.problem, start, verified, verified, None)
-    start.agrees = False
-    start.note = "found by Nelder-Mead on the loading from zero" + (f"; {start.note}" if start.note else "")
-    return start if start.is_verified else None

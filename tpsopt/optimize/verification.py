@@ -143,23 +143,33 @@ def load_scenarios(program: Program, start: Start, design: Design) -> list[dict]
     return verified
 
 
+def worst_loaded(program: Program, design: Design) -> dict | None:
+    """The design's verified metrics, worst over the stiffness scenarios (None if a loading fails):
+    what ``load_scenarios`` records, without a start."""
+    runs = [simulate(with_stiffness(design, m)) for m in program.scenarios]
+    if any(r.failure for r in runs):
+        return None
+    return catalogue.worst_of([verified_metrics(program.problem, r) for r in runs])
+
+
 def disagreements(program: list[dict], verified: list[dict]) -> list[str]:
     """Where the program's and the loading's values of each scenario differ past ``VERIFY_TOL``."""
     return [f"{k} {p[k]:.2f} vs {v[k]:.2f}" for p, v in zip(program, verified, strict=True)
             for k, tol in VERIFY_TOL.items() if abs(v[k] - p[k]) > tol]
 
 
-def judge(problem: Problem, start: Start, per_scenario: list, verified: list, bounds) -> None:
+def judge(problem: Problem, start: Start, per_scenario: list, verified: list, bounds, from_program=True) -> None:
     """Whether a loaded optimum counts: its design, loaded from zero, meets the bounds and the
     problem's spec requirements (a design that meets every limit is feasible, whatever the program
     said). Where the program's equilibrium and the loading's differ (``VERIFY_TOL``) or IPOPT did
     not converge, the design still counts at its loading's values, and ``agrees`` says it did not;
-    the note says why."""
-    disagree = disagreements(per_scenario, verified)
+    the note says why. A design not from the program (``from_program=False``: screened, repaired,
+    polished) never agrees."""
+    disagree = disagreements(per_scenario, verified) if from_program else []
     broken = violations({**problem.constraints, **(bounds or {})}, start.verified)
     failing = spec_failures(problem, start.design) if not broken else []
     start.is_verified = not (broken or failing)
-    start.agrees = start.status in SUCCESS and not disagree
+    start.agrees = from_program and start.status in SUCCESS and not disagree
     if broken:
         start.note = "verified design violates " + ", ".join(f"{k} by {v:.3g}" for k, v in broken.items())
     elif failing:
@@ -167,8 +177,26 @@ def judge(problem: Problem, start: Start, per_scenario: list, verified: list, bo
     elif disagree:
         start.note = (f"loading from zero reaches another equilibrium ({', '.join(disagree[:3])}); the design "
                       "meets every limit and counts at its loading's values")
-    elif not start.agrees:
+    elif from_program and not start.agrees:
         start.note = f"IPOPT {start.status}; the design meets every limit and counts at its loading's values"
+
+
+def load_and_judge(program: Program, start: Start, note: str, bounds=None) -> bool:
+    """A design that is not a program optimum (``start.values`` and ``start.design`` set: screened,
+    repaired, polished), loaded from zero on every scenario and judged like every start; its
+    program vector is its loaded state (a warm start for the tie-break) and its note ``note``,
+    then what it breaks. False (with a note) where a loading fails."""
+    u = program.space.scaled(start.values)
+    start.design_values = program.model_values(u)
+    verified = load_scenarios(program, start, start.design)
+    if verified is None:
+        return False
+    start.objective = start.verified["objective"]
+    start.solution = program.initial(u, start.result.state_at(start.design.loading.tension_N), start.verified)
+    start.note = ""
+    judge(program.problem, start, verified, verified, bounds, from_program=False)
+    start.note = note + (f"; {start.note}" if start.note else "")
+    return True
 
 
 POLISHED = "polished on the loading"  # the status of a start found by ``tpsopt.optimize.polish``
@@ -209,9 +237,8 @@ def least_tension(program: Program, start: Start, bounds=None) -> Start | None:
         return space.design({**start.values, tension.path: t})
 
     def meets_at(t) -> bool:
-        runs = [simulate(with_stiffness(design_at(t), m)) for m in program.scenarios]
-        return not any(r.failure for r in runs) and not violations(
-            takes, catalogue.worst_of([verified_metrics(problem, r) for r in runs]))
+        metrics = worst_loaded(program, design_at(t))
+        return metrics is not None and not violations(takes, metrics)
 
     high = _least_meeting(meets_at, tension.low, tension.high)
     if high is None:
@@ -219,15 +246,6 @@ def least_tension(program: Program, start: Start, bounds=None) -> Start | None:
     values = {**start.values, tension.path: high}
     repaired = Start(f"{start.label}, {LEAST_TENSION}", dict(start.start_values), status=LEAST_TENSION, values=values)
     repaired.design = design_at(high)
-    u = space.scaled(values)
-    repaired.design_values = program.model_values(u)
-    verified = load_scenarios(program, repaired, repaired.design)
-    if verified is None:
-        return None
-    repaired.objective = repaired.verified["objective"]
-    repaired.solution = program.initial(u, repaired.result.state_at(high), repaired.verified)
-    judge(problem, repaired, verified, verified, bounds)
-    repaired.agrees = False  # not a program optimum: the loading's least tension for this design
-    repaired.note = (f"the least tension at which the loading from zero meets {', '.join(takes)} (bisected to "
-                     f"{TENSION_TOL_N:g} N), from {start.label}" + (f"; {repaired.note}" if repaired.note else ""))
-    return repaired
+    note = (f"the least tension at which the loading from zero meets {', '.join(takes)} (bisected to "
+            f"{TENSION_TOL_N:g} N), from {start.label}")
+    return repaired if load_and_judge(program, repaired, note, bounds) else None

@@ -28,7 +28,7 @@ from tpsopt.solvers.model_inputs import layout_of, parameter_vector
 
 
 @dataclass
-class Requirement:
+class RequirementCheck:
     """One line of a check: the requirement, its value (worst case over the stiffness band), the
     limit; ``entry`` is its catalogue entry (``tpsopt.design.requirements``; None for a posture's
     joint angle, whose output is ``quantity``), and ``quantity`` the output a suggestion follows."""
@@ -96,7 +96,7 @@ class Probe:
         return max(locks.values()) if len(locks) == 3 else math.inf
 
 
-def _evaluate(spec: Spec, design: Design) -> list[Requirement]:
+def _evaluate(spec: Spec, design: Design) -> list[RequirementCheck]:
     """Requirements' values for one finger: each catalogued requirement of the spec, in the
     catalogue's order, then the posture's joint angles."""
     req, t = spec.requirements, spec.tension_N
@@ -115,14 +115,14 @@ def _evaluate(spec: Spec, design: Design) -> list[Requirement]:
             raise ConfigError(f"requirements.{key}", lack)
         value = entry.checked(probe, req[key]) if entry.checked else entry.measure(row, joints)
         at = 0.0 if entry.at_zero else req[key] if entry.solve == "case" else t
-        out.append(Requirement(entry.label.format(t=at, joints=", ".join(joints)), entry.unit, entry.sense, req[key],
-                               float(value), entry.column(row, joints) or "" if entry.column else "", at,
-                               joints=joints, entry=entry))
+        column = (entry.column(row, joints) or "") if entry.column else ""
+        out.append(RequirementCheck(entry.label.format(t=at, joints=", ".join(joints)), entry.unit, entry.sense,
+                                    req[key], float(value), column, at, joints=joints, entry=entry))
     if posture:
         row = run.outputs_at(posture["tension_N"])
         for j, minimum in posture["theta_deg_min"].items():
-            out.append(Requirement(f"{j} angle at {posture['tension_N']:g} N", "deg", "min", minimum,
-                                   float(row[theta_column(j)]), theta_column(j), posture["tension_N"]))
+            out.append(RequirementCheck(f"{j} angle at {posture['tension_N']:g} N", "deg", "min", minimum,
+                                        float(row[theta_column(j)]), theta_column(j), posture["tension_N"]))
     return out
 
 
@@ -130,7 +130,7 @@ def _evaluate(spec: Spec, design: Design) -> list[Requirement]:
 class CheckResult:
     spec: Spec
     design: Design
-    requirements: list[Requirement]
+    requirements: list[RequirementCheck]
     band: tuple | None
 
     @property
@@ -181,9 +181,9 @@ def check(spec: Spec, design: Design, stiffness_band=None, suggest=True) -> Chec
     return CheckResult(spec, base, worst, stiffness_band)
 
 
-def _worst(spec: Spec, design: Design, stiffness_band) -> list[Requirement]:
+def _worst(spec: Spec, design: Design, stiffness_band) -> list[RequirementCheck]:
     """Every requirement at its worst over the nominal finger and the band's corners."""
-    worst: list[Requirement] | None = None
+    worst: list[RequirementCheck] | None = None
     for m in stiffness_band_corners(stiffness_band):
         reqs = _evaluate(spec, with_stiffness(design, m))
         for r in reqs:
@@ -192,7 +192,8 @@ def _worst(spec: Spec, design: Design, stiffness_band) -> list[Requirement]:
     return worst
 
 
-def _recheck(spec: Spec, design: Design, stiffness_band, before: list[Requirement], failing: Requirement) -> None:
+def _recheck(spec: Spec, design: Design, stiffness_band, before: list[RequirementCheck],
+             failing: RequirementCheck) -> None:
     """Re-check every requirement with a failing one's suggested change made (over the whole band):
     the requirements the change breaks are recorded in the suggestion (``breaks``), with their values."""
     s = failing.suggestion
@@ -242,7 +243,7 @@ def _linearised(design: Design, tension_N: float):
     return row, dy, names, layout.parameter_names()
 
 
-def suggest_change(design: Design, requirement: Requirement, candidates: int = 4) -> dict:
+def suggest_change(design: Design, requirement: RequirementCheck, candidates: int = 4) -> dict:
     """The single design change that the linearised equilibrium says fixes a failing requirement.
 
     Candidates are ranked by the size of the change (mm); each is simulated, and the first that
@@ -272,7 +273,7 @@ def suggest_change(design: Design, requirement: Requirement, candidates: int = 4
     return _search_change(design, requirement)
 
 
-def _effects(requirement: Requirement, row, changed_row, change, names) -> dict:
+def _effects(requirement: RequirementCheck, row, changed_row, change, names) -> dict:
     """A change's predicted (linearised, ``change`` of every output) and simulated effects on the
     ROF, the requirement's own output and the worst bowstringing, and their text."""
     bw_cols = [n for n in names if n.startswith("bowstringing_") and n.count("_") == 2]
@@ -293,7 +294,7 @@ LINEAR_AGREEMENT = 0.5
 EFFECT_UNITS = {"rof_deg": ("deg ROF", 1), "bowstringing_mm": ("mm Bw", 2)}
 
 
-def _effect(quantity: str, predicted: float, simulated: float, requirement: Requirement) -> str:
+def _effect(quantity: str, predicted: float, simulated: float, requirement: RequirementCheck) -> str:
     """One effect of a change: linearised where the simulation agrees within 50%, else simulated."""
     unit, digits = EFFECT_UNITS.get(quantity, (f"{requirement.unit} {quantity}", 2))
     if abs(predicted - simulated) <= max(LINEAR_AGREEMENT * abs(simulated), 0.5 * 10.0 ** -digits):
@@ -301,11 +302,11 @@ def _effect(quantity: str, predicted: float, simulated: float, requirement: Requ
     return f"{simulated:+.{digits}f} {unit} (simulated; the linearisation said {predicted:+.{digits}f})"
 
 
-def _meets(requirement: Requirement, value: float) -> bool:
+def _meets(requirement: RequirementCheck, value: float) -> bool:
     return meets(value, requirement.limit, requirement.sense == "max")
 
 
-def _search_change(design: Design, requirement: Requirement) -> dict:
+def _search_change(design: Design, requirement: RequirementCheck) -> dict:
     """Where the derivatives see no fix (a bowstringing chord clamped at a fixed corner has zero
     derivative), try single changes of each position and height in steps, smallest first."""
     best, values = None, design.values()
