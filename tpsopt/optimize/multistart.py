@@ -291,7 +291,7 @@ def solve(problem: Problem, progress=None) -> SolveResult:
 def _polished(program: Program, best: Start | None, starts: list[Start]) -> Start | None:
     """Where the best is not a program optimum the loading agrees with (the program does not see
     this finger truly), the polish on the loading, if it is better."""
-    if best is None or best.agrees:
+    if best is None or best.agrees or best.status == SCREENED:  # a screened design is reported as it is
         return best
     polished = polish(program, best)
     if polished is None or not program.objective.better(polished.verified["objective"], best.verified["objective"]):
