@@ -158,7 +158,9 @@ def test_every_quantity_is_measured_the_same_on_the_loading_and_the_batch():
     batch = metrics_of(row, joints, 8.0)
     assert set(loaded) == set(batch) >= {"rof_deg", "bowstringing_mm", "pulley_stress_MPa", "tension_N"}
     for q, value in loaded.items():
-        assert batch[q] == pytest.approx(value, abs=1e-6), q
+        # the loading integrates the work (fourth order in the step); the batch has the energy stored,
+        # which is the work without friction (tests/test_actuator.py): they agree to the quadrature's error
+        assert batch[q] == pytest.approx(value, abs=1e-6, rel=1e-6 if q == "work_Nmm" else 0), q
 
 
 def test_worst_of_takes_each_quantity_by_its_sense():

@@ -39,6 +39,17 @@ def _positive():
     return parse
 
 
+def _stroke(text):
+    """A stroke in mm, above 0 and at most 1000 (``tpsopt.solvers.stroke.STROKE_LIMIT_MM``)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a stroke in mm; got {text!r}") from None
+    if not 0 < value <= 1000.0:
+        raise argparse.ArgumentTypeError(f"must be a stroke above 0 and at most 1000 mm; got {text}")
+    return value
+
+
 def _at_most(values, option: str, limit: int) -> None:
     if values and len(values) > limit:
         raise UsageError(f"{option}: at most {limit} tensions; got {len(values)}")
@@ -101,7 +112,11 @@ def _setup_simulate(p):
     p.add_argument("--release", action="store_true",
                    help="then release the tendon back to zero tension (with friction: stick, slide back, hysteresis); "
                         "a design's loading.release or loading.tensions_N does this without the option")
-    p.add_argument("--out", type=Path, help="folder for curve.csv, summary.json and plots")
+    p.add_argument("--stroke", type=_stroke, nargs="+", metavar="MM",
+                   help="load by the actuator's stroke instead, to the largest of these strokes (mm), reported at "
+                        "each: passes folds (snap-throughs) that tension control cannot")
+    p.add_argument("--out", type=Path, help="folder for curve.csv, summary.json, flexion.png, force-stroke.png and "
+                                            "finger.png")
 
 
 def _run_simulate(args) -> int:
@@ -112,7 +127,12 @@ def _run_simulate(args) -> int:
     design = load_design(args.design)
     if args.out:
         _writable_folder(args.out, "--out")
-    result = simulate(design, tension_N=args.tension, at=args.at, release=True if args.release else None)
+    if args.stroke and (args.tension or args.at or args.release):
+        raise UsageError("--stroke: a stroke-controlled loading sets no tension: leave out --tension, --at and "
+                         "--release")
+    _at_most(args.stroke, "--stroke", LIMITS["tensions"])
+    result = simulate(design, tension_N=args.tension, at=args.at, release=True if args.release else None,
+                      stroke_mm=args.stroke, stroke_path="--stroke")
     if not len(result.tensions_N):
         print(f"error: {result.failure}", file=sys.stderr)
         return 1

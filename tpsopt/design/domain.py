@@ -52,6 +52,7 @@ INSERTION_DEFAULTS = {"height_mm": 0.5, "width_mm": 1.0, "offset": 4.0}
 
 
 LOADING_DEFAULTS = {"tension_N": 8.0, "steps": 200}
+CONTROLS = ("tension", "stroke")
 
 
 @dataclass(frozen=True)
@@ -193,6 +194,44 @@ class Loading:
     fds_share: float = 0.0
     steps: int = LOADING_DEFAULTS["steps"]
     then_tensions_N: tuple[float, ...] = ()
+    control: str = "tension"  # "stroke": the actuator's stroke rises in ``steps`` to the last of ``stroke_mm``
+    stroke_mm: tuple[float, ...] = ()  # with control "stroke": the strokes to report, mm (the last the target)
+
+
+@dataclass(frozen=True)
+class Actuator:
+    """The actuator and its cable (``actuator``): the force and stroke it can deliver
+    (``tension_N_max``, ``stroke_mm_max``; a spool's follow from ``spool_radius_mm``,
+    ``spool_torque_Nmm`` and ``spool_turns``), the cable's series stiffness
+    (``stiffness_N_per_mm``; None: rigid) and a Bowden sheath's compliance (``sheath_mm_per_N``).
+    The stroke of a tendon is its excursion plus its tension times :attr:`compliance_mm_per_N`."""
+
+    max_tension_N: float | None = None  # the file's tension_N_max
+    max_stroke_mm: float | None = None  # the file's stroke_mm_max
+    stiffness_N_per_mm: float | None = None
+    sheath_mm_per_N: float = 0.0
+    spool_radius_mm: float | None = None
+    spool_torque_Nmm: float | None = None
+    spool_turns: float | None = None
+
+    @property
+    def compliance_mm_per_N(self) -> float:
+        """Stretch of the cable and sheath per newton of tension, mm/N (0: rigid)."""
+        return (0.0 if self.stiffness_N_per_mm is None else 1.0 / self.stiffness_N_per_mm) + self.sheath_mm_per_N
+
+    @property
+    def has_spool(self) -> bool:
+        return self.spool_radius_mm is not None
+
+    @property
+    def force_N(self) -> float | None:
+        """The greatest tension it delivers, N: ``tension_N_max``, or a spool's torque over its radius."""
+        return self.spool_torque_Nmm / self.spool_radius_mm if self.has_spool else self.max_tension_N
+
+    @property
+    def travel_mm(self) -> float | None:
+        """The greatest stroke it delivers, mm: ``stroke_mm_max``, or a spool's turns times its circumference."""
+        return 2 * math.pi * self.spool_radius_mm * self.spool_turns if self.has_spool else self.max_stroke_mm
 
 
 @dataclass(frozen=True)
@@ -212,6 +251,7 @@ class Design:
     extensor: Extensor | None = None
     loads: tuple[Load, ...] = ()
     grasped: GraspedObject | None = None
+    actuator: Actuator | None = None
 
     def __post_init__(self):
         _check_types(self)
@@ -313,7 +353,13 @@ class Design:
                            "force_N": [_round(load.force_x_N), _round(load.force_y_N)]} for load in self.loads]}
                if self.loads else {}),
             **({"object": _object_yaml(self.grasped)} if self.grasped is not None else {}),
+            **({"actuator": _actuator_yaml(self.actuator)} if self.actuator is not None else {}),
         }
+
+    @property
+    def compliance_mm_per_N(self) -> float:
+        """The actuator cable's stretch per newton, mm/N (0 without an actuator block: rigid)."""
+        return 0.0 if self.actuator is None else self.actuator.compliance_mm_per_N
 
 
 def _finger_yaml(f: Finger) -> dict:
@@ -351,9 +397,22 @@ def _object_yaml(grasped: GraspedObject) -> dict:
             "friction": grasped.friction}
 
 
+def _actuator_yaml(a: Actuator) -> dict:
+    out = {key: _round(getattr(a, attr)) for key, attr in ACTUATOR_FIELDS.items() if getattr(a, attr) is not None}
+    if a.sheath_mm_per_N:
+        out["sheath_mm_per_N"] = _round(a.sheath_mm_per_N)
+    if a.has_spool:
+        out["spool"] = {"radius_mm": _round(a.spool_radius_mm), "torque_Nmm": _round(a.spool_torque_Nmm),
+                        "turns": _round(a.spool_turns)}
+    return out
+
+
 def _tension_yaml(loading: Loading) -> dict:
     """The loading's tensions as a design file gives them: ``tension_N`` (and ``release: true``), or
-    the whole history ``tensions_N``."""
+    the whole history ``tensions_N``; a stroke-controlled loading its ``control`` and ``stroke_mm``."""
+    if loading.control == "stroke":
+        strokes = [_round(s) for s in loading.stroke_mm]
+        return {"control": "stroke", "stroke_mm": strokes[0] if len(strokes) == 1 else strokes}
     if loading.then_tensions_N in ((), (0.0,)):
         return {"tension_N": _round(loading.tension_N), **({"release": True} if loading.then_tensions_N else {})}
     return {"tensions_N": [0.0, _round(loading.tension_N), *(_round(t) for t in loading.then_tensions_N)]}
@@ -443,12 +502,46 @@ def _check_types(design: Design) -> None:
     parts += [(f"loads[{k}]", load, Load) for k, load in enumerate(design.loads)]
     parts += [("tendons.extensor", design.extensor, Extensor)] if design.extensor is not None else []
     parts += [("object", design.grasped, GraspedObject)] if design.grasped is not None else []
+    parts += [("actuator", design.actuator, Actuator)] if design.actuator is not None else []
     for path, value, kind in parts:
         if not isinstance(value, kind):
             raise ConfigError(path, f"must be a {kind.__name__} (tpsopt.design.domain); got {show(value)}")
     _check_tendon_pairs(design.tendons)
     if design.grasped is not None:
         _check_object(design.grasped)
+    if design.actuator is not None:
+        check_actuator(design.actuator)
+
+
+def check_actuator(a: Actuator) -> None:
+    """The actuator's limits, cable and spool: each positive and within its range; a spool whole
+    (radius, torque and turns) and not beside direct limits."""
+    for key, attr in ACTUATOR_FIELDS.items():
+        if getattr(a, attr) is not None:
+            number(getattr(a, attr), f"actuator.{key}", positive=True, within=ACTUATOR_RANGES[attr])
+    number(a.sheath_mm_per_N, "actuator.sheath_mm_per_N", within=ACTUATOR_RANGES["sheath_mm_per_N"])
+    spool = {"radius_mm": a.spool_radius_mm, "torque_Nmm": a.spool_torque_Nmm, "turns": a.spool_turns}
+    given = [k for k, v in spool.items() if v is not None]
+    if given and len(given) < 3:
+        lacking = ", ".join(k for k in spool if k not in given)
+        raise ConfigError(f"actuator.spool.{lacking.split(',')[0]}", f"is required: a spool needs its radius_mm, "
+                          f"the motor's torque_Nmm and its turns (lacking {lacking})")
+    for key, value in spool.items():
+        if value is not None:
+            number(value, f"actuator.spool.{key}", positive=True, within=ACTUATOR_RANGES[f"spool_{key}"])
+    if given and (a.max_tension_N is not None or a.max_stroke_mm is not None):
+        raise ConfigError("actuator.spool", "give a spool (its force and stroke follow) or tension_N_max and "
+                          "stroke_mm_max, not both")
+
+
+# The physical range of each actuator value (a glove's Bowden cable to a prosthesis's spool).
+# The actuator's file keys and the fields that hold them.
+ACTUATOR_FIELDS = {"tension_N_max": "max_tension_N", "stroke_mm_max": "max_stroke_mm",
+                   "stiffness_N_per_mm": "stiffness_N_per_mm"}
+ACTUATOR_RANGES = {"max_tension_N": "tension_N", "max_stroke_mm": (0.0, 1000.0, " mm"),
+                   "stiffness_N_per_mm": (1e-3, 1e6, " N/mm"), "sheath_mm_per_N": (0.0, 100.0, " mm/N"),
+                   "spool_radius_mm": (0.1, 200.0, " mm"), "spool_torque_Nmm": (1e-3, 1e6, " N mm"),
+                   "spool_turns": (1e-3, 1000.0, " turns")}
 
 
 def _check_tendon_pairs(tendons) -> None:
@@ -505,6 +598,28 @@ def check_design_values(finger: Finger, pulleys, tendons, loading) -> None:
     number(loading.fds_share, "loading.fds_share", within="fds_share")
     whole(loading.steps, "loading.steps", 1, LIMITS["steps"])
     check_history(loading)
+    check_control(loading)
+
+
+def check_control(loading: Loading) -> None:
+    """A stroke-controlled loading: ``control`` one of ``CONTROLS``; with ``stroke``, 1 to
+    ``LIMITS['tensions']`` strokes, each above 0 mm and at most 1000 mm, and no release after."""
+    if loading.control not in CONTROLS:
+        raise ConfigError("loading.control", f"must be one of {', '.join(CONTROLS)}; got {show(loading.control)}")
+    if loading.control == "tension":
+        if loading.stroke_mm:
+            raise ConfigError("loading.stroke_mm", "is for control: stroke (a tension-controlled loading reports "
+                              "the stroke it needs)")
+        return
+    if not isinstance(loading.stroke_mm, tuple) or not 1 <= len(loading.stroke_mm) <= LIMITS["tensions"]:
+        raise ConfigError("loading.stroke_mm", f"with control: stroke, must be a stroke or a list of 1 to "
+                          f"{LIMITS['tensions']} strokes in mm; got {show(loading.stroke_mm)}")
+    for k, s in enumerate(loading.stroke_mm):
+        path = "loading.stroke_mm" if len(loading.stroke_mm) == 1 else f"loading.stroke_mm[{k}]"
+        number(s, path, positive=True, maximum=ACTUATOR_RANGES["max_stroke_mm"][1])
+    if loading.then_tensions_N:
+        raise ConfigError("loading.control", "a stroke-controlled loading has no release or tension history "
+                          "(remove release or tensions_N)")
 
 
 FINGER_RANGES = {"lengths_mm": "length_mm", "flexure_length_mm": "flexure_length_mm",

@@ -65,7 +65,7 @@ RANGES = {
 LIMITS = {"loads": 10, "steps": 10_000, "starts": 1_000, "sweep_points": 200, "name_length": 100, "tensions": 100,
           "fem_elements": 200, "fem_steps": 2_000,
           "screen": 100_000}
-_UNITS = {"_Nmm_per_deg": " N mm/deg", "_mm": " mm", "_deg": " deg", "_N": " N", "_MPa": " MPa"}
+_UNITS = {"_Nmm_per_deg": " N mm/deg", "_Nmm": " N mm", "_mm": " mm", "_deg": " deg", "_N": " N", "_MPa": " MPa"}
 
 
 def _unit(kind: str) -> str:

@@ -206,7 +206,7 @@ def vary_for(problem: Problem, data, path="vary") -> dict:
     """The bounds a ``pareto`` of this problem sweeps (``read_vary``), each one the design can have."""
     vary = read_vary(data, path)
     for key in vary:
-        lack = catalogue.missing(key, problem.design)
+        lack = catalogue.missing(key, problem.design, solving=True)
         if lack:
             raise ConfigError(f"{path}.{key}", lack)
     return vary
@@ -320,10 +320,10 @@ def _check_needs(design: Design, objective: Objective, constraints: dict, pareto
     """Each bound, swept bound and the objective: what the catalogue says it needs of the design."""
     for where, keys in (("constraints", constraints), ("pareto.vary", pareto.get("vary", {}))):
         for key in keys:
-            lack = catalogue.missing(key, design)
+            lack = catalogue.missing(key, design, solving=True)
             if lack:
                 raise ConfigError(f"{where}.{key}", lack)
-    lack = catalogue.missing(objective.name, design)
+    lack = catalogue.missing(objective.name, design, solving=True)
     if lack:
         raise ConfigError(f"objective.{objective.sense}", f"{objective.name} {lack}")
 

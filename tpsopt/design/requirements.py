@@ -23,6 +23,8 @@ unless said otherwise:
 - ``program`` (once): ``tension_N``, ``contact_forces_N`` (per scenario, the pushes on the three
   phalanges);
 - ``released``: ``rof_deg`` of the equilibrium at 0 N;
+- ``unloaded``: ``stroke_mm`` and ``work_Nmm`` of the scenario's state against its equilibrium at
+  0 N (``tpsopt.solvers.actuation.end_values``);
 - ``pinch``: ``normal_force_N`` of the held fingertip;
 - ``release``: built by the program's release block (a closed-form onset with simplex weights).
 """
@@ -38,7 +40,7 @@ from dataclasses import dataclass
 # relaxation and the loading from zero differ). The program aims ``BACKOFF`` inside each limit.
 LIMIT_TOLERANCE = 1e-7
 BACKOFF = 1e-6
-UNIT_SUFFIXES = {"_mm": "mm", "_deg": "deg", "_N": "N", "_MPa": "MPa"}
+UNIT_SUFFIXES = {"_Nmm": "N mm", "_mm": "mm", "_deg": "deg", "_N": "N", "_MPa": "MPa"}
 
 
 def unit_of(quantity: str) -> str:
@@ -96,6 +98,7 @@ class Requirement:
     stage: str = "scenario"
     row: Callable | None = None  # (term, bound symbol, context) -> (expression, low, high)
     needs: Callable | None = None  # (design) -> what the design lacks for it, or None
+    solve_needs: Callable | None = None  # the same for solve and pareto only (check measures it on the loading)
     solve: str = "bound"  # in solve: a "bound" (sweepable by pareto), a "case" (one more equilibrium), or ""
     spec: bool = True  # a requirement of a spec (check)
     sweep: bool = False  # a filter of a sweep's best designs
@@ -178,6 +181,12 @@ def _needs_extensor_or_loads(design):
             "neutral angles, fixed")
 
 
+def _needs_no_friction_in_solve(design):
+    return None if not design.has_friction else (
+        "is the work of the path taken: with friction it is measured on the loading only (check), not bounded "
+        "by solve or a sweep (without friction it is the energy stored, a function of the state)")
+
+
 def _rof_row(term, bound, context):
     # inside the limit, but never past full flexion (where the loading's ROF is exact)
     aim = context.fmin(bound * (1 + BACKOFF), context.full_flexion_deg)
@@ -227,6 +236,12 @@ CATALOGUE: dict[str, Requirement] = {r.key: r for r in (
                 short="pinch",
                 checked=lambda probe, limit: probe.pinch_force_N,
                 doc="the fingertip held where it first touched: the object's normal force"),
+    Requirement("stroke_mm", True, (0.1, 1000.0), "actuator stroke at {t:g} N", _output("stroke_mm"),
+                lambda c: [c.stroke_mm], stage="unloaded", sweep=True, short="stroke",
+                doc="the driven tendon's excursion since 0 N plus the cable's stretch (`actuator`)"),
+    Requirement("work_Nmm", True, (1e-3, 1e5), "actuator work at {t:g} N", _output("work_Nmm"),
+                lambda c: [c.work_Nmm], stage="unloaded", solve_needs=_needs_no_friction_in_solve, sweep=True,
+                short="work", doc="the actuator's work from 0 N (tension times stroke, integrated)"),
     Requirement("tension_N", True, (1e-3, 1000.0), "tension", _output("tension_N"), lambda c: [c.tension_N],
                 stage="program", spec=False, short="T", doc="the actuator tension (free in the problem)"),
 )}
@@ -240,6 +255,10 @@ OBJECTIVES: dict[str, Objective] = {o.name: o for o in (
               epigraph="several", terms=lambda scenarios, program: [sum(f) for f in program.contact_forces_N]),
     Objective("tension", "tension_N", "minimize", 1e-3, 0.05, epigraph="none",
               terms=lambda scenarios, program: [program.tension_N]),
+    Objective("stroke", "stroke_mm", "minimize", 1e-4, 0.05, scale=10.0, epigraph="several",
+              terms=lambda scenarios, program: [s.stroke_mm for s in scenarios]),
+    Objective("work", "work_Nmm", "minimize", 1e-3, 0.05, needs=_needs_no_friction_in_solve, scale=100.0,
+              epigraph="several", terms=lambda scenarios, program: [s.work_Nmm for s in scenarios]),
     Objective("bowstringing", "bowstringing_mm", "minimize", 1e-3, 0.05, scale=10.0, least=True,
               terms=lambda scenarios, program: [t for s in scenarios for t in s.bowstringing_terms]),
     Objective("pulley_stress", "pulley_stress_MPa", "minimize", 1e-3, 0.05, least=True,
@@ -328,10 +347,17 @@ def violations(bounds: dict, metrics: dict) -> dict:
     return out
 
 
-def missing(key: str, design) -> str | None:
-    """What a design lacks for a requirement or objective (None if nothing)."""
+def missing(key: str, design, solving: bool = False) -> str | None:
+    """What a design lacks for a requirement or objective (None if nothing); ``solving``: as a
+    bound or objective of ``solve`` or ``pareto`` (some are measured on the loading only)."""
     entry = CATALOGUE.get(key) or OBJECTIVES.get(key)
-    return entry.needs(design) if entry is not None and entry.needs else None
+    if entry is None:
+        return None
+    for needs in (entry.needs, getattr(entry, "solve_needs", None) if solving else None):
+        lack = needs(design) if needs else None
+        if lack:
+            return lack
+    return None
 
 
 def markdown_table() -> str:

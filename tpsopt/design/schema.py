@@ -13,6 +13,8 @@ from pathlib import Path
 import yaml
 
 from tpsopt.design.domain import (
+    ACTUATOR_FIELDS,
+    CONTROLS,
     FLEXURE_RANGES,
     INSERTION_DEFAULTS,
     KINDS,
@@ -20,6 +22,7 @@ from tpsopt.design.domain import (
     PLACEMENTS,
     PULLEY_DEFAULTS,
     TABLE1,
+    Actuator,
     Design,
     Extensor,
     Finger,
@@ -29,6 +32,7 @@ from tpsopt.design.domain import (
     Load,
     Loading,
     Pulley,
+    check_actuator,
     check_arrangement,
     check_on_bone,
 )
@@ -237,7 +241,8 @@ def read_tendons(data, path, finger: Finger):
 
 def read_loading(data, path, tendons) -> Loading:
     data = {} if data is None else data
-    check_keys(data, path, ("tension_N", "fds_share", "steps", "release", "tensions_N"))
+    check_keys(data, path, ("tension_N", "fds_share", "steps", "release", "tensions_N", "control", "stroke_mm"))
+    control, strokes = read_control(data, path)
     tension = number(data.get("tension_N", LOADING_DEFAULTS["tension_N"]), f"{path}.tension_N", within="tension_N")
     then = read_history(data, path)
     if "tensions_N" in data:
@@ -250,7 +255,51 @@ def read_loading(data, path, tendons) -> Loading:
         share = 1.0 if names == ["FDS"] else 0.0
         if "fds_share" in data and number(data["fds_share"], f"{path}.fds_share") != share:
             raise ConfigError(f"{path}.fds_share", f"with the {names[0]} alone the share is {share:g}; remove the key")
-    return Loading(tension, share, steps, then)
+    return Loading(tension, share, steps, then, control, strokes)
+
+
+def read_control(data: dict, path: str) -> tuple[str, tuple[float, ...]]:
+    """``control`` (tension, the default, or stroke) and, with stroke, ``stroke_mm``: one stroke or
+    a list (mm; the last is where the loading ends); checked in full with the loading
+    (``tpsopt.design.domain.check_control``)."""
+    control = _choice(data.get("control", "tension"), f"{path}.control", CONTROLS)
+    if control == "tension":
+        if "stroke_mm" in data:
+            raise ConfigError(f"{path}.stroke_mm", "is for control: stroke (a tension-controlled loading reports the "
+                              "stroke it needs); add control: stroke or remove it")
+        return control, ()
+    for key in ("tension_N", "tensions_N", "release"):
+        if key in data:
+            raise ConfigError(f"{path}.{key}", "with control: stroke the tension follows from the stroke; remove "
+                              f"{key} (stroke_mm sets the loading)")
+    if "stroke_mm" not in data:
+        raise ConfigError(f"{path}.stroke_mm", "is required with control: stroke (a stroke in mm, or a list)")
+    given = data["stroke_mm"]
+    values = given if isinstance(given, list) else [given]
+    if not 1 <= len(values) <= LIMITS["tensions"]:
+        raise ConfigError(f"{path}.stroke_mm", f"must be a stroke or a list of 1 to {LIMITS['tensions']} strokes in "
+                          f"mm; got {show(given)}")
+    where = (lambda k: f"{path}.stroke_mm[{k}]") if isinstance(given, list) else (lambda k: f"{path}.stroke_mm")
+    return control, tuple(number(v, where(k), positive=True, maximum=1000.0) for k, v in enumerate(values))
+
+
+ACTUATOR_KEYS = (*ACTUATOR_FIELDS, "sheath_mm_per_N", "spool")
+
+
+def read_actuator(data, path="actuator") -> Actuator | None:
+    """``actuator``: the force and stroke it can deliver (or a spool: ``{radius_mm, torque_Nmm,
+    turns}``), the cable's stiffness and a sheath's compliance; None without one."""
+    if data is None:
+        return None
+    check_keys(data, path, ACTUATOR_KEYS)
+    values = {ACTUATOR_FIELDS.get(k, k): number(data[k], f"{path}.{k}") for k in ACTUATOR_KEYS[:4] if k in data}
+    if "spool" in data:
+        check_keys(data["spool"], f"{path}.spool", ("radius_mm", "torque_Nmm", "turns"),
+                   required=("radius_mm", "torque_Nmm", "turns"))
+        values.update({f"spool_{k}": number(v, f"{path}.spool.{k}") for k, v in data["spool"].items()})
+    actuator = Actuator(**values)
+    check_actuator(actuator)
+    return actuator
 
 
 def read_history(data: dict, path: str) -> tuple[float, ...]:
@@ -275,7 +324,7 @@ def read_history(data: dict, path: str) -> tuple[float, ...]:
                  for k, t in enumerate(history[2:], start=2))
 
 
-DESIGN_KEYS = ("name", "finger", "pulleys", "tendons", "loading", "loads", "object")
+DESIGN_KEYS = ("name", "finger", "pulleys", "tendons", "loading", "loads", "object", "actuator")
 OBJECT_KEYS = {"cylinder": ("kind", "diameter_mm", "centre_mm", "friction"),
                "plane": ("kind", "point_mm", "normal", "friction")}
 
@@ -351,8 +400,9 @@ def read_design(data, *, name="design", source="", extra_keys=()) -> Design:
     extensor = read_extensor((data["tendons"] or {}).get("extensor"), "tendons.extensor", finger)
     loads = read_loads(data.get("loads"), "loads", finger)
     grasped = read_object(data.get("object"), "object")
+    actuator = read_actuator(data.get("actuator"))
     ordered = tuple(sorted(pulleys, key=lambda p: (p.phalanx_index, p.at_mm)))
-    return Design(design_name, finger, ordered, tendons, loading, source, extensor, loads, grasped)
+    return Design(design_name, finger, ordered, tendons, loading, source, extensor, loads, grasped, actuator)
 
 
 class _Loader(yaml.SafeLoader):

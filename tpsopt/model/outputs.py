@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from tpsopt.model import backend as bk
 from tpsopt.model.contact import along_phalanx
+from tpsopt.model.energy import spring_energy_Nmm
 from tpsopt.model.loads import extensor_tension_N
 from tpsopt.model.pulley import is_taut, passing_tendons
 from tpsopt.model.statics import RAD_PER_DEG, evaluate, release_onset_N
@@ -118,6 +119,7 @@ def state_outputs(layout, params, state, tension_N, fds_share, log_ratios=None):
         out[f"contact_moment_{joint}_Nmm"] = st.contact_moment_Nmm[j]
     for t in layout.tendons:
         out[f"path_length_{t.name}_mm"] = path_length(st.paths[t.name])
+    out["spring_energy_Nmm"] = spring_energy_Nmm(layout, params, state, st.geometry)
     out.update(pulley_gaps(layout, st.paths))
     return out
 

@@ -39,6 +39,7 @@ from tpsopt.model.statics import (
 )
 from tpsopt.names import JOINTS, PHALANGES, stiffness_parameter
 from tpsopt.optimize.space import DesignSpace
+from tpsopt.solvers.actuation import end_values
 from tpsopt.solvers.model_inputs import layout_of, parameter_vector
 from tpsopt.solvers.pinch import DISTAL, held_point
 
@@ -289,7 +290,7 @@ class Program:
         self.eps = ca.SX.sym("eps")
         self.bounds_sym = ca.SX.sym("bounds", len(self.active))
         self.cases = loading_cases(problem.constraints)
-        if self._stage("released"):  # the finger let go: the equilibrium at 0 N
+        if self._stage("released") or self._unloaded():  # the finger let go: the equilibrium at 0 N
             self.cases.append(LoadingCase("released", 0.0))
         self.blocks = self._variables()
         u = self.blocks.symbols["u"]
@@ -300,7 +301,7 @@ class Program:
         held = self._pinch_rows(u, params, tension, equilibrium, rows, comps)
         xs = ca.vertsplit(self.blocks.symbols["x"], self.nx)
         contexts = self._scenario_rows(scenario, u, xs, held, rows, comps)
-        self._case_rows(u, equilibrium, rows, comps)
+        self._case_rows(u, equilibrium, rows, comps, xs, contexts)
         program = self._program_context(tension, xs)
         rows.extend(requirement_rows(self._stage("program"), self._bound_symbols(), program))
         geometry = geometry_constraints(self.layout, params, {v.target for v in self.space.variables})
@@ -405,9 +406,10 @@ class Program:
         several = self.ns > 1
         return o.epigraph in ("always", "release") or (o.epigraph == "several" and several)
 
-    def _case_rows(self, u, equilibrium, rows: Rows, comps: list) -> None:
+    def _case_rows(self, u, equilibrium, rows: Rows, comps: list, xs, contexts) -> None:
         """A spec's full flexion and posture, and the finger let go: one more equilibrium per case
-        and scenario, at its tension (its state in the ``cases`` block, its rows in ``rows``)."""
+        and scenario, at its tension (its state in the ``cases`` block, its rows in ``rows``); from
+        the one let go, each scenario's stroke and work (set on its context for the objective)."""
         states = ca.vertsplit(self.blocks.symbols["cases"], self.nx) if self.cases else []
         bounds = self._bound_symbols()
         for k, (m, case) in enumerate(itertools.product(self.scenarios, self.cases)):
@@ -418,6 +420,25 @@ class Program:
             if case.kind == "released":
                 rows.extend(requirement_rows(self._stage("released"), bounds,
                                              SimpleNamespace(rof_deg=(x[0] + x[1] + x[2]) / RAD_PER_DEG)))
+            if case.kind == "released" and self._unloaded():
+                s = k // len(self.cases)
+                values = self.actuation(u, x, xs[s], ca.DM(m))
+                contexts[s].stroke_mm, contexts[s].work_Nmm = values["stroke_mm"], values.get("work_Nmm")
+                rows.extend(requirement_rows(self._stage("unloaded"), bounds, SimpleNamespace(**values)))
+
+    def _unloaded(self) -> bool:
+        """Whether the program measures a state against the finger at 0 N (a stroke or work bound or objective)."""
+        return bool(self._stage("unloaded")) or catalogue.by_quantity(self.objective.quantity).stage == "unloaded"
+
+    def actuation(self, u, x_unloaded, x, multipliers) -> dict:
+        """Excursion, stroke, stored energy and (without friction) work of state x against the
+        state at 0 N (``tpsopt.solvers.actuation.end_values``), numbers or symbols."""
+        def named(state):
+            return dict(zip(self.output_names, ca.vertsplit(self.outputs_fn(u, state, multipliers)), strict=True))
+
+        design = self.problem.design
+        return end_values(self.layout, design.compliance_mm_per_N, design.loading.fds_share, named(x_unloaded),
+                          named(x))
 
     def _pinch_rows(self, u, params, tension, equilibrium, rows: Rows, comps: list) -> list:
         """A fingertip held where it first touched (``tpsopt.solvers.pinch``), per scenario: the
@@ -617,6 +638,9 @@ class Program:
             y["tension_N"] = tension
             if any(c.kind == "released" for c in self.cases):
                 y["residual_flexion_deg"] = float(np.degrees(self.case_state(w, s, "released")[:3].sum()))
+            if self._unloaded():
+                ends = self.actuation(u, self.case_state(w, s, "released"), x, ca.DM(m))
+                y.update({k: float(v) for k, v in ends.items()})
             if self.pinch_force_fn is not None:
                 y["pinch_force_N"] = float(np.asarray(self.pinch_force_fn(w)).ravel()[s])
             out.append(catalogue.measure(y, joints))

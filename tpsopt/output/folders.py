@@ -34,12 +34,25 @@ def write_simulation(result, folder, after=None, held=None) -> None:
         curve.to_csv(out / "curve.csv", index=False)
         write_json(out / "summary.json", result.summary)
         fig, axes = plt.subplots(1, 3, figsize=(11, 3.4), layout="constrained")
-        at = [float(t) for t in result.summary["rof_deg"]]
+        stroke_control = result.summary.get("control") == "stroke"
+        at = [] if stroke_control else [float(t) for t in result.summary["rof_deg"]]
         plots.plot_loading(curve, axes, at=at)  # a design file states no limit: none is drawn
         after_text = "; thin dashed: after the loading" if after is not None else ""
-        fig.suptitle(f"{result.design.name} (dotted: the requested tensions{after_text})", fontsize="small")
+        what = "stroke-controlled" if stroke_control else f"dotted: the requested tensions{after_text}"
+        fig.suptitle(f"{result.design.name} ({what})", fontsize="small")
         plots.save(fig, out / "flexion.png")
+        write_force_stroke(result, out / "force-stroke.png")
         write_drawing(result, [result.summary["tension_N"]], out / "finger.png")
+
+
+def write_force_stroke(result, path) -> None:
+    """``force-stroke.png``: the actuator's view of a loading (``tpsopt.output.plots.plot_force_stroke``)."""
+    actuator = result.design.actuator
+    fig, ax = plt.subplots(figsize=(5.5, 3.8), layout="constrained")
+    plots.plot_force_stroke(result.curve, ax, actuator.force_N if actuator else None,
+                            actuator.travel_mm if actuator else None, result.summary.get("folds", ()))
+    ax.set_title(f"{result.design.name}: force and stroke", fontsize="small")
+    plots.save(fig, path)
 
 
 def write_drawing(result, tensions, path) -> None:

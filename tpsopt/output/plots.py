@@ -128,6 +128,50 @@ def plot_loading(curve: pd.DataFrame, axes, at=(), bowstringing_limit_mm=None):
     return axes
 
 
+def plot_force_stroke(curve: pd.DataFrame, ax=None, tension_limit_N=None, stroke_limit_mm=None, folds=()):
+    """The actuator's view of a loading: each tendon's tension against its stroke, joint locks
+    marked (open symbols), pulley contacts and folds of the tension-controlled path (crosses, with
+    the jump a tension-controlled loading would make, dotted), and the actuator's force and stroke
+    limits as lines where given. Returns the axes.
+
+    Parameters
+    ----------
+    curve : DataFrame
+        A loading curve (``tpsopt.simulate(...).curve``) with ``stroke_{T}_mm`` and ``tension_{T}_N``.
+    tension_limit_N, stroke_limit_mm : float, optional
+        The actuator's limits (``actuator`` block), N and mm.
+    folds : sequence of dict
+        ``summary["folds"]`` of a stroke-controlled loading.
+    """
+    ax = _axes(ax)
+    rows = _loading_rows(curve)
+    tendons = [c[len("stroke_"):-len("_mm")] for c in curve if c.startswith("stroke_") and c.count("_") == 2]
+    for t in tendons:
+        (line,) = ax.plot(rows[f"stroke_{t}_mm"], rows[f"tension_{t}_N"], label=t)
+        for joint, marker in LOCK_MARKERS.items():
+            locks = rows[rows["event"] == f"lock {joint}"]
+            if len(locks):
+                ax.plot(locks[f"stroke_{t}_mm"], locks[f"tension_{t}_N"], marker, color=line.get_color(),
+                        mfc="none", ms=7)
+    for fold in folds:
+        ax.plot([fold["stroke_mm"]], [fold["tension_N"]], "x", color="tab:red", ms=8)
+        if fold["jumps_to_stroke_mm"] is not None:
+            ax.plot([fold["stroke_mm"], fold["jumps_to_stroke_mm"]], [fold["tension_N"]] * 2, ":", color="tab:red",
+                    lw=1.2)
+    if folds:
+        ax.plot([], [], "x:", color="tab:red", label="fold: tension control jumps")
+    if tension_limit_N is not None:
+        ax.axhline(tension_limit_N, color="0.3", ls="--", lw=1, label=f"actuator {tension_limit_N:.3g} N")
+    if stroke_limit_mm is not None:
+        ax.axvline(stroke_limit_mm, color="0.3", ls="-.", lw=1, label=f"actuator {stroke_limit_mm:.3g} mm")
+    lock_key(ax)
+    ax.set_xlabel("stroke (mm)")
+    ax.set_ylabel("tendon tension (N)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="x-small")
+    return ax
+
+
 def _label(column: str) -> str:
     names = {"rof_deg": "range of flexion (deg)"}
     if column in names:

@@ -11,6 +11,8 @@ from tpsopt.optimize.summary import ACTIVE
 
 def format_summary(summary: dict) -> str:
     """A loading summary as a small readable table."""
+    if summary.get("control") == "stroke":
+        return format_stroke_summary(summary)
     lines = [summary["name"]]
     tensions = ", ".join(f"{k} {v:.3g} N" for k, v in summary["tensions_N"].items())
     lines.append(f"  loaded to {summary['tension_N']:g} N in the more loaded tendon ({tensions})")
@@ -27,11 +29,52 @@ def format_summary(summary: dict) -> str:
     needed = summary.get("tension_for_rof_N")
     if needed:
         lines.append(f"  tension for ROF     {'  '.join(f'{r} deg {t:.3f} N' for r, t in needed.items())} (actuator)")
+    lines += _actuator_lines(summary)
     lines.append(f"  {summary['states']} states, largest equilibrium residual {summary['max_residual_Nmm']:.1e} N mm")
     release = summary.get("release")
     if release:
         lines.append(_release_line(release))
     return "\n".join(lines)
+
+
+def format_stroke_summary(summary: dict) -> str:
+    """A stroke-controlled loading's summary (``simulate --stroke``) as a small readable table."""
+    lines = [summary["name"], f"  stroke-controlled to {summary['stroke_target_mm']:g} mm of the "
+             f"{summary['driven_tendon']} (tension {summary['tension_N']:.3f} N there, at most "
+             f"{summary['peak_tension_N']:.3f} N on the way)"]
+    for s, rof in summary["rof_deg"].items():
+        lines.append(f"  at {s:>6} mm         ROF {rof:7.1f} deg, tension {summary['tension_at_stroke_N'][s]:.3f} N")
+    lines += _state_lines(summary)
+    if summary["lock_stroke_mm"]:
+        locks = "  ".join(f"{j} {s:.2f} mm" for j, s in summary["lock_stroke_mm"].items())
+        lines.append(f"  locked at stroke    {locks}")
+    for f in summary["folds"]:
+        jump = (f"; tension control would jump to {f['jumps_to_stroke_mm']:.2f} mm ({f['jumps_to_rof_deg']:.1f} deg)"
+                if f["jumps_to_stroke_mm"] is not None else "; tension control finds no equilibrium beyond it")
+        lines.append(f"  fold (snap-through) at {f['stroke_mm']:.2f} mm, {f['tension_N']:.3f} N, "
+                     f"ROF {f['rof_deg']:.1f} deg{jump}")
+    lines += _actuator_lines(summary)
+    lines.append(f"  {summary['states']} states, largest equilibrium residual {summary['max_residual_Nmm']:.1e} N mm")
+    return "\n".join(lines)
+
+
+def _actuator_lines(summary: dict) -> list[str]:
+    """Excursion, stroke, work and where it went; the actuator's limits where given."""
+    excursion = "  ".join(f"{t} {e:.2f}" for t, e in summary["excursion_mm"].items())
+    lines = [f"  excursion (mm)      {excursion}   stroke {summary['stroke_mm']:.2f} mm"]
+    strokes = summary.get("stroke_for_rof_mm")
+    if strokes:
+        lines.append(f"  stroke for ROF      {'  '.join(f'{r} deg {s:.2f} mm' for r, s in strokes.items())}")
+    lost = f", dissipated {summary['dissipated_Nmm']:.1f}" if "dissipated_Nmm" in summary else ""
+    lines.append(f"  work {summary['work_Nmm']:.1f} N mm: stored {summary['stored_energy_Nmm']:.1f}{lost} "
+                 f"(balance {summary['energy_balance_Nmm']:.1e})")
+    actuator = summary.get("actuator")
+    if actuator:
+        limits = ", ".join(f"{v:.4g} {u}" for v, u in ((actuator["delivers_N"], "N"),
+                                                       (actuator["delivers_mm"], "mm")) if v is not None)
+        verdict = "meets it" if actuator["meets"] else "short of: " + "; ".join(actuator["short_of"])
+        lines.append(f"  actuator            {limits}: {verdict}")
+    return lines
 
 
 def _state_lines(summary: dict) -> list[str]:

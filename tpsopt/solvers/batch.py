@@ -16,6 +16,7 @@ import numpy as np
 
 from tpsopt.control import checkpoint
 from tpsopt.names import JOINTS
+from tpsopt.solvers.actuation import end_values
 from tpsopt.solvers.functions import compiled_function, evaluators, summary_function
 from tpsopt.solvers.loading import (
     CONTACT_MM,
@@ -88,7 +89,7 @@ def _evaluate_group(plans, layout, steps, compile_code, fallback=True):
     summary, names = summary_function(layout, steps, m, RESIDUAL_TOLERANCE, CONTACT_MM)
     summary = compiled_function(summary) if compile_code else summary
     n = len(plans)
-    ok, rof, locks, outputs = (np.asarray(a) for a in _map(summary, n)(
+    ok, rof, locks, outputs, start = (np.asarray(a) for a in _map(summary, n)(
         np.column_stack([plan.run.p for plan in plans]), np.array([[plan.run.share for plan in plans]]),
         np.hstack([plan.tensions[None, :] for plan in plans]), np.hstack([np.array([plan.at]) for plan in plans]),
         np.array([[plan.target for plan in plans]])))
@@ -96,7 +97,8 @@ def _evaluate_group(plans, layout, steps, compile_code, fallback=True):
     for i, plan in enumerate(plans):
         checkpoint()
         if ok[0, i] and np.isfinite(outputs[:, i]).all() and np.isfinite(rof[:, i]).all():
-            rows.append(_summary_row(plan, rof[:, i], locks[:, i], dict(zip(names, outputs[:, i], strict=True))))
+            rows.append(_summary_row(plan, rof[:, i], locks[:, i], dict(zip(names, outputs[:, i], strict=True)),
+                                     dict(zip(names, start[:, i], strict=True))))
             continue
         if not fallback:
             rows.append(_row(plan, None, BATCH_ONLY))
@@ -115,8 +117,9 @@ def _evaluate_group(plans, layout, steps, compile_code, fallback=True):
 BATCH_EXTRAS = ("release_extends_N", "grasp_force_N", "fingertip_force_N")
 
 
-def _summary_row(plan, rof, locks, y) -> dict:
-    """A table row from ``summary_function``'s numbers, as :func:`_row` makes it from a summary."""
+def _summary_row(plan, rof, locks, y, y0) -> dict:
+    """A table row from ``summary_function``'s numbers (``y`` at the target, ``y0`` unloaded), as
+    :func:`_row` makes it from a summary."""
     layout = plan.run.layout
     row = {"name": plan.design.name, "converged": True, "failure": None}
     row.update({f"rof_{tension_key(t)}_deg": float(v) for t, v in zip(plan.at, rof, strict=True)})
@@ -131,7 +134,14 @@ def _summary_row(plan, rof, locks, y) -> dict:
     worst = max(stress, key=stress.get) if stress else None
     row.update(pulley_stress_MPa=stress[worst] if stress else 0.0, pulley_stress_at=worst)
     row.update({k: float(y[k]) for k in BATCH_EXTRAS if k in y})
+    ends = end_values(layout, plan.design.compliance_mm_per_N, plan.design.loading.fds_share, y0, y)
+    row.update({k: float(ends[k]) for k in ACTUATOR_COLUMNS if k in ends})
     return row
+
+
+# The actuator's columns of a row (``tpsopt.solvers.actuation``): the work without friction only
+# (with it, the work depends on the path: ``simulate`` integrates it).
+ACTUATOR_COLUMNS = ("stroke_mm", "work_Nmm")
 
 
 _MAPS: dict = {}
@@ -161,4 +171,5 @@ def _row(plan, result, failure) -> dict:
     row.update({f"stress_{name}_MPa": v for name, v in s["stress_by_pulley_MPa"].items()})
     row.update(pulley_stress_MPa=s["pulley_stress_MPa"], pulley_stress_at=s["pulley_stress_at"])
     row.update({k: s[k] for k in BATCH_EXTRAS if k in s})
+    row.update({k: s[k] for k in ACTUATOR_COLUMNS if k in s and (k != "work_Nmm" or not plan.run.layout.friction)})
     return row

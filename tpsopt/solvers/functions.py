@@ -196,6 +196,65 @@ def lock_function(layout: Layout, iterations: int = 10) -> ca.Function:
 
 
 @lru_cache(maxsize=256)
+def stroke_function(layout: Layout, driven: str, iterations: int = 8) -> ca.Function:
+    """The equilibrium at a given stroke of the driven tendon, the tension unknown (a
+    stroke-controlled loading, ``tpsopt.solvers.stroke``).
+
+    Unknowns: the state and the tension (of the driven tendon, the loading's). Rows: the
+    equilibrium (:func:`residual_function`) and the stroke, ``L0 - L(x) + c T - s`` in mm (L the
+    driven tendon's path length, L0 at the unloaded state, c the cable's compliance in mm/N).
+    (z0 = [x0; T0], p, fds_share, locked, L0, c, s) -> (z, |r|)
+    """
+    s = Symbols(layout)
+    z = ca.vertcat(s.x, s.tension)
+    length0, compliance, stroke = ca.SX.sym("L0"), ca.SX.sym("c"), ca.SX.sym("s")
+    geometry = finger_geometry(layout, s.params, s.state)
+    tendon = next(t for t in layout.tendons if t.name == driven)
+    length = sum(ca.norm_2(ca.vertcat(*b.position) - ca.vertcat(*a.position))
+                 for a, b in zip(tendon_path(tendon, geometry)[:-1], tendon_path(tendon, geometry)[1:], strict=True))
+    r = ca.vertcat(*residual(layout, s.params, s.state, s.tension, s.share, s.locked),
+                   length0 - length + compliance * s.tension - stroke)
+    args = [s.p, s.share, s.locked, length0, compliance, stroke]
+    f = ca.Function("stroke_residual", [z, *args], [r])
+    jac = ca.Function("stroke_jacobian", [z, *args], [ca.jacobian(r, z)])
+    z0 = ca.SX.sym("z0", z.shape[0])
+    zk = z0
+    for _ in range(iterations):
+        zk = zk - ca.solve(jac(zk, *args), f(zk, *args))
+    rk = f(zk, *args)
+    finite = ca.sum1(ca.fabs(rk) < ca.inf) == rk.shape[0]
+    rnorm = ca.if_else(ca.logic_and(admissible(layout, zk), finite), ca.norm_inf(rk), ca.inf)
+    return ca.Function("stroke", [z0, *args], [zk, rnorm])
+
+
+@lru_cache(maxsize=64)
+def stroke_loading_function(layout: Layout, driven: str, steps: int) -> ca.Function:
+    """A stroke-controlled loading's steps in one call (as :func:`loading_function` for tension):
+    each predicts [x; T] from the last two, runs :func:`stroke_function`'s Newton
+    (``STEP_ITERATIONS``) and locks joints at their limits.
+
+    (z0, strokes[1 x steps], p, fds_share, L0, c) -> (z[n+1 x steps], residuals[1 x steps], locked[3 x steps])
+    """
+    inner = stroke_function(layout, driven, STEP_ITERATIONS)
+    s = Symbols(layout)
+    z_prev, z_before = ca.SX.sym("z_prev", layout.state_size + 1), ca.SX.sym("z_before", layout.state_size + 1)
+    length0, compliance, stroke = ca.SX.sym("L0"), ca.SX.sym("c"), ca.SX.sym("s")
+    z, rnorm = inner(2 * z_prev - z_before, s.p, s.share, s.locked, length0, compliance, stroke)
+    at_limit = z[:3] >= _limits(layout, s) - LOCK_TOLERANCE_RAD
+    locked = ca.fmax(s.locked, ca.if_else(at_limit, 1, 0))
+    step = ca.Function("stroke_step", [z_prev, z_before, s.locked, stroke, s.p, s.share, length0, compliance],
+                       [z, z_prev, locked, z, rnorm, locked], STEP_OPTIONS)
+    steps_fn = step.mapaccum("stroke_loading", steps, 3)
+    z0 = ca.MX.sym("z0", layout.state_size + 1)
+    strokes = ca.MX.sym("strokes_mm", 1, steps)
+    p = ca.MX.sym("p", len(layout.parameter_names()))
+    share, l0, c = ca.MX.sym("fds_share"), ca.MX.sym("L0"), ca.MX.sym("c")
+    out = steps_fn(z0, z0, ca.DM.zeros(3), strokes, ca.repmat(p, 1, steps), ca.repmat(share, 1, steps),
+                   ca.repmat(l0, 1, steps), ca.repmat(c, 1, steps))
+    return ca.Function("stroke_loading", [z0, strokes, p, share, l0, c], [out[3], out[4], out[5]])
+
+
+@lru_cache(maxsize=256)
 def outputs_function(layout: Layout, ratios: bool = False) -> tuple[ca.Function, tuple[str, ...]]:
     """Named outputs of a state (``tpsopt.model.outputs.state_outputs``): (x, p, tension_N, fds_share) -> y,
     with ``ratios`` (x, p, tension_N, fds_share, rho) -> y: each corner's log tension ratio given,
@@ -229,6 +288,24 @@ def gap_function(layout: Layout) -> tuple[ca.Function, tuple[int, ...]]:
 
 
 @lru_cache(maxsize=256)
+def segments_function(layout: Layout) -> ca.Function:
+    """(x, p) -> each segment's length (mm) and its tension per unit actuator tension while the
+    tendon is pulled (``tpsopt.model.friction.segment_factors``), tendon after tendon: the power the
+    tendon gives the bones is sum T_seg (-d length_seg) (``tpsopt.solvers.actuation``)."""
+    from tpsopt.model.friction import segment_factors
+
+    s = Symbols(layout)
+    geometry = finger_geometry(layout, s.params, s.state)
+    lengths, factors = [], []
+    for t in layout.tendons:
+        path = tendon_path(t, geometry)
+        lengths += [ca.norm_2(ca.vertcat(*b.position) - ca.vertcat(*a.position))
+                    for a, b in zip(path[:-1], path[1:], strict=True)]
+        factors += segment_factors(path, layout, s.params)
+    return ca.Function("segments", [s.x, s.p], [ca.vertcat(*lengths), ca.vertcat(*factors)])
+
+
+@lru_cache(maxsize=256)
 def guess_function(layout: Layout) -> ca.Function:
     """p -> x: the guess of the unloaded state (``tpsopt.model.statics.unloaded_guess``)."""
     s = Symbols(layout)
@@ -239,7 +316,8 @@ def clear_caches() -> None:
     """Forget every built function (for benchmarks that time the first call)."""
     for fn in (residual_function, jacobian_function, admissible_function, newton_function, step_function,
                loading_function, lock_function, outputs_function, sensitivity_function, guess_function,
-               design_loading_function, gap_function, evaluators):
+               segments_function, stroke_function, stroke_loading_function, design_loading_function, gap_function,
+               evaluators):
         fn.cache_clear()
 
 
@@ -402,7 +480,7 @@ def summary_function(layout: Layout, steps: int, tensions_requested: int, tolera
 
     (p, fds_share, tensions[1 x steps], requested[1 x m], target) ->
     (ok, rof at each requested tension [m], lock tension per joint [3] (NaN: none up to the target),
-    outputs at the target [the names of ``outputs_function``])
+    outputs at the target and at the unloaded state [the names of ``outputs_function``])
 
     ``ok`` is 0 where the design needs what only ``simulate`` does (a step to re-solve, pulleys
     that meet, two joints locking in one step, an exact state plain Newton does not find).
@@ -457,6 +535,8 @@ def summary_function(layout: Layout, steps: int, tensions_requested: int, tolera
         y = outputs(x_t, p, t, share)
         rofs.append(y[names.index("rof_deg")])
         final = ca.if_else(t == target, y, final) if final is not None else y
-    return ca.Function("summary", [p, share, tensions, requested, target], [ok, ca.vertcat(*rofs), locks, final],
+    start = outputs(x0, p, 0, share)  # the unloaded state's, for the excursion and the energy stored
+    return ca.Function("summary", [p, share, tensions, requested, target],
+                       [ok, ca.vertcat(*rofs), locks, final, start],
                        ["p", "fds_share", "tensions_N", "requested_N", "target_N"],
-                       ["ok", "rof_deg", "lock_tension_N", "outputs"]), names
+                       ["ok", "rof_deg", "lock_tension_N", "outputs", "start"]), names

@@ -22,6 +22,7 @@ from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.statics import unloaded_guess
 from tpsopt.model.tendon import tendon_path
 from tpsopt.names import JOINTS, PHALANGES, bowstringing_column, locked_column, stress_column, theta_column
+from tpsopt.solvers.actuation import actuation_columns, summary_entries
 from tpsopt.solvers.functions import (
     LOCK_TOLERANCE_RAD,
     Evaluators,
@@ -341,6 +342,29 @@ def tension_for_rof(result: LoadingResult, rof_deg: float) -> float | None:
     return float(high)
 
 
+def stroke_at(result: LoadingResult, tension_N: float) -> float:
+    """The driven tendon's stroke (mm) at a tension the loading passed: the equilibrium there,
+    solved from the recorded state of highest tension at most it (its locks held)."""
+    below = np.flatnonzero(result.tensions_N <= tension_N + 1e-12)
+    k = int(below[np.argmax(result.tensions_N[below])])
+    stroke = result.column("stroke_mm")
+    if abs(result.tensions_N[k] - tension_N) <= 1e-12 * max(1.0, tension_N):
+        return float(stroke[k])
+    run = plan_loading(result.design).run
+    x, r = run.solve(result.states[:, k], tension_N, result.locked[:, k].astype(float))
+    y = np.asarray(run.evaluators.outputs(x, run.p, tension_N, run.share))
+    names = run.evaluators.output_names
+    column = actuation_columns(run.layout, result.design, names,
+                               np.column_stack([result.outputs[: len(names), 0], y[:, 0]]), np.array([0.0, tension_N]),
+                               ("start", "at"))["stroke_mm"]
+    return float(column[1]) if r <= RESIDUAL_TOLERANCE else float("nan")
+
+
+def strokes_for_rof(result: LoadingResult, tensions: dict) -> dict:
+    """``stroke_for_rof_mm``: the driven tendon's stroke (mm) at each ROF level of ``tension_for_rof_N``."""
+    return {level: stroke_at(result, t) for level, t in tensions.items()}
+
+
 def tensions_for_rof(result: LoadingResult) -> dict:
     """``tension_for_rof_N``: the actuator tension (N) for a ROF of 90 and 180 deg and for full
     flexion, those the loading reaches, by the ROF in deg ("90", "180", "270")."""
@@ -402,8 +426,6 @@ def finish_loading(plan: LoadingPlan, x0, settled, steps_recorded: bool = True) 
             failure = f"no equilibrium found exactly at {', '.join(f'{t:g}' for t in missing)} N"
     rank = {"start": 0, "step": 2, "at": 3}
     rows.sort(key=lambda r: (r[0], rank.get(r[3], 1)))
-    if not steps_recorded:
-        rows = [r for r in rows if r[3] != "step"] or rows[:1]
     tensions_N, x, locked, events = _arrays(run, rows)
     fn, names = run.evaluators.outputs, run.evaluators.output_names
     y = np.asarray(fn(x, run.p, tensions_N[None, :], run.share))
@@ -415,6 +437,11 @@ def finish_loading(plan: LoadingPlan, x0, settled, steps_recorded: bool = True) 
         failure = failure or f"a non-finite result at {tensions_N[first]:.4g} N (the design's numbers overflow)"
         tensions_N, x, locked, events, y = tensions_N[:first], x[:, :first], locked[:, :first], events[:first], \
             y[:, :first]
+    names, y = with_actuation(layout, design, names, y, tensions_N, events, x, run.p)
+    if not steps_recorded:  # the summary's values need the steps (the work), not the caller
+        keep = [k for k, e in enumerate(events) if e != "step"] or [0]
+        tensions_N, x, locked, y = tensions_N[keep], x[:, keep], locked[:, keep], y[:, keep]
+        events = tuple(events[k] for k in keep)
     if failure:
         failure = f"{failure}; the curve stops at {tensions_N.max():.4g} N"
     result = LoadingResult(design, tensions_N, x, locked, events, y, names, {}, failure)
@@ -424,6 +451,12 @@ def finish_loading(plan: LoadingPlan, x0, settled, steps_recorded: bool = True) 
         result.summary["grasp_share_N"] = grasp_shares(layout, parameters_of(design), x[:, final],
                                                        float(tensions_N[final]), design.loading.fds_share)
     return result
+
+
+def with_actuation(layout, design, names, y, control, events, x, p):
+    """The outputs with the actuator's columns appended (``tpsopt.solvers.actuation``)."""
+    extra = actuation_columns(layout, design, names, y, control, events, x, p)
+    return (*names, *extra), np.vstack([y, *[v[None, :] for v in extra.values()]])
 
 
 def _recorded_states(run: _Run, x0, tensions, states, locks) -> list:
@@ -655,6 +688,7 @@ def summarize(result: LoadingResult, layout, target: float, at, contacts=None) -
         "failure": result.failure,
         **({"pulley_contacts": contacts} if contacts else {}),
         **_beyond_the_paper(layout, value, rof),
+        **summary_entries(result, layout, final, {tension_key(t): exact[t] for t in at if t in exact}),
     }
 
 

@@ -8,11 +8,12 @@ from __future__ import annotations
 
 import dataclasses
 
-from tpsopt.solvers.loading import LoadingResult, tensions_for_rof
+from tpsopt.solvers.loading import LoadingResult, strokes_for_rof, tensions_for_rof
 from tpsopt.solvers.loading import simulate as load
 
 
-def simulate(design, tension_N: float | None = None, at=None, release: bool | None = None) -> LoadingResult:
+def simulate(design, tension_N: float | None = None, at=None, release: bool | None = None,
+             stroke_mm=None, *, stroke_path: str = "stroke_mm") -> LoadingResult:
     """Load a design from zero and report it as ``simulate --json`` does.
 
     Parameters
@@ -25,17 +26,25 @@ def simulate(design, tension_N: float | None = None, at=None, release: bool | No
     release : bool, optional
         Release the tendon to 0 N afterwards (with friction); default: the design's
         ``loading.release`` or ``loading.tensions_N`` history, if it has one.
+    stroke_mm : float or sequence of float, optional
+        Load by the actuator's stroke instead, to the largest of these strokes (mm), reported
+        exactly at each (``tpsopt.solvers.stroke``); the default for a design whose
+        ``loading.control`` is ``stroke``. Not with ``tension_N``, ``at`` or ``release``.
 
     Returns
     -------
     LoadingResult
-        Its ``summary`` has ``tension_for_rof_N``, and ``pinch`` and ``release`` where they
+        Its ``summary`` has ``tension_for_rof_N`` and ``stroke_for_rof_mm`` (the actuator's stroke
+        there, ``tpsopt.solvers.actuation``), and ``pinch`` and ``release`` where they
         apply; ``held`` and ``after`` hold the pinch's and the release's own results.
     """
+    if stroke_mm is not None or getattr(getattr(design, "loading", None), "control", "") == "stroke":
+        return _by_stroke(design, tension_N, at, release, stroke_mm, stroke_path)
     result = load(design, tension_N=tension_N, at=at)
     if not len(result.tensions_N):
         return result
     result.summary["tension_for_rof_N"] = tensions_for_rof(result)
+    result.summary["stroke_for_rof_mm"] = strokes_for_rof(result, result.summary["tension_for_rof_N"])
     held = after = None
     if design.grasped is not None and design.grasped.friction > 0 and not result.failure:
         from tpsopt.solvers.pinch import pinch
@@ -48,3 +57,13 @@ def simulate(design, tension_N: float | None = None, at=None, release: bool | No
         after = follow(result, (0.0,) if release else None)
         result.summary["release"] = after.summary
     return dataclasses.replace(result, held=held, after=after)
+
+
+def _by_stroke(design, tension_N, at, release, stroke_mm, path="stroke_mm") -> LoadingResult:
+    from tpsopt.design.errors import ConfigError
+    from tpsopt.solvers.stroke import simulate_stroke
+
+    for key, value in (("tension_N", tension_N), ("at", at), ("release", release)):
+        if value is not None:
+            raise ConfigError(key, "a stroke-controlled loading sets no tension (the tension follows from the stroke)")
+    return simulate_stroke(design, stroke_mm, path)

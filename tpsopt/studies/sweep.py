@@ -146,7 +146,11 @@ def read_sweep(data, *, name="sweep", source="") -> Sweep:
     check_keys(constraints, "constraints", catalogue.sweep_keys())
     constraints = read_limits(constraints, "constraints", catalogue.sweep_keys())
     design_data = {k: v for k, v in base.items() if k not in SWEEP_KEYS}
-    read_design(design_data, name=name, source=source)  # the representative design must be valid
+    design = read_design(design_data, name=name, source=source)  # the representative design must be valid
+    for key in constraints:
+        lack = catalogue.missing(key, design, solving=True)  # a batch measures what solve does
+        if lack:
+            raise ConfigError(f"constraints.{key}", lack)
     sweep = Sweep(design_data.get("name", name), design_data, tuple(ranges), count, method, seed, tensions,
                   constraints, source)
     if sweep.size > MAX_DESIGNS:

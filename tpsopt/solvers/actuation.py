@@ -1,0 +1,168 @@
+"""The actuator's side of a loading: each tendon's excursion and stroke, the work the actuator does
+and where it goes, at every recorded state.
+
+Excursion (mm): how much a tendon's path from the ground pulley to its insertion has shortened
+since the unloaded state. Stroke (mm): the excursion plus the cable's and sheath's stretch, its
+tension times the actuator's compliance (``Actuator.compliance_mm_per_N``; 0 for a rigid cable).
+``stroke_mm`` is the driven tendon's (the more loaded one, whose tension is the loading's).
+
+Work (N mm): sum over the tendons of the integral of tension over stroke from the unloaded state.
+The loading is quasi-static, so the work goes into the springs (``tpsopt.model.energy``) and the
+cable's stretch (T^2 c / 2), and with friction some is dissipated at the corners:
+``dissipated_Nmm`` = sum over segments of the integral of (T - T_seg) d(-length_seg), the power
+lost between what the actuator pulls and what each segment pulls on the bones. The balance
+``work = stored + dissipated`` is a check of the statics (the tests hold it to 1e-6), not an
+identity: it holds only if the equilibria are those of the springs' energy.
+
+The integrals follow the path piece by piece between the states where a joint locks (kinks), on
+cubic splines of the states against the loading's control variable (tension or stroke) integrated
+exactly by 4-point Gauss-Legendre: fourth order in the step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+# Gauss-Legendre nodes and weights on [0, 1]: exact for the product of two cubic splines' pieces
+# (degree 3 times degree 2).
+_NODES, _WEIGHTS = np.polynomial.legendre.leggauss(4)
+_NODES, _WEIGHTS = (_NODES + 1) / 2, _WEIGHTS / 2
+
+
+def driven_tendon(layout, fds_share: float) -> str:
+    """The tendon whose tension is the loading's (``tension_N``): the FDS where it carries more
+    than half, else the FDP (or the one tendon)."""
+    names = [t.name for t in layout.tendons]
+    if len(names) == 1:
+        return names[0]
+    return "FDS" if fds_share > 0.5 else "FDP"
+
+
+def pieces(control: np.ndarray, events) -> list[np.ndarray]:
+    """Index runs of the recorded states along which the path is smooth: split at the states where
+    a joint locks (kinks); states at the same value of the control variable kept once."""
+    runs, current = [], [0]
+    for k in range(1, len(control)):
+        if control[k] > control[current[-1]] + 1e-12 * max(1.0, abs(control[k])):
+            current.append(k)
+        if str(events[k]).startswith("lock"):
+            runs.append(np.array(current))
+            current = [current[-1]]
+    runs.append(np.array(current))
+    return [r for r in runs if len(r) >= 2]
+
+
+def path_integral(control: np.ndarray, f: np.ndarray, g: np.ndarray, events) -> np.ndarray:
+    """The integral of f dg along the recorded states from the first, at every state (f, g given
+    at each state, in the order of ``control``, the loading's monotone control variable)."""
+    from scipy.interpolate import CubicSpline
+
+    total = np.zeros(len(control))
+    reached = np.zeros(len(control), dtype=bool)
+    reached[0] = True
+    for run in pieces(control, events):
+        lam = control[run]
+        sf, sg = CubicSpline(lam, f[run]), CubicSpline(lam, g[run]).derivative()
+        h = np.diff(lam)
+        points = lam[:-1, None] + h[:, None] * _NODES[None, :]
+        parts = (sf(points) * sg(points) * _WEIGHTS[None, :]).sum(axis=1) * h
+        total[run[1:]] = total[run[0]] + np.cumsum(parts)
+        reached[run] = True
+    # states at a repeated control value (an exact state at a step's tension) share its value
+    for k in np.flatnonzero(~reached):
+        total[k] = total[k - 1]
+    return total
+
+
+def end_values(layout, compliance_mm_per_N, fds_share, start: dict, final: dict) -> dict:
+    """Excursion, stroke and stored energy of one state against the unloaded one (``start`` and
+    ``final``: named outputs of the two states, numbers or CasADi symbols), and without friction
+    the work (all of it stored: the energy balance); the one formula of the batch and the program."""
+    c = compliance_mm_per_N
+    out, stored = {}, final["spring_energy_Nmm"] - start["spring_energy_Nmm"]
+    for t in layout.tendons:
+        tension = final[f"tension_{t.name}_N"]
+        out[f"excursion_{t.name}_mm"] = start[f"path_length_{t.name}_mm"] - final[f"path_length_{t.name}_mm"]
+        out[f"stroke_{t.name}_mm"] = out[f"excursion_{t.name}_mm"] + c * tension
+        stored = stored + 0.5 * c * tension * tension
+    out["stroke_mm"] = out[f"stroke_{driven_tendon(layout, fds_share)}_mm"]
+    out["stored_energy_Nmm"] = stored
+    if not layout.friction:
+        out["work_Nmm"] = stored
+    return out
+
+
+def actuation_columns(layout, design, names, y, control, events, states=None, p=None) -> dict[str, np.ndarray]:
+    """The actuator's columns of a loading's recorded states (``y``: outputs by ``names``, one
+    column per state, the first the unloaded state; ``control``: the control variable at each).
+
+    Returns ``excursion_{T}_mm`` and ``stroke_{T}_mm`` per tendon, ``stroke_mm`` (the driven
+    tendon's), ``work_Nmm``, ``stored_energy_Nmm`` and, with friction, ``dissipated_Nmm``."""
+    row = {n: y[i] for i, n in enumerate(names)}
+    c = design.compliance_mm_per_N
+    out, work = {}, np.zeros(y.shape[1])
+    stored = row["spring_energy_Nmm"] - row["spring_energy_Nmm"][0]
+    for t in layout.tendons:
+        tension = row[f"tension_{t.name}_N"]
+        excursion = row[f"path_length_{t.name}_mm"][0] - row[f"path_length_{t.name}_mm"]
+        out[f"excursion_{t.name}_mm"] = excursion
+        out[f"stroke_{t.name}_mm"] = excursion + c * tension
+        work = work + path_integral(control, tension, excursion, events) + 0.5 * c * (tension**2 - tension[0] ** 2)
+        stored = stored + 0.5 * c * (tension**2 - tension[0] ** 2)
+    out["stroke_mm"] = out[f"stroke_{driven_tendon(layout, design.loading.fds_share)}_mm"]
+    out["work_Nmm"] = work
+    out["stored_energy_Nmm"] = stored
+    if layout.friction and states is not None:
+        out["dissipated_Nmm"] = _dissipated(layout, states, p, row, control, events)
+    return out
+
+
+def _dissipated(layout, states, p, row, control, events) -> np.ndarray:
+    """Work lost to friction up to each state, N mm: per segment, the integral of (T - T_seg) d(-length)."""
+    from tpsopt.solvers.functions import segments_function
+
+    lengths, factors = (np.asarray(a) for a in segments_function(layout)(states, p))
+    lost, k = np.zeros(states.shape[1]), 0
+    for t in layout.tendons:
+        tension = row[f"tension_{t.name}_N"]
+        for _ in range(2 * len(t.pulleys) + 1):
+            lost = lost + path_integral(control, tension * (1 - factors[k]), -lengths[k], events)
+            k += 1
+    return lost
+
+
+def summary_entries(result, layout, final: int, at_rows: dict) -> dict:
+    """The summary's actuator entries: excursion, stroke, work and energy at the final state, the
+    stroke at each requested tension (``at_rows``: key -> recorded index) and, with an
+    ``actuator`` block, its limits against what this loading asks of it."""
+    value = lambda name, k=final: float(result.column(name)[k])  # noqa: E731
+    out = {
+        "excursion_mm": {t.name: value(f"excursion_{t.name}_mm") for t in layout.tendons},
+        "stroke_mm": value("stroke_mm"),
+        "stroke_by_tendon_mm": {t.name: value(f"stroke_{t.name}_mm") for t in layout.tendons},
+        "stroke_at_mm": {key: value("stroke_mm", k) for key, k in at_rows.items()},
+        "work_Nmm": value("work_Nmm"),
+        "stored_energy_Nmm": value("stored_energy_Nmm"),
+    }
+    if "dissipated_Nmm" in result.output_names:
+        out["dissipated_Nmm"] = value("dissipated_Nmm")
+    out["energy_balance_Nmm"] = out["work_Nmm"] - out["stored_energy_Nmm"] - out.get("dissipated_Nmm", 0.0)
+    actuator = result.design.actuator
+    if actuator is not None and (actuator.force_N is not None or actuator.travel_mm is not None):
+        out["actuator"] = actuator_check(actuator, float(np.max(result.tensions_N)), float(np.max(
+            result.column("stroke_mm"))))
+    return out
+
+
+def actuator_check(actuator, tension_N: float, stroke_mm: float) -> dict:
+    """The actuator's force and stroke against the greatest tension and stroke a loading asks of it."""
+    out = {"delivers_N": actuator.force_N, "delivers_mm": actuator.travel_mm,
+           "tension_needed_N": tension_N, "stroke_needed_mm": stroke_mm}
+    short = []
+    if actuator.force_N is not None and tension_N > actuator.force_N * (1 + 1e-9):
+        short.append(f"tension {tension_N:.4g} N > {actuator.force_N:.4g} N")
+    if actuator.travel_mm is not None and stroke_mm > actuator.travel_mm * (1 + 1e-9):
+        short.append(f"stroke {stroke_mm:.4g} mm > {actuator.travel_mm:.4g} mm")
+    out["meets"] = not short
+    out["short_of"] = short
+    return out
