@@ -14,8 +14,8 @@ import pytest
 
 from tests import golden
 
-OBJECTIVE_TOL = {"rof": 0.05, "tension": 0.005, "bowstringing": 0.005, "pulley_stress": 0.005, "grasp_force": 0.005, "stroke": 0.005,
-                 "work": 0.005}
+OBJECTIVE_TOL = {"rof": 0.05, "tension": 0.005, "bowstringing": 0.005, "pulley_stress": 0.005, "grasp_force": 0.005,
+                 "stroke": 0.005, "work": 0.005}
 DESIGN_TOL = {"tension_N": 0.005, "fds_share": 0.005}
 DESIGN_TOL_MM = 0.05
 SAME = 1e-6
