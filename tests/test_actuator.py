@@ -240,3 +240,81 @@ def test_a_pareto_front_of_rof_against_stroke(tmp_path):
     for _, point in verified.iterrows():  # each verified point's own loading meets its stroke bound
         assert point["verified_stroke_mm"] <= point["bound_stroke_mm_max"] + 1e-6
     assert verified["objective_rof_deg"].is_monotonic_increasing  # a longer stroke allowed: no less ROF
+
+
+SPOOL = PROBLEMS / "actuator" / "spool-flexor-extensor.yaml"
+
+
+def test_the_spools_extensor_tension_against_a_closed_form_on_one_joint():
+    """One joint: the PIP and DIP lock straight (limits 0 deg, neutral -0.5 deg: they lock within
+    the first newtons) and the extensor spans the MCP only. Then the FDP's path G - Q - S - insertion
+    changes only in |G - Q(theta)|, Q turning about the MCP pivot with the proximal phalanx, so the
+    extensor's tension is in closed form,
+    max(0, P + k (r theta - rho (|G - Q0| - |G - Q(theta)| + c T)))."""
+    from tpsopt.model.geometry import finger_geometry
+    from tpsopt.solvers.model_inputs import layout_of, parameters_of
+
+    data = {"finger": {"neutral_deg": [0.0, -0.5, -0.5], "limits_deg": [90.0, 0.0, 0.0]},
+            "pulleys": [{"name": "A2", "phalanx": "proximal", "at": "C"}],
+            "tendons": {"FDP": {"insertion": {"phalanx": "distal", "at": "C"}},
+                        "extensor": {"insertion": {"phalanx": "proximal"}, "preload_N": 1.0,
+                                     "stiffness_N_per_mm": 0.8, "moment_arm_mm": 3.0, "spool_ratio": 0.5}},
+            "loading": {"tension_N": 6.0}, "actuator": {"stiffness_N_per_mm": 20.0}}
+    design = tpsopt.design_from_dict(data)
+    result = load(design)
+    assert result.converged
+    layout = layout_of(design)
+    at_rest = finger_geometry(layout, parameters_of(design), [0.0, 0.0, 0.0])
+    pivot, q0 = np.array(at_rest.pivots[0], dtype=float), np.array(at_rest.pulleys[0].q, dtype=float)
+    ground = np.array(design.finger.ground_pulley_mm)
+    straight = (result.locked[1] & result.locked[2])  # the states with PIP and DIP locked straight
+    assert straight.sum() > 150
+    theta = np.radians(result.column("theta_MCP_deg"))[straight]
+    assert np.abs(result.column("theta_PIP_deg")[straight]).max() < 1e-12 and theta.max() > 0.5
+    c, s_ = np.cos(-theta), np.sin(-theta)
+    q = pivot[:, None] + np.vstack([c * (q0[0] - pivot[0]) - s_ * (q0[1] - pivot[1]),
+                                    s_ * (q0[0] - pivot[0]) + c * (q0[1] - pivot[1])])
+    pulled = np.linalg.norm(ground - q0) - np.linalg.norm(ground[:, None] - q, axis=0) \
+        + result.tensions_N[straight] / 20.0
+    expected = np.maximum(0.0, 1.0 + 0.8 * (3.0 * theta - 0.5 * pulled))
+    assert np.abs(result.column("extensor_tension_N")[straight] - expected).max() < 1e-9
+    s = result.summary
+    assert abs(s["energy_balance_Nmm"]) < 1e-6 * s["work_Nmm"]  # the motor's work: the flexor's less the extensor's
+
+
+def test_the_spool_design_stays_taut_and_balances_its_energy():
+    result = tpsopt.simulate(tpsopt.load_design(SPOOL))
+    s = result.summary
+    least, most = s["extensor_tension_range_N"]
+    assert result.converged and least > 0.5 and most < 4.0
+    assert abs(s["energy_balance_Nmm"]) < 1e-6 * s["work_Nmm"]
+    # with the ratio, the extensor fights less than the same cable anchored (ratio 0 would be the band model)
+    anchored = tpsopt.simulate(dataclasses.replace(result.design, extensor=dataclasses.replace(
+        result.design.extensor, spool_ratio=None))).summary
+    assert s["rof_deg"]["12.0"] > anchored["rof_deg"]["12.0"] + 5
+
+
+def test_a_zero_radius_ratio_is_refused(tmp_path):
+    import yaml
+
+    data = yaml.safe_load(SPOOL.read_text())
+    data["tendons"]["extensor"]["spool_ratio"] = 0
+    with pytest.raises(ConfigError, match=r"^tendons.extensor.spool_ratio: must be greater than 0"):
+        tpsopt.design_from_dict(data)
+    file = tmp_path / "bad.yaml"
+    file.write_text(yaml.safe_dump(data))
+    code, _ = run_cli(["simulate", str(file)], tmp_path / "out")
+    assert code == 2 and not (tmp_path / "out").exists()
+
+
+def test_solve_chooses_the_spools_ratio(shipped_solve):
+    code, summary, _, result = shipped_solve("spool-extensor.yaml")
+    assert code == 0
+    ratio = result.design.extensor.spool_ratio
+    least, most = tpsopt.simulate(result.design).summary["extensor_tension_range_N"]
+    assert least >= 1.5 - 1e-6 and most <= 4.0 + 1e-6
+    # a slightly larger ratio (more ROF) would let the extensor fall below its least tension
+    looser = dataclasses.replace(result.design, extensor=dataclasses.replace(result.design.extensor,
+                                                                             spool_ratio=ratio * 1.01))
+    s = tpsopt.simulate(looser).summary
+    assert s["extensor_tension_range_N"][0] < 1.5 and s["rof_deg"]["12.0"] > summary["rof_deg"]

@@ -26,6 +26,9 @@ GROUND_FRICTION = "ground_friction"
 INSERTION_PARAMETERS = ("at_mm", "height_mm", "width_mm")
 # With an extensor (``tendons.extensor``): its parameters, named ``extensor.{key}``.
 EXTENSOR_PARAMETERS = ("preload_N", "stiffness_N_per_mm", "moment_arm_mm")
+# With the extensor wound on the flexor's spool (``tendons.extensor.spool_ratio``): the radius ratio
+# and the flexor cable's compliance (its stretch pays out extensor too).
+SPOOL_PARAMETERS = ("extensor.spool_ratio", "actuator.compliance_mm_per_N")
 # With external loads (``loads``): each one's parameters, named ``loads[k].{key}``.
 LOAD_PARAMETERS = ("at_mm", "force_x_N", "force_y_N")
 # With an object (``object``): its parameters, named ``object.{key}`` (a cylinder's centre and

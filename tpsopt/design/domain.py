@@ -22,6 +22,7 @@ from tpsopt.names import (
     OBJECT_PARAMETERS,
     PHALANGES,
     PULLEY_PARAMETERS,
+    SPOOL_PARAMETERS,
     TENDONS,
     extension_limit_parameter,
     load_parameter,
@@ -126,12 +127,15 @@ class Extensor:
     """A dorsal return tendon or elastic band (``tendons.extensor``): it inserts on ``phalanx`` and
     runs over the dorsum of every joint proximal to it at a constant ``moment_arm_mm``; its
     tension is ``preload_N`` on the straight finger plus ``stiffness_N_per_mm`` times its
-    elongation, r times the sum of the spanned joints' flexion (a constant tension: stiffness 0)."""
+    elongation, r times the sum of the spanned joints' flexion (a constant tension: stiffness 0).
+    With ``spool_ratio`` it is wound on the flexor's spool: the motor pays it out by the ratio times
+    the flexor's stroke (``tpsopt.model.loads``)."""
 
     phalanx: str = "distal"
     preload_N: float = 0.0
     stiffness_N_per_mm: float = 0.0
     moment_arm_mm: float = 4.0
+    spool_ratio: float | None = None  # wound on the flexor's spool: its radius over the flexor's (None: anchored)
 
     @property
     def phalanx_index(self) -> int:
@@ -300,6 +304,8 @@ class Design:
                                                                         strict=True)})
         if self.extensor is not None:
             out.update({f"extensor.{k}": getattr(self.extensor, k) for k in EXTENSOR_PARAMETERS})
+        if self.extensor is not None and self.extensor.spool_ratio is not None:
+            out.update(dict(zip(SPOOL_PARAMETERS, (self.extensor.spool_ratio, self.compliance_mm_per_N), strict=True)))
         for k, load in enumerate(self.loads):
             out.update({load_parameter(k, key): getattr(load, key) for key in LOAD_PARAMETERS})
         if self.grasped is not None:
@@ -342,7 +348,9 @@ class Design:
                                              "height_mm": _round(ins.height_mm), "width_mm": _round(ins.width_mm)}}
                         for name, ins in self.tendons}
             | ({"extensor": {"insertion": {"phalanx": self.extensor.phalanx},
-                             **{k: _round(getattr(self.extensor, k)) for k in EXTENSOR_PARAMETERS}}}
+                             **{k: _round(getattr(self.extensor, k)) for k in EXTENSOR_PARAMETERS},
+                             **({"spool_ratio": _round(self.extensor.spool_ratio)}
+                                if self.extensor.spool_ratio is not None else {})}}
                if self.extensor is not None else {}),
             "loading": {
                 **_tension_yaml(self.loading),
@@ -452,7 +460,8 @@ def _changed_extras(design: Design, values: dict):
     load_names = {load_parameter(k, key): (k, key) for k in range(len(loads)) for key in LOAD_PARAMETERS}
     for name, value in values.items():
         owner, _, key = name.rpartition(".")
-        if owner == "extensor" and extensor is not None and key in EXTENSOR_PARAMETERS:
+        if owner == "extensor" and extensor is not None and (key in EXTENSOR_PARAMETERS or (
+                key == "spool_ratio" and extensor.spool_ratio is not None)):
             extensor = replace(extensor, **{key: number(value, name)})
         elif name in load_names:
             k, key = load_names[name]
@@ -568,6 +577,8 @@ def check_extras(finger: Finger, extensor: Extensor | None, loads: tuple) -> Non
     if extensor is not None:
         for key in ("preload_N", "stiffness_N_per_mm", "moment_arm_mm"):
             number(getattr(extensor, key), f"tendons.extensor.{key}", within=key)
+        if extensor.spool_ratio is not None:  # a radius ratio: above 0 (0 would pay nothing out)
+            number(extensor.spool_ratio, "tendons.extensor.spool_ratio", positive=True, within="spool_ratio")
     for k, load in enumerate(loads):
         length = finger.lengths_mm[load.phalanx_index]
         number(load.at_mm, f"loads[{k}].at", minimum=0.0, maximum=length)

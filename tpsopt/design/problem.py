@@ -33,11 +33,12 @@ FREE_KEYS = ("free", "start")
 FREE_PULLEY_KEYS = ("at", "offset", "height_mm", "width_mm", "depth_mm", "friction")
 FREE_INSERTION_KEYS = ("at", "offset", "height_mm", "width_mm")
 FREE_LOADING_KEYS = ("fds_share", "tension_N")
-FREE_EXTENSOR_KEYS = ("preload_N", "stiffness_N_per_mm", "moment_arm_mm")
+FREE_EXTENSOR_KEYS = ("preload_N", "stiffness_N_per_mm", "moment_arm_mm", "spool_ratio")
 # The physical range (``tpsopt.design.errors.RANGES``) that bounds each kind of free value.
 FREE_RANGES = {"at": "position_mm", "offset": "offset_mm", "height_mm": "height_mm", "width_mm": "width_mm",
                "depth_mm": "depth_mm", "tension_N": "tension_N", "fds_share": "fds_share", "friction": "friction",
-               "preload_N": "preload_N", "stiffness_N_per_mm": "stiffness_N_per_mm", "moment_arm_mm": "moment_arm_mm"}
+               "preload_N": "preload_N", "stiffness_N_per_mm": "stiffness_N_per_mm", "moment_arm_mm": "moment_arm_mm",
+               "spool_ratio": "spool_ratio"}
 # IPOPT options a problem may set under ``solver:``: (type, low, high) or (str, choices).
 IPOPT_OPTIONS = {
     "tol": (float, 1e-14, 1e-2), "acceptable_tol": (float, 1e-14, 1.0), "constr_viol_tol": (float, 1e-14, 1.0),

@@ -24,7 +24,8 @@ unless said otherwise:
   phalanges);
 - ``released``: ``rof_deg`` of the equilibrium at 0 N;
 - ``unloaded``: ``stroke_mm`` and ``work_Nmm`` of the scenario's state against its equilibrium at
-  0 N (``tpsopt.solvers.actuation.end_values``);
+  0 N (``tpsopt.solvers.actuation.end_values``), and ``extensor_tension_terms`` (the extensor's
+  tension at both: the program's ends of the motion, the loading's extremes verify between);
 - ``pinch``: ``normal_force_N`` of the held fingertip;
 - ``release``: built by the program's release block (a closed-form onset with simplex weights).
 """
@@ -181,6 +182,10 @@ def _needs_extensor_or_loads(design):
             "neutral angles, fixed")
 
 
+def _needs_extensor(design):
+    return None if design.extensor is not None else "needs an extensor (tendons.extensor)"
+
+
 def _needs_no_friction_in_solve(design):
     return None if not design.has_friction else (
         "is the work of the path taken: with friction it is measured on the loading only (check), not bounded "
@@ -242,6 +247,14 @@ CATALOGUE: dict[str, Requirement] = {r.key: r for r in (
     Requirement("work_Nmm", True, (1e-3, 1e5), "actuator work at {t:g} N", _output("work_Nmm"),
                 lambda c: [c.work_Nmm], stage="unloaded", solve_needs=_needs_no_friction_in_solve, sweep=True,
                 short="work", doc="the actuator's work from 0 N (tension times stroke, integrated)"),
+    Requirement("extensor_least_tension_N", False, (0.0, 1000.0), "extensor's least tension up to {t:g} N",
+                _output("extensor_least_tension_N"), lambda c: c.extensor_tension_terms, stage="unloaded",
+                needs=_needs_extensor, short="ext. least",
+                doc="the extensor's least tension over the loading (a cable on a spool must stay taut)"),
+    Requirement("extensor_greatest_tension_N", True, (1e-3, 1000.0), "extensor's greatest tension up to {t:g} N",
+                _output("extensor_greatest_tension_N"), lambda c: c.extensor_tension_terms, stage="unloaded",
+                needs=_needs_extensor, short="ext. most",
+                doc="the extensor's greatest tension over the loading (how hard it fights the flexor)"),
     Requirement("tension_N", True, (1e-3, 1000.0), "tension", _output("tension_N"), lambda c: [c.tension_N],
                 stage="program", spec=False, short="T", doc="the actuator tension (free in the problem)"),
 )}

@@ -348,7 +348,7 @@ def read_object(data, path) -> GraspedObject | None:
     if math.hypot(nx, ny) < 1e-9:
         raise ConfigError(f"{path}.normal", f"must be a direction (not zero); got {show(data['normal'])}")
     return GraspedObject(kind, x, y, normal_deg=math.degrees(math.atan2(ny, nx)), friction=friction)
-EXTENSOR_KEYS = ("insertion", "preload_N", "stiffness_N_per_mm", "moment_arm_mm")
+EXTENSOR_KEYS = ("insertion", "preload_N", "stiffness_N_per_mm", "moment_arm_mm", "spool_ratio")
 
 
 def read_extensor(data, path, finger: Finger) -> Extensor | None:
@@ -361,7 +361,8 @@ def read_extensor(data, path, finger: Finger) -> Extensor | None:
     phalanx = _choice(insertion["phalanx"], f"{path}.insertion.phalanx", PHALANGES)
     return Extensor(phalanx, **{k: number(data.get(k, getattr(Extensor, k)), f"{path}.{k}")
                                 for k in ("preload_N", "stiffness_N_per_mm")},
-                    moment_arm_mm=number(data.get("moment_arm_mm", finger.bone_width_mm / 2), f"{path}.moment_arm_mm"))
+                    moment_arm_mm=number(data.get("moment_arm_mm", finger.bone_width_mm / 2), f"{path}.moment_arm_mm"),
+                    spool_ratio=number(data["spool_ratio"], f"{path}.spool_ratio") if "spool_ratio" in data else None)
 
 
 def read_loads(data, path, finger: Finger) -> tuple[Load, ...]:

@@ -14,24 +14,23 @@ stiffness. Differences of E between states are what a loading stores.
 from __future__ import annotations
 
 from tpsopt.model import backend as bk
-from tpsopt.model.loads import load_point
+from tpsopt.model.loads import extensor_elongation_mm, load_point
 from tpsopt.model.statics import RAD_PER_DEG, stiffness_Nmm_per_rad
 from tpsopt.names import JOINTS, load_parameter
 
 
-def spring_energy_Nmm(layout, params, state, geometry):
+def spring_energy_Nmm(layout, params, state, geometry, flexor_tension_N=0.0):
     """Energy in the joints' springs, the extensor and the fixed loads' potential at ``state``, N mm."""
     energy = 0.0
     for j, joint in enumerate(JOINTS):
         bent = state[j] - params[f"neutral_{joint}_deg"] * RAD_PER_DEG
         energy = energy + 0.5 * stiffness_Nmm_per_rad(params, j) * bent * bent
     if layout.extensor is not None:
-        stretch = 0.0
-        for j in range(layout.extensor + 1):
-            stretch = stretch + state[j]
-        stretch = stretch * params["extensor.moment_arm_mm"]
-        energy = energy + params["extensor.preload_N"] * stretch + 0.5 * params["extensor.stiffness_N_per_mm"] * \
-            stretch * stretch
+        preload, k = params["extensor.preload_N"], params["extensor.stiffness_N_per_mm"]
+        stretch = extensor_elongation_mm(layout, params, state, geometry, flexor_tension_N)
+        if layout.spool:  # slack below zero tension: no energy stored past there
+            stretch = bk.where(k > 0, bk.fmax(stretch, -preload / bk.fmax(k, 1e-12)), stretch)
+        energy = energy + preload * stretch + 0.5 * k * stretch * stretch
     for k, phalanx in enumerate(layout.loads):
         point = load_point(geometry, params, k, phalanx)
         force = (params[load_parameter(k, "force_x_N")], params[load_parameter(k, "force_y_N")])

@@ -20,6 +20,7 @@ from tpsopt.names import (
     LOAD_PARAMETERS,
     OBJECT_PARAMETERS,
     PULLEY_PARAMETERS,
+    SPOOL_PARAMETERS,
     extension_limit_parameter,
     load_parameter,
 )
@@ -55,6 +56,7 @@ class Layout:
     loads: tuple[int, ...] = ()  # the phalanx of each external load
     extension_stops: bool = False  # hyperextension stops (``extension_limit_{joint}_deg``) at the joints
     contact: str | None = None  # an object the phalanges touch: "cylinder" or "plane"
+    spool: bool = False  # the extensor wound on the flexor's spool (``tpsopt.model.loads``)
 
     @property
     def flexible(self) -> tuple[int, ...]:
@@ -76,15 +78,18 @@ class Layout:
             names += [f"{t.name}.insertion.{k}" for k in INSERTION_PARAMETERS]
         if self.friction:
             names += [f"{p.name}.{FRICTION_PULLEY_PARAMETER}" for p in self.pulleys] + [GROUND_FRICTION]
-        if self.extension_stops:
-            names += [extension_limit_parameter(j) for j in JOINTS]
+        return tuple(names + self._extra_parameter_names())
+
+    def _extra_parameter_names(self) -> list[str]:
+        """Past the paper's model: stops, the extensor (and its spool), loads, the object."""
+        names = [extension_limit_parameter(j) for j in JOINTS] if self.extension_stops else []
         if self.extensor is not None:
-            names += [f"extensor.{k}" for k in EXTENSOR_PARAMETERS]
+            names += [f"extensor.{k}" for k in EXTENSOR_PARAMETERS] + list(SPOOL_PARAMETERS if self.spool else ())
         for k in range(len(self.loads)):
             names += [load_parameter(k, key) for key in LOAD_PARAMETERS]
         if self.contact:
             names += [f"object.{k}" for k in OBJECT_PARAMETERS]
-        return tuple(names)
+        return names
 
     def tendon(self, name: str) -> TendonLayout | None:
         return next((t for t in self.tendons if t.name == name), None)

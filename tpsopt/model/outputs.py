@@ -119,7 +119,8 @@ def state_outputs(layout, params, state, tension_N, fds_share, log_ratios=None):
         out[f"contact_moment_{joint}_Nmm"] = st.contact_moment_Nmm[j]
     for t in layout.tendons:
         out[f"path_length_{t.name}_mm"] = path_length(st.paths[t.name])
-    out["spring_energy_Nmm"] = spring_energy_Nmm(layout, params, state, st.geometry)
+    out["spring_energy_Nmm"] = spring_energy_Nmm(layout, params, state, st.geometry,
+                                                 st.tensions_N[layout.tendons[0].name])
     out.update(pulley_gaps(layout, st.paths))
     return out
 
@@ -147,7 +148,8 @@ def _beyond_the_paper(layout, params, state, st, fds_share) -> dict:
     if layout.friction:  # released from this state, the finger holds it down to this tension
         out["release_extends_N"] = release_onset_N(layout, params, st, fds_share)
     if layout.extensor is not None:
-        out["extensor_tension_N"] = extensor_tension_N(layout, params, state)
+        out["extensor_tension_N"] = extensor_tension_N(layout, params, state, st.geometry,
+                                                       st.tensions_N[layout.tendons[0].name])
     if st.external_moment_Nmm is not None:
         for j, joint in enumerate(JOINTS):
             out[f"external_moment_{joint}_Nmm"] = st.external_moment_Nmm[j]

@@ -94,7 +94,8 @@ def evaluate(layout, params, state, tension_N, fds_share, log_ratios=None, extra
     ]
     flexible = _flexible_balances(layout, params, state, geometry, paths, weights, factors)
     contacts = contact_forces(layout, params, state, geometry)
-    external = external_moments_Nmm(layout, params, state, geometry, contacts, extra_force)
+    external = external_moments_Nmm(layout, params, state, geometry, contacts, extra_force,
+                                    tensions[layout.tendons[0].name])
     return Statics(geometry, paths, tensions, arms, tendon_moment, spring, flexible, factors, external, contacts,
                    by_tendon)
 

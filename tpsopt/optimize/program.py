@@ -437,8 +437,11 @@ class Program:
             return dict(zip(self.output_names, ca.vertsplit(self.outputs_fn(u, state, multipliers)), strict=True))
 
         design = self.problem.design
-        return end_values(self.layout, design.compliance_mm_per_N, design.loading.fds_share, named(x_unloaded),
-                          named(x))
+        start, end = named(x_unloaded), named(x)
+        out = end_values(self.layout, design.compliance_mm_per_N, design.loading.fds_share, start, end)
+        if "extensor_tension_N" in end:
+            out["extensor_tension_terms"] = [start["extensor_tension_N"], end["extensor_tension_N"]]
+        return out
 
     def _pinch_rows(self, u, params, tension, equilibrium, rows: Rows, comps: list) -> list:
         """A fingertip held where it first touched (``tpsopt.solvers.pinch``), per scenario: the
@@ -640,7 +643,10 @@ class Program:
                 y["residual_flexion_deg"] = float(np.degrees(self.case_state(w, s, "released")[:3].sum()))
             if self._unloaded():
                 ends = self.actuation(u, self.case_state(w, s, "released"), x, ca.DM(m))
+                terms = [float(t) for t in ends.pop("extensor_tension_terms", ())]
                 y.update({k: float(v) for k, v in ends.items()})
+                if terms:
+                    y.update(extensor_least_tension_N=min(terms), extensor_greatest_tension_N=max(terms))
             if self.pinch_force_fn is not None:
                 y["pinch_force_N"] = float(np.asarray(self.pinch_force_fn(w)).ravel()[s])
             out.append(catalogue.measure(y, joints))

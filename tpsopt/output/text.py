@@ -104,7 +104,10 @@ def _external_lines(summary: dict) -> list[str]:
     """With an extensor or loads: the ROF they leave at 0 N and their joint moments."""
     if "residual_flexion_deg" not in summary:
         return []
-    extensor = f", extensor at {summary['extensor_tension_N']:.3g} N" if "extensor_tension_N" in summary else ""
+    extensor = ""
+    if "extensor_tension_N" in summary:
+        least, most = summary["extensor_tension_range_N"]
+        extensor = f", extensor at {summary['extensor_tension_N']:.3g} N ({least:.3g} to {most:.3g} N over the motion)"
     moments = "  ".join(f"{j} {m:.2f}" for j, m in summary["external_moment_Nmm"].items())
     lines = [f"  ROF at     0 N       {summary['residual_flexion_deg']:7.1f} deg (with no pull)",
              f"  external moments    {moments} N mm (flexing){extensor}"]

@@ -6,7 +6,9 @@ since the unloaded state. Stroke (mm): the excursion plus the cable's and sheath
 tension times the actuator's compliance (``Actuator.compliance_mm_per_N``; 0 for a rigid cable).
 ``stroke_mm`` is the driven tendon's (the more loaded one, whose tension is the loading's).
 
-Work (N mm): sum over the tendons of the integral of tension over stroke from the unloaded state.
+Work (N mm): sum over the tendons of the integral of tension over stroke from the unloaded state
+(with the extensor on the flexor's spool, less the ratio times the integral of its tension over
+the flexor's stroke: the motor's work).
 The loading is quasi-static, so the work goes into the springs (``tpsopt.model.energy``) and the
 cable's stretch (T^2 c / 2), and with friction some is dissipated at the corners:
 ``dissipated_Nmm`` = sum over segments of the integral of (T - T_seg) d(-length_seg), the power
@@ -110,6 +112,9 @@ def actuation_columns(layout, design, names, y, control, events, states=None, p=
         work = work + path_integral(control, tension, excursion, events) + 0.5 * c * (tension**2 - tension[0] ** 2)
         stored = stored + 0.5 * c * (tension**2 - tension[0] ** 2)
     out["stroke_mm"] = out[f"stroke_{driven_tendon(layout, design.loading.fds_share)}_mm"]
+    if layout.spool:  # the spool pays the extensor out as it pulls the flexor in: the extensor gives work back
+        wound = out[f"stroke_{layout.tendons[0].name}_mm"]
+        work = work - design.extensor.spool_ratio * path_integral(control, row["extensor_tension_N"], wound, events)
     out["work_Nmm"] = work
     out["stored_energy_Nmm"] = stored
     if layout.friction and states is not None:

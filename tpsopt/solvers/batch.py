@@ -134,9 +134,19 @@ def _summary_row(plan, rof, locks, y, y0) -> dict:
     worst = max(stress, key=stress.get) if stress else None
     row.update(pulley_stress_MPa=stress[worst] if stress else 0.0, pulley_stress_at=worst)
     row.update({k: float(y[k]) for k in BATCH_EXTRAS if k in y})
-    ends = end_values(layout, plan.design.compliance_mm_per_N, plan.design.loading.fds_share, y0, y)
-    row.update({k: float(ends[k]) for k in ACTUATOR_COLUMNS if k in ends})
+    row.update(_actuator_columns(plan, y0, y))
     return row
+
+
+def _actuator_columns(plan, y0, y) -> dict:
+    """Stroke, work (without friction) and the extensor's least and greatest tension of a batch row,
+    from the unloaded and the final state (the loading's extremes are over every state)."""
+    ends = end_values(plan.run.layout, plan.design.compliance_mm_per_N, plan.design.loading.fds_share, y0, y)
+    out = {k: float(ends[k]) for k in ACTUATOR_COLUMNS if k in ends}
+    if "extensor_tension_N" in y:
+        tensions = [float(y0["extensor_tension_N"]), float(y["extensor_tension_N"])]
+        out.update(extensor_least_tension_N=min(tensions), extensor_greatest_tension_N=max(tensions))
+    return out
 
 
 # The actuator's columns of a row (``tpsopt.solvers.actuation``): the work without friction only
@@ -172,4 +182,7 @@ def _row(plan, result, failure) -> dict:
     row.update(pulley_stress_MPa=s["pulley_stress_MPa"], pulley_stress_at=s["pulley_stress_at"])
     row.update({k: s[k] for k in BATCH_EXTRAS if k in s})
     row.update({k: s[k] for k in ACTUATOR_COLUMNS if k in s and (k != "work_Nmm" or not plan.run.layout.friction)})
+    if "extensor_tension_N" in result.output_names:
+        path = result.column("extensor_tension_N")
+        row.update(extensor_least_tension_N=float(path.min()), extensor_greatest_tension_N=float(path.max()))
     return row

@@ -103,10 +103,14 @@ class LoadingResult:
 
     def state_row(self, tension_N: float) -> dict[str, float]:
         """What the requirement catalogue measures (``tpsopt.design.requirements.measure``): the
-        named outputs at a requested tension, the tension, and the ROF at 0 N where reported."""
+        named outputs at a requested tension, the tension, the ROF at 0 N where reported, and with
+        an extensor its least and greatest tension over the states up to there."""
         row = {**self.outputs_at(tension_N), "tension_N": float(tension_N)}
         if "residual_flexion_deg" in self.summary:
             row["residual_flexion_deg"] = self.summary["residual_flexion_deg"]
+        if "extensor_tension_N" in self.output_names:
+            up_to = self.column("extensor_tension_N")[: self.index_at(tension_N) + 1]
+            row.update(extensor_least_tension_N=float(up_to.min()), extensor_greatest_tension_N=float(up_to.max()))
         return row
 
     def to_json(self) -> dict:
@@ -687,7 +691,7 @@ def summarize(result: LoadingResult, layout, target: float, at, contacts=None) -
         "converged": result.failure is None,
         "failure": result.failure,
         **({"pulley_contacts": contacts} if contacts else {}),
-        **_beyond_the_paper(layout, value, rof),
+        **_beyond_the_paper(layout, value, result),
         **summary_entries(result, layout, final, {tension_key(t): exact[t] for t in at if t in exact}),
     }
 
@@ -702,10 +706,10 @@ def _critical(layout, value, names) -> dict:
             "pulley_stress_at": max(stress, key=stress.get) if stress else None, "stress_by_pulley_MPa": stress}
 
 
-def _beyond_the_paper(layout, value, rof) -> dict:
+def _beyond_the_paper(layout, value, result) -> dict:
     """Summary entries of a model with friction, an extensor or loads (``value``: an output at
-    the final state; ``rof``: the ROF of every recorded state, the first at 0 N)."""
-    out = {}
+    the final state; ``result``: the loading, its first state at 0 N)."""
+    out, rof = {}, result.column("rof_deg")
     if layout.friction:
         out["tension_at_insertion_N"] = {t.name: value(f"tension_{t.name}_insertion_N") for t in layout.tendons}
         out["release_extends_N"] = value("release_extends_N")
@@ -714,6 +718,8 @@ def _beyond_the_paper(layout, value, rof) -> dict:
         out["external_moment_Nmm"] = {j: value(f"external_moment_{j}_Nmm") for j in JOINTS}
     if layout.extensor is not None:
         out["extensor_tension_N"] = value("extensor_tension_N")
+        path = result.column("extensor_tension_N")  # over the motion: a spooled cable must stay taut
+        out["extensor_tension_range_N"] = [float(path.min()), float(path.max())]
     if layout.contact:
         out["grasp_force_N"] = value("grasp_force_N")
         out["fingertip_force_N"] = value("fingertip_force_N")

@@ -22,7 +22,8 @@ def layout_of(design: Design) -> Layout:
     extensor = design.extensor.phalanx_index if design.extensor is not None else None
     return Layout(pulleys, tendons, design.finger.joint_model, design.has_friction, extensor,
                   tuple(load.phalanx_index for load in design.loads), design.finger.extension_limits_deg is not None,
-                  design.grasped.kind if design.grasped is not None else None)
+                  design.grasped.kind if design.grasped is not None else None,
+                  design.extensor is not None and design.extensor.spool_ratio is not None)
 
 
 def parameters_of(design: Design) -> dict[str, float]:

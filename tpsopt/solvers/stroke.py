@@ -335,7 +335,7 @@ def summarize_stroke(result: LoadingResult, layout, strokes, contacts, control) 
         "converged": result.failure is None,
         "failure": result.failure,
         **({"pulley_contacts": contacts} if contacts else {}),
-        **_beyond_the_paper(layout, value, rof),
+        **_beyond_the_paper(layout, value, result),
         **summary_entries(result, layout, final, {}),
     }
     return out

@@ -1,0 +1,62 @@
+# The optimum of problems/spool-extensor.yaml, as a plain design file.
+name: spool-extensor
+finger:
+  lengths_mm:
+  - 42.0
+  - 27.0
+  - 19.5
+  flexure_length_mm: 5.0
+  bone_width_mm: 7.0
+  stiffness_Nmm_per_deg:
+  - 1.4
+  - 0.9
+  - 0.9
+  neutral_deg:
+  - 10.0
+  - 20.0
+  - 10.0
+  limits_deg:
+  - 90.0
+  - 100.0
+  - 80.0
+  ground_pulley_mm:
+  - -7.5
+  - -5.0
+  extension_limits_deg:
+  - 0.0
+  - 0.0
+  - 0.0
+pulleys:
+- name: A2
+  phalanx: proximal
+  at: 21.0
+  kind: annular
+  height_mm: 0.5
+  width_mm: 1.0
+  depth_mm: 10.0
+- name: A4
+  phalanx: middle
+  at: 13.5
+  kind: annular
+  height_mm: 0.5
+  width_mm: 1.0
+  depth_mm: 10.0
+tendons:
+  FDP:
+    insertion:
+      phalanx: distal
+      at: 9.75
+      height_mm: 0.5
+      width_mm: 1.0
+  extensor:
+    insertion:
+      phalanx: distal
+    preload_N: 2.0
+    stiffness_N_per_mm: 0.5
+    moment_arm_mm: 4.0
+    spool_ratio: 0.503448122
+loading:
+  tension_N: 12.0
+  steps: 200
+actuator:
+  stiffness_N_per_mm: 50.0
