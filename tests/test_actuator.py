@@ -318,3 +318,23 @@ def test_solve_chooses_the_spools_ratio(shipped_solve):
                                                                              spool_ratio=ratio * 1.01))
     s = tpsopt.simulate(looser).summary
     assert s["extensor_tension_range_N"][0] < 1.5 and s["rof_deg"]["12.0"] > summary["rof_deg"]
+
+
+def test_plot_force_stroke_draws_into_the_given_axes():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from tpsopt.output.plots import plot_force_stroke
+
+    result = tpsopt.simulate(load_problem(PROBLEMS / "both-tendons.yaml").design)
+    fig, (left, right) = plt.subplots(1, 2)
+    ax = plot_force_stroke(result.curve, right, tension_limit_N=9.0, stroke_limit_mm=30.0)
+    assert ax is right and not left.lines
+    labels = [line.get_label() for line in ax.lines]
+    assert {"FDP", "FDS", "actuator 9 N", "actuator 30 mm"} <= set(labels)
+    fdp = next(line for line in ax.lines if line.get_label() == "FDP")
+    steps = result.curve[~result.curve["event"].isin(("at",))]
+    assert np.allclose(fdp.get_xdata(), steps["stroke_FDP_mm"]) and np.allclose(fdp.get_ydata(), steps["tension_FDP_N"])
+    plt.close(fig)

@@ -12,6 +12,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -213,3 +214,56 @@ def test_contact_forces_and_posture_match_mujoco(tension):
             assert theirs == pytest.approx(mine, rel=0.02)
         else:
             assert theirs < 0.02
+
+
+ACTUATED = {"actuator": {"tension_N_max": 10.0, "stroke_mm_max": 40.0, "stiffness_N_per_mm": 20.0}}
+
+
+def _row10(extra=None):
+    import yaml
+
+    data = yaml.safe_load((Path(__file__).resolve().parents[1] / "problems" / "paper" / "table2" /
+                           "row10.yaml").read_text())
+    return read_design({**data, **(extra or {})})
+
+
+def test_tendon_length_changes_match_mujoco():
+    """MuJoCo's ten_length at the loading's recorded joint angles, less its length at the unloaded
+    state, is tpsopt's excursion to 1e-9 mm (the changes an actuator sees, not only the lengths)."""
+    from tpsopt import simulate
+
+    design = _row10()
+    result = simulate(design)
+    model, mj = _model(design)
+    lengths = []
+    for k in range(result.states.shape[1]):
+        mj.qpos[:] = result.states[:3, k]
+        mujoco.mj_kinematics(model, mj)
+        mujoco.mj_tendon(model, mj)
+        lengths.append(mj.ten_length[0] * 1e3)
+    excursion = lengths[0] - np.array(lengths)
+    assert np.abs(excursion - result.column("excursion_FDP_mm")).max() < ARM_TOL_MM
+    assert excursion.max() > 30.0
+
+
+def test_the_actuators_cable_stiffness_and_limits_in_mujoco():
+    """A compliant cable exports as a position actuator of its stiffness: at a loading state, with
+    the control the unloaded length less tpsopt's stroke, MuJoCo's actuator force is the tension
+    (1e-9 N); its force and stroke limits are the actuator's."""
+    from tpsopt import simulate
+
+    design = _row10(ACTUATED)
+    result = simulate(design)
+    model, mj = _model(design)
+    k = result.index_at(8.0)
+    mj.qpos[:] = result.states[:3, k]
+    length0 = result.column("path_length_FDP_mm")[0]
+    mj.ctrl[0] = (length0 - result.column("stroke_mm")[k]) * 1e-3
+    mujoco.mj_forward(model, mj)
+    assert -mj.actuator_force[0] == pytest.approx(8.0, abs=1e-9)
+    assert model.actuator_forcerange[0].tolist() == [-10.0, 0.0]
+    assert model.actuator_ctrlrange[0][0] * 1e3 == pytest.approx(length0 - 40.0, abs=1e-9)
+    rigid = _row10({"actuator": {"tension_N_max": 10.0, "stroke_mm_max": 40.0}})
+    model, _ = _model(rigid)
+    assert model.actuator_ctrlrange[0].tolist() == [-10.0, 0.0]
+    assert model.tendon_range[0][0] * 1e3 == pytest.approx(length0 - 40.0, abs=1e-9)  # the stroke: a least length

@@ -147,3 +147,26 @@ def test_command_line(tmp_path, capsys):
     assert "give --mjcf FILE.xml (MuJoCo) or --osim FILE.osim" in capsys.readouterr().err
     assert main(["export", str(PROBLEMS / "paper" / "table2" / "row10.yaml"), "--osim", str(tmp_path / "m.xml")]) == 2
     assert "--osim: must end in .osim" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_tendon_length_changes_match_opensim(tmp_path):
+    """OpenSim's path length at the loading's recorded joint angles, less its length at the
+    unloaded state, is tpsopt's excursion to 1e-9 mm; the actuator's force is the PathActuator's
+    control range."""
+    import yaml
+
+    data = yaml.safe_load((PROBLEMS / "paper" / "table2" / "row10.yaml").read_text())
+    design = load_design(PROBLEMS / "paper" / "table2" / "row10.yaml")
+    result = simulate(design)
+    picked = list(range(0, result.states.shape[1], 20)) + [result.states.shape[1] - 1]
+    poses = [[float(v) for v in np.degrees(result.states[:3, k])] for k in picked]
+    model, _ = _export(design, tmp_path)
+    answer = run_opensim({"model": str(model), "poses_deg": poses})
+    lengths = np.array(answer["paths"]["FDP"]["length_m"]) * 1e3
+    excursion = lengths[0] - lengths
+    assert np.abs(excursion - result.column("excursion_FDP_mm")[picked]).max() < LENGTH_TOL_MM
+    from tpsopt import design_from_dict
+
+    text, _ = to_osim(design_from_dict({**data, "actuator": {"tension_N_max": 12.5}}))
+    assert "<min_control>0</min_control>" in text and "<max_control>12.5</max_control>" in text

@@ -20,6 +20,7 @@ import numpy as np
 from tpsopt.design.domain import Design
 from tpsopt.names import JOINTS, PHALANGES
 from tpsopt.output.sites import MM, local_sites, stiffness_Nm_per_rad, tendon_site_names
+from tpsopt.solvers.loading import unloaded_lengths_mm
 from tpsopt.solvers.model_inputs import layout_of
 
 BODY_NAMES = PHALANGES
@@ -69,16 +70,39 @@ def to_mjcf(design: Design, tension_N: float | None = None) -> tuple[str, str]:
         lines += [f'    <pair geom1="{b}" geom2="object" condim="1" solref="{CONTACT_SOLREF}" '
                   f'solimp="{CONTACT_SOLIMP}"/>' for b in BODY_NAMES]
         lines.append("  </contact>")
-    lines.append("  <tendon>")
-    for t in layout.tendons:
-        path = tendon_site_names(layout, t)
-        lines.append(f'    <spatial name="{t.name}">' + "".join(f'<site site="{s}"/>' for s in path) + "</spatial>")
-    lines.append("  </tendon>")
-    lines.append("  <actuator>")
-    for t in layout.tendons:
-        lines.append(f'    <motor name="{t.name}" tendon="{t.name}" gear="1" ctrllimited="true" ctrlrange="-100 0"/>')
-    lines += ["  </actuator>", "</mujoco>", ""]
+    lines += _tendon_lines(design, layout)
+    lines += ["</mujoco>", ""]
     return "\n".join(lines), note
+
+
+def _tendon_lines(design: Design, layout) -> list[str]:
+    """The tendons and their actuators. Without an ``actuator`` block: a motor each (control -T,
+    up to 100 N). With one: the motor's range is its force; a rigid cable's stroke limit is the
+    tendon's least length (its unloaded length less the stroke); a compliant cable (a stiffness or a
+    sheath) is a position actuator of that stiffness whose control is the motor's cable length
+    (the unloaded length less the stroke, m), limited to the stroke, its force to a pull."""
+    a = design.actuator
+    force = a.force_N if a is not None and a.force_N is not None else 100.0
+    compliant = design.compliance_mm_per_N > 0
+    travel = a.travel_mm if a is not None else None
+    lengths = unloaded_lengths_mm(design) if compliant or travel is not None else {}
+    lines = ["  <tendon>"]
+    for t in layout.tendons:
+        path = "".join(f'<site site="{s}"/>' for s in tendon_site_names(layout, t))
+        limit = (f' limited="true" range="{(lengths[t.name] - travel) * MM:.12g} 1"'
+                 if travel is not None and not compliant else "")
+        lines.append(f'    <spatial name="{t.name}"{limit}>{path}</spatial>')
+    lines += ["  </tendon>", "  <actuator>"]
+    for t in layout.tendons:
+        if compliant:
+            reach = f' ctrllimited="true" ctrlrange="{(lengths[t.name] - travel) * MM:.12g} 1"' if travel else ""
+            kp = 1000.0 / design.compliance_mm_per_N  # N/m
+            lines.append(f'    <position name="{t.name}" tendon="{t.name}" kp="{kp:.12g}" '
+                         f'forcelimited="true" forcerange="-{force:.12g} 0"{reach}/>')
+        else:
+            lines.append(f'    <motor name="{t.name}" tendon="{t.name}" gear="1" ctrllimited="true" '
+                         f'ctrlrange="-{force:.12g} 0"/>')
+    return lines + ["  </actuator>"]
 
 
 def _header_lines(design: Design, note: str) -> list[str]:
@@ -93,6 +117,11 @@ def _header_lines(design: Design, note: str) -> list[str]:
                                          f"h {p.height_mm:g} w {p.width_mm:g}" for p in design.pulleys),
               "  units: m, N, rad. Flexion is clockwise: hinge axes are -z. A pull of T newtons on a tendon is the",
               "  control -T (a motor's positive force lengthens its tendon)."]
+    if design.compliance_mm_per_N > 0:
+        lines.append(f"  the actuator's cable: {1 / design.compliance_mm_per_N:g} N/mm in series (a position actuator: "
+                     "its control is the motor's cable length, the tendon's unloaded length less the stroke, m)")
+    if design.extensor is not None:
+        lines.append("  not exported: the extensor (and its spool), which MJCF has no tendon for here")
     if note:
         lines.append(f"  {escape(note)}")
     return lines + ["-->"]

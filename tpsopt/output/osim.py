@@ -145,8 +145,11 @@ def _forces(design: Design, layout, sites) -> list[str]:
                       f"\t\t\t\t\t\t\t\t\t<socket_parent_frame>{frames[body]}</socket_parent_frame>",
                       f"\t\t\t\t\t\t\t\t\t<location>{_vec(x, y, 0)}</location>",
                       "\t\t\t\t\t\t\t\t</PathPoint>"]
+        force = design.actuator.force_N if design.actuator is not None else None
+        controls = [] if force is None else ["\t\t\t\t\t<min_control>0</min_control>",
+                                             f"\t\t\t\t\t<max_control>{force:.17g}</max_control>"]
         lines += ["\t\t\t\t\t\t\t</objects>", "\t\t\t\t\t\t</PathPointSet>", "\t\t\t\t\t</GeometryPath>",
-                  "\t\t\t\t\t<optimal_force>1</optimal_force>", "\t\t\t\t</PathActuator>"]
+                  *controls, "\t\t\t\t\t<optimal_force>1</optimal_force>", "\t\t\t\t</PathActuator>"]
     return lines
 
 
@@ -172,6 +175,8 @@ def to_osim(design: Design, tension_N: float | None = None) -> tuple[str, str]:
                f"bodies: solid boxes of density {DENSITY_KG_PER_M3:g} kg/m^3 (ABS), bone width {f.bone_width_mm:g} mm, "
                f"depth {f.bone_depth_mm:g} mm",
                "units: m, kg, rad; a PathActuator's control is its tension in N (optimal force 1 N)",
+               *(["the actuator's force is the PathActuators' control range; not represented: its cable's series "
+                  "stiffness and its stroke limit (a PathActuator sets the tension)"] if design.actuator else []),
                *([note] if note else [])]
     lines = ['<?xml version="1.0" encoding="UTF-8" ?>', '<OpenSimDocument Version="40600">',
              "\t<!--", *[f"\t\t{escape(c).replace('--', '- -')}" for c in comment], "\t-->",

@@ -128,9 +128,13 @@ def plot_loading(curve: pd.DataFrame, axes, at=(), bowstringing_limit_mm=None):
     return axes
 
 
+CONTACT_SHOWN_N = 1e-6  # a push below this is no contact (the relaxation leaves ~1e-8 N)
+
+
 def plot_force_stroke(curve: pd.DataFrame, ax=None, tension_limit_N=None, stroke_limit_mm=None, folds=()):
     """The actuator's view of a loading: each tendon's tension against its stroke, joint locks
-    marked (open symbols), pulley contacts and folds of the tension-controlled path (crosses, with
+    marked (open symbols, pulley contacts among them: they lock their joint), where the object is
+    touched by each phalanx (dots), and folds of the tension-controlled path (crosses, with
     the jump a tension-controlled loading would make, dotted), and the actuator's force and stroke
     limits as lines where given. Returns the axes.
 
@@ -160,6 +164,13 @@ def plot_force_stroke(curve: pd.DataFrame, ax=None, tension_limit_N=None, stroke
                     lw=1.2)
     if folds:
         ax.plot([], [], "x:", color="tab:red", label="fold: tension control jumps")
+    touches = [c for c in rows if c.startswith("contact_force_") and (rows[c] > CONTACT_SHOWN_N).any()]
+    for c in touches:  # where each phalanx first touches the object
+        first = rows[rows[c] > CONTACT_SHOWN_N].iloc[0]
+        for t in tendons:
+            ax.plot([first[f"stroke_{t}_mm"]], [first[f"tension_{t}_N"]], "o", color="k", ms=5)
+    if touches:
+        ax.plot([], [], "o", color="k", ms=5, label="a phalanx touches the object")
     if tension_limit_N is not None:
         ax.axhline(tension_limit_N, color="0.3", ls="--", lw=1, label=f"actuator {tension_limit_N:.3g} N")
     if stroke_limit_mm is not None:

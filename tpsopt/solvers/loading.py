@@ -327,6 +327,18 @@ def object_overlap(layout, design) -> str | None:
     return None
 
 
+def unloaded_lengths_mm(design: Design) -> dict[str, float]:
+    """Each tendon's path length at the unloaded state (the equilibrium at 0 N), mm: where its
+    excursion and stroke start (the exports' cable lengths)."""
+    plan = plan_loading(design)
+    x0, r0 = unloaded_state(plan.run, design)
+    if not r0 <= RESIDUAL_TOLERANCE:
+        raise RuntimeError(f"{design.name}: no unloaded equilibrium found (residual {r0:.1e})")
+    names = plan.run.evaluators.output_names
+    y = np.asarray(plan.run.evaluators.outputs(x0, plan.run.p, 0.0, plan.run.share)).ravel()
+    return {t.name: float(y[names.index(f"path_length_{t.name}_mm")]) for t in plan.run.layout.tendons}
+
+
 def tension_for_rof(result: LoadingResult, rof_deg: float) -> float | None:
     """The actuator tension at which a loading first reaches ``rof_deg``, N (of the more loaded
     tendon): bisected to 1e-9 of it between the recorded states around it, exact at a lock (within
