@@ -157,20 +157,8 @@ def plot_force_stroke(curve: pd.DataFrame, ax=None, tension_limit_N=None, stroke
             if len(locks):
                 ax.plot(locks[f"stroke_{t}_mm"], locks[f"tension_{t}_N"], marker, color=line.get_color(),
                         mfc="none", ms=7)
-    for fold in folds:
-        ax.plot([fold["stroke_mm"]], [fold["tension_N"]], "x", color="tab:red", ms=8)
-        if fold["jumps_to_stroke_mm"] is not None:
-            ax.plot([fold["stroke_mm"], fold["jumps_to_stroke_mm"]], [fold["tension_N"]] * 2, ":", color="tab:red",
-                    lw=1.2)
-    if folds:
-        ax.plot([], [], "x:", color="tab:red", label="fold: tension control jumps")
-    touches = [c for c in rows if c.startswith("contact_force_") and (rows[c] > CONTACT_SHOWN_N).any()]
-    for c in touches:  # where each phalanx first touches the object
-        first = rows[rows[c] > CONTACT_SHOWN_N].iloc[0]
-        for t in tendons:
-            ax.plot([first[f"stroke_{t}_mm"]], [first[f"tension_{t}_N"]], "o", color="k", ms=5)
-    if touches:
-        ax.plot([], [], "o", color="k", ms=5, label="a phalanx touches the object")
+    _mark_folds(ax, folds)
+    _mark_touches(ax, rows, tendons)
     if tension_limit_N is not None:
         ax.axhline(tension_limit_N, color="0.3", ls="--", lw=1, label=f"actuator {tension_limit_N:.3g} N")
     if stroke_limit_mm is not None:
@@ -181,6 +169,28 @@ def plot_force_stroke(curve: pd.DataFrame, ax=None, tension_limit_N=None, stroke
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize="x-small")
     return ax
+
+
+def _mark_folds(ax, folds) -> None:
+    """Each fold of the tension-controlled path (a cross) and the jump tension control would make (dotted)."""
+    for fold in folds:
+        ax.plot([fold["stroke_mm"]], [fold["tension_N"]], "x", color="tab:red", ms=8)
+        if fold["jumps_to_stroke_mm"] is not None:
+            ax.plot([fold["stroke_mm"], fold["jumps_to_stroke_mm"]], [fold["tension_N"]] * 2, ":", color="tab:red",
+                    lw=1.2)
+    if folds:
+        ax.plot([], [], "x:", color="tab:red", label="fold: tension control jumps")
+
+
+def _mark_touches(ax, rows, tendons) -> None:
+    """Where each phalanx first touches an object (a dot on every tendon's curve)."""
+    touches = [c for c in rows if c.startswith("contact_force_") and (rows[c] > CONTACT_SHOWN_N).any()]
+    for c in touches:
+        first = rows[rows[c] > CONTACT_SHOWN_N].iloc[0]
+        for t in tendons:
+            ax.plot([first[f"stroke_{t}_mm"]], [first[f"tension_{t}_N"]], "o", color="k", ms=5)
+    if touches:
+        ax.plot([], [], "o", color="k", ms=5, label="a phalanx touches the object")
 
 
 def _label(column: str) -> str:

@@ -693,18 +693,27 @@ def summarize(result: LoadingResult, layout, target: float, at, contacts=None) -
         "stiffness_Nmm_per_deg": dict(zip(JOINTS, design.finger.stiffness_Nmm_per_deg, strict=True)),
         "stiffness_from": "flexures (K = E I / L)" if design.finger.flexures else "finger.stiffness_Nmm_per_deg",
         "rof_deg": {tension_key(t): float(rof[exact[t]]) for t in at if t in exact},
-        "theta_deg": {j: value(theta_column(j)) for j in JOINTS},
         "lock_tension_N": lock_tension,
-        **_critical(layout, value, names),
+        **state_entries(result, layout, value, contacts),
+        **summary_entries(result, layout, final, {tension_key(t): exact[t] for t in at if t in exact}),
+    }
+
+
+def state_entries(result: LoadingResult, layout, value, contacts) -> dict:
+    """The summary's entries of the final state (``value``: an output there by name) and of the
+    run: joint angles, bowstringing and stress, taut pulleys, the states and their residual, the
+    failure, pulley contacts and what lies past the paper (friction, extensor, loads, object)."""
+    return {
+        "theta_deg": {j: value(theta_column(j)) for j in JOINTS},
+        **_critical(layout, value, result.output_names),
         "taut": {layout.pulleys[i].name: bool(value(f"taut_{layout.pulleys[i].name}")) for i in layout.flexible},
-        "steps": design.loading.steps,
-        "states": int(len(tension)),
+        "steps": result.design.loading.steps,
+        "states": int(len(result.events)),
         "max_residual_Nmm": max_residual_Nmm(result, contacts),
         "converged": result.failure is None,
         "failure": result.failure,
         **({"pulley_contacts": contacts} if contacts else {}),
         **_beyond_the_paper(layout, value, result),
-        **summary_entries(result, layout, final, {tension_key(t): exact[t] for t in at if t in exact}),
     }
 
 
