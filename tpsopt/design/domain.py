@@ -722,7 +722,9 @@ def stiffness_band_corners(band) -> list[tuple[float, float, float]]:
 
 
 def _round(x: float) -> float:
-    return float(round(x, 9))
+    """A value as a file holds it: exactly (a design written and read back is the same design, so a
+    written optimum loads as the verified one did)."""
+    return float(x)
 
 
 def check_on_bone(x: float, path: str, finger: Finger, phalanx: int) -> float:
