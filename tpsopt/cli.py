@@ -207,6 +207,46 @@ def _run_draw(args) -> int:
     return 0
 
 
+# fit
+
+
+def _setup_fit(p):
+    p.add_argument("data", help="measurements (CSV, units in the header: tension_N, theta_J_deg, stroke_mm, "
+                                "moment_J_Nmm); simulate's curve.csv is one as it is")
+    p.add_argument("design", help="design file (YAML) of the finger to fit; its values are the start")
+    p.add_argument("--fit", nargs="+", metavar="KEY",
+                   help="the values to estimate (default: every joint's stiffness_J_Nmm_per_deg and neutral_J_deg); "
+                        "also length_P_mm, PULLEY.height_mm/width_mm/at_mm, friction coefficients")
+    p.add_argument("--out", type=Path, help="the fitted design file (default: DESIGN-fitted.yaml in the current "
+                                            "folder); its plot of measured against fitted goes beside it (.png)")
+    p.add_argument("--json", action="store_true", help="print the estimates as one JSON object")
+
+
+def _run_fit(args) -> int:
+    from tpsopt.design.measurements import read_measurements
+    from tpsopt.optimize.fit import fit
+    from tpsopt.output.text import format_fit
+
+    design = load_design(args.design)
+    out = args.out or Path(Path(args.design).stem + "-fitted.yaml")
+    if out.suffix.lower() not in (".yaml", ".yml"):
+        raise UsageError(f"--out: must end in .yaml or .yml; got {out.name}")
+    _writable_file(out, "--out")
+    data = read_measurements(args.data, design.finger)
+    result = fit(design, data, args.fit)
+    if not result.converged:
+        print(f"error: the fit did not converge (IPOPT {result.status} after {result.iterations} iterations); "
+              "nothing was written", file=sys.stderr)
+        return 1
+    from tpsopt.output.folders import write_fit
+
+    figure = write_fit(result, out)
+    print(json_text(result.to_json()) if args.json else format_fit(result))
+    if not args.json:
+        print(f"wrote {out} and {figure}")
+    return 0
+
+
 # solve
 
 
@@ -585,6 +625,8 @@ COMMANDS = {
     "export": (_setup_export, _run_export, "write a MuJoCo (MJCF) or OpenSim (.osim) model of a design"),
     "fem": (_setup_fem, _run_fem, "check the pseudo-rigid-body model against a nonlinear FEM of the flexures"),
     "simulate": (_setup_simulate, _run_simulate, "load a design from zero tension and report its flexion"),
+    "fit": (_setup_fit, _run_fit, "estimate a finger's stiffnesses and neutral angles (or other values) from "
+                                  "measurements"),
     "reproduce": (_setup_reproduce, _run_reproduce, "rerun the reference paper's study: Table 2, claims, figures"),
     "draw": (_setup_draw, _run_draw, "draw the finger at one or more tensions"),
     "sweep": (_setup_sweep, _run_sweep, "evaluate a design space or a patient population in compiled batches"),

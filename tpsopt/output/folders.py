@@ -55,6 +55,19 @@ def write_force_stroke(result, path) -> None:
     plots.save(fig, path)
 
 
+def write_fit(result, path) -> Path:
+    """The fitted design file at ``path`` and its measured-against-fitted plot beside it
+    (``<stem>.png``), each whole or not at all; returns the plot's path."""
+    from tpsopt.output.atomic import write_file_atomic
+
+    figure = Path(path).with_suffix(".png")
+    ax = plots.plot_fit(result.fitted)
+    ax.set_title(f"{result.design.name}: measured against fitted", fontsize="small")
+    write_file_atomic(figure, lambda tmp: plots.save(ax, tmp, format="png"))
+    result.design.to_yaml(path)
+    return figure
+
+
 def write_drawing(result, tensions, path) -> None:
     """A drawing of the finger at the given tensions (overlaid) into ``path``."""
     from tpsopt.output.shapes import shapes_at_tensions

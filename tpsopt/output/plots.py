@@ -171,6 +171,28 @@ def plot_force_stroke(curve: pd.DataFrame, ax=None, tension_limit_N=None, stroke
     return ax
 
 
+def plot_fit(fitted: dict, ax=None):
+    """Measured against fitted values of a ``tpsopt fit``, one marker per kind of data (angles deg,
+    strokes mm, moments N mm), with the line where they are equal. Returns the axes.
+
+    Parameters
+    ----------
+    fitted : dict
+        ``FitResult.fitted``: per kind, (measured, fitted) arrays.
+    """
+    ax = _axes(ax)
+    low, high = np.inf, -np.inf
+    for kind, (measured, model) in fitted.items():
+        ax.plot(measured, model, "o", ms=4, mfc="none", label=kind.replace("_", " "))
+        low, high = min(low, measured.min(), model.min()), max(high, measured.max(), model.max())
+    ax.plot([low, high], [low, high], "k-", lw=0.8, label="fitted = measured")
+    ax.set_xlabel("measured")
+    ax.set_ylabel("fitted")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="x-small")
+    return ax
+
+
 def _mark_folds(ax, folds) -> None:
     """Each fold of the tension-controlled path (a cross) and the jump tension control would make (dotted)."""
     for fold in folds:

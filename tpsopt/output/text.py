@@ -58,6 +58,22 @@ def format_stroke_summary(summary: dict) -> str:
     return "\n".join(lines)
 
 
+def format_fit(result) -> str:
+    """A fit's estimates with their 95 % intervals, the residuals and the warnings."""
+    lines = [f"{result.design.name}: fit {'converged' if result.converged else 'did not converge'} (IPOPT "
+             f"{result.status}, {result.iterations} iterations)",
+             f"  {'parameter':<30}{'start':>10}{'estimate':>12}{'95% interval':>26}"]
+    for k, v in result.estimate.items():
+        lo, hi = result.interval[k]
+        lines.append(f"  {k:<30}{result.start[k]:>10.4g}{v:>12.6g}   [{lo:.6g}, {hi:.6g}]")
+    rms = "  ".join(f"{k} {v:.3g}" for k, v in result.rms.items())
+    loaded = "  ".join(f"{k} {v:.3g}" for k, v in result.loaded_rms.items())
+    lines.append(f"  residual RMS        {rms} (loaded from zero: {loaded or 'none'})")
+    lines.append(f"  condition number of the scaled sensitivities {result.condition:.3g}")
+    lines += [f"  warning: {w}" for w in result.warnings]
+    return "\n".join(lines)
+
+
 def _actuator_lines(summary: dict) -> list[str]:
     """Excursion, stroke, work and where it went; the actuator's limits where given."""
     excursion = "  ".join(f"{t} {e:.2f}" for t, e in summary["excursion_mm"].items())
