@@ -30,15 +30,15 @@ def constraint_keys() -> tuple[str, ...]:
 PROBLEM_KEYS = ("objective", "constraints", "solver", "starts", "robust", "pareto")
 FREE_KEYS = ("free", "start")
 # Where a value may be free: (section, key) patterns, by the YAML path's shape.
-FREE_PULLEY_KEYS = ("at", "offset", "height_mm", "width_mm", "depth_mm", "friction")
-FREE_INSERTION_KEYS = ("at", "offset", "height_mm", "width_mm")
+FREE_PULLEY_KEYS = ("at", "at_fraction", "offset", "height_mm", "width_mm", "depth_mm", "friction")
+FREE_INSERTION_KEYS = ("at", "at_fraction", "offset", "height_mm", "width_mm")
 FREE_LOADING_KEYS = ("fds_share", "tension_N")
 FREE_EXTENSOR_KEYS = ("preload_N", "stiffness_N_per_mm", "moment_arm_mm", "spool_ratio")
 # The physical range (``tpsopt.design.errors.RANGES``) that bounds each kind of free value.
-FREE_RANGES = {"at": "position_mm", "offset": "offset_mm", "height_mm": "height_mm", "width_mm": "width_mm",
-               "depth_mm": "depth_mm", "tension_N": "tension_N", "fds_share": "fds_share", "friction": "friction",
-               "preload_N": "preload_N", "stiffness_N_per_mm": "stiffness_N_per_mm", "moment_arm_mm": "moment_arm_mm",
-               "spool_ratio": "spool_ratio"}
+FREE_RANGES = {"at": "position_mm", "at_fraction": "fraction", "offset": "offset_mm", "height_mm": "height_mm",
+               "width_mm": "width_mm", "depth_mm": "depth_mm", "tension_N": "tension_N", "fds_share": "fds_share",
+               "friction": "friction", "preload_N": "preload_N", "stiffness_N_per_mm": "stiffness_N_per_mm",
+               "moment_arm_mm": "moment_arm_mm", "spool_ratio": "spool_ratio"}
 # IPOPT options a problem may set under ``solver:``: (type, low, high) or (str, choices).
 IPOPT_OPTIONS = {
     "tol": (float, 1e-14, 1e-2), "acceptable_tol": (float, 1e-14, 1.0), "constr_viol_tol": (float, 1e-14, 1.0),
@@ -131,9 +131,10 @@ def _check_free_allowed(path: str) -> None:
         or (len(parts) == 3 and parts[:2] == ["tendons", "extensor"] and parts[2] in FREE_EXTENSOR_KEYS)
     )
     if not ok:
-        raise ConfigError(path, "cannot be free; free values are allowed for pulley at/offset/height_mm/width_mm/"
-                          "depth_mm/friction, insertion at/offset/height_mm/width_mm, the extensor's preload_N/"
-                          "stiffness_N_per_mm/moment_arm_mm, loading.fds_share and loading.tension_N")
+        raise ConfigError(path, "cannot be free; free values are allowed for pulley at/at_fraction/offset/height_mm/"
+                          "width_mm/depth_mm/friction, insertion at/at_fraction/offset/height_mm/width_mm, the "
+                          "extensor's preload_N/stiffness_N_per_mm/moment_arm_mm/spool_ratio, loading.fds_share and "
+                          "loading.tension_N")
 
 
 def read_objective(data, path="objective") -> Objective:
@@ -262,6 +263,11 @@ def _with_target(fv: FreeValue, data, design: Design) -> FreeValue:
             check_on_bone(placement_mm(node["at"], e, finger, phalanx, fv.path), f"{fv.path}.free", finger, phalanx)
         base, gain = (0.0, 1.0) if node["at"] == "P" else (finger.lengths_mm[phalanx], -1.0)
         return replace(fv, target=f"{prefix}.at_mm", base=base, gain=gain, phalanx=phalanx)
+    if key == "at_fraction":  # mm = fraction * the phalanx's length
+        length = finger.lengths_mm[phalanx]
+        for share in (fv.low, fv.high):
+            check_on_bone(share * length, f"{fv.path}.free", finger, phalanx)
+        return replace(fv, target=f"{prefix}.at_mm", gain=length, phalanx=phalanx)
     if key != "at":
         return replace(fv, target=f"{prefix}.{key}", phalanx=phalanx)
     for x in (fv.low, fv.high):

@@ -170,7 +170,17 @@ def read_offset(value, path, finger: Finger, phalanx: int) -> float:
 
 
 def read_position(data, path, finger: Finger, phalanx: int, default_offset: float) -> float:
-    """``at`` (P, C, D or mm from the phalanx's proximal joint) and ``offset`` to a position in mm."""
+    """``at`` (P, C, D or mm from the phalanx's proximal joint) and ``offset``, or ``at_fraction``
+    (of the phalanx's length from its proximal joint: a layout that scales with the hand), to a
+    position in mm."""
+    if "at_fraction" in data:
+        for key in ("at", "offset"):
+            if key in data:
+                raise ConfigError(f"{path}.{key}", "give at (with offset) or at_fraction, not both")
+        share = number(data["at_fraction"], f"{path}.at_fraction", within="fraction")
+        return check_on_bone(share * finger.lengths_mm[phalanx], f"{path}.at_fraction", finger, phalanx)
+    if "at" not in data:
+        raise ConfigError(f"{path}.at", "is required (P, C, D or mm from the proximal joint; or at_fraction)")
     at = data["at"]
     if isinstance(at, str):
         x = placement_mm(at, data.get("offset", default_offset), finger, phalanx, path)
@@ -189,14 +199,15 @@ def placement_mm(code: str, offset, finger: Finger, phalanx: int, path: str) -> 
     return {"P": e, "C": length / 2, "D": length - e}[code]
 
 
-PULLEY_KEYS = ("name", "phalanx", "at", "offset", "kind", "height_mm", "width_mm", "depth_mm", "friction")
+PULLEY_KEYS = ("name", "phalanx", "at", "at_fraction", "offset", "kind", "height_mm", "width_mm", "depth_mm",
+               "friction")
 
 
-INSERTION_KEYS = ("phalanx", "at", "offset", "height_mm", "width_mm")
+INSERTION_KEYS = ("phalanx", "at", "at_fraction", "offset", "height_mm", "width_mm")
 
 
 def read_pulley(data, path, finger: Finger) -> Pulley:
-    check_keys(data, path, PULLEY_KEYS, required=("name", "phalanx", "at"))
+    check_keys(data, path, PULLEY_KEYS, required=("name", "phalanx"))
     name = data["name"]
     if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]{0,31}", name):
         raise ConfigError(f"{path}.name", f"must be a word of up to 32 letters, digits and _ (like A2); "
@@ -215,7 +226,7 @@ def read_pulley(data, path, finger: Finger) -> Pulley:
 
 
 def read_insertion(data, path, finger: Finger, tendon: str) -> Insertion:
-    check_keys(data, path, INSERTION_KEYS, required=("phalanx", "at"))
+    check_keys(data, path, INSERTION_KEYS, required=("phalanx",))
     allowed = {"FDP": ("distal",), "FDS": ("middle",)}[tendon]
     phalanx = data["phalanx"]
     if phalanx not in allowed:
