@@ -370,12 +370,25 @@ def _band(text):
                                          f"{text!r}") from exc
 
 
+def _sizes(text):
+    from tpsopt.design.problem import read_population
+
+    try:
+        return read_population({"sizes": [float(v) for v in text.split(",")]}, "--population")["sizes"]
+    except (ValueError, ConfigError) as exc:
+        raise argparse.ArgumentTypeError(f"must be size factors from 0.5 to 2 separated by commas, like 0.9,1,1.1; "
+                                         f"got {text!r}") from exc
+
+
 def _setup_check(p):
     p.add_argument("spec", help="spec file (YAML): what the design must deliver")
     p.add_argument("design", help="design file (YAML)")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
     p.add_argument("--stiffness-band", type=_band, metavar="LOW:HIGH",
                    help="check the worst case over joint stiffnesses scaled by LOW..HIGH (each joint)")
+    p.add_argument("--population", type=_sizes, metavar="SIZES",
+                   help="check the worst case over hand sizes, factors of the finger's lengths, like 0.9,1,1.1 (the "
+                        "same layout on each; positions scale with their phalanx)")
 
 
 def _run_check(args) -> int:
@@ -386,7 +399,7 @@ def _run_check(args) -> int:
     spec = load_spec(args.spec)
     design = load_design(args.design)
     try:
-        result = check(spec, design, stiffness_band=args.stiffness_band)
+        result = check(spec, design, stiffness_band=args.stiffness_band, sizes=args.population)
     except RuntimeError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1

@@ -38,6 +38,15 @@ OBJECT_PARAMETERS = ("x_mm", "y_mm", "diameter_mm", "normal_deg", "friction")
 LOADING_VALUES = ("tension_N", "fds_share")
 
 
+def scales_with_size(name: str) -> bool:
+    """Whether a model parameter is a length of the finger that scales with the hand (a size
+    scenario, ``population.sizes``): phalanx and flexure lengths, bone width, the ground pulley and
+    every position along a phalanx. Pulley and insertion bars (the device's parts), stiffnesses and
+    angles do not."""
+    return (name.startswith("length_") or name in ("flexure_length_mm", "bone_width_mm", "ground_x_mm", "ground_y_mm")
+            or name.endswith(".at_mm"))
+
+
 def extension_limit_parameter(joint: str) -> str:
     """A joint's hyperextension stop, deg (with ``finger.extension_limits_deg``)."""
     return f"extension_limit_{joint}_deg"

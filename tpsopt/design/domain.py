@@ -26,6 +26,7 @@ from tpsopt.names import (
     TENDONS,
     extension_limit_parameter,
     load_parameter,
+    scales_with_size,
 )
 
 KINDS = ("annular", "flexible")
@@ -714,11 +715,30 @@ def with_joint_model(design: Design, joint_model: str) -> Design:
     return replace(design, finger=replace(design.finger, joint_model=joint_model))
 
 
-def stiffness_band_corners(band) -> list[tuple[float, float, float]]:
-    """The nominal finger's multipliers, then the eight corners of a stiffness band (low, high)."""
-    if not band:
-        return [(1.0, 1.0, 1.0)]
-    return [(1.0, 1.0, 1.0)] + [tuple(c) for c in itertools.product(band, repeat=3)]
+def stiffness_band_corners(band, sizes=()) -> list[tuple[float, float, float, float]]:
+    """The scenarios of a robust problem, each (MCP, PIP, DIP stiffness multipliers, size): the
+    nominal finger first, then the eight corners of a stiffness band (low, high), each on every
+    hand size of ``sizes`` (scale factors of the finger's lengths; ``with_size``)."""
+    corners = [(1.0, 1.0, 1.0)] + ([tuple(c) for c in itertools.product(band, repeat=3)] if band else [])
+    out = [(1.0, 1.0, 1.0, 1.0)]
+    for c in corners:
+        out += [(*c, float(s)) for s in (sizes or (1.0,)) if (*c, float(s)) not in out]
+    return out
+
+
+def with_size(design: Design, scale: float) -> Design:
+    """The design on a finger ``scale`` times as long (``tpsopt.names.scales_with_size``: its phalanges,
+    flexures, bone width, ground pulley and every position along a phalanx; its pulleys' bars,
+    stiffnesses and angles kept): one layout on another hand size."""
+    if scale == 1.0:
+        return design
+    return design.with_values({k: v * scale for k, v in design.values().items() if scales_with_size(k)})
+
+
+def with_scenario(design: Design, scenario) -> Design:
+    """The design in one scenario of ``stiffness_band_corners``: stiffnesses scaled, then the size."""
+    design = with_stiffness(design, scenario[:3])
+    return with_size(design, scenario[3]) if len(scenario) > 3 else design
 
 
 def _round(x: float) -> float:

@@ -27,7 +27,7 @@ def constraint_keys() -> tuple[str, ...]:
     return (*catalogue.bound_keys(), *catalogue.case_keys(), *OTHER_CONSTRAINT_KEYS)
 
 
-PROBLEM_KEYS = ("objective", "constraints", "solver", "starts", "robust", "pareto")
+PROBLEM_KEYS = ("objective", "constraints", "solver", "starts", "robust", "population", "pareto")
 FREE_KEYS = ("free", "start")
 # Where a value may be free: (section, key) patterns, by the YAML path's shape.
 FREE_PULLEY_KEYS = ("at", "at_fraction", "offset", "height_mm", "width_mm", "depth_mm", "friction")
@@ -368,12 +368,30 @@ def read_problem(data, *, name="problem", source="") -> Problem:
     robust = data.get("robust") or {}
     check_keys(robust, "robust", ("stiffness_band",))
     robust = {"stiffness_band": read_band(robust["stiffness_band"], "robust.stiffness_band")} if robust else {}
+    robust.update(read_population(data.get("population")))
     pareto = data.get("pareto") or {}
     check_keys(pareto, "pareto", ("vary",), required=("vary",) if pareto else ())
     pareto = {"vary": read_vary(pareto["vary"], "pareto.vary")} if pareto else {}
     _check_needs(design, objective, constraints, pareto)
     return Problem(design.name, design, tuple(free), objective, constraints, dict(solver),
                    read_starts(data.get("starts")), source, robust, pareto)
+
+
+def read_population(data, path="population") -> dict:
+    """``population: {sizes: [0.9, 1.0, 1.1]}``: the hand sizes the design must serve, as scale
+    factors of its finger's lengths (``tpsopt.design.domain.with_size``), 0.5 to 2, at most 20;
+    crossed with ``robust.stiffness_band`` where both are given. {} without one."""
+    if data is None:
+        return {}
+    check_keys(data, path, ("sizes",), required=("sizes",))
+    sizes = data["sizes"]
+    if not isinstance(sizes, list) or not 1 <= len(sizes) <= 20:
+        raise ConfigError(f"{path}.sizes", f"must be a list of 1 to 20 size factors of the finger's lengths, like "
+                          f"[0.9, 1.0, 1.1]; got {show(sizes)}")
+    values = tuple(number(s, f"{path}.sizes[{k}]", within="size") for k, s in enumerate(sizes))
+    if len(set(values)) != len(values):
+        raise ConfigError(f"{path}.sizes", "has a size twice")
+    return {"sizes": values}
 
 
 def load_problem(path) -> Problem:

@@ -18,7 +18,7 @@ import numpy as np
 
 from tpsopt.control import checkpoint
 from tpsopt.design import requirements as catalogue
-from tpsopt.design.domain import with_stiffness
+from tpsopt.design.domain import with_scenario
 from tpsopt.design.errors import ConfigError
 from tpsopt.optimize.verification import POLISHED, Start, least_tension, load_and_judge, worst_loaded
 from tpsopt.solvers.loading import simulate
@@ -44,7 +44,7 @@ def least_tension_N(problem, design, scenarios, low: float, high: float) -> floa
         tensions = np.linspace(low, high, BRACKET_STATES + 1)[1:]
         meets = np.ones(len(tensions), dtype=bool)
         for m in scenarios:
-            run = simulate(with_stiffness(design, m).with_values({"tension_N": high}), at=list(tensions))
+            run = simulate(with_scenario(design, m).with_values({"tension_N": high}), at=list(tensions))
             if run.failure:
                 return None
             for i, t in enumerate(tensions):

@@ -37,7 +37,7 @@ from tpsopt.model.statics import (
     release_capacity_Nmm_per_N,
     stiffness_Nmm_per_rad,
 )
-from tpsopt.names import JOINTS, PHALANGES, stiffness_parameter
+from tpsopt.names import JOINTS, PHALANGES, scales_with_size, stiffness_parameter
 from tpsopt.optimize.space import DesignSpace
 from tpsopt.solvers.actuation import end_values
 from tpsopt.solvers.model_inputs import layout_of, parameter_vector
@@ -210,11 +210,15 @@ def _list(x) -> list:
     return [x[i] for i in range(x.shape[0])]
 
 
-def _scaled_stiffness(params: dict, multipliers) -> dict:
-    """Parameters with each joint's stiffness scaled by its multiplier (a stiffness scenario)."""
+def _scaled_stiffness(params: dict, scenario) -> dict:
+    """Parameters in one scenario (``stiffness_band_corners``): each joint's stiffness times its
+    multiplier, and every length of the finger times the size (``tpsopt.names.scales_with_size``)."""
     scaled = dict(params)
     for j, joint in enumerate(JOINTS):
-        scaled[stiffness_parameter(joint)] = params[stiffness_parameter(joint)] * multipliers[j]
+        scaled[stiffness_parameter(joint)] = params[stiffness_parameter(joint)] * scenario[j]
+    for name, value in params.items():
+        if scales_with_size(name):
+            scaled[name] = value * scenario[3]
     return scaled
 
 
@@ -283,7 +287,7 @@ class Program:
         self.space = DesignSpace(problem)
         self.layout = layout_of(problem.design)
         # the nominal finger, plus the corners of the robust.stiffness_band box when there is one
-        self.scenarios = stiffness_band_corners(problem.robust.get("stiffness_band"))
+        self.scenarios = stiffness_band_corners(problem.robust.get("stiffness_band"), problem.robust.get("sizes", ()))
         self.active = [k for k in catalogue.bound_keys() if k in problem.constraints or k in extra_bounds]
         self.entries = [catalogue.requirement(k) for k in self.active]
         self.nu, self.nx, self.ns = len(self.space.variables), self.layout.state_size, len(self.scenarios)
@@ -503,8 +507,8 @@ class Program:
 
     def _scenario_function(self, u, params, tension, share) -> ca.Function:
         """One stiffness scenario's rows, ROF, bowstringing and stress terms and complementarity, as
-        a function of (u, x, stiffness multipliers, eps, bounds); also builds ``outputs_fn``."""
-        multipliers = ca.SX.sym("stiffness_multipliers", 3)
+        a function of (u, x, scenario (stiffness multipliers, size), eps, bounds); also builds ``outputs_fn``."""
+        multipliers = ca.SX.sym("scenario", 4)
         scaled = _scaled_stiffness(params, multipliers)
         x = ca.SX.sym("x", self.nx)
         state = [x[i] for i in range(self.nx)]
@@ -540,8 +544,8 @@ class Program:
 
     def _equilibrium_function(self, u, params, share) -> ca.Function:
         """The equilibrium rows and complementarity at a given tension, as a function of
-        (u, x, stiffness multipliers, tension, eps): a spec's loading case."""
-        multipliers, tension = ca.SX.sym("stiffness_multipliers", 3), ca.SX.sym("tension_N")
+        (u, x, scenario, tension, eps): a spec's loading case."""
+        multipliers, tension = ca.SX.sym("scenario", 4), ca.SX.sym("tension_N")
         scaled = _scaled_stiffness(params, multipliers)
         x = ca.SX.sym("x", self.nx)
         state = [x[i] for i in range(self.nx)]

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from tpsopt.design import requirements as catalogue
-from tpsopt.design.domain import Design, with_stiffness
+from tpsopt.design.domain import Design, with_scenario
 from tpsopt.design.errors import ConfigError
 from tpsopt.design.requirements import violations
 from tpsopt.names import JOINTS
@@ -128,7 +128,7 @@ def load_sample(space: DesignSpace, scenarios, count: int | None = None) -> Samp
         except ConfigError:
             continue
     at = (0.0,) if problem.design.extensor is not None or problem.design.loads else ()  # the residual flexion
-    rows = evaluate_rows([with_stiffness(d, m) for _, _, d in valid for m in scenarios], at=at, fallback=False) \
+    rows = evaluate_rows([with_scenario(d, m) for _, _, d in valid for m in scenarios], at=at, fallback=False) \
         if valid else []
     return Sample(problem, candidates(problem, valid, rows, len(scenarios)), len(valid), count,
                   time.perf_counter() - t0)

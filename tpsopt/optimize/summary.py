@@ -114,8 +114,10 @@ def loading_report(loading) -> dict:
 
 
 def robust_report(problem, best) -> dict:
-    """Nominal and worst case side by side, and the stiffness corner at which each is worst."""
-    out = {"stiffness_band": list(problem.robust["stiffness_band"]), "scenarios": best.scenarios if best else []}
+    """Nominal and worst case side by side, and the scenario (stiffness corner, size) at which each
+    is worst; every scenario's values (``scenarios``)."""
+    out = {"stiffness_band": list(problem.robust.get("stiffness_band", (1.0, 1.0))),
+           "sizes": list(problem.robust.get("sizes", (1.0,))), "scenarios": best.scenarios if best else []}
     if not best or not best.scenarios:
         return out
     nominal = best.scenarios[0]
@@ -123,8 +125,9 @@ def robust_report(problem, best) -> dict:
     out["nominal"] = {q: nominal[q] for q in quantities}
     out["worst_case"] = {q: best.verified[q] for q in quantities}
     pick = {"rof_deg": min, "bowstringing_mm": max, "pulley_stress_MPa": max}
-    out["worst_stiffness_multipliers"] = {q: pick[q](best.scenarios, key=lambda s, q=q: s[q])["stiffness_multipliers"]
-                                          for q in quantities}
+    worst = {q: pick[q](best.scenarios, key=lambda s, q=q: s[q]) for q in quantities}
+    out["worst_stiffness_multipliers"] = {q: s["stiffness_multipliers"] for q, s in worst.items()}
+    out["worst_size"] = {q: s["size"] for q, s in worst.items()}
     return out
 
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from tpsopt.control import checkpoint
 from tpsopt.design import requirements as catalogue
-from tpsopt.design.domain import Design, with_stiffness
+from tpsopt.design.domain import Design, with_scenario
 from tpsopt.design.problem import Problem
 from tpsopt.design.requirements import violations
 from tpsopt.design.spec import Spec
@@ -110,7 +110,8 @@ def spec_check(problem: Problem, design: Design):
     if not wanted:
         return None
     spec = Spec(f"{problem.name} constraints", design.loading.tension_N, wanted)
-    return check(spec, design, problem.robust.get("stiffness_band"), suggest=False)
+    return check(spec, design, problem.robust.get("stiffness_band"), suggest=False,
+                 sizes=problem.robust.get("sizes"))
 
 
 def spec_failures(problem: Problem, design: Design) -> list[str]:
@@ -128,7 +129,7 @@ def load_scenarios(program: Program, start: Start, design: Design) -> list[dict]
     """Load the design from zero on every scenario's finger; record the nominal loading and the
     verified (worst-case) metrics on ``start``. None (with a note) if a loading fails."""
     problem = program.problem
-    results = [simulate(with_stiffness(design, m)) for m in program.scenarios]
+    results = [simulate(with_scenario(design, m)) for m in program.scenarios]
     start.result, start.scenario_results = results[0], results
     failed = [r.failure for r in results if r.failure]
     if failed:
@@ -138,7 +139,7 @@ def load_scenarios(program: Program, start: Start, design: Design) -> list[dict]
     start.verified = catalogue.worst_of(verified)
     start.verified["objective"] = start.verified[problem.objective.quantity]
     if len(results) > 1:
-        start.scenarios = [{"stiffness_multipliers": list(m), **v}
+        start.scenarios = [{"stiffness_multipliers": list(m[:3]), "size": m[3], **v}
                            for m, v in zip(program.scenarios, verified, strict=True)]
     return verified
 
@@ -146,7 +147,7 @@ def load_scenarios(program: Program, start: Start, design: Design) -> list[dict]
 def worst_loaded(program: Program, design: Design) -> dict | None:
     """The design's verified metrics, worst over the stiffness scenarios (None if a loading fails):
     what ``load_scenarios`` records, without a start."""
-    runs = [simulate(with_stiffness(design, m)) for m in program.scenarios]
+    runs = [simulate(with_scenario(design, m)) for m in program.scenarios]
     if any(r.failure for r in runs):
         return None
     return catalogue.worst_of([verified_metrics(program.problem, r) for r in runs])

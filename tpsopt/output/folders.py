@@ -193,14 +193,21 @@ def write_solve(result, folder) -> None:
         if len(result.start_result.tensions_N):
             plots.plot_curve(result.start_result.curve, ax=ax, label=_start_label(result), ls="--", color="0.4")
         if len(best.scenario_results) > 1:
-            band = result.problem.robust["stiffness_band"]
             plots.plot_band([r.curve for r in best.scenario_results], ax=ax, color="tab:blue",
-                            label=f"optimum, stiffness x {band[0]:g}..{band[1]:g} (9 fingers)")
+                            label=f"optimum, {len(best.scenario_results)} scenarios ({_scenarios_label(result)})")
         plots.plot_curve(best.result.curve, ax=ax, label="optimum (verified), nominal finger", color="tab:blue")
         plots.lock_key(ax)
         ax.legend(fontsize="x-small")
         ax.set_title(result.problem.name, fontsize="small")
         plots.save(fig, out / "flexion.png")
+
+
+def _scenarios_label(result) -> str:
+    robust = result.problem.robust
+    parts = [f"stiffness x {robust['stiffness_band'][0]:g}..{robust['stiffness_band'][1]:g}"] \
+        if "stiffness_band" in robust else []
+    parts += [f"sizes {', '.join(f'{s:g}' for s in robust['sizes'])}"] if "sizes" in robust else []
+    return "; ".join(parts)
 
 
 def _start_label(result) -> str:

@@ -269,13 +269,15 @@ def _loading_lines(summary: dict) -> list[str]:
              + (f"locked {locks}" if locks else "no joint locked")]
     if "robust" in summary and "nominal" in summary["robust"]:
         r = summary["robust"]
-        corner = r["worst_stiffness_multipliers"]
-        lines.append(f"  stiffness x {r['stiffness_band'][0]:g}..{r['stiffness_band'][1]:g}:  nominal / worst case "
-                     f"(worst corner, multipliers MCP PIP DIP)")
+        corner, size = r["worst_stiffness_multipliers"], r["worst_size"]
+        over = [f"stiffness x {r['stiffness_band'][0]:g}..{r['stiffness_band'][1]:g}"] \
+            if r["stiffness_band"] != [1.0, 1.0] else []
+        over += [f"hand sizes x {', '.join(f'{s:g}' for s in r['sizes'])}"] if r["sizes"] != [1.0] else []
+        lines.append(f"  {', '.join(over)}:  nominal / worst case (where: stiffness multipliers MCP PIP DIP, size)")
         for q, label in (("rof_deg", "ROF (deg)"), ("bowstringing_mm", "Bw (mm)"),
                          ("pulley_stress_MPa", "PS (MPa)")):
             lines.append(f"    {label:10s} {r['nominal'][q]:8.2f} / {r['worst_case'][q]:8.2f}   "
-                         f"({' '.join(f'{m:g}' for m in corner[q])})")
+                         f"({' '.join(f'{m:g}' for m in corner[q])}, x{size[q]:g})")
         lines.append("  (the per-joint values below are the nominal finger's)")
     lines.append(f"  bowstringing (mm)   {_fmt(load['bowstringing_by_joint_mm'])}   critical "
                  f"{load['bowstringing_by_joint_mm'][load['bowstringing_joint']]:.2f} at {load['bowstringing_joint']}")

@@ -16,8 +16,9 @@ from functools import cached_property
 import numpy as np
 
 from tpsopt.design import requirements as catalogue
-from tpsopt.design.domain import Design, stiffness_band_corners, with_stiffness
+from tpsopt.design.domain import Design, stiffness_band_corners, with_scenario
 from tpsopt.design.errors import ConfigError
+from tpsopt.design.problem import read_population
 from tpsopt.design.requirements import meets
 from tpsopt.design.schema import read_band
 from tpsopt.design.spec import Spec, on_finger
@@ -132,6 +133,7 @@ class CheckResult:
     design: Design
     requirements: list[RequirementCheck]
     band: tuple | None
+    sizes: tuple = ()
 
     @property
     def passed(self) -> bool:
@@ -144,11 +146,13 @@ class CheckResult:
     def as_dict(self) -> dict:
         return {"spec": self.spec.name, "design": self.design.name, "passed": self.passed,
                 "stiffness_band": list(self.band) if self.band else None,
+                "population_sizes": list(self.sizes) or None,
                 "requirements": [r.as_dict() for r in self.requirements]}
 
 
-def check(spec: Spec, design: Design, stiffness_band=None, suggest=True) -> CheckResult:
-    """Check a design against a spec, on the spec's finger, at the worst case over a stiffness band.
+def check(spec: Spec, design: Design, stiffness_band=None, suggest=True, sizes=None) -> CheckResult:
+    """Check a design against a spec, on the spec's finger, at the worst case over a stiffness band
+    and a population of hand sizes.
 
     Parameters
     ----------
@@ -158,6 +162,9 @@ def check(spec: Spec, design: Design, stiffness_band=None, suggest=True) -> Chec
     stiffness_band : (low, high), optional
         Multipliers of the joint stiffnesses (0.1 to 10); the nominal finger and the band's eight
         corners are checked and each requirement reported at its worst.
+    sizes : sequence of float, optional
+        Hand sizes, factors of the finger's lengths (``tpsopt.design.domain.with_size``, 0.5 to 2):
+        the same layout on each (crossed with the band), each requirement at its worst.
     suggest : bool
         Suggest, for each failing requirement, the single design change that fixes it.
 
@@ -171,28 +178,31 @@ def check(spec: Spec, design: Design, stiffness_band=None, suggest=True) -> Chec
     if not isinstance(design, Design):
         raise ConfigError("design", f"must be a Design (tpsopt.load_design); got {type(design).__name__}")
     stiffness_band = read_band(stiffness_band, "stiffness_band") if stiffness_band is not None else None
+    sizes = tuple(read_population({"sizes": list(sizes)}, "sizes")["sizes"]) if sizes is not None else ()
+    scenarios = stiffness_band_corners(stiffness_band, sizes)
     base = on_finger(design, spec.finger)
-    worst = _worst(spec, base, stiffness_band)
+    worst = _worst(spec, base, scenarios)
     if suggest:
         for r in worst:
             if not r.passed and r.quantity:
-                r.suggestion = suggest_change(with_stiffness(base, r.worst_stiffness), r)
-                _recheck(spec, base, stiffness_band, worst, r)
-    return CheckResult(spec, base, worst, stiffness_band)
+                r.suggestion = suggest_change(with_scenario(base, r.worst_stiffness), r)
+                _recheck(spec, base, scenarios, worst, r)
+    return CheckResult(spec, base, worst, stiffness_band, sizes)
 
 
-def _worst(spec: Spec, design: Design, stiffness_band) -> list[RequirementCheck]:
-    """Every requirement at its worst over the nominal finger and the band's corners."""
+def _worst(spec: Spec, design: Design, scenarios) -> list[RequirementCheck]:
+    """Every requirement at its worst over the scenarios (``stiffness_band_corners``: the nominal
+    finger, the band's corners, the hand sizes)."""
     worst: list[RequirementCheck] | None = None
-    for m in stiffness_band_corners(stiffness_band):
-        reqs = _evaluate(spec, with_stiffness(design, m))
+    for m in scenarios:
+        reqs = _evaluate(spec, with_scenario(design, m))
         for r in reqs:
             r.worst_stiffness = m
         worst = reqs if worst is None else [r if r.margin < w.margin else w for r, w in zip(reqs, worst, strict=True)]
     return worst
 
 
-def _recheck(spec: Spec, design: Design, stiffness_band, before: list[RequirementCheck],
+def _recheck(spec: Spec, design: Design, scenarios, before: list[RequirementCheck],
              failing: RequirementCheck) -> None:
     """Re-check every requirement with a failing one's suggested change made (over the whole band):
     the requirements the change breaks are recorded in the suggestion (``breaks``), with their values."""
@@ -200,7 +210,7 @@ def _recheck(spec: Spec, design: Design, stiffness_band, before: list[Requiremen
     if not s.get("parameter"):
         return
     try:
-        after = _worst(spec, design.with_values({s["parameter"]: s["to"]}), stiffness_band)
+        after = _worst(spec, design.with_values({s["parameter"]: s["to"]}), scenarios)
     except (ConfigError, RuntimeError) as exc:
         s["breaks"] = [f"the changed design cannot be checked ({exc})"]
         return
