@@ -143,8 +143,8 @@ def _row10_data():
 
 
 @pytest.mark.parametrize("change, path, words", [
-    ({"loading": {"control": "stroke", "stroke_mm": -3}}, "loading.stroke_mm", "greater than 0"),
-    ({"loading": {"control": "stroke", "stroke_mm": [10, 0]}}, "loading.stroke_mm[1]", "greater than 0"),
+    ({"loading": {"control": "stroke", "stroke_mm": -3}}, "loading.stroke_mm", "from 0.001 to 1000 mm"),
+    ({"loading": {"control": "stroke", "stroke_mm": [10, 0]}}, "loading.stroke_mm[1]", "from 0.001 to 1000 mm"),
     ({"loading": {"control": "stroke"}}, "loading.stroke_mm", "required"),
     ({"loading": {"control": "stroke", "stroke_mm": 10, "tension_N": 8}}, "loading.tension_N", "follows"),
     ({"loading": {"control": "position"}}, "loading.control", "tension, stroke"),

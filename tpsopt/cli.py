@@ -40,13 +40,14 @@ def _positive():
 
 
 def _stroke(text):
-    """A stroke in mm, above 0 and at most 1000 (``tpsopt.solvers.stroke.STROKE_LIMIT_MM``)."""
+    """A stroke in mm within ``RANGES['stroke_mm']``."""
+    low, high = RANGES["stroke_mm"]
     try:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"must be a stroke in mm; got {text!r}") from None
-    if not 0 < value <= 1000.0:
-        raise argparse.ArgumentTypeError(f"must be a stroke above 0 and at most 1000 mm; got {text}")
+    if not low <= value <= high:
+        raise argparse.ArgumentTypeError(f"must be a stroke from {low:g} to {high:g} mm; got {text}")
     return value
 
 

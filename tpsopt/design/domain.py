@@ -548,7 +548,7 @@ def check_actuator(a: Actuator) -> None:
 # The actuator's file keys and the fields that hold them.
 ACTUATOR_FIELDS = {"tension_N_max": "max_tension_N", "stroke_mm_max": "max_stroke_mm",
                    "stiffness_N_per_mm": "stiffness_N_per_mm"}
-ACTUATOR_RANGES = {"max_tension_N": "tension_N", "max_stroke_mm": (0.0, 1000.0, " mm"),
+ACTUATOR_RANGES = {"max_tension_N": "tension_N", "max_stroke_mm": "stroke_mm",
                    "stiffness_N_per_mm": (1e-3, 1e6, " N/mm"), "sheath_mm_per_N": (0.0, 100.0, " mm/N"),
                    "spool_radius_mm": (0.1, 200.0, " mm"), "spool_torque_Nmm": (1e-3, 1e6, " N mm"),
                    "spool_turns": (1e-3, 1000.0, " turns")}
@@ -615,7 +615,7 @@ def check_design_values(finger: Finger, pulleys, tendons, loading) -> None:
 
 def check_control(loading: Loading) -> None:
     """A stroke-controlled loading: ``control`` one of ``CONTROLS``; with ``stroke``, 1 to
-    ``LIMITS['tensions']`` strokes, each above 0 mm and at most 1000 mm, and no release after."""
+    ``LIMITS['tensions']`` strokes, each within ``RANGES["stroke_mm"]``, and no release after."""
     if loading.control not in CONTROLS:
         raise ConfigError("loading.control", f"must be one of {', '.join(CONTROLS)}; got {show(loading.control)}")
     if loading.control == "tension":
@@ -628,7 +628,7 @@ def check_control(loading: Loading) -> None:
                           f"{LIMITS['tensions']} strokes in mm; got {show(loading.stroke_mm)}")
     for k, s in enumerate(loading.stroke_mm):
         path = "loading.stroke_mm" if len(loading.stroke_mm) == 1 else f"loading.stroke_mm[{k}]"
-        number(s, path, positive=True, maximum=ACTUATOR_RANGES["max_stroke_mm"][1])
+        number(s, path, within="stroke_mm")
     if loading.then_tensions_N:
         raise ConfigError("loading.control", "a stroke-controlled loading has no release or tension history "
                           "(remove release or tensions_N)")

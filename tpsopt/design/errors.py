@@ -61,6 +61,7 @@ RANGES = {
     "spool_ratio": (0.0, 100.0),          # the extensor's spool radius over the flexor's (above 0)
     "fraction": (0.0, 1.0),               # a position along a phalanx, of its length
     "size": (0.5, 2.0),                   # a hand size: a factor of the finger's lengths
+    "stroke_mm": (1e-3, 1000.0),          # an actuator's stroke
     "theta_deg_min": (-30.0, 180.0),
     "friction": (0.0, 2.0),          # Coulomb coefficient of a tendon on a pulley
 }

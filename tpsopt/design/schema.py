@@ -291,7 +291,7 @@ def read_control(data: dict, path: str) -> tuple[str, tuple[float, ...]]:
         raise ConfigError(f"{path}.stroke_mm", f"must be a stroke or a list of 1 to {LIMITS['tensions']} strokes in "
                           f"mm; got {show(given)}")
     where = (lambda k: f"{path}.stroke_mm[{k}]") if isinstance(given, list) else (lambda k: f"{path}.stroke_mm")
-    return control, tuple(number(v, where(k), positive=True, maximum=1000.0) for k, v in enumerate(values))
+    return control, tuple(number(v, where(k), within="stroke_mm") for k, v in enumerate(values))
 
 
 ACTUATOR_KEYS = (*ACTUATOR_FIELDS, "sheath_mm_per_N", "spool")

@@ -32,12 +32,10 @@ from tpsopt.solvers.loading import (
     with_actuation,
 )
 
-STROKE_LIMIT_MM = 1000.0
-
 
 def stroke_arguments(design, stroke_mm, path: str) -> list[float]:
     """The sorted strokes (mm) of a stroke-controlled loading: ``stroke_mm`` (a number or a list,
-    the last the target) or the design's ``loading.stroke_mm``, each above 0 and at most 1000 mm."""
+    the last the target) or the design's ``loading.stroke_mm``, each within ``RANGES["stroke_mm"]`` (0.001 to 1000 mm)."""
     if stroke_mm is None:
         if not design.loading.stroke_mm:
             raise ConfigError("loading.stroke_mm", "is required for a stroke-controlled loading (control: stroke)")
@@ -46,7 +44,7 @@ def stroke_arguments(design, stroke_mm, path: str) -> list[float]:
     if not 1 <= len(given) <= LIMITS["tensions"]:
         raise ConfigError(path, f"must be a stroke or a list of 1 to {LIMITS['tensions']} strokes in mm; "
                           f"got {show(stroke_mm)}")
-    return sorted({number(s, path, positive=True, maximum=STROKE_LIMIT_MM) for s in given})
+    return sorted({number(s, path, within="stroke_mm") for s in given})
 
 
 class _StrokeRun:
