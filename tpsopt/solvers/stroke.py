@@ -35,7 +35,7 @@ from tpsopt.solvers.loading import (
 
 def stroke_arguments(design, stroke_mm, path: str) -> list[float]:
     """The sorted strokes (mm) of a stroke-controlled loading: ``stroke_mm`` (a number or a list,
-    the last the target) or the design's ``loading.stroke_mm``, each within ``RANGES["stroke_mm"]`` (0.001 to 1000 mm)."""
+    the last the target) or the design's ``loading.stroke_mm``, each within ``RANGES["stroke_mm"]``."""
     if stroke_mm is None:
         if not design.loading.stroke_mm:
             raise ConfigError("loading.stroke_mm", "is required for a stroke-controlled loading (control: stroke)")
