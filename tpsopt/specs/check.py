@@ -41,7 +41,8 @@ class RequirementCheck:
     value: float = math.nan
     quantity: str = ""
     tension_N: float = math.nan
-    worst_stiffness: tuple = (1.0, 1.0, 1.0)
+    worst_stiffness: tuple = (1.0, 1.0, 1.0)  # the stiffness multipliers (MCP, PIP, DIP) where it is worst
+    worst_size: float = 1.0  # and the hand size there
     suggestion: dict = field(default_factory=dict)
     joints: tuple = ()
     entry: catalogue.Requirement | None = None
@@ -63,7 +64,8 @@ class RequirementCheck:
     def as_dict(self) -> dict:
         return {"requirement": self.name, "value": self.value, "limit": self.limit, "margin": self.margin,
                 "unit": self.unit, "passed": self.passed, "at_tension_N": self.tension_N,
-                "worst_stiffness_multipliers": list(self.worst_stiffness), "suggestion": self.suggestion or None}
+                "worst_stiffness_multipliers": list(self.worst_stiffness), "worst_size": self.worst_size,
+                "suggestion": self.suggestion or None}
 
 
 class Probe:
@@ -185,7 +187,7 @@ def check(spec: Spec, design: Design, stiffness_band=None, suggest=True, sizes=N
     if suggest:
         for r in worst:
             if not r.passed and r.quantity:
-                r.suggestion = suggest_change(with_scenario(base, r.worst_stiffness), r)
+                r.suggestion = suggest_change(with_scenario(base, (*r.worst_stiffness, r.worst_size)), r)
                 _recheck(spec, base, scenarios, worst, r)
     return CheckResult(spec, base, worst, stiffness_band, sizes)
 
@@ -197,7 +199,7 @@ def _worst(spec: Spec, design: Design, scenarios) -> list[RequirementCheck]:
     for m in scenarios:
         reqs = _evaluate(spec, with_scenario(design, m))
         for r in reqs:
-            r.worst_stiffness = m
+            r.worst_stiffness, r.worst_size = tuple(m[:3]), m[3]
         worst = reqs if worst is None else [r if r.margin < w.margin else w for r, w in zip(reqs, worst, strict=True)]
     return worst
 
