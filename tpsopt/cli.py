@@ -24,31 +24,27 @@ class UsageError(Exception):
     """Bad command-line input; reported in one line with exit status 2."""
 
 
-def _positive():
-    low, high = RANGES["tension_N"]
+def _within(kind: str, what: str, unit: str):
+    """An argparse type: a number within ``RANGES[kind]`` (a tension in N, a stroke in mm)."""
+    low, high = RANGES[kind]
 
     def parse(text):
         try:
             value = float(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"must be a number of newtons; got {text!r}") from None
+            raise argparse.ArgumentTypeError(f"must be {what} in {unit}; got {text!r}") from None
         if not low <= value <= high:
-            raise argparse.ArgumentTypeError(f"must be a tension from {low:g} to {high:g} N; got {text}")
+            raise argparse.ArgumentTypeError(f"must be {what} from {low:g} to {high:g} {unit}; got {text}")
         return value
 
     return parse
 
 
-def _stroke(text):
-    """A stroke in mm within ``RANGES['stroke_mm']``."""
-    low, high = RANGES["stroke_mm"]
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a stroke in mm; got {text!r}") from None
-    if not low <= value <= high:
-        raise argparse.ArgumentTypeError(f"must be a stroke from {low:g} to {high:g} mm; got {text}")
-    return value
+def _positive():
+    return _within("tension_N", "a tension", "N")
+
+
+_stroke = _within("stroke_mm", "a stroke", "mm")
 
 
 def _at_most(values, option: str, limit: int) -> None:
