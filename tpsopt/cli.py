@@ -368,10 +368,10 @@ def _band(text):
 
 
 def _sizes(text):
-    from tpsopt.design.problem import read_population
+    from tpsopt.design.problem import read_sizes
 
     try:
-        return read_population({"sizes": [float(v) for v in text.split(",")]}, "--population")["sizes"]
+        return read_sizes([float(v) for v in text.split(",")], "--population")
     except (ValueError, ConfigError) as exc:
         raise argparse.ArgumentTypeError(f"must be size factors from 0.5 to 2 separated by commas, like 0.9,1,1.1; "
                                          f"got {text!r}") from exc

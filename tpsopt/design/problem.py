@@ -384,14 +384,18 @@ def read_population(data, path="population") -> dict:
     if data is None:
         return {}
     check_keys(data, path, ("sizes",), required=("sizes",))
-    sizes = data["sizes"]
-    if not isinstance(sizes, list) or not 1 <= len(sizes) <= 20:
-        raise ConfigError(f"{path}.sizes", f"must be a list of 1 to 20 size factors of the finger's lengths, like "
+    return {"sizes": read_sizes(data["sizes"], f"{path}.sizes")}
+
+
+def read_sizes(sizes, path: str) -> tuple[float, ...]:
+    """Hand sizes: 1 to 20 distinct factors of the finger's lengths, each within ``RANGES['size']``."""
+    if not isinstance(sizes, list | tuple) or not 1 <= len(sizes) <= 20:
+        raise ConfigError(path, f"must be a list of 1 to 20 size factors of the finger's lengths, like "
                           f"[0.9, 1.0, 1.1]; got {show(sizes)}")
-    values = tuple(number(s, f"{path}.sizes[{k}]", within="size") for k, s in enumerate(sizes))
+    values = tuple(number(s, f"{path}[{k}]", within="size") for k, s in enumerate(sizes))
     if len(set(values)) != len(values):
-        raise ConfigError(f"{path}.sizes", "has a size twice")
-    return {"sizes": values}
+        raise ConfigError(path, "has a size twice")
+    return values
 
 
 def load_problem(path) -> Problem:

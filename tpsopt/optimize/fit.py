@@ -48,22 +48,28 @@ VERIFY_DEG = 1e-4  # the loading's angles and the program's agree within this at
 SCATTER_FLOOR = 1e-3  # deg, mm or N mm: finer than any instrument (noise-free data keep equal weights)
 
 
+# The values fit can estimate, by how their names begin or end, with their ranges' kinds.
+FITTABLE = (("stiffness_", "", "stiffness_Nmm_per_deg"), ("neutral_", "", "neutral_deg"), ("length_", "", "length_mm"),
+            ("", ".height_mm", "height_mm"), ("", ".width_mm", "width_mm"), ("", ".at_mm", "position_mm"),
+            ("", "friction", "friction"))
+
+
+def _range_kind(name: str) -> str | None:
+    """The ``RANGES`` kind of a value fit can estimate, or None."""
+    return next((kind for start, end, kind in FITTABLE if name.startswith(start) and name.endswith(end)), None)
+
+
 def fit_range(name: str, design) -> tuple[float, float]:
     """The physical range of a fitted value (``tpsopt.design.errors.RANGES``); a neutral angle
     stays below its joint's limit."""
-    if name.startswith("stiffness_"):
-        return RANGES["stiffness_Nmm_per_deg"]
-    if name.startswith("neutral_"):
+    kind = _range_kind(name)
+    if kind is None:
+        raise ConfigError(f"--fit {name}", "is not a value fit can estimate; allowed: stiffness_J_Nmm_per_deg, "
+                          "neutral_J_deg, length_P_mm, PULLEY.height_mm/width_mm/at_mm, friction coefficients")
+    if kind == "neutral_deg":
         joint = name.split("_")[1]
-        return RANGES["neutral_deg"][0], design.finger.limits_deg[JOINTS.index(joint)] - 0.5
-    if name.startswith("length_"):
-        return RANGES["length_mm"]
-    for suffix, kind in ((".height_mm", "height_mm"), (".width_mm", "width_mm"), (".at_mm", "position_mm"),
-                         ("friction", "friction")):
-        if name.endswith(suffix):
-            return RANGES[kind]
-    raise ConfigError(f"--fit {name}", "is not a value fit can estimate; allowed: stiffness_J_Nmm_per_deg, "
-                      "neutral_J_deg, length_P_mm, PULLEY.height_mm/width_mm/at_mm, friction coefficients")
+        return RANGES[kind][0], design.finger.limits_deg[JOINTS.index(joint)] - 0.5
+    return RANGES[kind]
 
 
 @dataclass
@@ -109,7 +115,7 @@ class _Model:
         missing = [k for k in self.keys if k not in names]
         if missing:
             raise ConfigError(f"--fit {missing[0]}", "is not a parameter of this design's model; allowed: "
-                              + ", ".join(n for n in names if _fittable(n)))
+                              + ", ".join(n for n in names if _range_kind(n)))
         self.start = {k: float(values[k]) for k in self.keys}
         self.ranges = [fit_range(k, design) for k in self.keys]
         self.scale = [max(abs(self.start[k]), 0.1 * (hi - lo), 1e-3) for k, (lo, hi) in zip(self.keys, self.ranges,
@@ -141,10 +147,10 @@ class _Model:
                 kinds.append("angle_deg")
         if d.stroke_mm is not None:
             tendon = next(t for t in self.layout.tendons if t.name == driven_tendon(self.layout, self.share))
-            unloaded = self.states[-1]
+            unloaded = self._length(tendon, self.states[-1])
             compliance = self.design.compliance_mm_per_N
             for t in d.tension_N:
-                stroke = self._length(tendon, unloaded) - self._length(tendon, self.state_of(t)) + compliance * t
+                stroke = unloaded - self._length(tendon, self.state_of(t)) + compliance * t
                 r.append(stroke - next(m_iter))
                 kinds.append("stroke_mm")
         for joint, (angles, _) in d.passive.items():
@@ -178,11 +184,6 @@ class _Model:
         for x, t, lock in zip(self.states, self.state_tensions(), locked, strict=True):
             out += residual(self.layout, self.params, ca.vertsplit(x), t, self.share, lock)
         return ca.vertcat(*out)
-
-
-def _fittable(name: str) -> bool:
-    return name.startswith(("stiffness_", "neutral_", "length_")) or name.endswith(
-        (".height_mm", ".width_mm", ".at_mm", "friction"))
 
 
 def fit(design, data, keys=None, solver_options=None) -> FitResult:

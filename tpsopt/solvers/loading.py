@@ -22,7 +22,7 @@ from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.statics import unloaded_guess
 from tpsopt.model.tendon import tendon_path
 from tpsopt.names import JOINTS, PHALANGES, bowstringing_column, locked_column, stress_column, theta_column
-from tpsopt.solvers.actuation import actuation_columns, summary_entries
+from tpsopt.solvers.actuation import actuation_columns, end_values, summary_entries
 from tpsopt.solvers.functions import (
     LOCK_TOLERANCE_RAD,
     Evaluators,
@@ -358,27 +358,30 @@ def tension_for_rof(result: LoadingResult, rof_deg: float) -> float | None:
     return float(high)
 
 
-def stroke_at(result: LoadingResult, tension_N: float) -> float:
+def stroke_at(result: LoadingResult, tension_N: float, run=None) -> float | None:
     """The driven tendon's stroke (mm) at a tension the loading passed: the equilibrium there,
-    solved from the recorded state of highest tension at most it (its locks held)."""
+    solved from the recorded state of highest tension at most it (its locks held); None if no
+    equilibrium is found there. ``run``: the loading's (planned once by the caller)."""
     below = np.flatnonzero(result.tensions_N <= tension_N + 1e-12)
     k = int(below[np.argmax(result.tensions_N[below])])
-    stroke = result.column("stroke_mm")
     if abs(result.tensions_N[k] - tension_N) <= 1e-12 * max(1.0, tension_N):
-        return float(stroke[k])
-    run = plan_loading(result.design).run
+        return float(result.column("stroke_mm")[k])
+    run = run or plan_loading(result.design).run
     x, r = run.solve(result.states[:, k], tension_N, result.locked[:, k].astype(float))
-    y = np.asarray(run.evaluators.outputs(x, run.p, tension_N, run.share))
+    if not r <= RESIDUAL_TOLERANCE:
+        return None
     names = run.evaluators.output_names
-    column = actuation_columns(run.layout, result.design, names,
-                               np.column_stack([result.outputs[: len(names), 0], y[:, 0]]), np.array([0.0, tension_N]),
-                               ("start", "at"))["stroke_mm"]
-    return float(column[1]) if r <= RESIDUAL_TOLERANCE else float("nan")
+    final = dict(zip(names, np.asarray(run.evaluators.outputs(x, run.p, tension_N, run.share)).ravel(), strict=True))
+    start = dict(zip(names, result.outputs[: len(names), 0], strict=True))
+    return float(end_values(run.layout, result.design.compliance_mm_per_N, result.design.loading.fds_share, start,
+                            final)["stroke_mm"])
 
 
 def strokes_for_rof(result: LoadingResult, tensions: dict) -> dict:
     """``stroke_for_rof_mm``: the driven tendon's stroke (mm) at each ROF level of ``tension_for_rof_N``."""
-    return {level: stroke_at(result, t) for level, t in tensions.items()}
+    run = plan_loading(result.design).run
+    found = {level: stroke_at(result, t, run) for level, t in tensions.items()}
+    return {level: s for level, s in found.items() if s is not None}
 
 
 def tensions_for_rof(result: LoadingResult) -> dict:

@@ -18,7 +18,7 @@ import numpy as np
 from tpsopt.design import requirements as catalogue
 from tpsopt.design.domain import Design, stiffness_band_corners, with_scenario
 from tpsopt.design.errors import ConfigError
-from tpsopt.design.problem import read_population
+from tpsopt.design.problem import read_sizes
 from tpsopt.design.requirements import meets
 from tpsopt.design.schema import read_band
 from tpsopt.design.spec import Spec, on_finger
@@ -180,7 +180,7 @@ def check(spec: Spec, design: Design, stiffness_band=None, suggest=True, sizes=N
     if not isinstance(design, Design):
         raise ConfigError("design", f"must be a Design (tpsopt.load_design); got {type(design).__name__}")
     stiffness_band = read_band(stiffness_band, "stiffness_band") if stiffness_band is not None else None
-    sizes = tuple(read_population({"sizes": list(sizes)}, "sizes")["sizes"]) if sizes is not None else ()
+    sizes = read_sizes(sizes, "sizes") if sizes is not None else ()
     scenarios = stiffness_band_corners(stiffness_band, sizes)
     base = on_finger(design, spec.finger)
     worst = _worst(spec, base, scenarios)
