@@ -26,7 +26,7 @@ finger:
 pulleys:
 - name: A2
   phalanx: proximal
-  at: 8.461136826
+  at: 8.461136826035998
   kind: annular
   height_mm: 0.5
   width_mm: 2.0
@@ -34,7 +34,7 @@ pulleys:
   friction: 0.2
 - name: A4
   phalanx: middle
-  at: 10.165140583
+  at: 10.165140583376747
   kind: annular
   height_mm: 0.5
   width_mm: 2.0
@@ -44,10 +44,10 @@ tendons:
   FDP:
     insertion:
       phalanx: distal
-      at: 8.132234482
+      at: 8.132234482384261
       height_mm: 0.5
       width_mm: 1.0
 loading:
-  tension_N: 11.500251093
+  tension_N: 11.500251093246476
   release: true
   steps: 200

@@ -25,14 +25,14 @@ finger:
 pulleys:
 - name: A2
   phalanx: proximal
-  at: 5.868191451
+  at: 5.868191450564896
   kind: annular
   height_mm: 0.2
   width_mm: 1.0
   depth_mm: 10.0
 - name: A4
   phalanx: middle
-  at: 5.176148262
+  at: 5.176148261865205
   kind: annular
   height_mm: 0.2
   width_mm: 1.0
@@ -41,7 +41,7 @@ tendons:
   FDP:
     insertion:
       phalanx: distal
-      at: 3.127729165
+      at: 3.1277291647669174
       height_mm: 0.5
       width_mm: 1.0
 loading:

@@ -25,28 +25,28 @@ finger:
 pulleys:
 - name: A2
   phalanx: proximal
-  at: 10.666493446
+  at: 10.666493446360304
   kind: annular
   height_mm: 0.5
   width_mm: 2.0
   depth_mm: 10.0
 - name: C1
   phalanx: proximal
-  at: 35.208699127
+  at: 35.20869912681901
   kind: flexible
   height_mm: 2.0
   width_mm: 1.0
   depth_mm: 10.0
 - name: A4
   phalanx: middle
-  at: 9.227718041
+  at: 9.227718041477882
   kind: annular
   height_mm: 0.5
   width_mm: 2.0
   depth_mm: 10.0
 - name: C3
   phalanx: middle
-  at: 15.108578747
+  at: 15.108578746975263
   kind: flexible
   height_mm: 2.0
   width_mm: 1.0
@@ -55,9 +55,9 @@ tendons:
   FDP:
     insertion:
       phalanx: distal
-      at: 4.729350332
+      at: 4.729350331594066
       height_mm: 0.5
       width_mm: 1.0
 loading:
-  tension_N: 9.500009345
+  tension_N: 9.500009344799501
   steps: 200

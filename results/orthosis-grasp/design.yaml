@@ -25,14 +25,14 @@ finger:
 pulleys:
 - name: A2
   phalanx: proximal
-  at: 15.779457783
+  at: 15.77945778256574
   kind: annular
   height_mm: 0.5
   width_mm: 4.0
   depth_mm: 10.0
 - name: A4
   phalanx: middle
-  at: 10.062247815
+  at: 10.06224781524308
   kind: annular
   height_mm: 0.5
   width_mm: 4.0
@@ -41,7 +41,7 @@ tendons:
   FDP:
     insertion:
       phalanx: distal
-      at: 5.51523759
+      at: 5.51523759003193
       height_mm: 0.5
       width_mm: 1.0
 loading:

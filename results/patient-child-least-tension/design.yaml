@@ -25,14 +25,14 @@ finger:
 pulleys:
 - name: A2
   phalanx: proximal
-  at: 8.499982468
+  at: 8.499982468164788
   kind: annular
   height_mm: 0.5
   width_mm: 1.0
   depth_mm: 10.0
 - name: A4
   phalanx: middle
-  at: 5.794294851
+  at: 5.794294850667371
   kind: annular
   height_mm: 0.5
   width_mm: 1.0
@@ -47,10 +47,10 @@ tendons:
   FDS:
     insertion:
       phalanx: middle
-      at: 12.634310502
+      at: 12.634310502222132
       height_mm: 0.5
       width_mm: 1.0
 loading:
-  tension_N: 7.292450713
-  fds_share: 0.479156173
+  tension_N: 7.292450712667103
+  fds_share: 0.4791561732060503
   steps: 200

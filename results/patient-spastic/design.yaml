@@ -32,21 +32,21 @@ pulleys:
   depth_mm: 10.0
 - name: C1
   phalanx: proximal
-  at: 35.093121609
+  at: 35.09312160864162
   kind: flexible
   height_mm: 2.0
   width_mm: 1.0
   depth_mm: 10.0
 - name: A4
   phalanx: middle
-  at: 12.171007312
+  at: 12.171007312257883
   kind: annular
   height_mm: 0.5
   width_mm: 1.0
   depth_mm: 10.0
 - name: C3
   phalanx: middle
-  at: 21.847598761
+  at: 21.847598761248946
   kind: flexible
   height_mm: 2.0
   width_mm: 1.0

@@ -54,7 +54,7 @@ tendons:
     preload_N: 2.0
     stiffness_N_per_mm: 0.5
     moment_arm_mm: 4.0
-    spool_ratio: 0.503448122
+    spool_ratio: 0.503448121667512
 loading:
   tension_N: 12.0
   steps: 200

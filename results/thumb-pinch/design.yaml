@@ -25,7 +25,7 @@ finger:
 pulleys:
 - name: A2
   phalanx: proximal
-  at: 15.971352562
+  at: 15.971352561727432
   kind: annular
   height_mm: 0.5
   width_mm: 1.0
@@ -45,7 +45,7 @@ tendons:
       height_mm: 0.5
       width_mm: 1.0
 loading:
-  tension_N: 15.194527671
+  tension_N: 15.194527671104378
   steps: 200
 object:
   kind: cylinder

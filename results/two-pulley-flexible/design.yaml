@@ -25,30 +25,30 @@ finger:
 pulleys:
 - name: A2
   phalanx: proximal
-  at: 14.279457757
+  at: 14.279457756611258
   kind: annular
   height_mm: 0.5
   width_mm: 1.0
   depth_mm: 10.0
 - name: C1
   phalanx: proximal
-  at: 35.599502819
+  at: 35.59950281932974
   kind: flexible
-  height_mm: 1.556956384
+  height_mm: 1.556956383839872
   width_mm: 1.0
   depth_mm: 10.0
 - name: A4
   phalanx: middle
-  at: 8.790315106
+  at: 8.790315106453445
   kind: annular
   height_mm: 0.5
   width_mm: 1.0
   depth_mm: 10.0
 - name: C3
   phalanx: middle
-  at: 21.233757636
+  at: 21.233757636497348
   kind: flexible
-  height_mm: 1.676127612
+  height_mm: 1.6761276119190702
   width_mm: 1.0
   depth_mm: 10.0
 tendons:
