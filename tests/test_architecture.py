@@ -26,7 +26,7 @@ from tests.conftest import PROBLEMS, ROOT
 
 PACKAGE = ROOT / "tpsopt"
 LAYERS = {"names": 0, "control": 0, "settings": 0, "files": 0, "design": 1, "model": 1, "solvers": 2, "specs": 3,
-          "optimize": 3, "studies": 4, "output": 5, "cli": 6, "__init__": 6, "__main__": 6}
+          "optimize": 3, "studies": 4, "output": 5, "explore": 5, "cli": 6, "__init__": 6, "__main__": 6}
 # radon's cyclomatic complexity, the issue's limit
 MAX_COMPLEXITY = 15
 
@@ -103,6 +103,20 @@ def test_each_requirement_key_is_spelled_in_at_most_two_files():
         files = sorted(str(p.relative_to(ROOT)) for p, text in texts.items() if key in text)
         assert "tpsopt/design/requirements.py" not in files or len(files) <= 2, f"{key}: {files}"
         assert len(files) <= 2, f"{key} is spelled in {len(files)} files: {', '.join(files)}"
+
+
+def test_only_the_explorers_page_and_server_know_bokeh():
+    """Bokeh (the explorer's web library) is imported by ``tpsopt.explore.page`` (its models) and
+    ``tpsopt.explore.server`` (its server) only; everything the page shows comes from plain modules."""
+    importers = sorted(str(p.relative_to(ROOT)) for p in PACKAGE.rglob("*.py")
+                       if any(isinstance(n, ast.Import | ast.ImportFrom) and
+                              any(name.split(".")[0] == "bokeh" for name in _names(n))
+                              for n in ast.walk(ast.parse(p.read_text()))))
+    assert importers == ["tpsopt/explore/page.py", "tpsopt/explore/server.py"]
+
+
+def _names(node) -> list[str]:
+    return [node.module or ""] if isinstance(node, ast.ImportFrom) else [a.name for a in node.names]
 
 
 def test_settings_from_the_environment_are_read_in_one_module():

@@ -16,7 +16,7 @@ from tpsopt import settings
 from tpsopt.control import Interrupted, interruptible
 from tpsopt.design.errors import LIMITS, RANGES, ConfigError
 from tpsopt.design.schema import load_design
-from tpsopt.files import WriteError, is_special
+from tpsopt.files import WriteError, is_special, safe_name
 from tpsopt.output.atomic import json_text
 
 
@@ -280,7 +280,7 @@ def _run_solve(args) -> int:
     from tpsopt.output.text import format_solve
 
     problem = load_problem(args.problem)
-    out = _writable_folder(args.out or Path("results") / _folder_name(problem.name), "--out")
+    out = _writable_folder(args.out or Path("results") / safe_name(problem.name), "--out")
     result = solve(problem, progress=None if args.json else _Progress("starts"))
     if result.succeeded:
         from tpsopt.output.folders import write_solve
@@ -299,11 +299,6 @@ def _run_solve(args) -> int:
         print(f"error: {problem.name}: no verified optimum{kept}", file=sys.stderr)
         return 3
     return 0
-
-
-def _folder_name(name: str) -> str:
-    # no separators, and no leading dots (``..``, ``.x``): a results folder stays inside results/
-    return "".join(c if c.isalnum() or c in "-_." else "-" for c in name).strip("-.") or "problem"
 
 
 # pareto
@@ -340,7 +335,7 @@ def _run_pareto(args) -> int:
         vary = problem.pareto["vary"]
     else:
         raise UsageError("--vary: give a bound to sweep (or a pareto: {vary: ...} block in the problem file)")
-    out = _writable_folder(args.out or Path("results") / _folder_name(problem.name) / "pareto", "--out")
+    out = _writable_folder(args.out or Path("results") / safe_name(problem.name) / "pareto", "--out")
     result = pareto(problem, vary, progress=_Progress("points", "point"))
     if result.table["verified"].any():
         from tpsopt.output.folders import write_pareto
@@ -573,7 +568,7 @@ def _run_sweep(args) -> int:
         raise UsageError(f"--chunk-size: must be from 1 to 100000; got {args.chunk_size}")
     if args.workers is not None and not 1 <= args.workers <= 1024:
         raise UsageError(f"--workers: must be from 1 to 1024; got {args.workers}")
-    out = _writable_folder(args.out or Path("results") / "sweeps" / _folder_name(sweep.name), "--out")
+    out = _writable_folder(args.out or Path("results") / "sweeps" / safe_name(sweep.name), "--out")
     summary = run_sweep(sweep, out, args.workers, args.scheduler, args.chunk_size,
                         progress=_Progress("designs", "design"))
     print(json_text(summary) if args.json else format_sweep(summary))
@@ -628,6 +623,54 @@ def _run_compile(args) -> int:
     return 0
 
 
+# explore
+
+
+def _port(text):
+    try:
+        port = int(text)
+    except ValueError:
+        port = -1
+    if not 0 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"must be a port number from 0 (a free one) to 65535; got {text!r}")
+    return port
+
+
+def _setup_explore(p):
+    p.add_argument("file", help="design or problem file (YAML): a problem's free values get the sliders")
+    p.add_argument("--port", type=_port, default=0, help="port on 127.0.0.1 (default: a free one)")
+    p.add_argument("--no-browser", action="store_true", help="print the URL only; do not open a browser")
+    p.add_argument("--spec", type=Path, help="spec file whose requirements a design is shown against (and checked "
+                                             "against on request)")
+    p.add_argument("--out", type=Path, help="folder the page's saves go to (default results/<name>/explore/)")
+
+
+def _run_explore(args) -> int:
+    from tpsopt.design.schema import read_yaml
+    from tpsopt.explore.evaluation import Source
+
+    data = read_yaml(args.file, "design or problem")
+    spec = None
+    if args.spec is not None:
+        from tpsopt.design.spec import load_spec
+
+        spec = load_spec(args.spec)
+    if isinstance(data, dict) and "objective" in data:
+        from tpsopt.design.problem import load_problem
+
+        if spec is not None:
+            raise UsageError("--spec: a problem file's constraints are its requirements (or its constraints.spec); "
+                             "give --spec with a design file")
+        problem = load_problem(args.file)
+        source = Source(problem.design, problem, path=str(args.file))
+    else:
+        source = Source(load_design(args.file), spec=spec, path=str(args.file))
+    out = _writable_folder(args.out or Path("results") / safe_name(source.name) / "explore", "--out")
+    from tpsopt.explore.server import serve
+
+    return serve(source, out, args.port, browser=not args.no_browser)
+
+
 COMMANDS = {
     "solve": (_setup_solve, _run_solve, "optimise a design with IPOPT and verify it by loading simulation"),
     "pareto": (_setup_pareto, _run_pareto, "trade-off fronts: sweep constraint bounds, each point solved and verified"),
@@ -643,6 +686,8 @@ COMMANDS = {
     "compile": (_setup_compile, _run_compile, "compile the loading of designs' layouts ahead of time (cached on disk)"),
     "requirements": (_setup_requirements, _run_requirements, "the requirements and objectives solve, check, pareto "
                      "and sweep know"),
+    "explore": (_setup_explore, _run_explore, "a live design explorer in the browser: sliders over the design, its "
+                "views and margins redrawn on every change"),
 }
 
 

@@ -55,6 +55,11 @@ def interruptible():
         _pending.clear()
 
 
+def pending() -> int | None:
+    """The signal recorded since the run started, if any (a server loop polls this)."""
+    return _pending[0] if _pending else None
+
+
 def checkpoint() -> None:
     """Raise :class:`Interrupted` if a signal arrived since the run started."""
     if _pending:

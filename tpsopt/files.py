@@ -25,6 +25,12 @@ def umask() -> int:
     return mask
 
 
+def safe_name(name: str) -> str:
+    """A design's or problem's name as a file or folder name: letters, digits and ``-_.`` only,
+    no leading dots (``..``, ``.x``), so that it stays inside the folder it is written to."""
+    return "".join(c if c.isalnum() or c in "-_." else "-" for c in name).strip("-.") or "problem"
+
+
 def is_special(path: Path) -> bool:
     """Whether ``path`` is an existing device, FIFO or socket (written to, not replaced)."""
     try:

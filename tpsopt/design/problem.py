@@ -168,9 +168,12 @@ def read_constraints(data, objective: Objective | None = None, path="constraints
     return out
 
 
-def read_starts(data, path="starts") -> dict:
+def read_starts(data, path="starts", free=()) -> dict:
+    """``starts``: random ``count`` and ``seed``, the P/C/D ``grid``, the ``screen`` size, and
+    ``values``: starts given as free values by key path (tried first; ``explore`` saves its design
+    as one)."""
     data = {} if data is None else data
-    check_keys(data, path, ("count", "seed", "grid", "screen"))
+    check_keys(data, path, ("count", "seed", "grid", "screen", "values"))
     count = whole(data.get("count", 4), f"{path}.count", 0, LIMITS["starts"])
     out = {}
     if "screen" in data:
@@ -179,7 +182,23 @@ def read_starts(data, path="starts") -> dict:
     grid = data.get("grid", True)
     if not isinstance(grid, bool):
         raise ConfigError(f"{path}.grid", f"must be true or false; got {show(grid)}")
+    if "values" in data:
+        out["values"] = read_start_values(data["values"], f"{path}.values", free)
     return {"count": count, "seed": seed, "grid": grid, **out}
+
+
+def read_start_values(data, path: str, free) -> tuple[dict, ...]:
+    """Given starts: a list of mappings from free values' key paths to numbers within their bounds."""
+    bounds = {fv.path: (fv.low, fv.high) for fv in free}
+    if not isinstance(data, list) or not 1 <= len(data) <= LIMITS["starts"]:
+        raise ConfigError(path, f"must be a list of starts, each a mapping of free values by key path, like "
+                          f"[{{{next(iter(bounds), 'pulleys[0].at')}: 12.0}}]; got {show(data)}")
+    out = []
+    for k, start in enumerate(data):
+        check_keys(start, f"{path}[{k}]", tuple(bounds))
+        out.append({key: number(v, f"{path}[{k}].{key}", minimum=bounds[key][0], maximum=bounds[key][1])
+                    for key, v in start.items()})
+    return tuple(out)
 
 
 def read_vary(data, path) -> dict:
@@ -374,7 +393,7 @@ def read_problem(data, *, name="problem", source="") -> Problem:
     pareto = {"vary": read_vary(pareto["vary"], "pareto.vary")} if pareto else {}
     _check_needs(design, objective, constraints, pareto)
     return Problem(design.name, design, tuple(free), objective, constraints, dict(solver),
-                   read_starts(data.get("starts")), source, robust, pareto)
+                   read_starts(data.get("starts"), free=free), source, robust, pareto)
 
 
 def read_population(data, path="population") -> dict:

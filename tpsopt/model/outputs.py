@@ -23,12 +23,16 @@ from tpsopt.model.tendon import path_length, pulley_segments, q_index, spanning_
 from tpsopt.names import JOINTS, PHALANGES, bowstringing_column, stress_column, theta_column
 
 
-def clamped_distance(point, start, end):
-    """Distance from ``point`` to the segment [start, end], mm."""
+def chord_foot(point, start, end):
+    """The point of the segment [start, end] nearest ``point`` (mm)."""
     along = bk.sub(end, start)
     t = bk.clip(bk.dot(bk.sub(point, start), along) / bk.dot(along, along), 0.0, 1.0)
-    foot = bk.add(start, bk.scale(along, t))
-    return bk.norm(bk.sub(point, foot))
+    return bk.add(start, bk.scale(along, t))
+
+
+def clamped_distance(point, start, end):
+    """Distance from ``point`` to the segment [start, end], mm."""
+    return bk.norm(bk.sub(point, chord_foot(point, start, end)))
 
 
 def _select(condition, point, other):

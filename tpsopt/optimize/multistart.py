@@ -214,10 +214,11 @@ def adopt_screened(program: Program, candidate: screening.Candidate, bounds=None
 
 
 def start_specs(space: DesignSpace, screened: screening.Screen | None = None) -> list[Start]:
-    """The multi-start: the P/C/D grid of coded positions (or the file's start), random starts,
-    then the screen's candidates."""
+    """The multi-start: the given starts (``starts.values``), the P/C/D grid of coded positions (or
+    the file's start), random starts, then the screen's candidates."""
     problem = space.problem
-    specs = [Start(f"grid {'-'.join(g.values())}", g) for g in grid_starts(problem)] or [Start("start", {})]
+    specs = [Start(f"given {k + 1}", dict(v)) for k, v in enumerate(problem.starts.get("values", ()))]
+    specs += [Start(f"grid {'-'.join(g.values())}", g) for g in grid_starts(problem)] or [Start("start", {})]
     specs += [Start(f"random {k + 1}", values, start_design=design)
               for k, (values, design) in enumerate(random_starts(space))]
     for k, c in enumerate(screened.starts if screened else []):

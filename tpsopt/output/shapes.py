@@ -13,6 +13,7 @@ from tpsopt.design.domain import Design
 from tpsopt.model.contact import contact_forces
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.loads import load_point
+from tpsopt.model.outputs import chord_foot, spanning_chord
 from tpsopt.model.tendon import tendon_path
 from tpsopt.names import JOINTS, bowstringing_column, load_parameter
 from tpsopt.solvers.model_inputs import layout_of, parameters_of
@@ -26,7 +27,8 @@ def finger_shapes(design: Design, state, row) -> dict:
     ``pulleys`` (dicts with base, tip corners, kind, taut), ``tendons`` (name to polyline),
     ``insertions`` (segments), ``ground`` (point), ``labels`` (joint name, position, text),
     ``loads`` ((point, force N) per external load), ``extensor`` (a dorsal polyline or None) and
-    ``object`` (kind, position, size, and its ``pushes`` (point, force N) on the phalanges, or None).
+    ``object`` (kind, position, size, and its ``pushes`` (point, force N) on the phalanges, or None),
+    ``bowstrings`` ((joint, tendon, joint centre, nearest chord point, distance mm) per spanned joint).
     """
     layout = layout_of(design)
     params = parameters_of(design)
@@ -65,10 +67,26 @@ def finger_shapes(design: Design, state, row) -> dict:
             text += f", Bw {row[f'bowstringing_{joint}_mm']:.1f} mm"
         labels.append((joint, np.array(geometry.joints[j]), text))
     loads, extensor, grasped = _beyond_the_paper(layout, params, state, geometry, design)
-    return {"object": grasped, "bones": bones, "flexures": flexures, "joints": [np.array(z) for z in geometry.joints],
-            "pulleys": pulleys, "tendons": tendons, "insertions": insertions,
+    return {"bowstrings": _bowstrings(layout, geometry, design, row), "object": grasped, "bones": bones,
+            "flexures": flexures, "joints": [np.array(z) for z in geometry.joints], "pulleys": pulleys,
+            "tendons": tendons, "insertions": insertions,
             "ground": np.array(geometry.ground), "labels": labels, "loads": loads, "extensor": extensor,
             "tension_N": float(row["tension_N"]), "rof_deg": float(row["rof_deg"])}
+
+
+def _bowstrings(layout, geometry, design, row) -> list[tuple]:
+    """Each tendon's bowstringing at each joint it spans, as the model measures it (``tpsopt.model.outputs``):
+    (joint, tendon, joint centre, the nearest point of the spanning chord, distance mm)."""
+    taut = {i: bool(row.get(f"taut_{design.pulleys[i].name}", 1.0)) for i in layout.flexible}
+    out = []
+    for t in layout.tendons:
+        path = tendon_path(t, geometry)
+        for j, joint in enumerate(JOINTS):
+            if layout.spans(t, j):
+                z = np.array(geometry.joints[j])
+                foot = np.array(chord_foot(z, *spanning_chord(path, j, taut)))
+                out.append((joint, t.name, z, foot, float(np.linalg.norm(foot - z))))
+    return out
 
 
 def _beyond_the_paper(layout, params, state, geometry, design):
