@@ -13,8 +13,6 @@ every change makes a new design. The issue's aim: median under 100 ms, 95th perc
 
 from __future__ import annotations
 
-import os
-import shutil
 import signal
 import statistics
 import sys
@@ -24,10 +22,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from tests.explorer import ExplorerProcess  # noqa: E402
+from tests.explorer import CHROMIUM, FLAGS, ExplorerProcess  # noqa: E402
 
-FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-         "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 ONE_CHANGE = """async ([name, value]) => {
     const doc = Bokeh.documents[0];
     const slider = doc.get_model_by_name(name), headline = doc.get_model_by_name("rof");
@@ -67,8 +63,7 @@ def main() -> None:
     from playwright.sync_api import sync_playwright
 
     changes = int(sys.argv[1]) if len(sys.argv) > 1 else 200
-    chromium = os.environ.get("TPSOPT_CHROMIUM") or shutil.which("chromium")
-    if chromium is None:
+    if CHROMIUM is None:
         sys.exit("no Chromium found (Debian: apt-get install chromium)")
     cases = [("Table 2 row 3, CD~-CD~-C (design file)", ROOT / "problems/paper/table2/row03.yaml", "slider:A2.at_mm",
               5.0, 30.0),
@@ -78,7 +73,7 @@ def main() -> None:
     print("| explorer on | median (ms) | 95th percentile (ms) | max (ms) |")
     print("|---|---|---|---|")
     with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=chromium, args=FLAGS)
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
         for label, file, slider, low, high in cases:
             t = sorted(latencies(browser, file, slider, low, high, changes))
             p95 = t[min(len(t) - 1, int(0.95 * len(t)))]

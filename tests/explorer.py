@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import os
 import queue
 import re
+import shutil
 import subprocess
 import sys
 import threading
@@ -11,6 +13,11 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 URL = re.compile(r"at (http://127\.0\.0\.1:\d+/)")
+# The system's Chromium (Debian's package), never a downloaded browser; TPSOPT_CHROMIUM names another.
+CHROMIUM = os.environ.get("TPSOPT_CHROMIUM") or shutil.which("chromium") or shutil.which("chromium-browser")
+# The flags the machine's probe starts Chromium with: no connections of its own to the network.
+FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+         "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 
 
 class ExplorerProcess:

@@ -33,8 +33,7 @@ ROW3 = PROBLEMS / "paper" / "table2" / "row03.yaml"
 
 @pytest.fixture(scope="module")
 def orthosis():
-    problem = load_problem(ORTHOSIS)
-    return Source(problem.design, problem, path=str(ORTHOSIS))
+    return Source.from_file(ORTHOSIS)
 
 
 # controls
@@ -249,6 +248,7 @@ def test_explore_stops_cleanly_on_a_signal(tmp_path, sig, status):
     (["nothing.yaml"], "error: nothing.yaml: no such file"),
     ([ORTHOSIS, "--port", "70000"], "error: argument --port: must be a port number from 0"),
     ([ORTHOSIS, "--spec", PROBLEMS / "specs" / "orthosis-grasp.yaml"], "error: --spec: a problem file's"),
+    ([PROBLEMS / "specs" / "orthosis-grasp.yaml"], "error: requirements: a design file has no requirements"),
 ])
 def test_bad_input_is_one_line_and_exit_2(args, message, capsys):
     from tpsopt.cli import main

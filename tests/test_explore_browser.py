@@ -12,29 +12,24 @@ from __future__ import annotations
 import json
 import os
 import re
-import shutil
 import signal
 from pathlib import Path
 
 import pytest
 
 from tests.conftest import PROBLEMS
-from tests.explorer import ExplorerProcess
+from tests.explorer import CHROMIUM, FLAGS, ExplorerProcess
 from tpsopt.design.problem import load_problem
 from tpsopt.design.schema import load_design
 from tpsopt.optimize.space import DesignSpace
 from tpsopt.solvers.simulation import simulate
 
 playwright = pytest.importorskip("playwright.sync_api", reason="Playwright for Python is not installed")
-CHROMIUM = os.environ.get("TPSOPT_CHROMIUM") or shutil.which("chromium") or shutil.which("chromium-browser")
 pytestmark = [pytest.mark.slow,
               pytest.mark.skipif(CHROMIUM is None, reason="no Chromium found (Debian: apt-get install chromium)")]
 
 ORTHOSIS = PROBLEMS / "orthosis.yaml"
 GOLDEN = Path(__file__).parent / "data" / "golden" / "solve.json"
-# The flags the machine's probe starts Chromium with: no connections of its own to the network.
-FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-         "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 WAIT_MS = 120_000
 MODEL = "name => window.Bokeh && Bokeh.documents.length ? Bokeh.documents[0].get_model_by_name(name) : null"
 
@@ -225,3 +220,23 @@ def test_screenshot_of_the_explorer_on_the_orthosis_problem(page, tmp_path):
         folder = Path(os.environ["TPSOPT_SCREENSHOT_DIR"])
         folder.mkdir(parents=True, exist_ok=True)
         (folder / "explorer.png").write_bytes(shot)
+
+
+def test_a_design_checked_against_a_spec_shows_checks_report(browser, tmp_path):
+    """A design file with ``--spec``: the margins are the spec's, and "Check against" prints what
+    ``check`` prints for that design (the reference), suggestions included."""
+    from tpsopt.design.spec import load_spec
+    from tpsopt.output.text import format_check
+    from tpsopt.specs.check import check
+
+    design, spec = PROBLEMS / "paper" / "table2" / "row04.yaml", PROBLEMS / "specs" / "orthosis-grasp.yaml"
+    proc = ExplorerProcess(design, "--spec", spec, "--out", tmp_path / "out")
+    try:
+        page = Page(browser, proc.url)
+        expected = format_check(check(load_spec(spec), load_design(design)))
+        page.page.locator(".tpsopt-check button").click()
+        assert page.wait_text("report", expected.splitlines()[0]) == expected
+        assert page.foreign == []
+        page.close()
+    finally:
+        assert proc.stop(signal.SIGINT)[0] == 130

@@ -381,6 +381,17 @@ def _setup_check(p):
     p.add_argument("--population", type=_sizes, metavar="SIZES",
                    help="check the worst case over hand sizes, factors of the finger's lengths, like 0.9,1,1.1 (the "
                         "same layout on each; positions scale with their phalanx)")
+    p.add_argument("--hand-lengths", type=_lengths, metavar="MM", dest="hand_lengths",
+                   help="check the worst case over these hand lengths, mm, like 162,182,202 (a finger from a hand, "
+                        "finger.hand; the same layout on each)")
+
+
+def _lengths(text):
+    try:
+        return [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be hand lengths in mm separated by commas, like 162,182,202; got "
+                                         f"{text!r}") from None
 
 
 def _run_check(args) -> int:
@@ -390,8 +401,15 @@ def _run_check(args) -> int:
 
     spec = load_spec(args.spec)
     design = load_design(args.design)
+    sizes = args.population
+    if args.hand_lengths is not None:
+        from tpsopt.design.problem import hand_sizes
+
+        if sizes is not None:
+            raise UsageError("--hand-lengths: give it or --population (size factors), not both")
+        sizes = hand_sizes(args.hand_lengths, "--hand-lengths", design)["sizes"]
     try:
-        result = check(spec, design, stiffness_band=args.stiffness_band, sizes=args.population)
+        result = check(spec, design, stiffness_band=args.stiffness_band, sizes=sizes)
     except RuntimeError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
@@ -646,25 +664,14 @@ def _setup_explore(p):
 
 
 def _run_explore(args) -> int:
-    from tpsopt.design.schema import read_yaml
     from tpsopt.explore.evaluation import Source
 
-    data = read_yaml(args.file, "design or problem")
     spec = None
     if args.spec is not None:
         from tpsopt.design.spec import load_spec
 
         spec = load_spec(args.spec)
-    if isinstance(data, dict) and "objective" in data:
-        from tpsopt.design.problem import load_problem
-
-        if spec is not None:
-            raise UsageError("--spec: a problem file's constraints are its requirements (or its constraints.spec); "
-                             "give --spec with a design file")
-        problem = load_problem(args.file)
-        source = Source(problem.design, problem, path=str(args.file))
-    else:
-        source = Source(load_design(args.file), spec=spec, path=str(args.file))
+    source = Source.from_file(args.file, spec)
     out = _writable_folder(args.out or Path("results") / safe_name(source.name) / "explore", "--out")
     from tpsopt.explore.server import serve
 

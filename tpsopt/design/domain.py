@@ -94,6 +94,11 @@ class Finger:
     joint_model: str = "pin"  # "pin": the paper's 1R joint at the flexure centre; "arc": constant curvature
     ground_friction: float | None = None  # the tendon on the ground pulley; None: no friction model
     extension_limits_deg: tuple[float, float, float] | None = None  # hyperextension stops; None: none
+    # Where the lengths came from (``finger.hand``, ``finger.digit``; tpsopt.design.anthropometry):
+    # the hand's length and breadth, mm, and the digit; None for a finger given by its lengths.
+    hand_length_mm: float | None = None
+    hand_breadth_mm: float | None = None
+    digit: str | None = None
 
     def bone_span_mm(self, phalanx: int) -> tuple[float, float]:
         """Where bone is on a phalanx, between its flexures: mm from its proximal joint."""
@@ -387,6 +392,8 @@ def _finger_yaml(f: Finger) -> dict:
         **({"joint_model": f.joint_model} if f.joint_model != "pin" else {}),
         **({"ground_friction": f.ground_friction} if f.ground_friction is not None else {}),
         **({"extension_limits_deg": list(f.extension_limits_deg)} if f.extension_limits_deg else {}),
+        **({"hand": {"length_mm": f.hand_length_mm, **({"breadth_mm": f.hand_breadth_mm} if f.hand_breadth_mm else {})},
+            "digit": f.digit} if f.hand_length_mm else {}),
     }
 
 
@@ -732,7 +739,13 @@ def with_size(design: Design, scale: float) -> Design:
     stiffnesses and angles kept): one layout on another hand size."""
     if scale == 1.0:
         return design
-    return design.with_values({k: v * scale for k, v in design.values().items() if scales_with_size(k)})
+    scaled = design.with_values({k: v * scale for k, v in design.values().items() if scales_with_size(k)})
+    f = scaled.finger
+    if f.hand_length_mm is None:
+        return scaled
+    hand = {"hand_length_mm": f.hand_length_mm * scale,
+            "hand_breadth_mm": f.hand_breadth_mm * scale if f.hand_breadth_mm else None}
+    return replace(scaled, finger=replace(f, **hand))
 
 
 def with_scenario(design: Design, scenario) -> Design:

@@ -61,6 +61,8 @@ RANGES = {
     "spool_ratio": (0.0, 100.0),          # the extensor's spool radius over the flexor's (above 0)
     "fraction": (0.0, 1.0),               # a position along a phalanx, of its length
     "size": (0.5, 2.0),                   # a hand size: a factor of the finger's lengths
+    "hand_length_mm": (80.0, 300.0),      # wrist crease to the middle fingertip (a child's hand to the largest adult's)
+    "hand_breadth_mm": (40.0, 150.0),     # across the metacarpal heads
     "stroke_mm": (1e-3, 1000.0),          # an actuator's stroke
     "theta_deg_min": (-30.0, 180.0),
     "friction": (0.0, 2.0),          # Coulomb coefficient of a tendon on a pulley

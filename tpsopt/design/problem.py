@@ -10,7 +10,7 @@ from pathlib import Path
 from tpsopt.design import keypaths
 from tpsopt.design import requirements as catalogue
 from tpsopt.design.domain import INSERTION_DEFAULTS, PULLEY_DEFAULTS, Design, check_on_bone
-from tpsopt.design.errors import LIMITS, ConfigError, check_keys, choice, number, show, whole
+from tpsopt.design.errors import LIMITS, RANGES, ConfigError, check_keys, choice, number, show, whole
 from tpsopt.design.requirements import Objective
 from tpsopt.design.schema import DESIGN_KEYS, placement_mm, read_band, read_design, read_yaml
 from tpsopt.design.spec import load_spec, on_finger, read_joints, read_limits, read_posture
@@ -387,7 +387,7 @@ def read_problem(data, *, name="problem", source="") -> Problem:
     robust = data.get("robust") or {}
     check_keys(robust, "robust", ("stiffness_band",))
     robust = {"stiffness_band": read_band(robust["stiffness_band"], "robust.stiffness_band")} if robust else {}
-    robust.update(read_population(data.get("population")))
+    robust.update(read_population(data.get("population"), design=design))
     pareto = data.get("pareto") or {}
     check_keys(pareto, "pareto", ("vary",), required=("vary",) if pareto else ())
     pareto = {"vary": read_vary(pareto["vary"], "pareto.vary")} if pareto else {}
@@ -396,14 +396,75 @@ def read_problem(data, *, name="problem", source="") -> Problem:
                    read_starts(data.get("starts"), free=free), source, robust, pareto)
 
 
-def read_population(data, path="population") -> dict:
-    """``population: {sizes: [0.9, 1.0, 1.1]}``: the hand sizes the design must serve, as scale
-    factors of its finger's lengths (``tpsopt.design.domain.with_size``), 0.5 to 2, at most 20;
-    crossed with ``robust.stiffness_band`` where both are given. {} without one."""
+def read_population(data, path="population", design: Design | None = None) -> dict:
+    """The hand sizes a design must serve: ``population: {sizes: [0.9, 1.0, 1.1]}``, scale factors of
+    its finger's lengths (``tpsopt.design.domain.with_size``), or ``population: {hand_length_mm: ...}``
+    for a finger from a hand (``finger.hand``): a list of hand lengths (mm), or a stated
+    distribution, ``{normal: {mean: 182, sd: 12}, percentiles: [5, 50, 95]}`` or ``{normal: ...}``
+    / ``{uniform: {low: 160, high: 205}}`` with ``samples: N, seed: S``. 1 to 20 sizes, 0.5 to 2
+    times the design's; crossed with ``robust.stiffness_band`` where both are given. {} without one."""
     if data is None:
         return {}
-    check_keys(data, path, ("sizes",), required=("sizes",))
-    return {"sizes": read_sizes(data["sizes"], f"{path}.sizes")}
+    check_keys(data, path, ("sizes", "hand_length_mm"))
+    if len(data) != 1:
+        raise ConfigError(path, "give sizes (factors of the finger's lengths) or hand_length_mm (mm), not both")
+    if "sizes" in data:
+        return {"sizes": read_sizes(data["sizes"], f"{path}.sizes")}
+    return hand_sizes(data["hand_length_mm"], f"{path}.hand_length_mm", design)
+
+
+def hand_sizes(data, where: str, design: Design | None) -> dict:
+    """Hand lengths (``read_hand_lengths``) as size factors of the design's hand (``finger.hand``):
+    ``{"sizes": ..., "hand_lengths_mm": ...}``; ``where`` names the value in errors."""
+    base = design.finger.hand_length_mm if design is not None else None
+    if base is None:
+        raise ConfigError(where, "needs a finger from a hand (finger: {hand: {length_mm: ...}, digit: ...}); for "
+                          "another finger give size factors (population.sizes, --population)")
+    lengths = read_hand_lengths(data, where)
+    low, high = RANGES["size"]
+    for k, length in enumerate(lengths):
+        if not low <= length / base <= high:
+            raise ConfigError(f"{where}[{k}]", f"must be {low:g} to {high:g} times the design's hand "
+                              f"({base:g} mm): {low * base:.0f} to {high * base:.0f} mm; got {length:.1f}")
+    return {"sizes": read_sizes([length / base for length in lengths], where), "hand_lengths_mm": lengths}
+
+
+def read_hand_lengths(data, path: str) -> tuple[float, ...]:
+    """Hand lengths (mm): a list, or a normal or uniform distribution's percentiles or seeded samples
+    (``tpsopt.design.anthropometry``); each within ``RANGES['hand_length_mm']``."""
+    values = data if isinstance(data, list | tuple) else _distribution_lengths(data, path)
+    if not isinstance(values, list | tuple) or not 1 <= len(values) <= 20:
+        raise ConfigError(path, f"must be 1 to 20 hand lengths (mm), like [170, 189, 205]; got {show(values)}")
+    return tuple(number(v, f"{path}[{k}]", within="hand_length_mm") for k, v in enumerate(values))
+
+
+def _distribution_lengths(data, path: str) -> tuple[float, ...]:
+    """``{normal: {mean, sd}, percentiles: [...]}`` or ``{normal | uniform: ..., samples: N, seed: S}``."""
+    from tpsopt.design import anthropometry
+
+    check_keys(data, path, ("normal", "uniform", "percentiles", "samples", "seed"))
+    kinds = [k for k in ("normal", "uniform") if k in data]
+    if len(kinds) != 1:
+        raise ConfigError(path, "give one distribution, normal: {mean: ..., sd: ...} or uniform: {low: ..., "
+                          "high: ...} (mm), with percentiles: [...] (normal) or samples: N and seed: S")
+    kind = kinds[0]
+    keys = ("mean", "sd") if kind == "normal" else ("low", "high")
+    check_keys(data[kind], f"{path}.{kind}", keys, required=keys)
+    parameters = {k: number(data[kind][k], f"{path}.{kind}.{k}", positive=True) for k in keys}
+    if kind == "uniform" and not parameters["low"] < parameters["high"]:
+        raise ConfigError(f"{path}.uniform", "needs low < high")
+    if ("percentiles" in data) == ("samples" in data):
+        raise ConfigError(path, "give percentiles: [5, 50, 95] or samples: N (with seed: S), one of them")
+    if "samples" in data:
+        seed = whole(data.get("seed", 0), f"{path}.seed", 0, 2**32 - 1)
+        return anthropometry.sampled(kind, parameters, whole(data["samples"], f"{path}.samples", 1, 20), seed)
+    if kind != "normal":
+        raise ConfigError(f"{path}.percentiles", "are of a normal distribution; for uniform give samples")
+    shares = data["percentiles"]
+    if not isinstance(shares, list) or not shares:
+        raise ConfigError(f"{path}.percentiles", f"must be a list of percentiles, like [5, 50, 95]; got {show(shares)}")
+    shares = [number(p, f"{path}.percentiles[{k}]", minimum=0.1, maximum=99.9) for k, p in enumerate(shares)]
+    return anthropometry.normal_percentiles(parameters["mean"], parameters["sd"], shares)
 
 
 def read_sizes(sizes, path: str) -> tuple[float, ...]:

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import yaml
 
+from tpsopt.design.anthropometry import DIGITS, digit_lengths_mm, similarity_scale
 from tpsopt.design.domain import (
     ACTUATOR_FIELDS,
     CONTROLS,
@@ -61,7 +62,8 @@ FLEXURE_KEYS = ("length_mm", "width_mm", "thickness_mm", "youngs_modulus_MPa")
 
 
 FINGER_KEYS = tuple(TABLE1) + ("flexures", "bone_youngs_modulus_MPa", "bone_depth_mm", "joint_model",
-                                "ground_friction", "extension_limits_deg")
+                                "ground_friction", "extension_limits_deg", "hand", "digit")
+HAND_KEYS = ("length_mm", "breadth_mm")
 # How a flexure joint moves: the paper's pin at the flexure centre, or bending at constant curvature
 # over the flexure's length (the same spring K = E I / l_f; only the kinematics differ).
 JOINT_MODELS = ("pin", "arc")
@@ -80,9 +82,32 @@ def read_flexures(data, path) -> tuple[Flexure, Flexure, Flexure]:
     return tuple(flexures * 3 if len(flexures) == 1 else flexures)
 
 
-def _flexure_length(data, path, lengths, flexures) -> float:
+def read_hand(data, path) -> tuple[dict, dict]:
+    """``finger.hand`` and ``finger.digit``: the hand's measurements (mm) and the defaults they give
+    the finger (``tpsopt.design.anthropometry``): phalanx lengths from Buchholz et al. (1992), and
+    the bone width, flexure length and ground pulley of Table 1 scaled by geometric similarity.
+    ({}, {}) without a hand."""
+    if "hand" not in data:
+        if "digit" in data:
+            raise ConfigError(f"{path}.digit", "needs finger.hand: {length_mm: ...} (the digit's lengths are shares "
+                              "of the hand's length)")
+        return {}, {}
+    hand = data["hand"]
+    check_keys(hand, f"{path}.hand", HAND_KEYS, required=("length_mm",))
+    measured = {k: number(hand[k], f"{path}.hand.{k}", within=f"hand_{k}") for k in HAND_KEYS if k in hand}
+    digit = _choice(data.get("digit", "index"), f"{path}.digit", DIGITS)
+    lengths = digit_lengths_mm(measured["length_mm"], digit)
+    scale = similarity_scale(lengths, TABLE1["lengths_mm"])
+    defaults = {"lengths_mm": lengths, "flexure_length_mm": TABLE1["flexure_length_mm"] * scale,
+                "bone_width_mm": TABLE1["bone_width_mm"] * scale,
+                "ground_pulley_mm": tuple(g * scale for g in TABLE1["ground_pulley_mm"])}
+    return {"hand_length_mm": measured["length_mm"], "hand_breadth_mm": measured.get("breadth_mm"),
+            "digit": digit}, defaults
+
+
+def _flexure_length(data, path, lengths, flexures, default=None) -> float:
     """The flexure length, mm: the flexures' one length where they are given, shorter than every phalanx."""
-    default_flexure = flexures[0].length_mm if flexures else TABLE1["flexure_length_mm"]
+    default_flexure = flexures[0].length_mm if flexures else (default or TABLE1["flexure_length_mm"])
     if flexures and len({f.length_mm for f in flexures}) > 1:
         raise ConfigError(f"{path}.flexures", "all flexures must have one length (the model has one flexure length)")
     flexure = number(data.get("flexure_length_mm", default_flexure), f"{path}.flexure_length_mm",
@@ -127,10 +152,13 @@ def _extension_limits(data, path, limits):
 def read_finger(data, path="finger") -> Finger:
     data = {} if data is None else data
     check_keys(data, path, FINGER_KEYS)
-    lengths = _numbers(data.get("lengths_mm", TABLE1["lengths_mm"]), f"{path}.lengths_mm", 3, within="length_mm")
+    hand, defaults = read_hand(data, path)
+    defaults = {**TABLE1, **defaults}
+    lengths = _numbers(data.get("lengths_mm", defaults["lengths_mm"]), f"{path}.lengths_mm", 3, within="length_mm")
     flexures = read_flexures(data["flexures"], f"{path}.flexures") if "flexures" in data else None
-    flexure = _flexure_length(data, path, lengths, flexures)
-    bone = number(data.get("bone_width_mm", TABLE1["bone_width_mm"]), f"{path}.bone_width_mm", within="bone_width_mm")
+    flexure = _flexure_length(data, path, lengths, flexures, defaults["flexure_length_mm"])
+    bone = number(data.get("bone_width_mm", defaults["bone_width_mm"]), f"{path}.bone_width_mm",
+                  within="bone_width_mm")
     stiffness = _stiffness(data, path, flexures)
     neutral = _numbers(data.get("neutral_deg", TABLE1["neutral_deg"]), f"{path}.neutral_deg", 3,
                        within="neutral_deg")
@@ -141,7 +169,7 @@ def read_finger(data, path="finger") -> Finger:
             raise ConfigError(f"{path}.neutral_deg[{j}]",
                               f"the {JOINTS[j]} neutral angle must be below its limit ({limits[j]:g} deg); "
                               f"got {neutral[j]:g}")
-    ground = _numbers(data.get("ground_pulley_mm", TABLE1["ground_pulley_mm"]), f"{path}.ground_pulley_mm", 2,
+    ground = _numbers(data.get("ground_pulley_mm", defaults["ground_pulley_mm"]), f"{path}.ground_pulley_mm", 2,
                       within="ground_pulley_mm")
     bone_e = number(data.get("bone_youngs_modulus_MPa", 2000.0), f"{path}.bone_youngs_modulus_MPa",
                     within="youngs_modulus_MPa")
@@ -151,7 +179,7 @@ def read_finger(data, path="finger") -> Finger:
         if "ground_friction" in data else None
     stops = _extension_limits(data, path, limits)
     return Finger(lengths, flexure, bone, stiffness, neutral, limits, ground, flexures, bone_e, bone_depth, joint_model,
-                  ground_friction, stops)
+                  ground_friction, stops, **hand)
 
 
 _PERCENT = re.compile(r"^\s*(\d+(?:\.\d+)?)\s*%\s*$")

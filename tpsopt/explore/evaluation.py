@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 from functools import cached_property
+from pathlib import Path
 
 from tpsopt.design import requirements as catalogue
 from tpsopt.design.domain import Design, stiffness_band_corners, with_scenario
@@ -61,16 +62,35 @@ class Margin:
 
 @dataclass(frozen=True)
 class Source:
-    """What the explorer was given: a design (with a spec, optionally) or a problem."""
+    """What the explorer was given: a design (with a spec, optionally) or a problem, the file's
+    ``path`` and, for a problem, the file's parsed ``data`` (read once: a solve from the page and a
+    saved problem are the file as it was when the explorer started)."""
 
     design: Design
     problem: Problem | None = None
     spec: Spec | None = None
     path: str = ""
+    data: dict | None = field(default=None, compare=False)
 
     @property
     def name(self) -> str:
         return self.problem.name if self.problem else self.design.name
+
+    @classmethod
+    def from_file(cls, path, spec: Spec | None = None) -> Source:
+        """A design or problem file (a problem has an ``objective``), read and validated once; a
+        design may come with a spec to be judged against. ConfigError names what is wrong."""
+        from tpsopt.design.problem import read_problem
+        from tpsopt.design.schema import load_design, read_yaml
+
+        data = read_yaml(path, "design or problem")
+        if "objective" not in data:
+            return cls(load_design(path), spec=spec, path=str(path))
+        if spec is not None:
+            raise ConfigError("--spec", "a problem file's constraints are its requirements (or its "
+                              "constraints.spec); give a spec with a design file")
+        problem = read_problem(data, name=Path(path).stem, source=str(path))
+        return cls(problem.design, problem, path=str(path), data=data)
 
     @cached_property
     def _controls(self) -> dict[str, Control | Choice]:

@@ -47,17 +47,15 @@ def css_name(key: str) -> str:
 
 
 class Explorer:
-    """One browser session's page. ``source`` is what the explorer was given, ``save`` writes the
-    current design (and a problem's starts) and returns the files written, ``status`` (optional)
-    is told of every evaluation (the server counts them)."""
+    """One browser session's page. ``source`` is what the explorer was given; ``save(evaluation)``
+    writes the shown design (and a problem's starts) and returns the files written."""
 
-    def __init__(self, doc, source: Source, save, solve_path: str | None = None):
+    def __init__(self, doc, source: Source, save):
         self.doc, self.source, self._save = doc, source, save
-        self.solve_path = solve_path
         self.controls = source.controls()
         self.values = {c.key: c.value for c in self.controls}
         self.last: Evaluation | None = None
-        self.last_drawn: Evaluation | None = None  # the finger's frame is fitted to the first
+        self._framed = False  # the finger's frame is fitted to the first design drawn, then kept
         self.job: SolveJob | None = None
         self._syncing = False
         self._build()
@@ -246,9 +244,9 @@ class Explorer:
     def _draw(self, e: Evaluation) -> None:
         """Every view of ``e``; the readout last, so that it shows once the rest has been sent."""
         sh = e.shapes
-        if self.last_drawn is None:
+        if not self._framed:
             _frame(self.finger, np.vstack(sh["bones"]))
-        self.last_drawn = e
+            self._framed = True
         self.src["bones"].data = _lines(sh["bones"])
         self.src["lines"].data = finger_lines(sh)
         self.src["marks"].data = finger_marks(sh)
@@ -309,7 +307,7 @@ class Explorer:
             return
         self.solve_button.disabled, self.cancel_button.disabled = True, False
         self.action.text = "solve: starting (the problem's IPOPT multi-start, from here first)"
-        self.job = SolveJob(self.solve_path, dict(self.values), self._solve_message)
+        self.job = SolveJob(self.source, dict(self.values), self._solve_message)
 
     def _cancel_clicked(self) -> None:
         if self.job is not None:

@@ -81,9 +81,10 @@ class Saver:
         self.source, self.out = source, Path(out)
 
     def __call__(self, shown: Evaluation) -> list[Path]:
+        import copy
+
         import yaml
 
-        from tpsopt.design.schema import read_yaml
         from tpsopt.files import safe_name, write_file_atomic
 
         self.out.mkdir(parents=True, exist_ok=True)
@@ -92,7 +93,7 @@ class Saver:
         shown.design.to_yaml(design_file)
         written = [design_file]
         if self.source.problem is not None:
-            data = read_yaml(self.source.path, "problem")
+            data = copy.deepcopy(self.source.data)
             starts = dict(data.get("starts") or {})
             starts["values"] = [dict(shown.values), *starts.get("values", [])]
             data["starts"] = starts
@@ -126,10 +127,8 @@ def start_server(source: Source, out: Path, port: int = 0):
 
     settings.resources.set_value("server")  # BokehJS from this server, whatever BOKEH_RESOURCES says
     saver = Saver(source, out)
-    solve_path = source.path if source.problem is not None else None
-
     def page(doc):
-        Explorer(doc, source, saver, solve_path)
+        Explorer(doc, source, saver)
 
     sockets, port = bind_sockets(LOOPBACK, port)
     hosts = [f"{LOOPBACK}:{port}", f"localhost:{port}"]

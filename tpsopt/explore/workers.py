@@ -64,15 +64,18 @@ def with_given_start(problem, values: dict):
     return replace(problem, starts={**problem.starts, "values": given})
 
 
-def _solve_in_child(path: str, values: dict, queue, parent: int) -> None:
-    """The child process: load the problem file, solve from ``values`` and the problem's own
-    starts, and send ("progress", i, n, verified so far) and then ("done", ...) or ("failed", why)."""
+def _solve_in_child(data: dict, path: str, values: dict, queue, parent: int) -> None:
+    """The child process: read the problem (the file's parsed ``data``), solve from ``values`` and
+    the problem's own starts, and send ("progress", i, n, verified so far), then ("done", ...) or
+    ("failed", why)."""
     from tpsopt.control import die_with_parent, worker_signals
 
     die_with_parent(parent)
     worker_signals()
     try:
-        from tpsopt.design.problem import load_problem
+        from pathlib import Path
+
+        from tpsopt.design.problem import read_problem
         from tpsopt.optimize.multistart import solve
 
         verified = []
@@ -81,7 +84,8 @@ def _solve_in_child(path: str, values: dict, queue, parent: int) -> None:
             verified.append(bool(start is not None and start.is_verified))
             queue.put(("progress", i, n, sum(verified)))
 
-        result = solve(with_given_start(load_problem(path), values), progress=progress)
+        problem = read_problem(data, name=Path(path).stem, source=path)
+        result = solve(with_given_start(problem, values), progress=progress)
         if not result.succeeded:
             queue.put(("failed", "no verified optimum (solve exits 3 on this problem from here)"))
             return
@@ -95,16 +99,17 @@ def _solve_in_child(path: str, values: dict, queue, parent: int) -> None:
 
 class SolveJob:
     """A problem's solve from the explorer's values in a child process (IPOPT holds the GIL and
-    cannot be interrupted from Python; a process can). ``report(message)`` is called on a reader
-    thread with each message of :func:`_solve_in_child`; :meth:`cancel` ends it."""
+    cannot be interrupted from Python; a process can). ``source`` is the explorer's
+    (:class:`~tpsopt.explore.evaluation.Source` of a problem); ``report(message)`` is called on a
+    reader thread with each message of :func:`_solve_in_child`; :meth:`cancel` ends it."""
 
-    def __init__(self, path: str, values: dict, report):
+    def __init__(self, source, values: dict, report):
         ctx = multiprocessing.get_context("spawn")  # a fresh interpreter: no web server threads forked
         self._queue = ctx.Queue()
         self._report = report
         self.cancelled = False
-        self.process = ctx.Process(target=_solve_in_child, args=(path, dict(values), self._queue, os.getpid()),
-                                   name="tpsopt-explore-solve", daemon=True)
+        args = (source.data, source.path, dict(values), self._queue, os.getpid())
+        self.process = ctx.Process(target=_solve_in_child, args=args, name="tpsopt-explore-solve", daemon=True)
         self.process.start()
         self._reader = threading.Thread(target=self._read, name="tpsopt-explore-solve-reader", daemon=True)
         self._reader.start()

@@ -118,6 +118,10 @@ def robust_report(problem, best) -> dict:
     is worst; every scenario's values (``scenarios``)."""
     out = {"stiffness_band": list(problem.robust.get("stiffness_band", (1.0, 1.0))),
            "sizes": list(problem.robust.get("sizes", (1.0,))), "scenarios": best.scenarios if best else []}
+    base = problem.design.finger.hand_length_mm
+    if base is not None and out["scenarios"]:  # a finger from a hand: each scenario's hand length too
+        out["hand_lengths_mm"] = list(problem.robust.get("hand_lengths_mm", (base,)))
+        out["scenarios"] = [{**s, "hand_length_mm": base * s["size"]} for s in out["scenarios"]]
     if not best or not best.scenarios:
         return out
     nominal = best.scenarios[0]

@@ -200,6 +200,21 @@ def write_solve(result, folder) -> None:
         ax.legend(fontsize="x-small")
         ax.set_title(result.problem.name, fontsize="small")
         plots.save(fig, out / "flexion.png")
+        if len(result.problem.robust.get("sizes", ())) > 1:
+            _write_population(result, out / "population.png")
+
+
+def _write_population(result, path) -> None:
+    """ROF, bowstringing and stroke against hand length (or size), one layout on every hand."""
+    from tpsopt.design import requirements as catalogue
+
+    robust = result.summary["robust"]
+    limits = {catalogue.CATALOGUE[k].quantity: v for k, v in result.problem.constraints.items()
+              if k in catalogue.CATALOGUE and catalogue.CATALOGUE[k].solve == "bound"}
+    fig, axes = plt.subplots(1, 3, figsize=(10, 3.2), layout="constrained")
+    plots.plot_population(robust["scenarios"], axes, limits)
+    fig.suptitle(f"{result.problem.name}: one layout on every hand of the population", fontsize="small")
+    plots.save(fig, path)
 
 
 def _scenarios_label(result) -> str:

@@ -171,6 +171,25 @@ def plot_force_stroke(curve: pd.DataFrame, ax=None, tension_limit_N=None, stroke
     return ax
 
 
+def plot_population(scenarios: list, axes, limits: dict | None = None):
+    """ROF, bowstringing and stroke of one layout on each hand of a population (nominal stiffness),
+    against hand length (mm) where the finger is from a hand, else against size; ``limits`` (by
+    quantity) drawn as dashed lines. ``axes``: three axes, returned."""
+    rows = sorted((s for s in scenarios if s["stiffness_multipliers"] == [1.0, 1.0, 1.0]), key=lambda s: s["size"])
+    x_key = "hand_length_mm" if rows and "hand_length_mm" in rows[0] else "size"
+    x = [s[x_key] for s in rows]
+    for ax, (q, label) in zip(axes, (("rof_deg", "ROF (deg)"), ("bowstringing_mm", "worst bowstringing (mm)"),
+                                     ("stroke_mm", "stroke (mm)")), strict=True):
+        ax.plot(x, [s.get(q, np.nan) for s in rows], "o-", color="tab:blue", ms=4)
+        if limits and q in limits:
+            ax.axhline(limits[q], color="tab:red", ls="--", lw=1, label="limit")
+            ax.legend(fontsize="x-small")
+        ax.set_xlabel("hand length (mm)" if x_key == "hand_length_mm" else "size (x the design's finger)")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    return axes
+
+
 def plot_fit(fitted: dict, ax=None):
     """Measured against fitted values of a ``tpsopt fit``, one marker per kind of data (angles deg,
     strokes mm, moments N mm), with the line where they are equal. Returns the axes.

@@ -272,18 +272,38 @@ def _loading_lines(summary: dict) -> list[str]:
         corner, size = r["worst_stiffness_multipliers"], r["worst_size"]
         over = [f"stiffness x {r['stiffness_band'][0]:g}..{r['stiffness_band'][1]:g}"] \
             if r["stiffness_band"] != [1.0, 1.0] else []
-        over += [f"hand sizes x {', '.join(f'{s:g}' for s in r['sizes'])}"] if r["sizes"] != [1.0] else []
+        if "hand_lengths_mm" in r:
+            over.append(f"hands of {', '.join(f'{h:.0f}' for h in r['hand_lengths_mm'])} mm")
+        elif r["sizes"] != [1.0]:
+            over.append(f"hand sizes x {', '.join(f'{s:g}' for s in r['sizes'])}")
         lines.append(f"  {', '.join(over)}:  nominal / worst case (where: stiffness multipliers MCP PIP DIP, size)")
         for q, label in (("rof_deg", "ROF (deg)"), ("bowstringing_mm", "Bw (mm)"),
                          ("pulley_stress_MPa", "PS (MPa)")):
             lines.append(f"    {label:10s} {r['nominal'][q]:8.2f} / {r['worst_case'][q]:8.2f}   "
                          f"({' '.join(f'{m:g}' for m in corner[q])}, x{size[q]:g})")
+        lines += _population_lines(r)
         lines.append("  (the per-joint values below are the nominal finger's)")
     lines.append(f"  bowstringing (mm)   {_fmt(load['bowstringing_by_joint_mm'])}   critical "
                  f"{load['bowstringing_by_joint_mm'][load['bowstringing_joint']]:.2f} at {load['bowstringing_joint']}")
     if load.get("stress_by_pulley_MPa"):
         lines.append(f"  pulley stress (MPa) {_fmt(load['stress_by_pulley_MPa'])}   critical "
                      f"{load['stress_by_pulley_MPa'][load['pulley_stress_at']]:.2f} at {load['pulley_stress_at']}")
+    return lines
+
+
+def _population_lines(robust: dict) -> list[str]:
+    """Each hand size's values side by side (nominal stiffness), smallest hand first."""
+    rows = sorted((s for s in robust["scenarios"] if s["stiffness_multipliers"] == [1.0, 1.0, 1.0]),
+                  key=lambda s: s["size"])
+    if len(rows) < 2:
+        return []
+    by_hand = "hand_length_mm" in rows[0]
+    lines = [f"    {'hand (mm)' if by_hand else 'size':>10s} {'ROF (deg)':>10s} {'Bw (mm)':>8s} {'PS (MPa)':>9s} "
+             f"{'stroke (mm)':>12s}"]
+    for s in rows:
+        where = f"{s['hand_length_mm']:10.1f}" if by_hand else f"{s['size']:10.3g}"
+        lines.append(f"    {where} {s['rof_deg']:10.2f} {s['bowstringing_mm']:8.2f} {s['pulley_stress_MPa']:9.2f} "
+                     f"{s.get('stroke_mm', float('nan')):12.2f}")
     return lines
 
 

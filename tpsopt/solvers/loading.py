@@ -695,11 +695,24 @@ def summarize(result: LoadingResult, layout, target: float, at, contacts=None) -
         "tensions_N": {t.name: value(f"tension_{t.name}_N") for t in layout.tendons},
         "stiffness_Nmm_per_deg": dict(zip(JOINTS, design.finger.stiffness_Nmm_per_deg, strict=True)),
         "stiffness_from": "flexures (K = E I / L)" if design.finger.flexures else "finger.stiffness_Nmm_per_deg",
+        "finger": finger_entry(design.finger),
         "rof_deg": {tension_key(t): float(rof[exact[t]]) for t in at if t in exact},
         "lock_tension_N": lock_tension,
         **state_entries(result, layout, value, contacts),
         **summary_entries(result, layout, final, {tension_key(t): exact[t] for t in at if t in exact}),
     }
+
+
+def finger_entry(finger) -> dict:
+    """The finger's lengths the loading used (mm), and the hand and digit they came from, if any."""
+    out = {"lengths_mm": dict(zip(PHALANGES, finger.lengths_mm, strict=True)),
+           "flexure_length_mm": finger.flexure_length_mm, "bone_width_mm": finger.bone_width_mm}
+    if finger.hand_length_mm is not None:
+        out.update(hand_length_mm=finger.hand_length_mm, digit=finger.digit,
+                   lengths_from="Buchholz, Armstrong and Goldstein (1992), shares of hand length")
+        if finger.hand_breadth_mm is not None:
+            out["hand_breadth_mm"] = finger.hand_breadth_mm
+    return out
 
 
 def state_entries(result: LoadingResult, layout, value, contacts) -> dict:

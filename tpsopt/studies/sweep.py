@@ -173,9 +173,14 @@ PULLEY_SWEEP_KEYS = {"at": "at_mm", "height_mm": "height_mm", "width_mm": "width
                      "friction": "friction"}
 
 
+HAND_LENGTH = "hand:length_mm"  # a swept hand: the finger from it scaled (``with_size``), not one value
+
+
 def _finger_target(parts, path) -> str:
     if list(parts) == ["finger", "ground_friction"]:
         return "ground_friction"
+    if list(parts) == ["finger", "hand", "length_mm"]:
+        return HAND_LENGTH
     if len(parts) == 3 and isinstance(parts[2], int) and parts[2] < 3:
         names = {"lengths_mm": [f"length_{p}_mm" for p in PHALANGES],
                  "stiffness_Nmm_per_deg": [f"stiffness_{j}_Nmm_per_deg" for j in JOINTS],
@@ -188,7 +193,7 @@ def _finger_target(parts, path) -> str:
 def _cannot_sweep(path):
     raise ConfigError(path, "cannot be swept; sweep pulley at/height_mm/width_mm/depth_mm/kind/friction, insertion "
                       "at/height_mm/width_mm, finger.lengths_mm[i]/stiffness_Nmm_per_deg[i]/neutral_deg[i]/"
-                      "ground_friction, loading.tension_N/fds_share")
+                      "ground_friction/hand.length_mm, loading.tension_N/fds_share")
 
 
 def _target(data, path) -> str:
@@ -282,14 +287,31 @@ def designs(sweep: Sweep, values_list: list[dict]):
                 for target, kind in kinds.items():
                     data["pulleys"][int(target.split(":")[1])]["kind"] = kind
                 design = read_design(data, name=sweep.name, source=sweep.source)
+            hand = next((v for p, v in values.items() if targets[p] == HAND_LENGTH), None)
+            if hand is not None:  # the same layout on this hand: every length along it scales
+                design = _on_hand(design, hand)
             design = design.with_values({targets[p]: v for p, v in values.items()
-                                         if not targets[p].startswith("kind:")})
+                                         if not targets[p].startswith("kind:") and targets[p] != HAND_LENGTH})
             out.append(design)
             reasons.append(None)
         except ConfigError as exc:
             out.append(None)
             reasons.append(reason(str(exc)))
     return out, reasons
+
+
+def _on_hand(design, hand_length_mm: float):
+    """The design on a hand this long (mm): its finger from a hand (``finger.hand``) scaled to it."""
+    from tpsopt.design.domain import with_size
+    from tpsopt.design.errors import RANGES
+
+    number(hand_length_mm, "finger.hand.length_mm", within="hand_length_mm")
+    scale = hand_length_mm / design.finger.hand_length_mm
+    low, high = RANGES["size"]
+    if not low <= scale <= high:
+        raise ConfigError("finger.hand.length_mm", f"must be {low:g} to {high:g} times the representative hand's "
+                          f"({design.finger.hand_length_mm:g} mm); got {hand_length_mm:.1f}")
+    return with_size(design, scale)
 
 
 def evaluate_chunk(sweep: Sweep, chunk: int, chunk_size: int = CHUNK):
