@@ -46,13 +46,17 @@ def compile_cache(tmp_path_factory):
     """Every test that compiles (``TPSOPT_JIT=1``, batches, sweeps) uses the test session's own
     cache folder, never the user's ``~/.cache/tpsopt``; subprocesses inherit it."""
     folder = tmp_path_factory.mktemp("compile-cache")
-    before = os.environ.get("TPSOPT_CACHE")
+    # and no test starts a background compile unless it asks (TPSOPT_JIT unset is the users'
+    # default: compile new layouts in the background; the tests of that set it themselves)
+    before = {k: os.environ.get(k) for k in ("TPSOPT_CACHE", "TPSOPT_JIT")}
     os.environ["TPSOPT_CACHE"] = str(folder)
+    os.environ.setdefault("TPSOPT_JIT", "0")
     yield folder
-    if before is None:
-        os.environ.pop("TPSOPT_CACHE", None)
-    else:
-        os.environ["TPSOPT_CACHE"] = before
+    for key, value in before.items():
+        if value is None:
+            os.environ.pop(key, None)
+        else:
+            os.environ[key] = value
 
 
 @pytest.fixture(scope="session")

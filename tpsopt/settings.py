@@ -2,7 +2,9 @@
 line reads them once and :func:`run_with` keeps them for the run), or, for a call of the Python API
 outside such a run, when a solver asks (:func:`current`). Solvers never read ``os.environ``.
 
-- ``TPSOPT_JIT=1``: compile the loading's functions to machine code (cached on disk);
+- ``TPSOPT_JIT``: unset, the loading's functions run compiled where the disk cache has them, and
+  in CasADi's virtual machine at once (while a background process compiles them) where it does
+  not; ``1`` compiles them before the run (waiting for the compiler); ``0`` never compiles;
 - ``TPSOPT_CACHE``: the folder of that cache (default ``~/.cache/tpsopt``);
 - ``CC``: the C compiler (default ``cc``);
 - ``TPSOPT_DEBUG=1``: an internal error shows its traceback.
@@ -20,7 +22,7 @@ from pathlib import Path
 class Settings:
     """How a run evaluates and reports (see the module's docstring for the variables)."""
 
-    jit: bool = False
+    jit: bool | None = None  # None: compiled when cached, else built in the background (TPSOPT_JIT unset)
     cache: Path = Path.home() / ".cache" / "tpsopt"
     compiler: str = "cc"
     debug: bool = False
@@ -28,7 +30,7 @@ class Settings:
     @classmethod
     def from_environment(cls, environ=None) -> Settings:
         env = os.environ if environ is None else environ
-        return cls(jit=env.get("TPSOPT_JIT") == "1",
+        return cls(jit={"1": True, "0": False}.get(env.get("TPSOPT_JIT", "")),
                    cache=Path(env.get("TPSOPT_CACHE") or Path.home() / ".cache" / "tpsopt"),
                    compiler=env.get("CC") or "cc", debug=env.get("TPSOPT_DEBUG") == "1")
 
