@@ -4,8 +4,8 @@
 ``tpsopt explore`` of Table 2 row 3 (CD~-CD~-C, 200 steps) and of the orthosis problem, each in its
 own server process, driven by headless Chromium (Debian's ``chromium``) through Playwright. Each
 change sets the A2 slider's value in the page (as a drag does), and the time is taken in the page
-(``performance.now``) from the change to the frame after the headline shows the new design's
-ROF: the server's evaluation (``simulate``, the margins, the drawing's coordinates), the round
+(``performance.now``) from the change until the frame in which the headline shows the new
+design's ROF has been painted (a ``requestAnimationFrame`` callback, then a task after its paint): the server's evaluation (``simulate``, the margins, the drawing's coordinates), the round
 trip over the WebSocket and BokehJS's redraw. The values alternate across the slider so that
 every change makes a new design. The issue's aim: median under 100 ms, 95th percentile under
 250 ms for CD~-CD~-C on this 2-core machine.
@@ -34,7 +34,7 @@ ONE_CHANGE = """async ([name, value]) => {
         else if (performance.now() - t0 > 30000) { clearInterval(id); done(false); } }, 1); });
     if (!shown) throw new Error(`no new view within 30 s of ${name} = ${value}: ` +
                                 doc.get_model_by_name("reason:" + name.slice(7)).text);
-    await new Promise(done => requestAnimationFrame(() => requestAnimationFrame(done)));
+    await new Promise(done => requestAnimationFrame(() => setTimeout(done, 0)));  // after the next paint
     return performance.now() - t0;
 }"""
 

@@ -138,6 +138,6 @@ def test_a_damaged_cache_file_is_rebuilt_with_a_one_line_notice(tmp_path, vm_rof
 
 
 def _damaged(library: Path) -> str:
-    from tpsopt.solvers.functions import _damaged as damaged
+    from tpsopt.solvers.cache import damaged
 
     return damaged(library)

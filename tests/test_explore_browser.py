@@ -73,7 +73,7 @@ class Page:
     def text(self, name: str) -> str:
         return self.page.evaluate(f"({MODEL})({name!r}).text")
 
-    def value(self, name: str) -> float:
+    def value(self, name: str):
         return self.page.evaluate(f"({MODEL})({name!r}).value")
 
     def wait_text(self, name: str, part: str) -> str:
@@ -117,7 +117,7 @@ def page(browser, explorer):
 
 def test_the_page_loads_with_no_request_leaving_the_machine(page):
     assert page.foreign == []
-    assert page.text("rof").startswith("<b>ROF ")
+    assert page.text("rof").startswith("ROF ")
     assert "bowstringing_mm_max" in page.text("rof")  # the start (C-C-C) bowstrings past 9 mm
 
 
@@ -161,8 +161,7 @@ def test_save_writes_a_file_that_simulates_to_the_shown_numbers(page, explorer):
     page.wait_text("action", "saved orthosis-explored.yaml, orthosis-starts.yaml")
     saved = simulate(load_design(explorer.out / "orthosis-explored.yaml"))
     assert saved.rof_at(8.0) == pytest.approx(page.rof(), abs=1e-6)
-    table = re.search(r"<pre[^>]*>(.*)</pre>", page.text("rof"), re.S).group(1)
-    numbers = dict(line.split("\t")[:2] for line in table.splitlines()[1:])
+    numbers = dict(line.split("\t")[:2] for line in page.value("numbers").splitlines()[2:])
     assert float(numbers["bowstringing_PIP_mm"]) == pytest.approx(saved.summary["bowstringing_by_joint_mm"]["PIP"],
                                                                   abs=1e-9)
     assert load_problem(explorer.out / "orthosis-starts.yaml").starts["values"][0]["pulleys[1].at"] == 9.5
@@ -179,7 +178,7 @@ def test_500_fast_slider_changes_keep_memory_bounded_and_end_on_the_last(page, e
         return v;
     }}""")
     page.wait_text("rof", _rof_text({"pulleys[0].at": last}))
-    evaluated, changes = map(int, re.search(r"(\d+) evaluations of (\d+) changes", page.text("rof")).groups())
+    evaluated, changes = map(int, re.search(r"(\d+) evaluations of (\d+) changes", page.value("numbers")).groups())
     assert evaluated < changes  # coalesced: the newest wins
     assert page.value("number:pulleys[0].at") == pytest.approx(last, abs=1e-12)
     assert explorer.rss_kB() - before < 50_000  # kB: no queue of 500 evaluations or their views
@@ -192,8 +191,8 @@ def test_solve_from_here_reaches_the_objective_of_solve(page):
     status = page.wait_text("action", "solved: objective")
     objective = float(re.search(r"objective (\S+)", status).group(1))
     assert objective == pytest.approx(golden, abs=0.005)
-    headline = page.wait_text("rof", "meets every requirement")
-    assert float(re.search(r"objective rof (\S+) deg", headline).group(1)) == pytest.approx(objective, abs=1e-6)
+    page.wait_text("rof", "meets every requirement")
+    assert page.rof() == pytest.approx(objective, abs=1e-6)  # the objective is the ROF
 
 
 def test_a_solve_can_be_cancelled(page):

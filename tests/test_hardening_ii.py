@@ -95,7 +95,7 @@ def test_a_damaged_compiled_library_is_built_again(tmp_path, damage):
 def test_an_interrupt_while_the_compiler_runs_stops_it(tmp_path, monkeypatch):
     """The compiler is a child that is polled: a recorded interrupt ends it at the next poll."""
     from tpsopt import control
-    from tpsopt.solvers import functions
+    from tpsopt.solvers import cache
 
     compiler = tmp_path / "cc"
     compiler.write_text("#!/bin/sh\nexec sleep 600\n")
@@ -104,7 +104,7 @@ def test_an_interrupt_while_the_compiler_runs_stops_it(tmp_path, monkeypatch):
     monkeypatch.setattr(control, "_pending", [signal.SIGINT])
     started = time.monotonic()
     with pytest.raises(control.Interrupted):
-        functions._compile(tmp_path / "a.c", tmp_path / "a.so")
+        cache.compile_c(tmp_path / "a.c", tmp_path / "a.so")
     assert time.monotonic() - started < 60  # not the compiler's 600 s: it was ended
 
 

@@ -28,6 +28,7 @@ from bokeh.models import (
     Range1d,
     Select,
     Slider,
+    TextAreaInput,
 )
 from bokeh.plotting import figure
 
@@ -85,7 +86,7 @@ class Explorer:
         controls = column(*rows, width=360, height=820, styles={"overflow-y": "auto"})
         left = column(*buttons, self.action, self.status, self.general, controls, width=370)
         self._figures()
-        right = column(row(self.finger, column(self.angles, self.margins)), row(self.force, self.readout),
+        right = column(row(self.finger, column(self.angles, self.margins)), row(self.force, self.numbers_box),
                        self.report)
         self.doc.add_root(column(title, row(left, right)))
         self.doc.title = f"tpsopt explore: {self.source.name}"
@@ -170,10 +171,12 @@ class Explorer:
                    tools="pan,wheel_zoom,reset,save")
         s.line("stroke", "tension", source=self.src["curve"], color="#d62728", line_width=2)
         self.force = s
-        # The headline, the evaluation count and the numbers (tab-separated, to copy) in one Div of
-        # fixed size: each Div that changes costs the browser a layout pass, so one changes per view.
-        self.readout = Div(text="evaluating...", name="rof", width=620, height=300, css_classes=["tpsopt-rof"],
-                           styles={"overflow": "auto"})
+        # The headline is the finger's title and the numbers (tab-separated, to copy) a text box: a
+        # Div that changes costs the browser a layout pass of the whole page, these a redraw of their own.
+        self.headline = f.title
+        self.headline.update(text="evaluating...", name="rof", text_font_size="10pt")
+        self.numbers_box = TextAreaInput(value="", name="numbers", width=620, height=300, title="Numbers (to copy)",
+                                         css_classes=["tpsopt-numbers"], styles={"font-family": "monospace"})
 
     # control changes
 
@@ -242,7 +245,7 @@ class Explorer:
         self.status.text = ""
 
     def _draw(self, e: Evaluation) -> None:
-        """Every view of ``e``; the readout last, so that it shows once the rest has been sent."""
+        """Every view of ``e``; the headline last, so that it shows once the rest has been sent."""
         sh = e.shapes
         if not self._framed:
             _frame(self.finger, np.vstack(sh["bones"]))
@@ -256,14 +259,13 @@ class Explorer:
                                    if grasped and grasped["kind"] == "cylinder" else {"x": [], "y": [], "radius": []})
         self._draw_curves(e)
         self._draw_margins(e)
-        objective = f"; objective {e.objective[0]} {e.objective[1]:.6f} {e.objective[2]}" if e.objective else ""
+        objective = (f"; {e.objective[0]} {e.objective[1]:.6f} {e.objective[2]}"  # the ROF is shown already
+                     if e.objective and e.objective[0] != "rof" else "")
         failing = [m.name for m in e.margins if not m.passed]
         verdict = f"; violates {', '.join(failing)}" if failing else ("; meets every requirement" if e.margins else "")
-        table = "\n".join(["name\tvalue\tunit", *(f"{n}\t{v!r}\t{u}" for n, v, u in e.numbers)])
         count = f"{self.newest.evaluated} evaluations of {self.newest.submitted} changes (newest wins)"
-        self.readout.text = (f"<b>ROF {e.rof_deg:.6f} deg</b> at {e.design.loading.tension_N:g} N{objective}"
-                             f"{html.escape(verdict)}<br><small>{count}</small>"
-                             f"<pre style='font-size: 8pt'>{html.escape(table)}</pre>")
+        self.numbers_box.value = "\n".join([count, "name\tvalue\tunit", *(f"{n}\t{v!r}\t{u}" for n, v, u in e.numbers)])
+        self.headline.text = f"ROF {e.rof_deg:.6f} deg at {e.design.loading.tension_N:g} N{objective}{verdict}"
 
     def _draw_curves(self, e: Evaluation) -> None:
         r = e.result

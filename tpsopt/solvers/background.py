@@ -6,7 +6,7 @@ The job file (the functions' own serialization and where each library goes) is w
 under a temporary name then renamed; a marker beside each library (``.building``, holding the
 builder's process id) keeps two runs from building it at once, and a marker whose process is gone
 (killed, crashed) is taken over. Libraries are renamed into place whole with their digest after
-(``tpsopt.solvers.functions._build``), so a build killed at any point leaves no half-written
+(``tpsopt.solvers.cache.build``), so a build killed at any point leaves no half-written
 library where a run would load it.
 """
 
@@ -118,7 +118,7 @@ def build_job(job: Path) -> None:
     there; the job file removed once read, the markers after, whatever happened."""
     import casadi as ca
 
-    from tpsopt.solvers.functions import _build, _damaged
+    from tpsopt.solvers.cache import build, damaged
 
     entries = json.loads(job.read_text())["functions"]
     job.unlink(missing_ok=True)  # read: a build killed from here on leaves no job behind
@@ -126,8 +126,8 @@ def build_job(job: Path) -> None:
         with open(os.devnull, "w") as quiet:
             for entry in entries:
                 library = Path(entry["library"])
-                if _damaged(library):
-                    _build(ca.Function.deserialize(entry["serialized"]), library.parent, library, quiet)
+                if damaged(library):
+                    build(ca.Function.deserialize(entry["serialized"]), library.parent, library, quiet)
     finally:
         for entry in entries:
             _marker(Path(entry["library"])).unlink(missing_ok=True)
