@@ -5,7 +5,8 @@
 own server process, driven by headless Chromium (Debian's ``chromium``) through Playwright. Each
 change sets the A2 slider's value in the page (as a drag does), and the time is taken in the page
 (``performance.now``) from the change until the frame in which the headline shows the new
-design's ROF has been painted (a ``requestAnimationFrame`` callback, then a task after its paint): the server's evaluation (``simulate``, the margins, the drawing's coordinates), the round
+design's ROF has been painted (a ``requestAnimationFrame`` callback, then a task after its
+paint): the server's evaluation (the loading, the margins, the drawing's coordinates), the round
 trip over the WebSocket and BokehJS's redraw. The values alternate across the slider so that
 every change makes a new design. The issue's aim: median under 100 ms, 95th percentile under
 250 ms for CD~-CD~-C on this 2-core machine.
