@@ -100,7 +100,7 @@ def test_a_normal_populations_percentiles_are_its_quantiles():
     ({"hand_length_mm": [170, 170]}, r"has a size twice"),
     ({"hand_length_mm": {"uniform": {"low": 160, "high": 200}, "percentiles": [5]}}, r"are of a normal"),
     ({"hand_length_mm": {"normal": {"mean": 182, "sd": 12}}}, r"give percentiles: \[5, 50, 95\] or samples"),
-    ({"hand_length_mm": [170], "sizes": [1.0]}, r"not both"),
+    ({"hand_length_mm": [170], "sizes": [1.0]}, r"give one of sizes"),
 ])
 def test_bad_hand_populations_are_one_line(tmp_path, population, words):
     problem = tmp_path / "bad.yaml"

@@ -15,11 +15,11 @@ import yaml
 
 from tests.conftest import PROBLEMS
 from tests.explorer import ExplorerProcess
-from tpsopt.design.errors import RANGES, ConfigError
+from tpsopt.design.errors import RANGES, ConfigError, value_kind
 from tpsopt.design.problem import load_problem
 from tpsopt.design.schema import load_design
 from tpsopt.design.spec import load_spec
-from tpsopt.explore.controls import design_controls, problem_controls, value_kind
+from tpsopt.explore.controls import design_controls, problem_controls
 from tpsopt.explore.evaluation import EvaluationError, Source, evaluate
 from tpsopt.explore.server import Saver
 from tpsopt.explore.workers import Newest, with_given_start

@@ -13,8 +13,6 @@ paper's Table 1 finger by geometric similarity (the assumption, stated, not a re
 
 from __future__ import annotations
 
-import math
-
 # Buchholz et al. (1992): proximal, middle and distal phalanx lengths as fractions of hand length.
 BUCHHOLZ_1992 = {
     "index": (0.245, 0.143, 0.097),
@@ -53,4 +51,4 @@ def sampled(kind: str, parameters: dict, samples: int, seed: int) -> tuple[float
         values = rng.normal(parameters["mean"], parameters["sd"], samples)
     else:
         values = rng.uniform(parameters["low"], parameters["high"], samples)
-    return tuple(sorted(float(v) for v in values if math.isfinite(v)))
+    return tuple(sorted(float(v) for v in values))

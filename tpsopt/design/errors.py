@@ -71,7 +71,28 @@ RANGES = {
 LIMITS = {"loads": 10, "steps": 10_000, "starts": 1_000, "sweep_points": 200, "name_length": 100, "tensions": 100,
           "fem_elements": 200, "fem_steps": 2_000,
           "screen": 100_000}
-_UNITS = {"_Nmm_per_deg": " N mm/deg", "_Nmm": " N mm", "_mm": " mm", "_deg": " deg", "_N": " N", "_MPa": " MPa"}
+_UNITS = {"_Nmm_per_deg": " N mm/deg", "_N_per_mm": " N/mm", "_Nmm": " N mm", "_mm": " mm", "_deg": " deg",
+          "_N": " N", "_MPa": " MPa"}
+# A design value's ``RANGES`` kind (``Design.values`` names), by how its name begins and ends; the
+# first match wins. Values not listed (a load's force, an object's place) have none.
+VALUE_KINDS = (
+    ("stiffness_", "_Nmm_per_deg", "stiffness_Nmm_per_deg"), ("neutral_", "_deg", "neutral_deg"),
+    ("length_", "_mm", "length_mm"), ("", ".at_mm", "position_mm"), ("", ".height_mm", "height_mm"),
+    ("", ".width_mm", "width_mm"), ("", ".depth_mm", "depth_mm"), ("", "friction", "friction"),
+    ("", "tension_N", "tension_N"), ("", "fds_share", "fds_share"), ("extensor.", "preload_N", "preload_N"),
+    ("extensor.", "stiffness_N_per_mm", "stiffness_N_per_mm"), ("extensor.", "moment_arm_mm", "moment_arm_mm"),
+    ("extensor.", "spool_ratio", "spool_ratio"),
+)
+
+
+def value_kind(name: str) -> str | None:
+    """The ``RANGES`` kind of a design value (``A2.at_mm`` -> ``position_mm``), or None."""
+    return next((kind for head, tail, kind in VALUE_KINDS if name.startswith(head) and name.endswith(tail)), None)
+
+
+def unit(kind: str) -> str:
+    """The unit a kind's or value's name ends with (``mm``, ``N mm/deg``, ``N/mm``), '' for none."""
+    return _unit(kind).strip()
 
 
 def _unit(kind: str) -> str:

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from tpsopt.design import keypaths
 from tpsopt.design import requirements as catalogue
-from tpsopt.design.domain import INSERTION_DEFAULTS, PULLEY_DEFAULTS, Design, check_on_bone
+from tpsopt.design.domain import INSERTION_DEFAULTS, PULLEY_DEFAULTS, Design, check_on_bone, stiffness_band_corners
 from tpsopt.design.errors import LIMITS, RANGES, ConfigError, check_keys, choice, number, show, whole
 from tpsopt.design.requirements import Objective
 from tpsopt.design.schema import DESIGN_KEYS, placement_mm, read_band, read_design, read_yaml
@@ -86,6 +86,12 @@ class Problem:
     source: str = ""
     robust: dict = field(default_factory=dict)
     pareto: dict = field(default_factory=dict)
+
+
+def scenarios_of(problem: Problem) -> list[tuple[float, float, float, float]]:
+    """The problem's scenarios (``stiffness_band_corners``): the nominal finger first, then its
+    stiffness band's corners on each hand size of its population."""
+    return stiffness_band_corners(problem.robust.get("stiffness_band"), problem.robust.get("sizes", ()))
 
 
 def _is_free(node) -> bool:
@@ -407,7 +413,7 @@ def read_population(data, path="population", design: Design | None = None) -> di
         return {}
     check_keys(data, path, ("sizes", "hand_length_mm"))
     if len(data) != 1:
-        raise ConfigError(path, "give sizes (factors of the finger's lengths) or hand_length_mm (mm), not both")
+        raise ConfigError(path, "give one of sizes (factors of the finger's lengths) or hand_length_mm (mm)")
     if "sizes" in data:
         return {"sizes": read_sizes(data["sizes"], f"{path}.sizes")}
     return hand_sizes(data["hand_length_mm"], f"{path}.hand_length_mm", design)

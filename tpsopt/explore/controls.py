@@ -10,22 +10,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from tpsopt.design import keypaths
 from tpsopt.design.domain import KINDS, Design
-from tpsopt.design.errors import RANGES, ConfigError
-from tpsopt.design.problem import Problem
+from tpsopt.design.errors import RANGES, ConfigError, unit, value_kind
+from tpsopt.design.problem import FREE_RANGES, Problem
 from tpsopt.names import JOINTS, PHALANGES
 from tpsopt.optimize.space import DesignSpace
 
-# A design value's range kind (``tpsopt.design.errors.RANGES``), by how its name begins and ends;
-# the first match wins. Values not listed (a load's force, an object's place) get no control.
-VALUE_KINDS = (
-    ("stiffness_", "_Nmm_per_deg", "stiffness_Nmm_per_deg"), ("neutral_", "_deg", "neutral_deg"),
-    ("", ".at_mm", "position_mm"), ("", ".height_mm", "height_mm"), ("", ".width_mm", "width_mm"),
-    ("", ".depth_mm", "depth_mm"), ("", "friction", "friction"), ("", "tension_N", "tension_N"),
-    ("", "fds_share", "fds_share"), ("extensor.", "preload_N", "preload_N"),
-    ("extensor.", "stiffness_N_per_mm", "stiffness_N_per_mm"), ("extensor.", "moment_arm_mm", "moment_arm_mm"),
-    ("extensor.", "spool_ratio", "spool_ratio"),
-)
 # Kinds whose physical range is far wider than a design uses (a tension to 1000 N): their slider
 # spans the range clipped to SPAN_FACTOR times the value (the number box takes the whole range).
 WIDE_KINDS = ("tension_N", "stiffness_Nmm_per_deg", "preload_N", "stiffness_N_per_mm")
@@ -34,12 +25,11 @@ SPAN_FACTOR = 3.0
 
 @dataclass(frozen=True)
 class Control:
-    """One control: ``key`` (a design value's name or a free value's key path), its ``label`` and
+    """One control: ``key`` (a design value's name or a free value's key path, its label too), its
     ``unit``; ``low``/``high`` the values allowed, ``start``/``end`` the slider's span (within
     them), ``step`` the slider's step and ``value`` the current value."""
 
     key: str
-    label: str
     unit: str
     low: float
     high: float
@@ -65,7 +55,6 @@ class Choice:
     """A control over one of a few named options (a pulley's ``kind``): ``key`` such as ``A2.kind``."""
 
     key: str
-    label: str
     options: tuple[str, ...]
     value: str
 
@@ -77,25 +66,11 @@ class Choice:
 
 def design_choices(design: Design) -> list[Choice]:
     """A choice of kind (annular or flexible) for each pulley of a design."""
-    return [Choice(f"{p.name}.kind", f"{p.name}.kind", KINDS, p.kind) for p in design.pulleys]
+    return [Choice(f"{p.name}.kind", KINDS, p.kind) for p in design.pulleys]
 
 
 def _spaced(unit: str) -> str:
     return f" {unit}" if unit else ""
-
-
-def value_kind(name: str) -> str | None:
-    """The ``RANGES`` kind of a design value the explorer controls, or None."""
-    return next((kind for head, tail, kind in VALUE_KINDS if name.startswith(head) and name.endswith(tail)), None)
-
-
-def unit_of(name: str) -> str:
-    """The unit in a value's name (mm, N, deg, N mm/deg, N/mm), '' for a ratio or coefficient."""
-    for suffix, unit in (("_Nmm_per_deg", "N mm/deg"), ("_N_per_mm", "N/mm"), ("_mm", "mm"), ("_deg", "deg"),
-                         ("_N", "N"), ("_MPa", "MPa")):
-        if name.endswith(suffix):
-            return unit
-    return "mm" if name.endswith((".at", ".offset")) else ""
 
 
 def _allowed(name: str, design: Design) -> tuple[float, float]:
@@ -141,14 +116,14 @@ def design_controls(design: Design) -> list[Control]:
             continue  # set by the flexure strips, not directly
         low, high = _allowed(name, design)
         start, end = _span(value_kind(name), low, high, value)
-        out.append(Control(name, name, unit_of(name), low, high, start, end, _step(start, end), float(value)))
+        out.append(Control(name, unit(name), low, high, start, end, _step(start, end), float(value)))
     return out
 
 
-def problem_controls(problem: Problem, values: dict | None = None) -> list[Control]:
-    """A control for each free value of a problem, within its bounds; ``values`` (by key path) the
-    current ones (default the problem's start, placed as the file places it)."""
+def problem_controls(problem: Problem) -> list[Control]:
+    """A control for each free value of a problem, within its bounds, at its start (placed as the
+    file places it); its unit that of its kind (``FREE_RANGES``)."""
     space = DesignSpace(problem)
-    values = values or space.values_of(space.design({}))
-    return [Control(fv.path, fv.path, unit_of(fv.path), fv.low, fv.high, fv.low, fv.high, _step(fv.low, fv.high),
-                    float(values[fv.path])) for fv in problem.free]
+    values = space.values_of(space.design({}))
+    return [Control(fv.path, unit(FREE_RANGES[keypaths.parse(fv.path)[-1]]), fv.low, fv.high, fv.low, fv.high,
+                    _step(fv.low, fv.high), float(values[fv.path])) for fv in problem.free]

@@ -10,14 +10,14 @@ so that a saved design simulates to exactly what the explorer showed.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
 
 from tpsopt.design import requirements as catalogue
-from tpsopt.design.domain import Design, stiffness_band_corners, with_scenario
+from tpsopt.design.domain import Design, with_scenario
 from tpsopt.design.errors import ConfigError
-from tpsopt.design.problem import Problem
+from tpsopt.design.problem import Problem, scenarios_of
 from tpsopt.design.schema import design_from_dict
 from tpsopt.design.spec import Spec
 from tpsopt.explore.controls import Choice, Control, design_choices, design_controls, problem_controls
@@ -98,10 +98,9 @@ class Source:
                                                                                   *design_choices(self.design)]
         return {c.key: c for c in given}
 
-    def controls(self, values: dict | None = None) -> list[Control | Choice]:
-        """The controls (numbers, then choices), at ``values`` (by key) where given."""
-        values = values or {}
-        return [replace(c, value=values[c.key]) if c.key in values else c for c in self._controls.values()]
+    def controls(self) -> list[Control | Choice]:
+        """The controls (numbers, then choices), at the design's values."""
+        return list(self._controls.values())
 
     def build(self, values: dict) -> Design:
         """The design the control values make (by key), validated like a file; ConfigError names
@@ -182,8 +181,7 @@ def _judged(source: Source, design: Design, result: LoadingResult) -> tuple[list
             return [], None
         return _spec_margins(check(source.spec, design, suggest=False)), None
     problem = source.problem
-    scenarios = stiffness_band_corners(problem.robust.get("stiffness_band"), problem.robust.get("sizes", ()))
-    runs = [result] + [_loaded(with_scenario(design, m)) for m in scenarios[1:]]
+    runs = [result] + [_loaded(with_scenario(design, m)) for m in scenarios_of(problem)[1:]]
     failed = next((r.failure for r in runs if r.failure), None)
     if failed:
         raise EvaluationError(f"no equilibrium on a scenario of the problem: {failed}")

@@ -67,7 +67,7 @@ class Explorer:
     # layout
 
     def _build(self) -> None:
-        self.sliders, self.numbers, self.reasons, self.choices = {}, {}, {}, {}
+        self.sliders, self.numbers, self.reasons = {}, {}, {}
         rows = [item for c in self.controls
                 for item in (self._choice_row(c) if isinstance(c, Choice) else self._number_row(c))]
         self.general = Div(text="", name="reason:", styles={"color": FAIL_COLOR}, width=340, height=32,
@@ -95,7 +95,7 @@ class Explorer:
         """A number's slider (over its span, titled with its key and unit), its box (to its whole
         range) and its reason."""
         slider = Slider(start=c.start, end=c.end, value=min(max(c.value, c.start), c.end), step=c.step,
-                        title=f"{c.label} ({c.unit or '-'})", show_value=False, width=230, name=f"slider:{c.key}",
+                        title=f"{c.key} ({c.unit or '-'})", show_value=False, width=230, name=f"slider:{c.key}",
                         css_classes=[f"tpsopt-slider-{css_name(c.key)}"])
         number = NumericInput(value=c.value, mode="float", width=110, name=f"number:{c.key}",
                               css_classes=[f"tpsopt-number-{css_name(c.key)}"])
@@ -106,10 +106,9 @@ class Explorer:
         return row(slider, number), self._reason(c.key)
 
     def _choice_row(self, c: Choice):
-        select = Select(title=c.label, options=list(c.options), value=c.value, width=230, name=f"select:{c.key}",
+        select = Select(title=c.key, options=list(c.options), value=c.value, width=230, name=f"select:{c.key}",
                         css_classes=[f"tpsopt-select-{css_name(c.key)}"])
         select.on_change("value", partial(self._chosen, c.key))
-        self.choices[c.key] = select
         return select, self._reason(c.key)
 
     def _reason(self, key: str) -> Div:

@@ -29,7 +29,7 @@ import casadi as ca
 import numpy as np
 
 from tpsopt.control import checkpoint, solver_output_to_stderr
-from tpsopt.design.errors import LIMITS, RANGES, ConfigError
+from tpsopt.design.errors import LIMITS, RANGES, ConfigError, value_kind
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.statics import RAD_PER_DEG, evaluate, residual
 from tpsopt.model.tendon import path_length, tendon_path
@@ -48,15 +48,14 @@ VERIFY_DEG = 1e-4  # the loading's angles and the program's agree within this at
 SCATTER_FLOOR = 1e-3  # deg, mm or N mm: finer than any instrument (noise-free data keep equal weights)
 
 
-# The values fit can estimate, by how their names begin or end, with their ranges' kinds.
-FITTABLE = (("stiffness_", "", "stiffness_Nmm_per_deg"), ("neutral_", "", "neutral_deg"), ("length_", "", "length_mm"),
-            ("", ".height_mm", "height_mm"), ("", ".width_mm", "width_mm"), ("", ".at_mm", "position_mm"),
-            ("", "friction", "friction"))
+# The kinds of design value (``tpsopt.design.errors.value_kind``) fit can estimate.
+FITTABLE = ("stiffness_Nmm_per_deg", "neutral_deg", "length_mm", "height_mm", "width_mm", "position_mm", "friction")
 
 
 def _range_kind(name: str) -> str | None:
     """The ``RANGES`` kind of a value fit can estimate, or None."""
-    return next((kind for start, end, kind in FITTABLE if name.startswith(start) and name.endswith(end)), None)
+    kind = value_kind(name)
+    return kind if kind in FITTABLE else None
 
 
 def fit_range(name: str, design) -> tuple[float, float]:

@@ -24,8 +24,7 @@ import numpy as np
 
 from tpsopt.control import checkpoint, solver_output_to_stderr
 from tpsopt.design import requirements as catalogue
-from tpsopt.design.domain import stiffness_band_corners
-from tpsopt.design.problem import Problem
+from tpsopt.design.problem import Problem, scenarios_of
 from tpsopt.design.requirements import BACKOFF
 from tpsopt.model.contact import FORCE_SCALE_N, along_phalanx, contact_geometry, contact_index, contact_pairs
 from tpsopt.model.geometry import finger_geometry
@@ -287,7 +286,7 @@ class Program:
         self.space = DesignSpace(problem)
         self.layout = layout_of(problem.design)
         # the nominal finger, plus the corners of the robust.stiffness_band box when there is one
-        self.scenarios = stiffness_band_corners(problem.robust.get("stiffness_band"), problem.robust.get("sizes", ()))
+        self.scenarios = scenarios_of(problem)
         self.active = [k for k in catalogue.bound_keys() if k in problem.constraints or k in extra_bounds]
         self.entries = [catalogue.requirement(k) for k in self.active]
         self.nu, self.nx, self.ns = len(self.space.variables), self.layout.state_size, len(self.scenarios)

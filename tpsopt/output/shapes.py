@@ -52,7 +52,8 @@ def finger_shapes(design: Design, state, row) -> dict:
         taut = bool(row.get(f"taut_{p.name}", 1.0)) if p.flexible else True
         pulleys.append({"name": p.name, "base": np.array(g.base), "q": np.array(g.q), "s": np.array(g.s),
                         "flexible": p.flexible, "taut": taut})
-    tendons = {t.name: np.array([pt.position for pt in tendon_path(t, geometry)]) for t in layout.tendons}
+    paths = {t.name: tendon_path(t, geometry) for t in layout.tendons}
+    tendons = {name: np.array([pt.position for pt in path]) for name, path in paths.items()}
     insertions = []
     for _, ins in design.tendons:
         frame = geometry.frames[ins.phalanx_index + 1]
@@ -67,24 +68,23 @@ def finger_shapes(design: Design, state, row) -> dict:
             text += f", Bw {row[f'bowstringing_{joint}_mm']:.1f} mm"
         labels.append((joint, np.array(geometry.joints[j]), text))
     loads, extensor, grasped = _beyond_the_paper(layout, params, state, geometry, design)
-    return {"bowstrings": _bowstrings(layout, geometry, design, row), "object": grasped, "bones": bones,
+    return {"bowstrings": _bowstrings(layout, geometry, paths, design, row), "object": grasped, "bones": bones,
             "flexures": flexures, "joints": [np.array(z) for z in geometry.joints], "pulleys": pulleys,
             "tendons": tendons, "insertions": insertions,
             "ground": np.array(geometry.ground), "labels": labels, "loads": loads, "extensor": extensor,
             "tension_N": float(row["tension_N"]), "rof_deg": float(row["rof_deg"])}
 
 
-def _bowstrings(layout, geometry, design, row) -> list[tuple]:
+def _bowstrings(layout, geometry, paths, design, row) -> list[tuple]:
     """Each tendon's bowstringing at each joint it spans, as the model measures it (``tpsopt.model.outputs``):
     (joint, tendon, joint centre, the nearest point of the spanning chord, distance mm)."""
     taut = {i: bool(row.get(f"taut_{design.pulleys[i].name}", 1.0)) for i in layout.flexible}
     out = []
     for t in layout.tendons:
-        path = tendon_path(t, geometry)
         for j, joint in enumerate(JOINTS):
             if layout.spans(t, j):
                 z = np.array(geometry.joints[j])
-                foot = np.array(chord_foot(z, *spanning_chord(path, j, taut)))
+                foot = np.array(chord_foot(z, *spanning_chord(paths[t.name], j, taut)))
                 out.append((joint, t.name, z, foot, float(np.linalg.norm(foot - z))))
     return out
 

@@ -346,7 +346,7 @@ def compiled_function(fn: ca.Function, log=sys.stderr) -> ca.Function:
     is built again, with a one-line notice. Builds go to a temporary name and are renamed, so
     processes that build the same function at once each leave a whole file. Where no C compiler
     works, ``fn`` itself (CasADi's virtual machine), with a one-line notice."""
-    if id(fn) in _COMPILED and _COMPILED[id(fn)][0] is fn:  # already loaded in this process
+    if _loaded_here(fn):
         return _COMPILED[id(fn)][1]
     folder, library = cache_folder(), library_path(fn)
     loaded = _load(fn, library, log, "building it again")
@@ -365,7 +365,7 @@ def cached_or_background(fn: ca.Function, log=sys.stderr) -> ca.Function:
     """``fn`` compiled where the cache has it whole; otherwise ``fn`` itself (CasADi's virtual
     machine, at once) with its build handed to a background process (``tpsopt.solvers.background``)
     so that the next run finds it: the default path, which never waits for a compiler."""
-    if id(fn) in _COMPILED and _COMPILED[id(fn)][0] is fn:
+    if _loaded_here(fn):
         return _COMPILED[id(fn)][1]
     library = library_path(fn)
     loaded = _load(fn, library, log, "compiling it again in the background")
@@ -375,6 +375,11 @@ def cached_or_background(fn: ca.Function, log=sys.stderr) -> ca.Function:
 
     schedule(fn, library)
     return fn
+
+
+def _loaded_here(fn: ca.Function) -> bool:
+    """Whether this process has loaded ``fn``'s library already."""
+    return id(fn) in _COMPILED and _COMPILED[id(fn)][0] is fn
 
 
 def _load(fn: ca.Function, library: Path, log, then: str) -> ca.Function | None:
