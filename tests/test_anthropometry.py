@@ -9,17 +9,21 @@ simulating its layout on each hand of the population.
 from __future__ import annotations
 
 import csv
+from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import tpsopt
 from tests.conftest import PROBLEMS
 from tests.golden import run_cli
 from tpsopt.design.domain import TABLE1, with_size
 from tpsopt.design.errors import ConfigError
-from tpsopt.design.problem import hand_sizes, load_problem
+from tpsopt.design.problem import hand_groups, hand_sizes, load_problem, objective_of, read_problem
 from tpsopt.design.schema import design_from_dict
 
 TABLE = {row["digit"]: tuple(float(row[k]) for k in ("proximal", "middle", "distal"))
@@ -101,6 +105,11 @@ def test_a_normal_populations_percentiles_are_its_quantiles():
     ({"hand_length_mm": {"uniform": {"low": 160, "high": 200}, "percentiles": [5]}}, r"are of a normal"),
     ({"hand_length_mm": {"normal": {"mean": 182, "sd": 12}}}, r"give percentiles: \[5, 50, 95\] or samples"),
     ({"hand_length_mm": [170], "sizes": [1.0]}, r"give one of sizes"),
+    ({"hand_length_mm": [170, 190], "objective_percentile": 101},
+     r"population\.objective_percentile: must be at most 100; got 101"),
+    ({"hand_length_mm": [170, 190], "objective_percentile": "low"},
+     r"population\.objective_percentile: must be a number"),
+    ({"objective_percentile": 10}, r"population: give one of sizes"),
 ])
 def test_bad_hand_populations_are_one_line(tmp_path, population, words):
     problem = tmp_path / "bad.yaml"
@@ -168,3 +177,58 @@ def test_a_sweep_over_hand_lengths_is_the_finger_from_each_hand(tmp_path):
     for hand, rof in zip(hands, table["rof_8.0_deg"], strict=True):
         direct = design_from_dict(_design({"hand": {"length_mm": float(hand)}, "digit": "index"}))
         assert rof == pytest.approx(tpsopt.simulate(direct).rof_at(8.0), abs=1e-6)
+
+
+PERCENTILE_POPULATION = {"hand_length_mm": {"normal": {"mean": 182.0, "sd": 12.0}, "percentiles": [5, 25, 50, 75, 95]}}
+
+
+@given(values=st.lists(st.floats(100, 300), min_size=5, max_size=5),
+       percentile=st.floats(0, 100), sense=st.sampled_from(["maximize", "minimize"]))
+@settings(max_examples=200, deadline=None)
+def test_a_percentile_objective_is_numpys_inverted_cdf_over_the_hands(values, percentile, sense):
+    """objective_of over five hands (one scenario each) against ``numpy.percentile(method=
+    "inverted_cdf")`` (exact: both pick one hand's value); at 0 (maximize) or 100 (minimize) the worst."""
+    problem = read_problem({**_hand_problem({**PERCENTILE_POPULATION, "objective_percentile": percentile}),
+                                 "objective": {sense: "stroke" if sense == "minimize" else "rof"}})
+    quantity = problem.objective.quantity
+    per_scenario = [{quantity: v} for v in values]  # the nominal 182 mm hand is the population's median
+    by_hand = [per_scenario[group[0]][quantity] for group in hand_groups(problem)]
+    assert objective_of(problem, per_scenario) == np.percentile(by_hand, percentile, method="inverted_cdf")
+    worst = objective_of(replace(problem, robust={**problem.robust, "objective_percentile": 0 if sense == "maximize"
+                                                  else 100}), per_scenario)
+    assert worst == (min(values) if sense == "maximize" else max(values))
+
+
+def test_a_percentile_objective_needs_a_value_on_each_hand():
+    data = {**_hand_problem({**PERCENTILE_POPULATION, "objective_percentile": 90}),
+            "objective": {"minimize": "tension"}, "loading": {"tension_N": {"free": [1.0, 20.0]}},
+            "constraints": {"rof_deg_min": 200, "bowstringing_mm_max": 9.0}}
+    with pytest.raises(ConfigError, match=r"population\.objective_percentile: applies to an objective with a value "
+                                          r"on each hand \(rof, stroke, work\); tension is held on every hand"):
+        read_problem(data)
+
+
+@pytest.mark.slow
+def test_a_percentile_solve_reaches_its_percentile_on_the_hands_and_meets_every_limit(tmp_path, shipped_solve):
+    """``population.objective_percentile: 25`` on the shipped 5-hand problem: the layout simulated on
+    each hand meets Bw 9 mm on every hand, the reported ROF is the second-least of those simulated
+    (the 25th percentile of five), and it is no worse than the same percentile of the worst-case
+    optimum (the greedy search starts from it); at percentile 0 the solve is the worst-case one."""
+    _, worst_summary, _, worst_result = shipped_solve("orthosis-hands.yaml")
+    problem = tmp_path / "p25.yaml"
+    problem.write_text(yaml.safe_dump(_hand_problem({**PERCENTILE_POPULATION, "objective_percentile": 25})))
+    code, summary = run_cli(["solve", str(problem), "--json"], tmp_path / "out")
+    assert code == 0 and summary["objective"]["percentile"] == 25
+    design = tpsopt.load_design(tmp_path / "out" / "design.yaml")
+    rofs, worst_rofs = [], []
+    for size in summary["robust"]["sizes"]:
+        s = tpsopt.simulate(with_size(design, size)).summary
+        assert s["converged"] and s["bowstringing_mm"] <= 9.0 + 1e-6
+        rofs.append(s["rof_deg"]["8.0"])
+        worst_rofs.append(tpsopt.simulate(with_size(worst_result.design, size)).rof_at(8.0))
+    assert summary["objective"]["value"] == pytest.approx(sorted(rofs)[1], abs=1e-6)
+    assert summary["objective"]["value"] >= sorted(worst_rofs)[1] - 0.01
+    assert "percentile: 1 worst hand left out" in (tmp_path / "out" / "starts.csv").read_text()
+    problem.write_text(yaml.safe_dump(_hand_problem({**PERCENTILE_POPULATION, "objective_percentile": 0})))
+    code, at_zero = run_cli(["solve", str(problem), "--json"], tmp_path / "zero")
+    assert code == 0 and at_zero["objective"]["value"] == pytest.approx(worst_summary["objective"]["value"], abs=0.01)

@@ -394,6 +394,7 @@ def read_problem(data, *, name="problem", source="") -> Problem:
     check_keys(robust, "robust", ("stiffness_band",))
     robust = {"stiffness_band": read_band(robust["stiffness_band"], "robust.stiffness_band")} if robust else {}
     robust.update(read_population(data.get("population"), design=design))
+    _check_percentile(objective, robust)
     pareto = data.get("pareto") or {}
     check_keys(pareto, "pareto", ("vary",), required=("vary",) if pareto else ())
     pareto = {"vary": read_vary(pareto["vary"], "pareto.vary")} if pareto else {}
@@ -402,21 +403,67 @@ def read_problem(data, *, name="problem", source="") -> Problem:
                    read_starts(data.get("starts"), free=free), source, robust, pareto)
 
 
+# Objectives with one value per scenario, of which a population's percentile can be taken.
+PERCENTILE_OBJECTIVES = ("rof", "stroke", "work")
+
+
+def _check_percentile(objective: Objective, robust: dict) -> None:
+    if "objective_percentile" in robust and objective.name not in PERCENTILE_OBJECTIVES:
+        raise ConfigError("population.objective_percentile", f"applies to an objective with a value on each hand "
+                          f"({', '.join(PERCENTILE_OBJECTIVES)}); {objective.name} is held on every hand: leave "
+                          "it out")
+
+
+def hand_groups(problem: Problem) -> list[list[int]]:
+    """The scenarios (indices into ``scenarios_of``) of each hand of the problem's population, in
+    the order of its sizes (a hand's stiffness band corners with it); [] without a population."""
+    scenarios = scenarios_of(problem)
+    return [[i for i, m in enumerate(scenarios) if m[3] == s] for s in problem.robust.get("sizes", ())]
+
+
+def worse_hands(count: int, percentile: float, sense: str) -> int:
+    """How many of ``count`` hands do worse than the ``percentile`` of their values (the inverted
+    CDF, a hand's own value, as ``numpy.percentile(..., method="inverted_cdf")``): its index once
+    the values are sorted from worst to best."""
+    ascending = min(max(math.ceil(percentile / 100 * count) - 1, 0), count - 1)
+    return ascending if sense == "maximize" else count - 1 - ascending
+
+
+def objective_of(problem: Problem, per_scenario: list[dict]) -> float:
+    """The problem's objective from each scenario's metrics (``scenarios_of`` order): the worst over
+    the scenarios, or with ``population.objective_percentile: P`` the P-th percentile over the
+    population's hands of each hand's worst (over its stiffness band)."""
+    objective = problem.objective
+    worst = min if objective.sense == "maximize" else max
+    values = [m[objective.quantity] for m in per_scenario]
+    percentile = problem.robust.get("objective_percentile")
+    if percentile is None:
+        return worst(values)
+    hands = sorted((worst(values[i] for i in group) for group in hand_groups(problem)),
+                   reverse=objective.sense == "minimize")  # worst first
+    return hands[worse_hands(len(hands), percentile, objective.sense)]
+
+
 def read_population(data, path="population", design: Design | None = None) -> dict:
     """The hand sizes a design must serve: ``population: {sizes: [0.9, 1.0, 1.1]}``, scale factors of
     its finger's lengths (``tpsopt.design.domain.with_size``), or ``population: {hand_length_mm: ...}``
     for a finger from a hand (``finger.hand``): a list of hand lengths (mm), or a stated
     distribution, ``{normal: {mean: 182, sd: 12}, percentiles: [5, 50, 95]}`` or ``{normal: ...}``
     / ``{uniform: {low: 160, high: 205}}`` with ``samples: N, seed: S``. 1 to 20 sizes, 0.5 to 2
-    times the design's; crossed with ``robust.stiffness_band`` where both are given. {} without one."""
+    times the design's; crossed with ``robust.stiffness_band`` where both are given. With
+    ``objective_percentile: P`` (0 to 100) the objective is its P-th percentile over the hands
+    (``objective_of``), not the worst. {} without one."""
     if data is None:
         return {}
-    check_keys(data, path, ("sizes", "hand_length_mm"))
-    if len(data) != 1:
+    check_keys(data, path, ("sizes", "hand_length_mm", "objective_percentile"))
+    if len(set(data) - {"objective_percentile"}) != 1:
         raise ConfigError(path, "give one of sizes (factors of the finger's lengths) or hand_length_mm (mm)")
+    percentile = {} if "objective_percentile" not in data else \
+        {"objective_percentile": number(data["objective_percentile"], f"{path}.objective_percentile", minimum=0,
+                                        maximum=100)}
     if "sizes" in data:
-        return {"sizes": read_sizes(data["sizes"], f"{path}.sizes")}
-    return hand_sizes(data["hand_length_mm"], f"{path}.hand_length_mm", design)
+        return {"sizes": read_sizes(data["sizes"], f"{path}.sizes"), **percentile}
+    return {**hand_sizes(data["hand_length_mm"], f"{path}.hand_length_mm", design), **percentile}
 
 
 def hand_sizes(data, where: str, design: Design | None) -> dict:

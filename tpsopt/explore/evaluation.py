@@ -17,7 +17,7 @@ from pathlib import Path
 from tpsopt.design import requirements as catalogue
 from tpsopt.design.domain import Design, with_scenario
 from tpsopt.design.errors import ConfigError
-from tpsopt.design.problem import Problem, scenarios_of
+from tpsopt.design.problem import Problem, objective_of, scenarios_of
 from tpsopt.design.schema import design_from_dict
 from tpsopt.design.spec import Spec
 from tpsopt.explore.controls import Choice, Control, design_choices, design_controls, problem_controls
@@ -185,7 +185,8 @@ def _judged(source: Source, design: Design, result: LoadingResult) -> tuple[list
     failed = next((r.failure for r in runs if r.failure), None)
     if failed:
         raise EvaluationError(f"no equilibrium on a scenario of the problem: {failed}")
-    metrics = catalogue.worst_of([verified_metrics(problem, r) for r in runs])
+    per_scenario = [verified_metrics(problem, r) for r in runs]
+    metrics = catalogue.worst_of(per_scenario)
     margins = []
     for key, limit in problem.constraints.items():
         entry = catalogue.CATALOGUE.get(key)
@@ -195,7 +196,7 @@ def _judged(source: Source, design: Design, result: LoadingResult) -> tuple[list
     checked = spec_check(problem, design)
     margins += _spec_margins(checked) if checked is not None else []
     o = problem.objective
-    return margins, (o.name, metrics[o.quantity], o.unit)
+    return margins, (o.name, objective_of(problem, per_scenario), o.unit)
 
 
 def _spec_margins(checked) -> list[Margin]:

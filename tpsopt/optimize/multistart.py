@@ -25,7 +25,7 @@ import numpy as np
 from tpsopt.design import requirements as catalogue
 from tpsopt.design.domain import Design
 from tpsopt.design.errors import ConfigError
-from tpsopt.design.problem import Problem
+from tpsopt.design.problem import Problem, hand_groups, objective_of, worse_hands
 from tpsopt.design.requirements import meets
 from tpsopt.optimize import screen as screening
 from tpsopt.optimize.polish import polish
@@ -184,7 +184,7 @@ def verify_start(program: Program, start: Start, w, status: str, iterations: int
         return
     start.design = design
     start.design_values = program.model_values(u)
-    start.objective = start.program[problem.objective.quantity]
+    start.objective = objective_of(problem, per_scenario)
     verified = load_scenarios(program, start, design)
     if verified is not None:
         judge(problem, start, per_scenario, verified, bounds)
@@ -275,8 +275,9 @@ def solve(problem: Problem, progress=None) -> SolveResult:
     starts += repaired_starts(program, starts)
     best, warnings = _screen_or_program(program, screened, starts)
     best = _polished(program, best, starts)
+    best, left_out = _percentile_steps(program, best, starts)
     tie_break = {}
-    if best is not None and best.status != SCREENED:
+    if best is not None and best.status != SCREENED and not left_out:  # (its program's objective is the worst)
         best, tie_break = _tie_break(program, problem, best, starts)
     start_result = simulate(problem.design)
     result = SolveResult(problem, best, starts, start_result, best.result if best else None, tie_break,
@@ -299,6 +300,32 @@ def _polished(program: Program, best: Start | None, starts: list[Start]) -> Star
         return best
     starts.append(polished)
     return polished
+
+
+def _percentile_steps(program: Program, best: Start | None, starts: list[Start]) -> tuple[Start | None, int]:
+    """With ``population.objective_percentile``, the hands allowed to do worse than the percentile
+    are left out of the program's objective one at a time, the best design's worst hand first, each
+    program solved from the best design so far (the requirements still hold on every hand): the
+    best verified start by the percentile, and how many hands were left out. A greedy search:
+    nothing is left out for the worst; otherwise it improves on the worst-case optimum."""
+    problem = program.problem
+    percentile = problem.robust.get("objective_percentile")
+    if best is None or percentile is None:
+        return best, 0
+    groups, quantity = hand_groups(problem), problem.objective.quantity
+    worst = min if problem.objective.sense == "maximize" else max
+    left_out: list[int] = []
+    for _ in range(worse_hands(len(groups), percentile, problem.objective.sense)):
+        per_hand = {h: worst(best.scenarios[i][quantity] for i in group)
+                    for h, group in enumerate(groups) if h not in left_out}
+        left_out.append(worst(per_hand, key=per_hand.get))
+        kept = [i for h, group in enumerate(groups) if h not in left_out for i in group]
+        step = Start(f"percentile: {len(left_out)} worst hand{'s' * (len(left_out) > 1)} left out", dict(best.values))
+        run_start(Program(problem, objective_scenarios=kept), step)
+        starts.append(step)
+        if step.is_verified and problem.objective.better(step.verified["objective"], best.verified["objective"]):
+            best = step
+    return best, len(left_out)
 
 
 def _checks_of(program: Program, result: SolveResult) -> list[str]:

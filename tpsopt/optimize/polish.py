@@ -129,5 +129,5 @@ def _loaded_cost(program, design, sign: float) -> float:
     metrics = worst_loaded(program, design)
     if metrics is None or catalogue.violations(program.problem.constraints, metrics):
         return PENALTY
-    value = metrics.get(program.objective.quantity)
+    value = metrics["objective"]
     return PENALTY if value is None or not math.isfinite(value) else sign * value

@@ -278,15 +278,20 @@ class Program:
     scenario), ``cases`` (each scenario's state of each loading case), ``onsets`` (each scenario's
     first touch of a held fingertip), ``epigraph``, ``pick`` (release simplex weights) and ``pinch``
     (per scenario: first touch tension, the object's force).
+
+    ``objective_scenarios`` (indices into ``scenarios``; default all) are the scenarios whose
+    values the objective takes the worst of; the requirements hold on every scenario.
     """
 
-    def __init__(self, problem: Problem, extra_bounds=()):
+    def __init__(self, problem: Problem, extra_bounds=(), objective_scenarios=None):
         self.problem = problem
         self.objective = problem.objective
         self.space = DesignSpace(problem)
         self.layout = layout_of(problem.design)
         # the nominal finger, plus the corners of the robust.stiffness_band box when there is one
         self.scenarios = scenarios_of(problem)
+        self.objective_scenarios = tuple(range(len(self.scenarios)) if objective_scenarios is None
+                                         else objective_scenarios)
         self.active = [k for k in catalogue.bound_keys() if k in problem.constraints or k in extra_bounds]
         self.entries = [catalogue.requirement(k) for k in self.active]
         self.nu, self.nx, self.ns = len(self.space.variables), self.layout.state_size, len(self.scenarios)
@@ -567,7 +572,7 @@ class Program:
                 rows.add(epi[0] / self._bound_symbols()[release[0].key] - 1, BACKOFF, ca.inf)
             user = epi[0]
         else:
-            terms = o.terms(scenarios, program)
+            terms = o.terms([scenarios[i] for i in self.objective_scenarios], program)
             for t in terms if epi.shape[0] else ():
                 rows.add(t - epi[0] if maximize else epi[0] - t, 0.0, ca.inf)
             user = epi[0] if epi.shape[0] else terms[0]

@@ -15,6 +15,7 @@ import numpy as np
 from tpsopt.design import requirements as catalogue
 from tpsopt.design.domain import Design, with_scenario
 from tpsopt.design.errors import ConfigError
+from tpsopt.design.problem import objective_of
 from tpsopt.design.requirements import violations
 from tpsopt.names import JOINTS
 from tpsopt.optimize.sobol import sobol
@@ -166,7 +167,7 @@ def candidates(problem, valid, records: list[dict], per_sample: int) -> list[Can
             continue
         worst = catalogue.worst_of(metrics)
         locks = "+".join(j for j in JOINTS if math.isfinite(rows[0].get(f"lock_{j}_N", math.nan))) or "none"
-        out.append(Candidate(values, u, design, worst, worst[problem.objective.quantity], 0.0, locks))
+        out.append(Candidate(values, u, design, worst, objective_of(problem, metrics), 0.0, locks))
     return out
 
 

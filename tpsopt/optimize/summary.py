@@ -164,7 +164,8 @@ def summarize(result) -> dict:
     optimum = _optimum(result)
     summary = {"name": problem.name, "status": optimum.pop("status"),
                "objective": {"sense": problem.objective.sense, "quantity": problem.objective.name,
-                             "value": optimum.pop("objective_value")}}
+                             "value": optimum.pop("objective_value"),
+                             "percentile": problem.robust.get("objective_percentile")}}
     summary.update(optimum)
     summary["constraints"] = dict(problem.constraints)
     agree = agreement(result)  # result.warnings: the solve's own (a screen that beat IPOPT)

@@ -16,7 +16,7 @@ import numpy as np
 from tpsopt.control import checkpoint
 from tpsopt.design import requirements as catalogue
 from tpsopt.design.domain import Design, with_scenario
-from tpsopt.design.problem import Problem
+from tpsopt.design.problem import Problem, objective_of
 from tpsopt.design.requirements import violations
 from tpsopt.design.spec import Spec
 from tpsopt.optimize.program import SUCCESS, Program
@@ -136,8 +136,7 @@ def load_scenarios(program: Program, start: Start, design: Design) -> list[dict]
         start.note = f"verification failed: {failed[0]}"
         return None
     verified = [verified_metrics(problem, r) for r in results]
-    start.verified = catalogue.worst_of(verified)
-    start.verified["objective"] = start.verified[problem.objective.quantity]
+    start.verified = {**catalogue.worst_of(verified), "objective": objective_of(problem, verified)}
     if len(results) > 1:
         start.scenarios = [{"stiffness_multipliers": list(m[:3]), "size": m[3], **v}
                            for m, v in zip(program.scenarios, verified, strict=True)]
@@ -145,12 +144,13 @@ def load_scenarios(program: Program, start: Start, design: Design) -> list[dict]
 
 
 def worst_loaded(program: Program, design: Design) -> dict | None:
-    """The design's verified metrics, worst over the stiffness scenarios (None if a loading fails):
-    what ``load_scenarios`` records, without a start."""
+    """The design's verified metrics, worst over the stiffness scenarios, and its ``objective``
+    (None if a loading fails): what ``load_scenarios`` records, without a start."""
     runs = [simulate(with_scenario(design, m)) for m in program.scenarios]
     if any(r.failure for r in runs):
         return None
-    return catalogue.worst_of([verified_metrics(program.problem, r) for r in runs])
+    metrics = [verified_metrics(program.problem, r) for r in runs]
+    return {**catalogue.worst_of(metrics), "objective": objective_of(program.problem, metrics)}
 
 
 def disagreements(program: list[dict], verified: list[dict]) -> list[str]:

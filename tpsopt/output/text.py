@@ -352,8 +352,9 @@ def format_solve(summary: dict) -> str:
     how = (f"IPOPT {summary['ipopt_status']}, {summary['iterations']} iterations, complementarity residual "
            f"{summary['complementarity_residual']:.1e}") if summary["status"] == "verified optimum" else \
         summary["status"].removeprefix("verified ").replace("screened design", "the screened design as it is")
-    lines = [f"{summary['name']}: {o['sense']} {o['quantity']} = {o['value']:.3f} {unit} (verified by loading "
-             f"from zero; {how})"]
+    over = "" if o.get("percentile") is None else f"percentile {o['percentile']:g} over the hands; "
+    lines = [f"{summary['name']}: {o['sense']} {o['quantity']} = {o['value']:.3f} {unit} ({over}verified by "
+             f"loading from zero; {how})"]
     lines += _loading_lines(summary) + _binding_lines(summary)
     release = summary.get("release")
     if release and not release["release_failure"]:
