@@ -290,8 +290,7 @@ class Program:
         self.layout = layout_of(problem.design)
         # the nominal finger, plus the corners of the robust.stiffness_band box when there is one
         self.scenarios = scenarios_of(problem)
-        self.objective_scenarios = tuple(range(len(self.scenarios)) if objective_scenarios is None
-                                         else objective_scenarios)
+        self.objective_scenarios = objective_scenarios
         self.active = [k for k in catalogue.bound_keys() if k in problem.constraints or k in extra_bounds]
         self.entries = [catalogue.requirement(k) for k in self.active]
         self.nu, self.nx, self.ns = len(self.space.variables), self.layout.state_size, len(self.scenarios)
@@ -572,7 +571,8 @@ class Program:
                 rows.add(epi[0] / self._bound_symbols()[release[0].key] - 1, BACKOFF, ca.inf)
             user = epi[0]
         else:
-            terms = o.terms([scenarios[i] for i in self.objective_scenarios], program)
+            chosen = self.objective_scenarios
+            terms = o.terms(scenarios if chosen is None else [scenarios[i] for i in chosen], program)
             for t in terms if epi.shape[0] else ():
                 rows.add(t - epi[0] if maximize else epi[0] - t, 0.0, ca.inf)
             user = epi[0] if epi.shape[0] else terms[0]
