@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../tpsopt/schemas/problem.schema.json
 # Both tendons over the paper's CD~=CD~=C (w_a = 2 mm, flexible C-pulleys h_c = 2 mm, 10% offsets):
 # the least tension in the more loaded tendon for full flexion (270 deg), with a free FDS share
 # gamma = T_FDS / (T_FDP + T_FDS) and free A-pulley positions, bowstringing at most 9.5 mm.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../tpsopt/schemas/problem.schema.json
 # A wrap grasp: a 40 mm cylinder (a can, held in place by the palm and the other fingers) in front
 # of the palm, touched by the phalanges' palmar surfaces (frictionless contacts, one per phalanx).
 # The most grasp force (the sum of the cylinder's normal pushes) at 8 N with bowstringing at most

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../tpsopt/schemas/problem.schema.json
 # The spastic finger of patient-spastic.yaml rests flexed (neutral 10, 20, 10 deg: 40 deg of ROF
 # with no pull), on an orthosis whose stops keep it from hyperextending (extension_limits_deg).
 # A dorsal elastic band (tendons.extensor: 4 mm over each joint's dorsum, 0.05 N/mm) with a free

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../tpsopt/schemas/problem.schema.json
 # A glove-like routing with friction: the tendon runs through guides (annular pulleys) on each
 # phalanx and over the ground pulley, each with a Coulomb coefficient of 0.2 (fabric on a PTFE
 # tube; the paper's model has none). The least actuator tension for full flexion (270 deg) with

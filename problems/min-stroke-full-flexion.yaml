@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../tpsopt/schemas/problem.schema.json
 # The least actuator stroke for full flexion of the orthosis layout (one FDP, a pulley on each of
 # the proximal and middle phalanges) with bowstringing at most 9 mm, on an actuator of at most
 # 15 N. A short stroke wants the tendon close to the joints (small moment arms: the excursion is

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../tpsopt/schemas/problem.schema.json
 # The least FDP tension for full flexion (270 deg) with bowstringing at most 9 mm at every joint.
 # Start: the paper's recommended CD~-CD~-C (w_a = 2 mm, flexible C-pulleys h_c = 2 mm, 10% offsets),
 # which needs 10.1 N and bowstrings 9.01 mm at the MCP.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../tpsopt/schemas/problem.schema.json
 # The orthosis example solved for exactly what its designer will check: the constraints are the
 # spec file's requirements (ROF >= 240 deg, Bw <= 9 mm, PS <= 2.5 MPa at 8 N, and a grasp posture
 # at 5 N: MCP >= 30 deg, PIP >= 60 deg), so `check specs/orthosis-grasp.yaml` of the optimum passes.

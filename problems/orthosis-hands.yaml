@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../tpsopt/schemas/problem.schema.json
 # One orthosis layout for adult hands from the 5th to the 95th percentile of hand length: the
 # orthosis example (A2, A4 and the FDP insertion free, max ROF at 8 N, Bw at most 9 mm) on an index
 # finger from a hand's length (phalanges by Buchholz, Armstrong and Goldstein 1992; flexures, bone

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../tpsopt/schemas/problem.schema.json
 # One orthosis layout for a range of hand sizes: the orthosis example (A2, A4 and the FDP
 # insertion free, max ROF at 8 N, Bw at most 9 mm) on the paper's finger scaled by 0.85, 1.0 and
 # 1.15 (phalanges, flexures, bone width, ground pulley and positions scale; pulley bars, joint

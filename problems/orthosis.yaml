@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../tpsopt/schemas/problem.schema.json
 # The paper's orthosis example (its Discussion): one FDP tendon, one annular pulley on each of the
 # proximal and middle phalanges, default heights and widths, 8 N, bowstringing at most 9 mm.
 # The paper's best P/C/D grid design reaches 210 deg; here the positions are continuous.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../tpsopt/schemas/problem.schema.json
 # A child's spastic finger (short phalanges 32/20/16 mm, 6 mm bone, stiff joints 1.2/0.8/0.8
 # N mm/deg resting flexed at 10/15/5 deg), both tendons: the least tension in the more loaded
 # tendon for full flexion (270 deg) with bowstringing at most 8.5 mm; A2, A4, the FDS insertion

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../tpsopt/schemas/problem.schema.json
 # The same child's spastic finger, both tendons at 10 N: the greatest range of flexion with
 # tight limits, bowstringing at most 7.5 mm and pulley stress at most 2.5 MPa (2 mm wide A2 and
 # A4); A2, A4, the FDS insertion and the FDS share free.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../tpsopt/schemas/problem.schema.json
 # A patient-specific finger, as the paper's Discussion suggests: stiffer joints and non-zero
 # neutral angles (a spastic finger rests flexed). One FDP tendon over CD~-CD~-C with free A- and
 # C-pulley positions: the most flexion at 8 N with bowstringing at most 9.5 mm.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../tpsopt/schemas/problem.schema.json
 # The orthosis example designed for a band of fingers: every joint stiffness anywhere within
 # 0.85-1.15 of Table 1's (the paper notes its conclusions depend on the stiffnesses). The program
 # holds an equilibrium for the nominal finger and each corner of the band, and maximises the worst

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../tpsopt/schemas/problem.schema.json
 # One spool for flexor and extensor, its radius ratio chosen by solve: the spool-flexor-extensor
 # finger (problems/actuator/spool-flexor-extensor.yaml: spastic, on stops, a 0.5 N/mm return cable
 # preloaded to 2 N) at 12 N. A larger ratio pays the extensor out faster, so it fights the flexor

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../tpsopt/schemas/problem.schema.json
 # A pinch against the thumb: a 20 mm pad (a cylinder, the thumb's tip held still) in the
 # fingertip's way, with friction 0.8 (skin on skin). The fingertip sticks where it first touches
 # (tpsopt.solvers.pinch), and the object pushes back with whatever force holding it needs. The

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../tpsopt/schemas/problem.schema.json
 # Two pulleys per phalanx: an annular A-pulley and a flexible C-pulley on each of the proximal and
 # middle phalanges (the paper's CD~-CD~-C family), with free positions and C-pulley heights.
 # Maximise the ROF at 8 N with bowstringing at most 9 mm and pulley stress at most 2.5 MPa.

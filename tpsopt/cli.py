@@ -616,6 +616,26 @@ def _run_requirements(args) -> int:
     return 0
 
 
+def _setup_schema(p):
+    from tpsopt.design.reference import FILE_KINDS
+
+    p.add_argument("kind", choices=FILE_KINDS, help="the file kind")
+    p.add_argument("--out", type=Path, help="write the schema to this file instead of printing it")
+
+
+def _run_schema(args) -> int:
+    from tpsopt.design.reference import json_schema
+    from tpsopt.output.atomic import json_text, write_file_atomic
+
+    text = json_text(json_schema(args.kind), indent=1) + "\n"
+    if args.out is None:
+        print(text, end="")
+        return 0
+    out = _writable_file(args.out, "--out")
+    write_file_atomic(out, lambda tmp: Path(tmp).write_text(text))
+    return 0
+
+
 def _setup_compile(p):
     p.add_argument("designs", nargs="+", help="design or sweep files (YAML) whose layouts to compile")
 
@@ -693,6 +713,8 @@ COMMANDS = {
     "compile": (_setup_compile, _run_compile, "compile the loading of designs' layouts ahead of time (cached on disk)"),
     "requirements": (_setup_requirements, _run_requirements, "the requirements and objectives solve, check, pareto "
                      "and sweep know"),
+    "schema": (_setup_schema, _run_schema, "the JSON Schema of a file kind (design, problem, spec, sweep), for "
+               "editors and validators"),
     "explore": (_setup_explore, _run_explore, "a live design explorer in the browser: sliders over the design, its "
                 "views and margins redrawn on every change"),
 }

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../tpsopt/schemas/design.schema.json
 # A snap-through that tension control cannot pass: the paper's C-C-C layout (Table 2 row 10)
 # pressing a spring-loaded lever at its fingertip, a fixed 0.3 N pushing dorsally there. The
 # lever's resisting moment shrinks as the finger flexes (its arm about the joints shortens), so

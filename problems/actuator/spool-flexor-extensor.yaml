@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../tpsopt/schemas/design.schema.json
 # One spool for flexor and extensor: the extensor-return finger (spastic, on stops at 0 deg), its
 # dorsal return cable (0.5 N/mm at 4 mm, 2 N preload) wound on the FDP's spool at radius ratio
 # 0.45: as the motor pulls the FDP in, it pays the extensor out by 0.45 times as much, so the

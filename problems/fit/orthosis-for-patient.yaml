@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../tpsopt/schemas/problem.schema.json
 # The last step of the README's worked example: the orthosis solved for the fitted finger. Its
 # finger block is the fit's estimate (python -m tpsopt fit problems/fit/patient-measurements.csv
 # problems/fit/patient-start.yaml --out results/fit/patient-fitted.yaml), rounded to what the data

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../tpsopt/schemas/design.schema.json
 # The same orthosis on the paper's average finger (Table 1: stiffness 0.95, 0.60, 0.60 N mm/deg,
 # neutral 0 deg): the start of `python -m tpsopt fit problems/fit/patient-measurements.csv
 # problems/fit/patient-start.yaml`, which estimates the patient's stiffnesses and neutral angles.

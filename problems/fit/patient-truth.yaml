@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../tpsopt/schemas/design.schema.json
 # The finger behind the shipped measurements (problems/fit/patient-measurements.csv): a stiff,
 # flexed index finger (stiffness 1.3, 0.9, 0.7 N mm/deg, neutral 8, 18, 6 deg: values a fit should
 # recover) on the orthosis layout, C-C with the FDP inserted at C. Not read by the fit.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../tpsopt/schemas/design.schema.json
 # The paper's Fig. 13 case (i): C-C-C with w_a = 4 mm (Delph et al. 2013; Nycz et al. 2015).
 name: (i) C-C-C, w_a = 4 mm
 pulleys:

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../tpsopt/schemas/design.schema.json
 # The paper's Fig. 13 case (ii): D-D-C with w_a = 2 mm (Bajaj et al.).
 name: (ii) D-D-C, w_a = 2 mm
 pulleys:

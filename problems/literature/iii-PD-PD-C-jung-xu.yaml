@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../tpsopt/schemas/design.schema.json
 # The paper's Fig. 13 case (iii): PD-PD-C with w_a = 2 mm, h_c = h0, e = e0, all pulleys stiff,
 # C-pulleys of width w0 = 1 mm (Jung 2009; Xu 2012, 2016).
 name: (iii) PD-PD-C, w_a = 2 mm

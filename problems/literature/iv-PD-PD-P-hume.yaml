@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../tpsopt/schemas/design.schema.json
 # The paper's Fig. 13 case (iv): PD-PD-P after Hume et al. (1991): w_a = w_c = 2 mm,
 # offsets e_k = x_k (l_j - l_f) + l_f/2 with x = (0.21, 0.31, 0.25, 0.21, 0.27): the N% offsets below.
 name: (iv) PD-PD-P, Hume offsets

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../tpsopt/schemas/spec.schema.json
 # The paper's limits for a small-bowstringing design (its Discussion): Bw <= 9 mm, "a limit obtained
 # as the sum of bone semi-width 3.5 mm, pulley height 2 mm and 3 mm of clearance", with a high ROF
 # at 8 N and full flexion by 10.1 N (what its recommended CD~-CD~-C needs).

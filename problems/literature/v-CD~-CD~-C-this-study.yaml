@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../tpsopt/schemas/design.schema.json
 # The paper's Fig. 13 case (v): CD~-CD~-C of the paper itself, flexible C-pulleys h_c = 2 mm, 10% offsets, w_a = 2 mm.
 name: (v) CD~-CD~-C, the paper
 pulleys:

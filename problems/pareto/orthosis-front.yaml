@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../tpsopt/schemas/problem.schema.json
 # The trade-off of the paper's orthosis design space: ROF at 8 N against the bowstringing limit,
 # one FDP tendon, one annular pulley on each of the proximal and middle phalanges. The paper reads
 # its P/C/D grid (210 deg within 9 mm, "225 deg" within 10 mm: only suboptimal designs); the front

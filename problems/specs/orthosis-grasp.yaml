@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../tpsopt/schemas/spec.schema.json
 # A designer's spec for a hand orthosis (the issue's example): at 8 N, ROF of 240 deg or more,
 # bowstringing at most 9 mm, pulley stress at most 2.5 MPa, and a grasp posture at 5 N.
 name: orthosis grasp spec

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../tpsopt/schemas/sweep.schema.json
 # The paper's orthosis design space (one FDP tendon, one annular pulley on each of the proximal and
 # middle phalanges), with continuous positions of A2, A4 and the FDP insertion instead of the
 # paper's P/C/D grid: 100,000 Sobol samples, ROF at 5 and 8 N, best designs within Bw <= 9 mm.

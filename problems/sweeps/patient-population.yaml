@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../tpsopt/schemas/sweep.schema.json
 # The orthosis optimum (results/orthosis/design.yaml: A2 at 14.28, A4 at 8.56, the FDP insertion
 # at 5.56 mm) on a population of fingers: phalanx lengths drawn around Table 1 (sd 5%) and joint
 # stiffnesses around it (sd 20%), as patients' fingers vary. The ROF at 8 N over the population,

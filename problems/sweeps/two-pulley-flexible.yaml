@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../tpsopt/schemas/sweep.schema.json
 # Two pulleys per phalanx, an annular A-pulley and a flexible cruciate C-pulley on each of the
 # proximal and middle phalanges (the layout of problems/two-pulley-flexible.yaml): positions of
 # all four and the heights of the C-pulleys drawn by Sobol; best designs within Bw <= 9 mm and

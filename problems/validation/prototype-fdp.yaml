@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../tpsopt/schemas/design.schema.json
 # The paper's validation prototype (its Appendix B), FDP tendon: C-C-C with one pulley per phalanx.
 # Phalanges 3D-printed in ABS (2000 MPa), 20 x 6 mm; neoprene flexures (9 MPa), 11.6 x 2.1 mm,
 # 5 mm long, whose 1R stiffness E I / L is 0.28 N mm/deg (the paper states about 0.27).

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../tpsopt/schemas/design.schema.json
 # The paper's validation prototype (its Appendix B), FDS tendon: C-C- with A2 on the proximal
 # phalanx and the FDS-TAP at the middle of the middle phalanx. Same finger as prototype-fdp.yaml.
 name: validation prototype, FDS (C-C-)

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../tpsopt/schemas/design.schema.json
 # A valid design (four flexible pulleys, both tendons; found by a seeded random search) whose
 # loading stops near 2.25 N: past there Newton finds no equilibrium next to the last state, even
 # with steps 256 times smaller (the equilibrium path may fold). Used to test how a solver failure

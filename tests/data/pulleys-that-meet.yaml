@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../tpsopt/schemas/design.schema.json
 # A valid design (from tests/random_designs.py, seed 0, draw 88) in which the flexible pulley P1
 # and the annular M0 meet across the flexed PIP near 8.4 N: their bars block the joint, which
 # tpsopt then locks there (``pulley_contacts`` in the summary).

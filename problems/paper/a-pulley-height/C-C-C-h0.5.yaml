@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../../tpsopt/schemas/design.schema.json
 # The paper's Fig. 8d: C-C-C with A-pulley height 0.5 mm (Table 2 rows 10, 12, 13).
 name: C-C-C, h_a = 0.5 mm
 pulleys:

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../../tpsopt/schemas/design.schema.json
 # The paper's Fig. 8d: CD~-CD~-C with A-pulley height 2 mm, flexible C-pulleys h_c = 2 mm, 10% offsets (Table 2 rows 3, 14, 18).
 name: CD~-CD~-C, h_a = 2 mm, h_c = 2 mm
 pulleys:

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../../tpsopt/schemas/design.schema.json
 # The paper's Fig. 8c: C-C-C with A-pulley width 2 mm (Table 2 rows 7, 8, 11).
 name: C-C-C, w_a = 2 mm
 pulleys:

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../../tpsopt/schemas/design.schema.json
 # The paper's Fig. 8c: CD~-CD~-C with A-pulley width 2 mm, flexible C-pulleys h_c = h0 = 0.5 mm as its Table 2 (rows 16, 20, 21) gives, 10% offsets.
 name: CD~-CD~-C, w_a = 2 mm, h_c = 0.5 mm
 pulleys:

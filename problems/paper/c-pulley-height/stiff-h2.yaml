@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../../tpsopt/schemas/design.schema.json
 # The paper's Fig. 8a: CD-CD-C with stiff C-pulleys of height 2 mm, e = e0 = 4 mm, w = w0, h_a = h0.
 name: CD-CD-C, stiff C-pulleys, h_c = 2 mm
 pulleys:

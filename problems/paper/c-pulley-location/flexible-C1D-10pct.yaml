@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../../tpsopt/schemas/design.schema.json
 # The paper's Fig. 8b: CD~-CD~-C with flexible C-pulleys, h_c = 2 mm, offset 10%.
 name: CD~-CD~-C, flexible, h_c = 2 mm, e = 10%
 pulleys:

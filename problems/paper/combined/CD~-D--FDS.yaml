@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../../tpsopt/schemas/design.schema.json
 # The paper's Fig. 11: w_a = 2 mm, flexible C-pulleys h_c = 2 mm, 10% offsets; TAP at D; the FDS-TAP sits where A4 is.
 # FDS alone, inserted at D on the middle phalanx (A4 and C3 left out: the FDS does not reach them).
 name: CD~-D-, FDS alone

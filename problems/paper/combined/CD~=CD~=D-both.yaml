@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../../tpsopt/schemas/design.schema.json
 # The paper's Fig. 11: w_a = 2 mm, flexible C-pulleys h_c = 2 mm, 10% offsets; TAP at D; the FDS-TAP sits where A4 is.
 # Both tendons with equal tension; tensions are per tendon.
 name: CD~=CD~=D, both tendons

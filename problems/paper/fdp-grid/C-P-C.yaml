@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../../tpsopt/schemas/design.schema.json
 # FDP with one pulley per phalanx (the paper's Figs. 7-9): A2 at C, A4 at P, FDP-TAP at C.
 # Defaults: h0 = 0.5 mm, w0 = 1 mm, e0 = 4 mm.
 name: C-P-C

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../../tpsopt/schemas/design.schema.json
 # FDS with one pulley (the paper's Fig. 10): A2 at P, FDS-TAP at P on the middle phalanx.
 # Defaults: h0 = 0.5 mm, w0 = 1 mm, e0 = 4 mm.
 name: P-P-

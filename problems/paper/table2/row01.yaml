@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../../tpsopt/schemas/design.schema.json
 # The paper's Table 2, row 1: CD~=CD~=C (FDP+FDS).
 # Paper: ROF 251 deg at 5 N, 270 deg at 6.4 N; Bw 9.0 mm at MCP; PS 2.8 MPa at C1.
 # Both tendons pull with equal tension; the FDS inserts where A4 sits.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../../tpsopt/schemas/design.schema.json
 # The paper's Table 2, row 2: CD~=CD~=D (FDP+FDS).
 # Paper: ROF 252 deg at 5 N, 270 deg at 6.4 N; Bw 9.0 mm at MCP; PS 3.0 MPa at C1.
 # Both tendons pull with equal tension; the FDS inserts where A4 sits.

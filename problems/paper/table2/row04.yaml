@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../../tpsopt/schemas/design.schema.json
 # The paper's Table 2, row 4: CD~-CD~-C (FDP).
 # Paper: ROF 176 deg at 5 N, 256 deg at 8 N; Bw 9.0 mm at MCP; PS 2.2 MPa at C1.
 name: 'Table 2 row 4: CD~-CD~-C (e = 10%, h_a = 0.5, w_a = 2, h_c = 2)'

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../../tpsopt/schemas/design.schema.json
 # The paper's Table 2, row 9: C-C-D (FDP).
 # Paper: ROF 223 deg at 5 N, 256 deg at 8 N; Bw 13.6 mm at PIP; PS 2.2 MPa at A4.
 name: 'Table 2 row 9: C-C-D (e = 4mm, h_a = 0.5, w_a = 1)'

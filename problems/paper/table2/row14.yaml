@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../../tpsopt/schemas/design.schema.json
 # The paper's Table 2, row 14: CD~-CD~-C (FDP).
 # Paper: ROF 177 deg at 5 N, 252 deg at 8 N; Bw 8.9 mm at PIP; PS 2.1 MPa at C1.
 name: 'Table 2 row 14: CD~-CD~-C (e = 10%, h_a = 2, w_a = 1, h_c = 2)'

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../../tpsopt/schemas/design.schema.json
 # The paper's Table 2, row 19: C-D-P (FDP).
 # Paper: ROF 184 deg at 5 N, 246 deg at 8 N; Bw 18.9 mm at PIP; PS 1.8 MPa at A2.
 name: 'Table 2 row 19: C-D-P (e = 4mm, h_a = 0.5, w_a = 1)'

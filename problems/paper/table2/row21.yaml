@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../../tpsopt/schemas/design.schema.json
 # The paper's Table 2, row 21: CD~-CD~-C (FDP).
 # Paper: ROF 151 deg at 5 N, 245 deg at 8 N; Bw 9.0 mm at MCP; PS 1.6 MPa at C1.
 name: 'Table 2 row 21: CD~-CD~-C (e = 10%, h_a = 0.5, w_a = 0.5, h_c = 0.5)'

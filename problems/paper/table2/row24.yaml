@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../../tpsopt/schemas/design.schema.json
 # The paper's Table 2, row 24: C-D-D (FDP).
 # Paper: ROF 187 deg at 5 N, 242 deg at 8 N; Bw 18.9 mm at PIP; PS 1.8 MPa at A4.
 name: 'Table 2 row 24: C-D-D (e = 4mm, h_a = 0.5, w_a = 1)'
