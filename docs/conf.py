@@ -30,9 +30,10 @@ nitpick_ignore_regex = [("py:.*", r".*")]  # types in docstrings are prose here,
 
 
 def _generate(app):
+    from tpsopt.cli import build_parser
     from tpsopt.output.reference_pages import write_pages
 
-    write_pages(Path(app.srcdir) / "reference" / "generated", ROOT)
+    write_pages(Path(app.srcdir) / "reference" / "generated", ROOT, build_parser())
 
 
 def setup(app):

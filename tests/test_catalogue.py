@@ -195,17 +195,14 @@ def test_simulate_json_is_the_api_summary(path):
         assert printed[key] == api[key], key
 
 
-def test_the_readme_table_is_the_catalogue(capsys):
-    """The README's table of requirements is ``python -m tpsopt requirements``'s output, unchanged."""
-    from tests.conftest import ROOT
+def test_the_reference_page_is_the_catalogue(capsys):
+    """The documentation's requirements page holds ``python -m tpsopt requirements``'s output, unchanged."""
     from tpsopt.cli import main
+    from tpsopt.output.reference_pages import requirements_page
 
     assert main(["requirements"]) == 0
     printed = capsys.readouterr().out.strip()
-    readme = (ROOT / "README.md").read_text()
-    start = readme.index("<!-- requirements table: python -m tpsopt requirements -->\n") + len(
-        "<!-- requirements table: python -m tpsopt requirements -->\n")
-    assert readme[start: readme.index("\n<!-- end of requirements table -->")] == printed == catalogue.markdown_table()
+    assert printed == catalogue.markdown_table() and f"\n{printed}\n" in requirements_page()
     assert main(["requirements", "--json"]) == 0
     listed = json.loads(capsys.readouterr().out)
     assert [r["key"] for r in listed["requirements"]] == list(catalogue.CATALOGUE)

@@ -6,7 +6,7 @@ the human hand", Ergonomics 35(3), 261-273, their table of segment lengths as fr
 length (joint centre to joint centre; the distal segment to the fingertip). Their model makes
 each segment proportional to hand length, for adult hands of either sex. The values below are
 those widely reproduced from that table; this project could not check them against the paper
-itself (see the README). The regressions give lengths only: the bone width (the phalanx's
+itself (see the documentation's design-file guide). The regressions give lengths only: the bone width (the phalanx's
 palmar-dorsal thickness in the model), the flexure length and the ground pulley scale from the
 paper's Table 1 finger by geometric similarity (the assumption, stated, not a regression).
 """

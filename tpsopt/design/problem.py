@@ -532,7 +532,7 @@ def read_sizes(sizes, path: str) -> tuple[float, ...]:
 
 
 def load_problem(path) -> Problem:
-    """Read and validate a problem file (see the README's schema).
+    """Read and validate a problem file (every key: the documentation's file reference, docs/reference).
 
     Returns
     -------

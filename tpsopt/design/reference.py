@@ -47,8 +47,12 @@ from tpsopt.design.schema import (
     HAND_KEYS,
     INSERTION_KEYS,
     JOINT_MODELS,
+    MAX_DESIGNS,
+    METHODS,
     OBJECT_KEYS,
     PULLEY_KEYS,
+    RANGE_KINDS,
+    SWEEP_KEYS,
 )
 from tpsopt.design.spec import OTHER_KEYS as SPEC_OTHER_KEYS
 from tpsopt.design.spec import requirement_keys
@@ -129,9 +133,11 @@ def _finger() -> Key:
             ("length_mm", "strip length L", 5.0), ("width_mm", "strip width", 8.0),
             ("thickness_mm", "strip thickness", 0.8), ("youngs_modulus_MPa", "the strip's Young's modulus", 1500.0))],
         required=FLEXURE_KEYS)
-    hand = mapping("hand", "a finger from a hand's measurements: phalanx lengths as shares of hand length "
-                   "(Buchholz, Armstrong and Goldstein 1992); bone width, flexure length and ground pulley scaled "
-                   "from Table 1", HAND_KEYS, [
+    hand = mapping("hand", "a finger from a hand's measurements: phalanx lengths as the digit's shares of hand "
+                   "length from Buchholz, Armstrong and Goldstein (1992), Anthropometric data for describing the "
+                   "kinematics of the human hand, Ergonomics 35(3) 261-273 (tpsopt/design/anthropometry.py); the "
+                   "bone width, flexure length and ground pulley are Table 1's scaled by geometric similarity; "
+                   "explicit keys override", HAND_KEYS, [
                        ranged("length_mm", "hand length, wrist crease to the middle fingertip", "hand_length_mm",
                               example=189.0),
                        ranged("breadth_mm", "hand breadth across the metacarpal heads (recorded only)",
@@ -386,11 +392,9 @@ def spec_keys() -> list[Key]:
 
 def sweep_keys() -> list[Key]:
     """A sweep file's keys: a design file's (values may be ranges) and ``SWEEP_KEYS``."""
-    from tpsopt.studies.sweep import METHODS, SWEEP_KEYS
-
     members = [
         mapping("samples", "how the drawn ranges are sampled", ("count", "method", "seed"), [
-            Key("count", "designs drawn (crossed with the grids)", "integer", low=1, high=10_000_000, default="1000"),
+            Key("count", "designs drawn (crossed with the grids)", "integer", low=1, high=MAX_DESIGNS, default="1000"),
             Key("method", "the sampler", "choice", choices=METHODS, default="sobol"),
             Key("seed", "its seed", "integer", low=0, high=2**32 - 1, default="0")]),
         Key("tensions_N", "tensions at which to report the ROF", "list", item=ranged("tension", "N", "tension_N"),
@@ -434,41 +438,39 @@ def _number(key: Key) -> dict:
     return out
 
 
-def _value_schema(key: Key, kind: str, parent: str) -> dict:
-    """The JSON Schema of one key's value in a file of ``kind`` under a mapping named ``parent``."""
+def _typed_schema(key: Key, kind: str, parent: str) -> dict:
+    """The JSON Schema of a key's value by its type (before free values, ranges and alternatives)."""
     if key.type in ("number", "integer"):
-        out = _number(key)
-    elif key.type == "boolean":
-        out = {"type": "boolean"}
-    elif key.type == "string":
-        out = {"type": "string", "minLength": 1, "maxLength": LIMITS["name_length"]}
-        if key.pattern:
-            out["pattern"] = key.pattern
-    elif key.type == "choice":
-        out = {"enum": list(key.choices)}
-    elif key.type == "numbers":
+        return _number(key)
+    if key.type == "string":
+        return {"type": "string", "minLength": 1, "maxLength": LIMITS["name_length"],
+                **({"pattern": key.pattern} if key.pattern else {})}
+    if key.type == "numbers":
         item = _number(replace(key, type="number"))
         if kind == "sweep" and key.name in SWEPT_AT.get(parent, ()):
             item = {"anyOf": [item, RANGE_NODE]}
         out = {"type": "array", "items": item, "minItems": key.count, "maxItems": key.count}
-        if key.count == 3:
-            out = {"anyOf": [out, item]}
-    elif key.type == "list":
-        out = {"type": "array", "items": _value_schema(key.item, kind, key.name) if key.item else {}}
-    elif key.type == "mapping":
-        out = _mapping_schema(key, kind)
-    elif key.keys:  # one of several mappings (an object's kinds)
-        out = {"oneOf": [_mapping_schema(k, kind) for k in key.keys]}
-    else:
-        out = {}
+        return {"anyOf": [out, item]} if key.count == 3 else out
+    if key.type == "list":
+        return {"type": "array", "items": _value_schema(key.item, kind, key.name) if key.item else {}}
+    if key.type == "mapping":
+        return _mapping_schema(key, kind)
+    if key.type == "any" and key.keys:  # one of several mappings (an object's kinds)
+        return {"oneOf": [_mapping_schema(k, kind) for k in key.keys]}
+    return {"boolean": {"type": "boolean"}, "choice": {"enum": list(key.choices)}}.get(key.type, {})
+
+
+def _value_schema(key: Key, kind: str, parent: str) -> dict:
+    """The JSON Schema of one key's value in a file of ``kind`` under a mapping named ``parent``:
+    its type's, or another form (``also``), a free value (problems) or a range (sweeps)."""
+    out = _typed_schema(key, kind, parent)
     if key.also:
         out = {"anyOf": [out, *key.also]}
     if kind == "problem" and key.name in FREE_AT.get(parent, ()):
         out = {"anyOf": [out, FREE_NODE]}
     if kind == "sweep" and key.type != "numbers" and key.name in SWEPT_AT.get(parent, ()):
         out = {"anyOf": [out, RANGE_NODE]}
-    out["description"] = _describe(key)
-    return out
+    return {**out, "description": _describe(key)}
 
 
 def _mapping_schema(key: Key, kind: str) -> dict:
@@ -541,8 +543,6 @@ def reference_rows(kind: str) -> list[Row]:
 def file_kind(data) -> str:
     """Which kind of file parsed YAML is: a problem (it has an objective), a spec (requirements),
     a sweep (a range such as ``{uniform: [low, high]}`` anywhere, or a sweep's own keys) or a design."""
-    from tpsopt.studies.sweep import RANGE_KINDS, SWEEP_KEYS
-
     if not isinstance(data, dict):
         return "design"
     if "objective" in data:

@@ -12,7 +12,7 @@ sense, tie tolerance and how the program scales it.
 ``pareto`` (which bounds may be swept), ``sweep`` (columns and filters), the reports and the
 error messages all read this module; adding a requirement is one entry here (with its measure and
 NLP expression) and nothing else. ``python -m tpsopt requirements`` prints the catalogue as the
-README's table.
+documentation's requirements page.
 
 The program's context (``nlp``'s argument) at each stage, one object per stiffness scenario
 unless said otherwise:
@@ -374,7 +374,7 @@ def missing(key: str, design, solving: bool = False) -> str | None:
 
 
 def markdown_table() -> str:
-    """The catalogue as the README's table: key, unit, sense, where it applies, what it needs."""
+    """The catalogue as a Markdown table (the documentation's requirements page): key, unit, sense, use."""
     lines = ["| key | sense | bound (unit) | used by | what it limits |", "|---|---|---|---|---|"]
     for r in CATALOGUE.values():
         where = ", ".join(w for w, on in (("solve", r.solve), ("pareto", r.solve == "bound"), ("check", r.spec),

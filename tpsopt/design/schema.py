@@ -364,6 +364,11 @@ def read_history(data: dict, path: str) -> tuple[float, ...]:
 
 
 DESIGN_KEYS = ("name", "finger", "pulleys", "tendons", "loading", "loads", "object", "actuator")
+# A sweep file's own keys, its ranges' kinds, its samplers and its size limit (``tpsopt.studies.sweep``).
+SWEEP_KEYS = ("samples", "tensions_N", "constraints")
+RANGE_KINDS = ("grid", "uniform", "normal", "choice")
+METHODS = ("sobol", "latin", "random")
+MAX_DESIGNS = 10_000_000
 OBJECT_KEYS = {"cylinder": ("kind", "diameter_mm", "centre_mm", "friction"),
                "plane": ("kind", "point_mm", "normal", "friction")}
 

@@ -91,7 +91,7 @@ def read_posture(posture, path) -> dict:
 
 
 def load_spec(path) -> Spec:
-    """Read and validate a spec file (see the README's schema).
+    """Read and validate a spec file (every key: the documentation's file reference, docs/reference).
 
     Returns
     -------

@@ -155,13 +155,12 @@ def results_page(root: Path) -> str:
     return "\n".join(lines)
 
 
-def write_pages(folder: Path, root: Path) -> list[Path]:
-    """Write every generated page into ``folder`` (created); ``root`` is the project (its results/)."""
-    from tpsopt.cli import build_parser
-
+def write_pages(folder: Path, root: Path, parser: argparse.ArgumentParser) -> list[Path]:
+    """Write every generated page into ``folder`` (created); ``root`` is the project (its
+    results/), ``parser`` the command line's (``tpsopt.cli.build_parser()``)."""
     folder.mkdir(parents=True, exist_ok=True)
     pages = {f"{kind}-keys.md": key_page(kind) for kind in reference.FILE_KINDS}
-    pages.update({"commands.md": commands_page(build_parser()), "requirements.md": requirements_page(),
+    pages.update({"commands.md": commands_page(parser), "requirements.md": requirements_page(),
                   "results.md": results_page(root)})
     out = []
     for name, text in pages.items():

@@ -264,7 +264,7 @@ def unloaded_state(run: _Run, design: Design, continuation_steps: int = 10):
 def _bent_back(run: _Run, x) -> str:
     """Why an unloaded state failed where the finger bends back past straight (an extensor or
     loads with no stops) and a slack flexible pulley's bar would sit below its base: the tendon
-    would rest on the bone there, which the model does not represent (README, Known limitations)."""
+    would rest on the bone there, which the model does not represent (the documentation's known limitations)."""
     below = [run.layout.pulleys[i].name for k, i in enumerate(run.layout.flexible) if x[3 + 2 * k] < -1e-9]
     if not below or not (np.asarray(x[:3]) < 0).any():
         return ""

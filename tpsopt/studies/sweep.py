@@ -24,15 +24,11 @@ from tpsopt.design import keypaths
 from tpsopt.design import requirements as catalogue
 from tpsopt.design.domain import KINDS
 from tpsopt.design.errors import LIMITS, ConfigError, check_keys, number, show, whole
-from tpsopt.design.schema import DESIGN_KEYS, read_design, read_yaml
+from tpsopt.design.schema import DESIGN_KEYS, MAX_DESIGNS, METHODS, RANGE_KINDS, SWEEP_KEYS, read_design, read_yaml
 from tpsopt.design.spec import read_limits
 from tpsopt.names import JOINTS, PHALANGES
 from tpsopt.optimize.sobol import sobol
 
-RANGE_KINDS = ("grid", "uniform", "normal", "choice")
-SWEEP_KEYS = ("samples", "tensions_N", "constraints")
-METHODS = ("sobol", "latin", "random")
-MAX_DESIGNS = 10_000_000
 CHUNK = 1_000
 
 
@@ -159,7 +155,7 @@ def read_sweep(data, *, name="sweep", source="") -> Sweep:
 
 
 def load_sweep(path) -> Sweep:
-    """Read and validate a sweep file (see the README's schema).
+    """Read and validate a sweep file (every key: the documentation's file reference, docs/reference).
 
     Raises
     ------
