@@ -20,8 +20,13 @@ myst_enable_extensions = ["dollarmath"]
 myst_heading_anchors = 3
 html_theme = "pydata_sphinx_theme"
 html_title = "tpsopt"
-html_static_path = []
-html_theme_options = {"navigation_with_keys": False, "show_toc_level": 2}
+html_static_path = ["_static"]
+html_css_files = ["tables.css"]
+html_theme_options = {"navigation_with_keys": False, "show_toc_level": 2,
+                      # the page's contents beside every page but the wide generated tables
+                      "secondary_sidebar_items": {p: ["page-toc"] for p in (
+                          "index", "tutorial", "howto/*", "explanation/*", "reference/index", "reference/schemas",
+                          "reference/conventions", "reference/python", "reference/api")}}
 numpydoc_show_class_members = False
 numpydoc_validation_checks = set()
 autodoc_typehints = "none"

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import copy
 import json
-import subprocess
 from pathlib import Path
 
 import jsonschema
@@ -46,13 +45,7 @@ READERS = {"design": read_design, "problem": read_problem, "spec": read_spec, "s
 VALIDATORS = {k: jsonschema.Draft202012Validator(reference.json_schema(k)) for k in reference.FILE_KINDS}
 
 
-def _shipped_yaml() -> list[Path]:
-    listed = subprocess.run(["git", "ls-files", "problems/*.yaml", "tests/data/*.yaml"], cwd=ROOT,
-                            capture_output=True, text=True, check=True).stdout.split()
-    return [ROOT / f for f in listed] or sorted((ROOT / "problems").rglob("*.yaml"))
-
-
-SHIPPED = _shipped_yaml()
+SHIPPED = sorted((ROOT / "problems").rglob("*.yaml")) + sorted((ROOT / "tests" / "data").glob("*.yaml"))
 
 
 def test_the_shipped_schemas_are_the_commands_output(tmp_path):

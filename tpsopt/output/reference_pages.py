@@ -46,12 +46,13 @@ def key_page(kind: str) -> str:
              f"JSON Schema: `python -m tpsopt schema {kind}` (shipped as `tpsopt/schemas/{kind}.schema.json`; "
              "see {doc}`../schemas`). Rules between values (a neutral angle below its limit, pulleys in order along "
              "the tendon, a pulley on its bone) are checked by the loader, which names the key and what is allowed.",
-             "", "| key | type | unit | default | allowed | example | meaning |", "|---|---|---|---|---|---|---|"]
+             "", "| key | meaning | unit | default | allowed | example |", "|---|---|---|---|---|---|"]
     for row in reference.reference_rows(kind):
         k = row.key
         example = "" if k.example is None else f"`{json.dumps(k.example)}`"
-        lines.append(f"| `{row.path}` | {k.type} | {k.unit} | {_cell(k.default)} | {_cell(_allowed(k))} | "
-                     f"{_cell(example)} | {_cell(k.text)} |")
+        allowed = _allowed(k) if k.type in ("choice", "mapping", "list") else f"{k.type}: {_allowed(k)}"
+        lines.append(f"| `{row.path}` | {_cell(k.text)} | {k.unit} | {_cell(k.default)} | {_cell(allowed)} | "
+                     f"{_cell(example)} |")
     return "\n".join(lines) + "\n"
 
 
