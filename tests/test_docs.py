@@ -97,3 +97,18 @@ def test_the_runner_compares_numbers_within_tolerance_and_keeps_order():
     assert matches(["ROF 250 deg at 8 N"], output) == "ROF 250 deg at 8 N"  # 2 % off
     assert matches(["starts: 15 of 37", "ROF 255.8 deg at 8 N"], output) is not None  # out of order
     assert matches(["ROF 255.8 rad at 8 N"], output) is not None  # words differ
+
+
+def test_every_key_of_the_reference_has_a_type_an_allowed_range_and_an_example():
+    """The generated key pages: a row per key of the loader's tables (``reference_rows``), each
+    with what is allowed and an example (a shipped file's value where one has the key)."""
+    from tpsopt.output.reference_pages import key_page, shipped_examples
+
+    examples = shipped_examples(ROOT)
+    for kind in reference.FILE_KINDS:
+        rows = [line for line in key_page(kind, examples[kind]).split("\n") if line.startswith("| `")]
+        assert len(rows) == len(reference.reference_rows(kind))
+        for line in rows:
+            cells = [c.strip() for c in line.strip("|").split(" | ")]
+            assert cells[4] and cells[5], line  # allowed, example
+    assert "`[0.85, 1.0, 1.15]`" in key_page("problem", examples["problem"])  # orthosis-sizes.yaml's sizes

@@ -39,6 +39,9 @@ FREE_RANGES = {"at": "position_mm", "at_fraction": "fraction", "offset": "offset
                "width_mm": "width_mm", "depth_mm": "depth_mm", "tension_N": "tension_N", "fds_share": "fds_share",
                "friction": "friction", "preload_N": "preload_N", "stiffness_N_per_mm": "stiffness_N_per_mm",
                "moment_arm_mm": "moment_arm_mm", "spool_ratio": "spool_ratio"}
+# tpsopt's IPOPT options, which a problem's ``solver:`` is merged over ("sb": no banner).
+DEFAULT_IPOPT = {"tol": 1e-9, "acceptable_tol": 1e-6, "max_iter": 400, "print_level": 0, "sb": "yes",
+                 "mu_strategy": "adaptive"}
 # IPOPT options a problem may set under ``solver:``: (type, low, high) or (str, choices).
 IPOPT_OPTIONS = {
     "tol": (float, 1e-14, 1e-2), "acceptable_tol": (float, 1e-14, 1.0), "constr_viol_tol": (float, 1e-14, 1.0),

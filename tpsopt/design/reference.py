@@ -28,6 +28,7 @@ from tpsopt.design.domain import (
 )
 from tpsopt.design.errors import LIMITS, RANGES, unit
 from tpsopt.design.problem import (
+    DEFAULT_IPOPT,
     FREE_EXTENSOR_KEYS,
     FREE_INSERTION_KEYS,
     FREE_KEYS,
@@ -324,11 +325,13 @@ def _objective() -> Key:
 def _solver() -> Key:
     members = []
     for option, (kind, *allowed) in IPOPT_OPTIONS.items():
+        default = f"{DEFAULT_IPOPT[option]:g}" if isinstance(DEFAULT_IPOPT.get(option), float | int) else \
+            DEFAULT_IPOPT.get(option, "IPOPT's")
         if kind is str:
-            members.append(Key(option, "an IPOPT option", "choice", choices=tuple(allowed[0])))
+            members.append(Key(option, "an IPOPT option", "choice", choices=tuple(allowed[0]), default=default))
         else:
             members.append(Key(option, "an IPOPT option", "integer" if kind is int else "number", low=allowed[0],
-                               high=allowed[1]))
+                               high=allowed[1], default=default))
     return mapping("solver", "IPOPT options, merged over tpsopt's", tuple(IPOPT_OPTIONS), members)
 
 

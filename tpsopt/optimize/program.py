@@ -24,7 +24,7 @@ import numpy as np
 
 from tpsopt.control import checkpoint, solver_output_to_stderr
 from tpsopt.design import requirements as catalogue
-from tpsopt.design.problem import Problem, scenarios_of
+from tpsopt.design.problem import DEFAULT_IPOPT, Problem, scenarios_of
 from tpsopt.design.requirements import BACKOFF
 from tpsopt.model.contact import FORCE_SCALE_N, along_phalanx, contact_geometry, contact_index, contact_pairs
 from tpsopt.model.geometry import finger_geometry
@@ -47,8 +47,6 @@ SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 # Iterations of the exact-Hessian solve per relaxation stage before a stalled start is solved
 # again with a quasi-Newton Hessian (``Program.solve``); typical starts need 20-120.
 EXACT_ITERATIONS = 150
-DEFAULT_IPOPT = {"tol": 1e-9, "acceptable_tol": 1e-6, "max_iter": 400, "print_level": 0, "sb": "yes",
-                 "mu_strategy": "adaptive"}
 
 CONTACT_FORCE_MAX_N = 1e4  # a bound of the program variables, far above any grasp
 

@@ -40,8 +40,66 @@ def _allowed(key: reference.Key) -> str:
             "numbers": f"{key.count} numbers"}.get(key.type, "see the meaning")
 
 
-def key_page(kind: str) -> str:
-    """The reference page of one file kind: every key with its type, unit, default, range, example."""
+def shipped_examples(root: Path) -> dict[str, dict[str, object]]:
+    """For each file kind, the first value each key path takes in the shipped files (``problems/``,
+    in sorted order), by the reference's paths (``pulleys[].height_mm``)."""
+    from tpsopt.design.schema import read_yaml
+
+    out: dict[str, dict[str, object]] = {kind: {} for kind in reference.FILE_KINDS}
+
+    def walk(node, path, seen):
+        if isinstance(node, dict):
+            if path:
+                seen.setdefault(path, node)
+            for k, v in node.items():
+                walk(v, f"{path}.{k}" if path else str(k), seen)
+        elif isinstance(node, list) and node and all(isinstance(v, dict) for v in node):
+            seen.setdefault(path, node)
+            for v in node:
+                walk(v, f"{path}[]", seen)
+        else:
+            seen.setdefault(path, node)
+
+    for path in sorted((root / "problems").rglob("*.yaml")):
+        data = read_yaml(path, "file")
+        walk(data, "", out[reference.file_kind(data)])
+    return out
+
+
+def _made_up(key: reference.Key):
+    """A valid value of a key with no shipped one: its default, else one from its range or choices."""
+    try:
+        return float(key.default) if key.type in ("number", "numbers") else int(key.default)
+    except ValueError:
+        pass
+    if key.type == "choice":
+        return key.default if key.default in key.choices else key.choices[0]
+    if key.type == "boolean":
+        return True
+    if key.type in ("number", "integer", "numbers") and key.low is not None:
+        wide = key.high is not None and key.low > 0 and key.high / key.low > 100
+        value = key.low if key.high is None else (key.low * key.high) ** 0.5 if wide else \
+            key.low + (key.high - key.low) / 4
+        value = round(value) if key.type == "integer" else float(f"{value:.3g}")
+        return [value] * key.count if key.type == "numbers" else value
+    return None
+
+
+def _example(key: reference.Key, shipped) -> str:
+    """A key's example: a shipped value, the reference's own, or a made-up valid one."""
+    if key.type == "mapping" or key.type == "list" and key.item is not None and key.item.type == "mapping":
+        return "the keys below"
+    value = next((v for v in (shipped, key.example, _made_up(key)) if v is not None), None)
+    if value is None or isinstance(value, dict) and key.type == "any" and key.keys:
+        return "the keys below"
+    text = value if isinstance(value, str) else json.dumps(value)
+    return f"`{text if len(text) <= 60 else text[:57] + '...'}`"
+
+
+def key_page(kind: str, examples: dict | None = None) -> str:
+    """The reference page of one file kind: every key with its type, unit, default, range and an
+    example (the first value the shipped files give it, else the reference's own)."""
+    examples = examples or {}
     lines = [f"# {TITLES[kind]}", "", INTROS[kind], "",
              f"JSON Schema: `python -m tpsopt schema {kind}` (shipped as `tpsopt/schemas/{kind}.schema.json`; "
              "see {doc}`../schemas`). Rules between values (a neutral angle below its limit, pulleys in order along "
@@ -49,7 +107,7 @@ def key_page(kind: str) -> str:
              "", "| key | meaning | unit | default | allowed | example |", "|---|---|---|---|---|---|"]
     for row in reference.reference_rows(kind):
         k = row.key
-        example = "" if k.example is None else f"`{json.dumps(k.example)}`"
+        example = _example(k, examples.get(row.path))
         allowed = _allowed(k) if k.type in ("choice", "mapping", "list") else f"{k.type}: {_allowed(k)}"
         lines.append(f"| `{row.path}` | {_cell(k.text)} | {k.unit} | {_cell(k.default)} | {_cell(allowed)} | "
                      f"{_cell(example)} |")
@@ -160,7 +218,9 @@ def write_pages(folder: Path, root: Path, parser: argparse.ArgumentParser) -> li
     """Write every generated page into ``folder`` (created); ``root`` is the project (its
     results/), ``parser`` the command line's (``tpsopt.cli.build_parser()``)."""
     folder.mkdir(parents=True, exist_ok=True)
-    pages = {f"{kind}-keys.md": key_page(kind) for kind in reference.FILE_KINDS}
+    examples = shipped_examples(root)
+    anywhere = {path: v for kind in reversed(reference.FILE_KINDS) for path, v in examples[kind].items()}
+    pages = {f"{kind}-keys.md": key_page(kind, {**anywhere, **examples[kind]}) for kind in reference.FILE_KINDS}
     pages.update({"commands.md": commands_page(parser), "requirements.md": requirements_page(),
                   "results.md": results_page(root)})
     out = []
