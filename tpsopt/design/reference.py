@@ -54,6 +54,7 @@ from tpsopt.design.schema import (
     PULLEY_KEYS,
     RANGE_KINDS,
     SWEEP_KEYS,
+    SWEEPABLE,
 )
 from tpsopt.design.spec import OTHER_KEYS as SPEC_OTHER_KEYS
 from tpsopt.design.spec import requirement_keys
@@ -416,10 +417,6 @@ TOP_REQUIRED = {"design": ("tendons",), "problem": ("tendons", "objective"), "sp
 
 FREE_AT = {"pulleys[]": FREE_PULLEY_KEYS, "insertion": FREE_INSERTION_KEYS, "loading": FREE_LOADING_KEYS,
            "extensor": FREE_EXTENSOR_KEYS}
-SWEPT_AT = {"pulleys[]": ("at", "height_mm", "width_mm", "depth_mm", "friction", "kind"),
-            "insertion": ("at", "height_mm", "width_mm"), "loading": ("tension_N", "fds_share"),
-            "finger": ("lengths_mm", "stiffness_Nmm_per_deg", "neutral_deg", "ground_friction"),
-            "hand": ("length_mm",)}
 FREE_NODE = {"type": "object", "properties": {"free": {"type": "array", "items": {"type": "number"}, "minItems": 2,
                                                        "maxItems": 2},
                                               "start": {"type": ["number", "string"]}},
@@ -450,7 +447,7 @@ def _typed_schema(key: Key, kind: str, parent: str) -> dict:
                 **({"pattern": key.pattern} if key.pattern else {})}
     if key.type == "numbers":
         item = _number(replace(key, type="number"))
-        if kind == "sweep" and key.name in SWEPT_AT.get(parent, ()):
+        if kind == "sweep" and key.name in SWEEPABLE.get(parent, ()):
             item = {"anyOf": [item, RANGE_NODE]}
         out = {"type": "array", "items": item, "minItems": key.count, "maxItems": key.count}
         return {"anyOf": [out, item]} if key.count == 3 else out
@@ -471,7 +468,7 @@ def _value_schema(key: Key, kind: str, parent: str) -> dict:
         out = {"anyOf": [out, *key.also]}
     if kind == "problem" and key.name in FREE_AT.get(parent, ()):
         out = {"anyOf": [out, FREE_NODE]}
-    if kind == "sweep" and key.type != "numbers" and key.name in SWEPT_AT.get(parent, ()):
+    if kind == "sweep" and key.type != "numbers" and key.name in SWEEPABLE.get(parent, ()):
         out = {"anyOf": [out, RANGE_NODE]}
     return {**out, "description": _describe(key)}
 

@@ -369,6 +369,11 @@ SWEEP_KEYS = ("samples", "tensions_N", "constraints")
 RANGE_KINDS = ("grid", "uniform", "normal", "choice")
 METHODS = ("sobol", "latin", "random")
 MAX_DESIGNS = 10_000_000
+# What a sweep may range over, by the mapping that holds it (a finger's triples element by element).
+SWEEPABLE = {"pulleys[]": ("at", "height_mm", "width_mm", "depth_mm", "friction", "kind"),
+             "insertion": ("at", "height_mm", "width_mm"), "loading": ("tension_N", "fds_share"),
+             "finger": ("lengths_mm", "stiffness_Nmm_per_deg", "neutral_deg", "ground_friction"),
+             "hand": ("length_mm",)}
 OBJECT_KEYS = {"cylinder": ("kind", "diameter_mm", "centre_mm", "friction"),
                "plane": ("kind", "point_mm", "normal", "friction")}
 

@@ -24,7 +24,16 @@ from tpsopt.design import keypaths
 from tpsopt.design import requirements as catalogue
 from tpsopt.design.domain import KINDS
 from tpsopt.design.errors import LIMITS, ConfigError, check_keys, number, show, whole
-from tpsopt.design.schema import DESIGN_KEYS, MAX_DESIGNS, METHODS, RANGE_KINDS, SWEEP_KEYS, read_design, read_yaml
+from tpsopt.design.schema import (
+    DESIGN_KEYS,
+    MAX_DESIGNS,
+    METHODS,
+    RANGE_KINDS,
+    SWEEP_KEYS,
+    SWEEPABLE,
+    read_design,
+    read_yaml,
+)
 from tpsopt.design.spec import read_limits
 from tpsopt.names import JOINTS, PHALANGES
 from tpsopt.optimize.sobol import sobol
@@ -165,8 +174,9 @@ def load_sweep(path) -> Sweep:
     return read_sweep(read_yaml(path, "sweep"), name=Path(path).stem, source=str(path))
 
 
-PULLEY_SWEEP_KEYS = {"at": "at_mm", "height_mm": "height_mm", "width_mm": "width_mm", "depth_mm": "depth_mm",
-                     "friction": "friction"}
+# A swept key's design value (``Design.with_values``'s name after the part's own name).
+PULLEY_SWEEP_KEYS = {k: "at_mm" if k == "at" else k for k in SWEEPABLE["pulleys[]"] if k != "kind"}
+INSERTION_SWEEP_KEYS = {k: "at_mm" if k == "at" else k for k in SWEEPABLE["insertion"]}
 
 
 HAND_LENGTH = "hand:length_mm"  # a swept hand: the finger from it scaled (``with_size``), not one value
@@ -201,10 +211,10 @@ def _target(data, path) -> str:
         if parts[2] in PULLEY_SWEEP_KEYS:
             return f"{data['pulleys'][parts[1]]['name']}.{PULLEY_SWEEP_KEYS[parts[2]]}"
     if parts[0] == "tendons" and len(parts) == 4 and parts[2] == "insertion":
-        key = {"at": "at_mm", "height_mm": "height_mm", "width_mm": "width_mm"}.get(parts[3])
+        key = INSERTION_SWEEP_KEYS.get(parts[3])
         if key:
             return f"{parts[1]}.insertion.{key}"
-    if parts[0] == "loading" and len(parts) == 2 and parts[1] in ("tension_N", "fds_share"):
+    if parts[0] == "loading" and len(parts) == 2 and parts[1] in SWEEPABLE["loading"]:
         return parts[1]
     if parts[0] == "finger":
         return _finger_target(parts, path)
