@@ -141,3 +141,41 @@ def _damaged(library: Path) -> str:
     from tpsopt.solvers.cache import damaged
 
     return damaged(library)
+
+
+BATCH_PROBE = """
+import json, sys
+import numpy as np
+from tpsopt.design.schema import load_design
+from tpsopt.solvers import functions
+from tpsopt.solvers.batch import COMPILE_FROM, evaluate_rows
+design = load_design(sys.argv[1])
+designs = [design.with_values({"stiffness_MCP_Nmm_per_deg": k}) for k in np.linspace(0.5, 1.5, COMPILE_FROM + 1)]
+rows = evaluate_rows(designs, compile_code=None if sys.argv[2] == "default" else False)
+names = [p.name.split("-")[0] for p in functions.cache_folder().glob("*.so")]
+print(json.dumps({"angles": [r["theta_MCP_deg"] + r["theta_PIP_deg"] for r in rows], "libraries": names}))
+"""
+
+
+def _batch(cache: Path, how: str) -> dict:
+    out = subprocess.run([sys.executable, "-c", BATCH_PROBE, str(ROW4), how], env=_env(cache), cwd=ROOT,
+                         capture_output=True, text=True, check=True)
+    return json.loads(out.stdout)
+
+
+def test_a_large_batch_of_a_new_layout_runs_at_once_and_is_compiled_for_the_next():
+    """A batch above ``COMPILE_FROM`` designs (a solve's screen, a sweep's chunk) on an empty
+    cache: the virtual machine's numbers at once, no library yet; the summary function compiled in
+    the background; the next batch from the cache, with the same numbers (1e-9 deg)."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as folder:
+        cache = Path(folder) / "cache"
+        vm = _batch(Path(folder) / "vm", "vm")
+        first = _batch(cache, "default")
+        assert first["angles"] == pytest.approx(vm["angles"], abs=1e-12) and "summary" not in first["libraries"]
+        _wait_until(lambda: _built(cache) and any(p.name.startswith("summary-") for p in cache.glob("*.so")),
+                    "the background build of the batch's summary")
+        second = _batch(cache, "default")
+        assert "summary" in second["libraries"]
+        assert second["angles"] == pytest.approx(vm["angles"], abs=1e-9)

@@ -16,8 +16,15 @@ import numpy as np
 
 from tpsopt.control import checkpoint
 from tpsopt.names import JOINTS
+from tpsopt.settings import current as run_settings
 from tpsopt.solvers.actuation import end_values
-from tpsopt.solvers.functions import compiled_function, evaluators, summary_function
+from tpsopt.solvers.functions import (
+    cached_or_background,
+    compiled_function,
+    evaluators,
+    start_background,
+    summary_function,
+)
 from tpsopt.solvers.loading import (
     CONTACT_MM,
     RESIDUAL_TOLERANCE,
@@ -47,8 +54,10 @@ def evaluate(designs, tension_N: float | None = None, at=(), compile_code: bool 
     at : sequence of float
         Further tensions (N) at which to report the ROF exactly.
     compile_code : bool, optional
-        Compile the mapped functions to machine code (cached on disk); default: for groups of
-        more than ``COMPILE_FROM`` designs.
+        True: compile the mapped functions to machine code now (cached on disk); False: CasADi's
+        virtual machine. Default: for groups of more than ``COMPILE_FROM`` designs, the compiled
+        functions where the disk cache has them, else the virtual machine at once while a
+        background process compiles them for the next run (``TPSOPT_JIT`` forces either way).
     fallback : bool
         Finish a design the batch's fixed steps cannot settle as ``simulate`` does (smaller
         steps, far slower); without it such a design fails with ``BATCH_ONLY`` (a screen's choice).
@@ -74,20 +83,30 @@ def evaluate_rows(designs, tension_N: float | None = None, at=(), compile_code: 
         groups.setdefault((plan.run.layout, len(plan.tensions), len(plan.at)), []).append(k)
     rows = [None] * len(plans)
     for (layout, steps, _), members in groups.items():
-        compile_code_here = len(members) > COMPILE_FROM if compile_code is None else compile_code
-        for k, row in zip(members, _evaluate_group([plans[k] for k in members], layout, steps, compile_code_here,
-                                                   fallback), strict=True):
+        for k, row in zip(members, _evaluate_group([plans[k] for k in members], layout, steps,
+                                                   _compiling(compile_code, len(members)), fallback), strict=True):
             rows[k] = row
     return rows
 
 
+def _compiling(compile_code: bool | None, count: int) -> bool | None:
+    """How a group of ``count`` designs runs: True (compile now), False (the virtual machine) or
+    None (the cache's compiled functions, else the virtual machine while they build in the
+    background); ``TPSOPT_JIT`` decides where ``compile_code`` does not."""
+    if compile_code is not None:
+        return compile_code
+    jit = run_settings().jit
+    return jit if jit is not None else (None if count > COMPILE_FROM else False)
+
+
 def _evaluate_group(plans, layout, steps, compile_code, fallback=True):
     """One layout's designs: the whole loading and summary of each as one mapped call of
-    ``summary_function`` (compiled when asked); a design it cannot settle goes ``simulate``'s way."""
+    ``summary_function`` (``_compiling``'s way); a design it cannot settle goes ``simulate``'s way."""
     fns = evaluators(layout, compile_code)
     m = len(plans[0].at)
     summary, names = summary_function(layout, steps, m, RESIDUAL_TOLERANCE, CONTACT_MM)
-    summary = compiled_function(summary) if compile_code else summary
+    summary = {True: compiled_function, None: cached_or_background}.get(compile_code, lambda fn: fn)(summary)
+    start_background()
     n = len(plans)
     ok, rof, locks, outputs, start = (np.asarray(a) for a in _map(summary, n)(
         np.column_stack([plan.run.p for plan in plans]), np.array([[plan.run.share for plan in plans]]),

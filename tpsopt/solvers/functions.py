@@ -417,16 +417,16 @@ class Evaluators:
         # whether every function runs as machine code (False: some in the virtual machine, for
         # want of a compiler or, by default, while the background build of a new layout runs)
         self.compiled = all(is_compiled(f) for f in (self.newton, self.lock, self.outputs))
-        _start_background()
+        start_background()
 
     def loading(self, steps: int) -> ca.Function:
         if steps not in self._loading:
             self._loading[steps] = self._build(design_loading_function(layout=self.layout, steps=steps))
-            _start_background()
+            start_background()
         return self._loading[steps]
 
 
-def _start_background() -> None:
+def start_background() -> None:
     """Start the builder of what this run handed to the background (``cached_or_background``)."""
     from tpsopt.solvers.background import start
 
