@@ -1,10 +1,13 @@
 """Contact with an object (``tpsopt.model.contact``): a cylinder or a plane touched by the
-phalanges' palmar surfaces, a frictionless complementarity per phalanx.
+phalanges (each a capsule: the palmar edge with rounded ends, the fingertip's pad), a
+frictionless complementarity per phalanx.
 
-References: this file's own kinematics and contact geometry (a pin chain, the palmar edges, the
-nearest point to the cylinder), with which every converged state must balance to 1e-9 N mm and
-meet the complementarity; the free-flexion simulation, which the finger follows exactly until it
-touches; the program against its verification.
+References: this file's own kinematics and contact geometry (a pin chain, each phalanx a capsule
+around its axis of the bone's half width, the nearest point to the cylinder), with which every
+converged state must balance to 1e-9 N mm and meet the complementarity; the free-flexion
+simulation, which the finger follows exactly until it touches; the program against its
+verification; the stroke-controlled loading, which shows where a tension-controlled one stops at
+a fold.
 """
 
 from __future__ import annotations
@@ -34,16 +37,24 @@ def _design(grasped=CYLINDER, **extra):
     return read_design(data)
 
 
-def _palmar_edges(design, theta):
-    """Each phalanx's palmar edge (the drawn bone's), from this file's own pin chain."""
+def _capsules(design, theta):
+    """Each phalanx's contact capsule from this file's own pin chain: the joint centres, the ends
+    of each axis segment (between the flexures) and the radius (the bone's half width)."""
     centres, angles = _chain(theta, design.finger.lengths_mm)
-    half, flex = design.finger.bone_width_mm / 2, design.finger.flexure_length_mm / 2
-    edges = []
+    flex = design.finger.flexure_length_mm / 2
+    axes = []
     for i in range(3):
         axis = np.array([math.cos(angles[i]), math.sin(angles[i])])
-        palmar = np.array([math.sin(angles[i]), -math.cos(angles[i])])
-        edges.append([centres[i] + xi * axis + half * palmar for xi in (flex, design.finger.lengths_mm[i] - flex)])
-    return centres, edges
+        axes.append([centres[i] + xi * axis for xi in (flex, design.finger.lengths_mm[i] - flex)])
+    return centres, axes, design.finger.bone_width_mm / 2
+
+
+def _nearest(a, b, centre, radius):
+    """A capsule's (axis a-b, radius) gap to a circle's centre (less its radius later), and its
+    surface point nearest the centre."""
+    on_axis = a + np.clip((centre - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0) * (b - a)
+    toward = (centre - on_axis) / np.linalg.norm(centre - on_axis)
+    return np.linalg.norm(centre - on_axis) - radius, on_axis + radius * toward
 
 
 def test_every_contact_state_balances_and_meets_the_complementarity():
@@ -59,13 +70,12 @@ def test_every_contact_state_balances_and_meets_the_complementarity():
     touched = set()
     for s in range(run.states.shape[1]):
         theta = run.states[:3, s]
-        centres, edges = _palmar_edges(design, theta)
+        centres, axes, r_capsule = _capsules(design, theta)
         moments = np.array([run.tensions_N[s] * run.column(f"moment_arm_FDP_{j}_mm")[s] for j in JOINTS])
         moments -= k * (theta - np.radians(design.finger.neutral_deg))
-        for i, (a, b) in enumerate(edges):
-            t = np.clip((centre - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0)
-            point = a + t * (b - a)
-            gap = np.linalg.norm(point - centre) - radius
+        for i, (a, b) in enumerate(axes):
+            distance, point = _nearest(a, b, centre, r_capsule)
+            gap = distance - radius
             push = run.column(f"contact_force_{PHALANGES[i]}_N")[s]
             assert gap >= -GAP_TOL_MM and push >= -FORCE_TOL_N and min(gap, push) <= 1e-9
             force = push * (point - centre) / np.linalg.norm(point - centre)
@@ -92,9 +102,8 @@ def test_until_it_touches_the_finger_flexes_as_without_the_object():
     centre, radius = np.array(CYLINDER["centre_mm"]), CYLINDER["diameter_mm"] / 2
 
     def gap(theta):
-        _, edges = _palmar_edges(run.design, theta)
-        return min(np.linalg.norm(a + np.clip((centre - a) @ (b - a) / ((b - a) @ (b - a)), 0, 1) * (b - a) - centre)
-                   - radius for a, b in edges)
+        _, axes, r_capsule = _capsules(run.design, theta)
+        return min(_nearest(a, b, centre, r_capsule)[0] - radius for a, b in axes)
 
     assert gap(free.states[:3, first - 1]) > 0 > gap(free.states[:3, first])
 
@@ -241,28 +250,29 @@ def test_a_held_fingertip_stays_put_and_balances_by_virtual_work():
     from tpsopt.model.geometry import finger_geometry
     from tpsopt.model.statics import evaluate
     from tpsopt.solvers.model_inputs import layout_of, parameters_of
-    from tpsopt.solvers.pinch import held_point, pinch
+    from tpsopt.solvers.pinch import _contact_place, held_point, pinch
 
     design = _design(THUMB, loading={"tension_N": 12.0})
     loading = simulate(design)
     held = pinch(loading, steps=40)
     s = held.summary
-    assert s["holds"] and s["onset_N"] == pytest.approx(4.55, abs=0.01) and s["end_N"] == pytest.approx(12.0)
+    # 4.43 N: the fingertip's rounded pad meets the thumb (4.55 N when only the palmar edge could)
+    assert s["holds"] and s["onset_N"] == pytest.approx(4.43, abs=0.01) and s["end_N"] == pytest.approx(12.0)
     layout, params = layout_of(design), parameters_of(design)
     before = np.nonzero(loading.column("contact_force_distal_N") > 1e-12)[0][0]
     assert loading.tensions_N[before - 1] <= s["onset_N"] <= loading.tensions_N[before]
-    xi = float(loading.outputs_at(12.0)["contact_at_distal_mm"])  # the frictionless contact sits at the tip too
-    start = np.array(held_point(finger_geometry(layout, params, list(held.states[0])), params, xi))
+    _, local, _ = _contact_place(layout, params, held.states[0])  # where it touched, on the rounded pad
+    start = np.array(held_point(finger_geometry(layout, params, list(held.states[0])), local))
     k = np.array(design.finger.stiffness_Nmm_per_deg) * 180 / math.pi
     for t, x, force in zip(held.tensions_N, held.states, held.force_N, strict=True):
-        here = np.array(held_point(finger_geometry(layout, params, list(x)), params, xi))
+        here = np.array(held_point(finger_geometry(layout, params, list(x)), local))
         assert np.abs(here - start).max() <= 1e-9
         jac = np.zeros((2, 3))
         for j in range(3):
             dx = np.zeros_like(x)
             dx[j] = 1e-6
-            plus = held_point(finger_geometry(layout, params, list(x + dx)), params, xi)
-            minus = held_point(finger_geometry(layout, params, list(x - dx)), params, xi)
+            plus = held_point(finger_geometry(layout, params, list(x + dx)), local)
+            minus = held_point(finger_geometry(layout, params, list(x - dx)), local)
             jac[:, j] = (np.array(plus) - np.array(minus)) / 2e-6
         tendon = np.array(evaluate(layout, params, list(x), t, 0.0).tendon_moment_Nmm)
         balance = tendon + jac.T @ force - k * x[:3]
@@ -354,10 +364,69 @@ def test_simulate_writes_the_held_pinch_and_check_tests_it(tmp_path, capsys):
     design = _design(THUMB, loading={"tension_N": 12.0})
     design.to_yaml(tmp_path / "d.yaml")
     assert main(["simulate", str(tmp_path / "d.yaml"), "--out", str(tmp_path / "out")]) == 0
-    assert "fingertip held     from 4.55 N where it touched" in capsys.readouterr().out
+    assert "fingertip held     from 4.428 N where it touched" in capsys.readouterr().out
     held = pd.read_csv(tmp_path / "out" / "pinch.csv")
     assert held["tension_N"].iloc[-1] == pytest.approx(12.0) and (held["friction_needed"] <= 0.8).all()
     force = held["normal_N"].iloc[-1]
     met = read_spec({"tension_N": 12.0, "requirements": {"pinch_force_N_min": force * 0.99}})
     unmet = read_spec({"tension_N": 12.0, "requirements": {"pinch_force_N_min": force * 1.01}})
     assert check(met, design, suggest=False).passed and not check(unmet, design, suggest=False).passed
+
+
+def _random_grasps(count: int, seed: int):
+    """``count`` cylinders of 10-60 mm placed at random in front of the palm (those that would
+    cut into the straight finger are drawn again), each on the Table 2 row 4 layout with
+    hyperextension stops at 0 deg (without them the MCP buckles backward as the fingertip pushes)."""
+    base = yaml.safe_load((PROBLEMS / "paper" / "table2" / "row04.yaml").read_text())
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < count:
+        grasped = {"kind": "cylinder", "diameter_mm": float(rng.uniform(10, 60)),
+                   "centre_mm": [float(rng.uniform(-10, 90)), float(rng.uniform(-70, -5))]}
+        design = read_design({**base, "finger": {"extension_limits_deg": [0, 0, 0]}, "object": grasped,
+                              "loading": {"tension_N": 10.0}})
+        try:
+            out.append((design, simulate(design)))
+        except ConfigError:  # it cuts into the finger at rest: not a grasp
+            continue
+    return out
+
+
+@pytest.mark.slow
+def test_random_grasps_converge_or_stop_at_a_fold_the_stroke_path_confirms():
+    """50 random cylinders (a sphere centred in the finger's plane touches as the cylinder of its
+    diameter: the model is sagittal). Each loading to 10 N converges, with every recorded state
+    balanced (1e-9 N mm) and every push >= 0, or stops saying the path may fold. Where it stops,
+    the stroke-controlled loading of the same design (which follows the path through folds) must
+    reach its greatest tension there (within 2 %) and then fall: a real snap (the fingertip slides
+    off the object round its pad). Measured with seed 3: 36 converge, 11 stop at confirmed folds,
+    3 stop unconfirmed (two where the fingertip's contact passes from the distal phalanx's flat
+    face onto its rounded end, where the capsule's curvature jumps and the stroke path stalls
+    too; one near the pad's apex, which the stroke path passes): at most 3 allowed, the known
+    limitation (issue 23 stays open for them)."""
+    grasps = _random_grasps(50, seed=3)
+    touched = converged = confirmed = 0
+    unconfirmed = []
+    for design, run in grasps:
+        pushes = np.vstack([run.column(f"contact_force_{p}_N") for p in PHALANGES])
+        assert pushes.min() >= -FORCE_TOL_N
+        touched += pushes.max() > 0
+        if run.failure is None:
+            assert run.summary["max_residual_Nmm"] <= BALANCE_NMM
+            converged += 1
+            continue
+        assert "fold" in run.failure, run.failure
+        stop_N, stroke = float(run.tensions_N[-1]), float(run.column("stroke_mm")[-1])
+        try:
+            by_stroke = simulate(design, stroke_mm=stroke + 2.0)
+        except ConfigError:  # 2 mm more is past full flexion: a little past the stop is enough
+            by_stroke = simulate(design, stroke_mm=stroke + 0.3)
+        tension = by_stroke.tensions_N
+        peak = int(np.argmax(tension))
+        falls = tension[peak + 1:].min(initial=math.inf) < tension[peak]
+        if tension[peak] == pytest.approx(stop_N, rel=0.02) and falls:
+            confirmed += 1
+        else:
+            unconfirmed.append((design.grasped, float(run.column("contact_at_distal_mm")[-1])))
+    assert touched >= 40 and converged >= 30 and len(unconfirmed) <= 3, unconfirmed
+    assert converged + confirmed + len(unconfirmed) == len(grasps)

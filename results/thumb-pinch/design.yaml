@@ -25,7 +25,7 @@ finger:
 pulleys:
 - name: A2
   phalanx: proximal
-  at: 15.971352561727432
+  at: 15.03882752289622
   kind: annular
   height_mm: 0.5
   width_mm: 1.0
@@ -45,7 +45,7 @@ tendons:
       height_mm: 0.5
       width_mm: 1.0
 loading:
-  tension_N: 15.194527671104378
+  tension_N: 16.31227514850834
   steps: 200
 object:
   kind: cylinder

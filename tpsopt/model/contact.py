@@ -1,17 +1,21 @@
 """Contact with an object: a cylinder (a grasped can) or a plane (a table, or a pinch against the
-thumb), touched by the phalanges' palmar surfaces.
+thumb), touched by the phalanges.
 
-Each phalanx's palmar surface is the palmar edge of the bone tpsopt draws: from xi = l_f / 2 to
-l - l_f / 2 along the phalanx, at eta = w_b / 2 toward the palm. Its gap to the object, g (mm),
-and the object's normal push on it, f (N), are a complementarity like the joint limits:
-g >= 0, f >= 0, g f = 0. The contact is frictionless (the finger may slide over the object; the
-friction the contact would need is zero); f acts at the surface's point nearest the object,
-along the object's normal, and enters the joint moments as an external force does
+Each phalanx is a capsule: the points within r = w_b / 2 (the bone's half width) of its axis
+from xi = l_f / 2 to l - l_f / 2. Its palmar side is the palmar edge of the bone tpsopt draws (eta
+= w_b / 2), and its ends are rounded: the fingertip's pad and the corners at the joints, so that
+an object touches the finger wherever it reaches it, not only along the edge. Its gap to the
+object, g (mm), and the object's normal push on it, f (N), are a complementarity like the joint
+limits: g >= 0, f >= 0, g f = 0. The contact is frictionless (the finger may slide over the
+object; the friction the contact would need is zero); f acts at the capsule's point nearest the
+object, along the object's normal, and enters the joint moments as an external force does
 (``tpsopt.model.loads``).
 
-Cylinder: centre C, diameter D; g = |C - P| - D/2, P the nearest point of the surface, the push
-along P - C. Plane: a point Q and the normal m (``normal_deg`` from +x) toward the finger's side;
-g = min over the surface's two ends of (P - Q).m, the push along m at the nearer end.
+Cylinder: centre C, diameter D; A the axis point nearest C; g = |C - A| - r - D/2, the contact
+point A + r (C - A) / |C - A|, the push along A - C (where A is inside the segment this is the
+palmar edge's point: the same contact as an edge's). Plane: a point Q and the normal m
+(``normal_deg`` from +x) toward the finger's side; g = min over the axis's two ends E of
+(E - Q).m - r, the contact point E - r m at the nearer end, the push along m.
 """
 
 from __future__ import annotations
@@ -25,39 +29,50 @@ FORCE_SCALE_N = 1.0
 PHALANX_COUNT = 3
 
 
-def palmar_surface(geometry, params, phalanx: int):
-    """Ends of a phalanx's palmar surface, world coordinates, mm."""
+def capsule(geometry, params, phalanx: int):
+    """A phalanx's contact capsule: the ends of its axis segment (world coordinates, mm) and its
+    radius (mm)."""
     lengths = (params["length_proximal_mm"], params["length_middle_mm"], params["length_distal_mm"])
-    half, flex = params["bone_width_mm"] / 2, params["flexure_length_mm"] / 2
+    flex = params["flexure_length_mm"] / 2
     frame = geometry.frames[phalanx + 1]
-    return frame.to_world((flex, half)), frame.to_world((lengths[phalanx] - flex, half))
+    return frame.to_world((flex, 0.0)), frame.to_world((lengths[phalanx] - flex, 0.0)), params["bone_width_mm"] / 2
 
 
 def contact_geometry(layout, params, geometry, phalanx: int):
     """(gap mm, contact point, unit push direction on the finger) of one phalanx and the object."""
-    a, b = palmar_surface(geometry, params, phalanx)
+    a, b, radius = capsule(geometry, params, phalanx)
     x, y = params["object.x_mm"], params["object.y_mm"]
     if layout.contact == "cylinder":
         centre = (x, y)
         along = bk.sub(b, a)
         t = bk.clip(bk.dot(bk.sub(centre, a), along) / bk.dot(along, along), 0.0, 1.0)
-        point = bk.add(a, bk.scale(along, t))
-        away = bk.sub(point, centre)
+        nearest = bk.add(a, bk.scale(along, t))
+        away = bk.sub(nearest, centre)
         distance = bk.norm(away)
-        return distance - params["object.diameter_mm"] / 2, point, bk.scale(away, 1.0 / distance)
+        push = bk.scale(away, 1.0 / distance)
+        return distance - radius - params["object.diameter_mm"] / 2, bk.sub(nearest, bk.scale(push, radius)), push
     angle = params["object.normal_deg"] * (math.pi / 180)
     normal = (bk.cos(angle), bk.sin(angle))
     gap_a = bk.dot(bk.sub(a, (x, y)), normal)
     gap_b = bk.dot(bk.sub(b, (x, y)), normal)
     nearer_a = gap_a < gap_b
-    point = (bk.where(nearer_a, a[0], b[0]), bk.where(nearer_a, a[1], b[1]))
-    return bk.fmin(gap_a, gap_b), point, normal
+    end = (bk.where(nearer_a, a[0], b[0]), bk.where(nearer_a, a[1], b[1]))
+    return bk.fmin(gap_a, gap_b) - radius, bk.sub(end, bk.scale(normal, radius)), normal
 
 
 def along_phalanx(geometry, phalanx: int, point):
     """Where a point lies along a phalanx, mm from its proximal joint (its projection on the axis)."""
     frame = geometry.frames[phalanx + 1]
     return bk.dot(bk.sub(point, frame.origin), frame.axis)
+
+
+
+def local_point(geometry, phalanx: int, point):
+    """A world point in a phalanx's frame: (xi along its axis from its proximal joint, eta toward
+    the palm), mm; a held fingertip keeps these (``tpsopt.solvers.pinch``)."""
+    frame = geometry.frames[phalanx + 1]
+    away = bk.sub(point, frame.origin)
+    return bk.dot(away, frame.axis), bk.dot(away, frame.palmar)
 
 
 def contact_index(layout, phalanx: int) -> int:

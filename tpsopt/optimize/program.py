@@ -26,7 +26,7 @@ from tpsopt.control import checkpoint, solver_output_to_stderr
 from tpsopt.design import requirements as catalogue
 from tpsopt.design.problem import DEFAULT_IPOPT, Problem, scenarios_of
 from tpsopt.design.requirements import BACKOFF
-from tpsopt.model.contact import FORCE_SCALE_N, along_phalanx, contact_geometry, contact_index, contact_pairs
+from tpsopt.model.contact import FORCE_SCALE_N, contact_geometry, contact_index, contact_pairs, local_point
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.outputs import pulley_stress_MPa, state_outputs
 from tpsopt.model.statics import (
@@ -71,9 +71,11 @@ class Rows:
         self.ubg += other.ubg
 
 
-def equilibrium_constraints(layout, params, state, statics, eps) -> tuple[Rows, list]:
+def equilibrium_constraints(layout, params, state, statics, eps, held: int | None = None) -> tuple[Rows, list]:
     """The equilibrium with relaxed complementarities: per pair force >= 0, gap >= 0,
-    gap * force <= eps; the bar balances == 0. Returns the rows and the products gap * force."""
+    gap * force <= eps; the bar balances == 0. Returns the rows and the products gap * force.
+    A ``held`` phalanx's contact is its held point's (``tpsopt.solvers.pinch``), not a gap's: it
+    sticks where it touched, and its pad is not rolled over the object, so its gap is left free."""
     rows, products = Rows(), []
     joint_pairs, pulley_rows = equilibrium_rows(layout, params, state, statics)
     for gap, moment, *stop in joint_pairs:
@@ -91,7 +93,9 @@ def equilibrium_constraints(layout, params, state, statics, eps) -> tuple[Rows, 
         rows.add(force, 0.0, ca.inf)
         rows.add(force * gap - eps, -ca.inf, 0.0)
         products.append(force * gap)
-    for gap, force in contact_pairs(statics.contacts):  # the object's push (its bound: >= 0)
+    for k, (gap, force) in enumerate(contact_pairs(statics.contacts)):  # the object's push (its bound: >= 0)
+        if k == held:
+            continue
         rows.add(gap, 0.0, ca.inf)
         rows.add(force * gap - eps, -ca.inf, 0.0)
         products.append(force * gap)
@@ -351,9 +355,10 @@ class Program:
         picks = ca.vertsplit(self.blocks.symbols["pick"], 3) if self._releases() else []
         contexts = []
         for s, m in enumerate(self.scenarios):
-            force, xi, place = held[s][:3] if held else (ca.DM.zeros(2), 0.0, ca.DM.zeros(2))
+            force, local, place = held[s][:3] if held else (ca.DM.zeros(2), ca.DM.zeros(2), ca.DM.zeros(2))
+            extends_s = 0.0 if extends is None else extends
             g_s, rof_s, bw_s, ps_s, comp_s, release_s = scenario(u, xs[s], ca.DM(m), self.eps, self.bounds_sym,
-                                                                 0.0 if extends is None else extends, force, xi, place)
+                                                                 extends_s, force, local, place)
             rows.extend(Rows([g_s], self._scenario_lbg, self._scenario_ubg))
             if picks:
                 rows.add(ca.sum1(picks[s]) - 1, 0.0, 0.0)
@@ -468,7 +473,7 @@ class Program:
             comps.append(comp)
             geometry = finger_geometry(self.layout, scaled, _list(onset))
             gap, place, normal = contact_geometry(self.layout, scaled, geometry, DISTAL)
-            xi = along_phalanx(geometry, DISTAL, place)
+            local = ca.vertcat(*local_point(geometry, DISTAL, place))
             rows.add(ca.vertcat(onset[contact_index(self.layout, DISTAL)], gap), 0.0, 0.0)  # it touches, no push
             rows.add(tension - t_on, 0.0, ca.inf)
             f_n = force[0] * normal[0] + force[1] * normal[1]
@@ -476,7 +481,7 @@ class Program:
             mu = scaled["object.friction"]
             rows.add(ca.vertcat(mu * f_n - f_t, mu * f_n + f_t), 0.0, ca.inf)
             rows.extend(requirement_rows(self._stage("pinch"), bounds, SimpleNamespace(normal_force_N=f_n)))
-            out.append((force, xi, ca.vertcat(place[0], place[1]), onset, f_n))
+            out.append((force, local, ca.vertcat(place[0], place[1]), onset, f_n))
         return out
 
     def _contact_forces(self, xs) -> list:
@@ -515,14 +520,15 @@ class Program:
         state = [x[i] for i in range(self.nx)]
         pinch = bool(self._stage("pinch"))
         # a held fingertip (``_pinch_rows``): the object's force F at the touched point, which stays put
-        held_force, held_xi, held_place = ca.SX.sym("F_N", 2), ca.SX.sym("xi_mm"), ca.SX.sym("place_mm", 2)
-        point = held_point(finger_geometry(self.layout, scaled, state), scaled, held_xi) if pinch else None
+        held_force, held_local, held_place = ca.SX.sym("F_N", 2), ca.SX.sym("local_mm", 2), ca.SX.sym("place_mm", 2)
+        point = held_point(finger_geometry(self.layout, scaled, state), (held_local[0], held_local[1])) if pinch \
+            else None
         st = evaluate(self.layout, scaled, state, tension, share,
                       extra_force=(DISTAL, point, (held_force[0], held_force[1])) if pinch else None)
         outputs = state_outputs(self.layout, scaled, state, tension, share)
         self.output_names = tuple(outputs)
         self.outputs_fn = ca.Function("outputs", [u, x, multipliers], [ca.vertcat(*outputs.values())])
-        rows, products = equilibrium_constraints(self.layout, scaled, state, st, self.eps)
+        rows, products = equilibrium_constraints(self.layout, scaled, state, st, self.eps, DISTAL if pinch else None)
         if pinch:  # F replaces the frictionless push of the distal phalanx
             rows.add(x[contact_index(self.layout, DISTAL)], 0.0, 0.0)
             rows.add(ca.vertcat(point[0] - held_place[0], point[1] - held_place[1]), 0.0, 0.0)
@@ -537,7 +543,7 @@ class Program:
         extends = ca.SX.sym("extends_N")
         release = release_margins(self.layout, scaled, st, share, extends) if self.layout.friction else [0.0] * 3
         self._scenario_lbg, self._scenario_ubg = rows.lbg, rows.ubg
-        return ca.Function("scenario", [u, x, multipliers, self.eps, self.bounds_sym, extends, held_force, held_xi,
+        return ca.Function("scenario", [u, x, multipliers, self.eps, self.bounds_sym, extends, held_force, held_local,
                                         held_place],
                            [ca.vertcat(*rows.g), context.rof_deg, ca.vertcat(*context.bowstringing_terms),
                             ca.vertcat(*context.stress_terms), ca.mmax(ca.vertcat(*products)),

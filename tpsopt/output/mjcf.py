@@ -141,8 +141,10 @@ def _body_lines(f, by_body) -> list[str]:
         lines.append(f'{indent}<joint name="{JOINTS[j]}" type="hinge" axis="0 0 -1" stiffness="{k:.12g}" '
                      f'springref="{math.radians(f.neutral_deg[j]):.12g}" limited="true" '
                      f'range="{low:.12g} {math.radians(f.limits_deg[j]):.12g}"/>')
-        lines.append(f'{indent}<geom name="{BODY_NAMES[j]}" type="box" pos="{lengths[j] / 2:.12g} 0 0" '
-                     f'size="{lengths[j] / 2 - f.flexure_length_mm / 2 * MM:.12g} {half:.12g} 0.005" mass="0.005"/>')
+        # the phalanx as tpsopt's contact capsule: its axis between the flexures, radius the bone's half width
+        start, end = f.flexure_length_mm / 2 * MM, lengths[j] - f.flexure_length_mm / 2 * MM
+        lines.append(f'{indent}<geom name="{BODY_NAMES[j]}" type="capsule" fromto="{start:.12g} 0 0 {end:.12g} 0 0" '
+                     f'size="{half:.12g}" mass="0.005"/>')
         lines += [f'{indent}<site name="{n}" pos="{x:.12g} {y:.12g} 0"/>' for n, x, y in by_body[j + 1]]
     for _ in range(3):
         indent = indent[:-2]

@@ -20,7 +20,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from tpsopt.model.contact import along_phalanx, contact_geometry, contact_index
+from tpsopt.model.contact import contact_geometry, contact_index, local_point
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.statics import residual
 from tpsopt.names import JOINTS
@@ -40,23 +40,24 @@ PUSHING_N = 1e-12
 @lru_cache(maxsize=32)
 def stick_function(layout) -> ca.Function:
     """(rows, d rows / dz) of the held fingertip, z = (state, F), given the parameters, the
-    tension, the FDS share, the contact point's place P0 (mm) and its position xi0 along the
-    distal phalanx (mm)."""
+    tension, the FDS share, the contact point's place P0 (mm) and its place on the distal phalanx
+    (xi, eta in its frame, mm: ``contact.local_point``)."""
     s = Symbols(layout)
-    force, place, xi = ca.SX.sym("F_N", 2), ca.SX.sym("P0_mm", 2), ca.SX.sym("xi0_mm")
-    point = held_point(finger_geometry(layout, s.params, s.state), s.params, xi)
+    force, place, local = ca.SX.sym("F_N", 2), ca.SX.sym("P0_mm", 2), ca.SX.sym("local_mm", 2)
+    point = held_point(finger_geometry(layout, s.params, s.state), (local[0], local[1]))
     rows = residual(layout, s.params, s.state, s.tension, s.share, [0.0, 0.0, 0.0],
                     extra_force=(DISTAL, point, (force[0], force[1])))
     rows[contact_index(layout, DISTAL)] = s.x[contact_index(layout, DISTAL)]  # the held force replaces it
     rows += [point[0] - place[0], point[1] - place[1]]
     z = ca.vertcat(s.x, force)
     f = ca.vertcat(*rows)
-    return ca.Function("pinch", [z, s.p, s.tension, s.share, place, xi], [f, ca.jacobian(f, z)])
+    return ca.Function("pinch", [z, s.p, s.tension, s.share, place, local], [f, ca.jacobian(f, z)])
 
 
-def held_point(geometry, params, xi_mm):
-    """World position of the distal phalanx's palmar point ``xi_mm`` from its proximal joint."""
-    return geometry.frames[DISTAL + 1].to_world((xi_mm, params["bone_width_mm"] / 2))
+def held_point(geometry, local_mm):
+    """World position of the distal phalanx's point at ``local_mm`` (xi, eta in its frame, mm):
+    where the fingertip touched, on its edge or its rounded pad."""
+    return geometry.frames[DISTAL + 1].to_world(local_mm)
 
 
 @dataclass
@@ -125,11 +126,11 @@ def pinch(loading, tension_N: float | None = None, steps: int | None = None) -> 
         result.summary = {"onset_N": None, "holds": None, "note": "the fingertip does not touch the object"}
         return result
     t0, x0 = onset
-    place, xi, normal = _contact_place(layout, params, x0)
+    place, local, normal = _contact_place(layout, params, x0)
     fn, share = stick_function(layout), design.loading.fds_share
 
     def solve_at(z, tension):
-        return newton(lambda y: fn(y, p, tension, share, place, xi), z, NEWTON_TOL, MAX_ITERATIONS)
+        return newton(lambda y: fn(y, p, tension, share, place, local), z, NEWTON_TOL, MAX_ITERATIONS)
 
     mu = params["object.friction"]
     z = np.concatenate([x0, [0.0, 0.0]])
@@ -143,9 +144,13 @@ def pinch(loading, tension_N: float | None = None, steps: int | None = None) -> 
             break
         reason = _broken(z_new[-2:], normal, mu)
         if reason:  # where it stops holding, a failed trial counted as beyond
-            before, _, _ = bisect(lambda y, _, b: solve_at(y, b), z, tensions[-1], float(t),
-                                  lambda y: _broken(y[-2:], normal, mu), NEWTON_TOL, ONSET_TOL, failure_crosses=True)
+            before, z_before, _ = bisect(lambda y, _, b: solve_at(y, b), z, tensions[-1], float(t),
+                                         lambda y: _broken(y[-2:], normal, mu), NEWTON_TOL, ONSET_TOL,
+                                         failure_crosses=True)
             stop = (reason, float(before))
+            if before > tensions[-1]:  # the last held state: where it stops holding
+                tensions.append(float(before))
+                zs.append(z_before.copy())
             break
         z = z_new
         tensions.append(float(t))
@@ -192,12 +197,12 @@ def _onset(loading):
 
 
 def _contact_place(layout, params, state):
-    """Where the fingertip touches at the onset: the object's point P0 (mm), its place along the
-    distal phalanx (mm) and the object's unit normal there (toward the finger)."""
+    """Where the fingertip touches at the onset: the object's point P0 (mm), its place on the
+    distal phalanx (xi, eta in its frame, mm) and the object's unit normal there (toward the finger)."""
     geometry = finger_geometry(layout, params, list(state))
     _, point, push = contact_geometry(layout, params, geometry, DISTAL)
-    xi = float(along_phalanx(geometry, DISTAL, point))
-    return np.array(point, dtype=float), xi, np.array(push, dtype=float)
+    local = np.array([float(v) for v in local_point(geometry, DISTAL, point)])
+    return np.array(point, dtype=float), local, np.array(push, dtype=float)
 
 
 def _broken(force, normal, mu):
