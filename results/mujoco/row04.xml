@@ -19,21 +19,21 @@
     <site name="ground" pos="-0.0075 -0.005 0"/>
     <body name="proximal" pos="0 0 0">
       <joint name="MCP" type="hinge" axis="0 0 -1" stiffness="0.0544309905374" springref="0" limited="true" range="-1.57079632679 1.57079632679"/>
-      <geom type="box" pos="0.021 0 0" size="0.0185 0.0035 0.005" mass="0.005"/>
+      <geom name="proximal" type="capsule" fromto="0.0025 0 0 0.0395 0 0" size="0.0035" mass="0.005"/>
       <site name="A2_Q" pos="0.02 -0.004 0"/>
       <site name="A2_S" pos="0.022 -0.004 0"/>
       <site name="C1_Q" pos="0.0340939173491 -0.0046572735149 0"/>
       <site name="C1_S" pos="0.0348392322562 -0.00532398611357 0"/>
       <body name="middle" pos="0.042 0 0">
         <joint name="PIP" type="hinge" axis="0 0 -1" stiffness="0.0343774677078" springref="0" limited="true" range="-1.57079632679 1.74532925199"/>
-        <geom type="box" pos="0.0135 0 0" size="0.011 0.0035 0.005" mass="0.005"/>
+        <geom name="middle" type="capsule" fromto="0.0025 0 0 0.0245 0 0" size="0.0035" mass="0.005"/>
         <site name="A4_Q" pos="0.0125 -0.004 0"/>
         <site name="A4_S" pos="0.0145 -0.004 0"/>
         <site name="C3_Q" pos="0.020818955705 -0.00493405292662 0"/>
         <site name="C3_S" pos="0.0216680446464 -0.00546230283877 0"/>
         <body name="distal" pos="0.027 0 0">
           <joint name="DIP" type="hinge" axis="0 0 -1" stiffness="0.0343774677078" springref="0" limited="true" range="-1.57079632679 1.3962634016"/>
-          <geom type="box" pos="0.00975 0 0" size="0.00725 0.0035 0.005" mass="0.005"/>
+          <geom name="distal" type="capsule" fromto="0.0025 0 0 0.017 0 0" size="0.0035" mass="0.005"/>
           <site name="FDP_insertion" pos="0.00925 -0.004 0"/>
         </body>
       </body>
