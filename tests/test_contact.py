@@ -430,3 +430,25 @@ def test_random_grasps_converge_or_stop_at_a_fold_the_stroke_path_confirms():
             unconfirmed.append((design.grasped, float(run.column("contact_at_distal_mm")[-1])))
     assert touched >= 40 and converged >= 30 and len(unconfirmed) <= 3, unconfirmed
     assert converged + confirmed + len(unconfirmed) == len(grasps)
+
+
+def test_the_fingertip_pad_radius_is_a_design_value(tmp_path):
+    """``finger.pad_radius_mm``: the distal phalanx's capsule. Equal to half the bone width it is
+    the default, bit for bit; a fuller pad (5 mm) meets the thumb earlier; it round-trips through a
+    design file; a value out of range is one line naming the key."""
+    from tpsopt.solvers.pinch import pinch
+
+    def onset(**finger):
+        design = _design(THUMB, loading={"tension_N": 12.0}, **({"finger": finger} if finger else {}))
+        return design, pinch(simulate(design)).summary["onset_N"]
+
+    plain, at_default = onset()
+    same, at_half = onset(pad_radius_mm=plain.finger.bone_width_mm / 2)
+    assert at_half == at_default
+    assert np.array_equal(simulate(plain).states, simulate(same).states)
+    fuller, at_fuller = onset(pad_radius_mm=5.0)
+    assert at_fuller < at_default - 0.05
+    fuller.to_yaml(tmp_path / "pad.yaml")
+    assert load_design(tmp_path / "pad.yaml").finger.pad_radius_mm == 5.0
+    with pytest.raises(ConfigError, match=r"^finger\.pad_radius_mm: must be from 0\.5 to 25 mm; got 30"):
+        _design(THUMB, finger={"pad_radius_mm": 30.0})

@@ -189,8 +189,8 @@ def _static_with_contacts(model, data, q0, tension, settle_s=4.0):
     return q, pushes, np.abs(net(q)).max()
 
 
-@pytest.mark.parametrize("tension", [5.0, 8.0])
-def test_contact_forces_and_posture_match_mujoco(tension):
+@pytest.mark.parametrize(("tension", "pad_mm"), [(5.0, None), (8.0, None), (8.0, 5.0)])
+def test_contact_forces_and_posture_match_mujoco(tension, pad_mm):
     """A 40 mm cylinder grasped by C-C (tests/test_contact.py; at 5 N middle and distal touch, at
     8 N all three): exported with the object as a geom and a frictionless contact pair per
     phalanx, MuJoCo's static equilibrium (its contacts soft, 3e5 N/m) sits within 0.5 deg of
@@ -200,7 +200,7 @@ def test_contact_forces_and_posture_match_mujoco(tension):
     exported time step no longer settles."""
     from tests.test_contact import _design
 
-    design = _design()
+    design = _design(**({"finger": {"pad_radius_mm": pad_mm}} if pad_mm else {}))  # a fuller fingertip pad too
     summary = simulate(design, tension_N=tension).summary
     theta = np.radians([summary["theta_deg"][j] for j in JOINTS])
     model, mj = _model(design)

@@ -34,6 +34,9 @@ LOAD_PARAMETERS = ("at_mm", "force_x_N", "force_y_N")
 # With an object (``object``): its parameters, named ``object.{key}`` (a cylinder's centre and
 # diameter, or a plane's point and normal direction; the friction coefficient is reported only).
 OBJECT_PARAMETERS = ("x_mm", "y_mm", "diameter_mm", "normal_deg", "friction")
+# The fingertip pad's radius, mm (``finger.pad_radius_mm``; default the bone's half width): the
+# distal phalanx's contact capsule, a parameter where there is an object.
+PAD_PARAMETER = "pad_radius_mm"
 # Values of a design that are not model parameters but inputs of a loading.
 LOADING_VALUES = ("tension_N", "fds_share")
 

@@ -20,6 +20,7 @@ from tpsopt.names import (
     LOAD_PARAMETERS,
     LOADING_VALUES,
     OBJECT_PARAMETERS,
+    PAD_PARAMETER,
     PHALANGES,
     PULLEY_PARAMETERS,
     SPOOL_PARAMETERS,
@@ -94,6 +95,7 @@ class Finger:
     joint_model: str = "pin"  # "pin": the paper's 1R joint at the flexure centre; "arc": constant curvature
     ground_friction: float | None = None  # the tendon on the ground pulley; None: no friction model
     extension_limits_deg: tuple[float, float, float] | None = None  # hyperextension stops; None: none
+    pad_radius_mm: float | None = None  # the fingertip pad's radius; None: the bone's half width
     # Where the lengths came from (``finger.hand``, ``finger.digit``; tpsopt.design.anthropometry):
     # the hand's length and breadth, mm, and the digit; None for a finger given by its lengths.
     hand_length_mm: float | None = None
@@ -316,6 +318,7 @@ class Design:
             out.update({load_parameter(k, key): getattr(load, key) for key in LOAD_PARAMETERS})
         if self.grasped is not None:
             out.update({f"object.{k}": getattr(self.grasped, k) for k in OBJECT_PARAMETERS})
+            out[PAD_PARAMETER] = pad_radius_mm(self.finger)
         return out
 
     @property
@@ -392,6 +395,7 @@ def _finger_yaml(f: Finger) -> dict:
         **({"joint_model": f.joint_model} if f.joint_model != "pin" else {}),
         **({"ground_friction": f.ground_friction} if f.ground_friction is not None else {}),
         **({"extension_limits_deg": list(f.extension_limits_deg)} if f.extension_limits_deg else {}),
+        **({"pad_radius_mm": f.pad_radius_mm} if f.pad_radius_mm is not None else {}),
         **({"hand": {"length_mm": f.hand_length_mm, **({"breadth_mm": f.hand_breadth_mm} if f.hand_breadth_mm else {})},
             "digit": f.digit} if f.hand_length_mm else {}),
     }
@@ -477,6 +481,11 @@ def _changed_extras(design: Design, values: dict):
         else:
             rest[name] = value
     return extensor, tuple(loads), rest
+
+
+def pad_radius_mm(finger: Finger) -> float:
+    """The fingertip pad's radius, mm: ``finger.pad_radius_mm``, or the bone's half width."""
+    return finger.bone_width_mm / 2 if finger.pad_radius_mm is None else finger.pad_radius_mm
 
 
 def finger_values(finger: Finger) -> dict[str, float]:
@@ -650,8 +659,8 @@ FLEXURE_RANGES = {"length_mm": "strip_length_mm", "width_mm": "flexure_width_mm"
 
 
 @lru_cache(maxsize=1024)  # a valid finger is valid again: sweeps build 10^5 designs on one finger
-def _check_finger(finger: Finger) -> None:
-    """Every value of the finger within its physical range (``RANGES``), as a design file's."""
+def _check_ranges(finger: Finger) -> None:
+    """Every number of the finger within its physical range (``RANGES``); optional ones where given."""
     for key, kind in FINGER_RANGES.items():
         value = getattr(finger, key)
         if isinstance(value, tuple | list):
@@ -659,6 +668,14 @@ def _check_finger(finger: Finger) -> None:
                 number(v, f"finger.{key}[{j}]", within=kind)
         else:
             number(value, f"finger.{key}", within=kind)
+    for key, kind in (("ground_friction", "friction"), ("pad_radius_mm", "pad_radius_mm")):
+        if getattr(finger, key) is not None:
+            number(getattr(finger, key), f"finger.{key}", within=kind)
+
+
+def _check_finger(finger: Finger) -> None:
+    """Every value of the finger within its physical range (``RANGES``), as a design file's."""
+    _check_ranges(finger)
     for j, f in enumerate(finger.flexures or ()):
         for key, kind in FLEXURE_RANGES.items():
             number(getattr(f, key), f"finger.flexures[{j}].{key}", within=kind)
@@ -676,8 +693,6 @@ def _check_finger(finger: Finger) -> None:
         if finger.neutral_deg[j] >= finger.limits_deg[j]:
             raise ConfigError(f"finger.neutral_deg[{j}]", f"the {JOINTS[j]} neutral angle must be below its limit "
                               f"({finger.limits_deg[j]:g} deg); got {finger.neutral_deg[j]:g}")
-    if finger.ground_friction is not None:
-        number(finger.ground_friction, "finger.ground_friction", within="friction")
 
 
 @lru_cache(maxsize=4096)

@@ -38,6 +38,7 @@ RANGES = {
     "length_mm": (5.0, 200.0),
     "flexure_length_mm": (0.0, 50.0),
     "bone_width_mm": (1.0, 50.0),
+    "pad_radius_mm": (0.5, 25.0),    # the fingertip's pulp, around the distal phalanx's axis
     "stiffness_Nmm_per_deg": (1e-3, 100.0),
     "neutral_deg": (-30.0, 180.0),   # hyperextension to 30 deg at most
     "limits_deg": (0.0, 180.0),

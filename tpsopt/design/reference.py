@@ -169,6 +169,8 @@ def _finger() -> Key:
                     high=90.0, unit="deg", default="none"), type="numbers"),
         hand,
         Key("digit", "which finger of the hand (with hand)", "choice", choices=DIGITS, default="index"),
+        ranged("pad_radius_mm", "the fingertip pad's radius: the distal phalanx's contact capsule around its axis "
+               "(the fingertip's pulp; kept by a size scenario)", default="half the bone width"),
     ]
     return mapping("finger", "the finger; every key defaults to the paper's Table 1", FINGER_KEYS, members)
 

@@ -62,7 +62,7 @@ FLEXURE_KEYS = ("length_mm", "width_mm", "thickness_mm", "youngs_modulus_MPa")
 
 
 FINGER_KEYS = tuple(TABLE1) + ("flexures", "bone_youngs_modulus_MPa", "bone_depth_mm", "joint_model",
-                                "ground_friction", "extension_limits_deg", "hand", "digit")
+                                "ground_friction", "extension_limits_deg", "hand", "digit", "pad_radius_mm")
 HAND_KEYS = ("length_mm", "breadth_mm")
 # How a flexure joint moves: the paper's pin at the flexure centre, or bending at constant curvature
 # over the flexure's length (the same spring K = E I / l_f; only the kinematics differ).
@@ -178,8 +178,10 @@ def read_finger(data, path="finger") -> Finger:
     ground_friction = number(data["ground_friction"], f"{path}.ground_friction", within="friction") \
         if "ground_friction" in data else None
     stops = _extension_limits(data, path, limits)
+    pad = number(data["pad_radius_mm"], f"{path}.pad_radius_mm", within="pad_radius_mm") \
+        if "pad_radius_mm" in data else None
     return Finger(lengths, flexure, bone, stiffness, neutral, limits, ground, flexures, bone_e, bone_depth, joint_model,
-                  ground_friction, stops, **hand)
+                  ground_friction, stops, pad_radius_mm=pad, **hand)
 
 
 _PERCENT = re.compile(r"^\s*(\d+(?:\.\d+)?)\s*%\s*$")

@@ -1,8 +1,9 @@
 """Contact with an object: a cylinder (a grasped can) or a plane (a table, or a pinch against the
 thumb), touched by the phalanges.
 
-Each phalanx is a capsule: the points within r = w_b / 2 (the bone's half width) of its axis
-from xi = l_f / 2 to l - l_f / 2. Its palmar side is the palmar edge of the bone tpsopt draws (eta
+Each phalanx is a capsule: the points within r of its axis from xi = l_f / 2 to l - l_f / 2, r
+the bone's half width w_b / 2 (for the distal phalanx the fingertip pad's radius,
+``finger.pad_radius_mm``, by default the same). Its palmar side is the palmar edge of the bone tpsopt draws (eta
 = w_b / 2), and its ends are rounded: the fingertip's pad and the corners at the joints, so that
 an object touches the finger wherever it reaches it, not only along the edge. Its gap to the
 object, g (mm), and the object's normal push on it, f (N), are a complementarity like the joint
@@ -23,6 +24,7 @@ from __future__ import annotations
 import math
 
 from tpsopt.model import backend as bk
+from tpsopt.names import PAD_PARAMETER
 
 # The contact unknowns are forces in N, their gaps in mm: rows of one scale.
 FORCE_SCALE_N = 1.0
@@ -31,11 +33,12 @@ PHALANX_COUNT = 3
 
 def capsule(geometry, params, phalanx: int):
     """A phalanx's contact capsule: the ends of its axis segment (world coordinates, mm) and its
-    radius (mm)."""
+    radius (mm): the bone's half width, the fingertip pad's radius for the distal phalanx."""
     lengths = (params["length_proximal_mm"], params["length_middle_mm"], params["length_distal_mm"])
     flex = params["flexure_length_mm"] / 2
     frame = geometry.frames[phalanx + 1]
-    return frame.to_world((flex, 0.0)), frame.to_world((lengths[phalanx] - flex, 0.0)), params["bone_width_mm"] / 2
+    radius = params[PAD_PARAMETER] if phalanx == PHALANX_COUNT - 1 else params["bone_width_mm"] / 2
+    return frame.to_world((flex, 0.0)), frame.to_world((lengths[phalanx] - flex, 0.0)), radius
 
 
 def contact_geometry(layout, params, geometry, phalanx: int):

@@ -19,6 +19,7 @@ from tpsopt.names import (
     JOINTS,
     LOAD_PARAMETERS,
     OBJECT_PARAMETERS,
+    PAD_PARAMETER,
     PULLEY_PARAMETERS,
     SPOOL_PARAMETERS,
     extension_limit_parameter,
@@ -88,7 +89,7 @@ class Layout:
         for k in range(len(self.loads)):
             names += [load_parameter(k, key) for key in LOAD_PARAMETERS]
         if self.contact:
-            names += [f"object.{k}" for k in OBJECT_PARAMETERS]
+            names += [f"object.{k}" for k in OBJECT_PARAMETERS] + [PAD_PARAMETER]
         return names
 
     def tendon(self, name: str) -> TendonLayout | None:

@@ -17,7 +17,7 @@ from xml.sax.saxutils import escape
 
 import numpy as np
 
-from tpsopt.design.domain import Design
+from tpsopt.design.domain import Design, pad_radius_mm
 from tpsopt.names import JOINTS, PHALANGES
 from tpsopt.output.sites import MM, local_sites, stiffness_Nm_per_rad, tendon_site_names
 from tpsopt.solvers.loading import unloaded_lengths_mm
@@ -142,9 +142,11 @@ def _body_lines(f, by_body) -> list[str]:
                      f'springref="{math.radians(f.neutral_deg[j]):.12g}" limited="true" '
                      f'range="{low:.12g} {math.radians(f.limits_deg[j]):.12g}"/>')
         # the phalanx as tpsopt's contact capsule: its axis between the flexures, radius the bone's half width
+        # (the distal's: the fingertip pad's)
         start, end = f.flexure_length_mm / 2 * MM, lengths[j] - f.flexure_length_mm / 2 * MM
+        radius = pad_radius_mm(f) * MM if j == 2 else half
         lines.append(f'{indent}<geom name="{BODY_NAMES[j]}" type="capsule" fromto="{start:.12g} 0 0 {end:.12g} 0 0" '
-                     f'size="{half:.12g}" mass="0.005"/>')
+                     f'size="{radius:.12g}" mass="0.005"/>')
         lines += [f'{indent}<site name="{n}" pos="{x:.12g} {y:.12g} 0"/>' for n, x, y in by_body[j + 1]]
     for _ in range(3):
         indent = indent[:-2]
