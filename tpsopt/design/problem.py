@@ -12,7 +12,7 @@ from tpsopt.design import requirements as catalogue
 from tpsopt.design.domain import INSERTION_DEFAULTS, PULLEY_DEFAULTS, Design, check_on_bone, stiffness_band_corners
 from tpsopt.design.errors import LIMITS, RANGES, ConfigError, check_keys, choice, number, show, whole
 from tpsopt.design.requirements import Objective
-from tpsopt.design.schema import DESIGN_KEYS, placement_mm, read_band, read_design, read_yaml
+from tpsopt.design.schema import DESIGN_KEYS, DESIGN_REQUIRED, placement_mm, read_band, read_design, read_yaml
 from tpsopt.design.spec import load_spec, on_finger, read_joints, read_limits, read_posture
 from tpsopt.names import PHALANGES
 
@@ -28,6 +28,7 @@ def constraint_keys() -> tuple[str, ...]:
 
 
 PROBLEM_KEYS = ("objective", "constraints", "solver", "starts", "robust", "population", "pareto")
+PROBLEM_REQUIRED = (*DESIGN_REQUIRED, "objective")
 FREE_KEYS = ("free", "start")
 # Where a value may be free: (section, key) patterns, by the YAML path's shape.
 FREE_PULLEY_KEYS = ("at", "at_fraction", "offset", "height_mm", "width_mm", "depth_mm", "friction")
@@ -377,8 +378,7 @@ def _check_least_tension(objective: Objective, constraints: dict, paths: set) ->
 
 def read_problem(data, *, name="problem", source="") -> Problem:
     """Validate a problem from parsed YAML; errors name the key path."""
-    check_keys(data, "", DESIGN_KEYS + PROBLEM_KEYS,
-                required=("tendons", "objective"))
+    check_keys(data, "", DESIGN_KEYS + PROBLEM_KEYS, required=PROBLEM_REQUIRED)
     substituted, free = _substitute(data)
     design = read_design(substituted, name=name, source=source, extra_keys=PROBLEM_KEYS)
     objective = read_objective(data["objective"])
@@ -432,18 +432,25 @@ def worse_hands(count: int, percentile: float, sense: str) -> int:
     return ascending if sense == "maximize" else count - 1 - ascending
 
 
+def worst_of_objective(problem: Problem):
+    """``min`` for an objective maximised, ``max`` for one minimised."""
+    return min if problem.objective.sense == "maximize" else max
+
+
+def hand_objectives(problem: Problem, per_scenario: list[dict]) -> list[float]:
+    """Each hand's objective (its worst over its stiffness band), in the order of the sizes."""
+    worst, quantity = worst_of_objective(problem), problem.objective.quantity
+    return [worst(per_scenario[i][quantity] for i in group) for group in hand_groups(problem)]
+
+
 def objective_of(problem: Problem, per_scenario: list[dict]) -> float:
     """The problem's objective from each scenario's metrics (``scenarios_of`` order): the worst over
     the scenarios, or with ``population.objective_percentile: P`` the P-th percentile over the
     population's hands of each hand's worst (over its stiffness band)."""
-    objective = problem.objective
-    worst = min if objective.sense == "maximize" else max
-    values = [m[objective.quantity] for m in per_scenario]
-    percentile = problem.robust.get("objective_percentile")
+    objective, percentile = problem.objective, problem.robust.get("objective_percentile")
     if percentile is None:
-        return worst(values)
-    hands = sorted((worst(values[i] for i in group) for group in hand_groups(problem)),
-                   reverse=objective.sense == "minimize")  # worst first
+        return worst_of_objective(problem)(m[objective.quantity] for m in per_scenario)
+    hands = sorted(hand_objectives(problem, per_scenario), reverse=objective.sense == "minimize")  # worst first
     return hands[worse_hands(len(hands), percentile, objective.sense)]
 
 

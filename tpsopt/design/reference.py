@@ -37,11 +37,13 @@ from tpsopt.design.problem import (
     IPOPT_OPTIONS,
     OTHER_CONSTRAINT_KEYS,
     PROBLEM_KEYS,
+    PROBLEM_REQUIRED,
     constraint_keys,
 )
 from tpsopt.design.schema import (
     ACTUATOR_KEYS,
     DESIGN_KEYS,
+    DESIGN_REQUIRED,
     EXTENSOR_KEYS,
     FINGER_KEYS,
     FLEXURE_KEYS,
@@ -57,7 +59,7 @@ from tpsopt.design.schema import (
     SWEEPABLE,
 )
 from tpsopt.design.spec import OTHER_KEYS as SPEC_OTHER_KEYS
-from tpsopt.design.spec import requirement_keys
+from tpsopt.design.spec import SPEC_KEYS, SPEC_REQUIRED, requirement_keys
 from tpsopt.names import JOINTS, PHALANGES, TENDONS
 
 FILE_KINDS = ("design", "problem", "spec", "sweep")
@@ -284,7 +286,7 @@ def design_keys() -> list[Key]:
                    default="the file's name", example="orthosis"),
                _finger(), Key("pulleys", "the pulleys, any order", "list", item=_pulley()), _tendons(), _loading(),
                _loads(), _object(), _actuator()]
-    return list(mapping("design", "", DESIGN_KEYS, members, required=("tendons",)).keys)
+    return list(mapping("design", "", DESIGN_KEYS, members, required=DESIGN_REQUIRED).keys)
 
 
 def _bound(key: str) -> Key:
@@ -392,8 +394,7 @@ def spec_keys() -> list[Key]:
     members = [Key("name", "shown in reports", "string", default="the file's name"),
                ranged("tension_N", "the tension the requirements are tested at", default="required"),
                requirements, replace(_finger(), text="the patient's finger: its keys override the design's")]
-    return list(mapping("spec", "", ("name", "tension_N", "requirements", "finger"), members,
-                        required=("tension_N", "requirements")).keys)
+    return list(mapping("spec", "", SPEC_KEYS, members, required=SPEC_REQUIRED).keys)
 
 
 def sweep_keys() -> list[Key]:
@@ -411,8 +412,8 @@ def sweep_keys() -> list[Key]:
 
 
 KEYS_OF = {"design": design_keys, "problem": problem_keys, "spec": spec_keys, "sweep": sweep_keys}
-TOP_REQUIRED = {"design": ("tendons",), "problem": ("tendons", "objective"), "spec": ("tension_N", "requirements"),
-                "sweep": ("tendons",)}
+TOP_REQUIRED = {"design": DESIGN_REQUIRED, "problem": PROBLEM_REQUIRED, "spec": SPEC_REQUIRED,
+                "sweep": DESIGN_REQUIRED}  # the loaders' own
 
 
 # JSON Schema (draft 2020-12)

@@ -366,6 +366,7 @@ def read_history(data: dict, path: str) -> tuple[float, ...]:
 
 
 DESIGN_KEYS = ("name", "finger", "pulleys", "tendons", "loading", "loads", "object", "actuator")
+DESIGN_REQUIRED = ("tendons",)
 # A sweep file's own keys, its ranges' kinds, its samplers and its size limit (``tpsopt.studies.sweep``).
 SWEEP_KEYS = ("samples", "tensions_N", "constraints")
 RANGE_KINDS = ("grid", "uniform", "normal", "choice")
@@ -437,7 +438,7 @@ def read_loads(data, path, finger: Finger) -> tuple[Load, ...]:
 
 def read_design(data, *, name="design", source="", extra_keys=()) -> Design:
     """Validate a design from parsed YAML data; ``extra_keys`` are top-level keys left to the caller."""
-    check_keys(data, "", DESIGN_KEYS + tuple(extra_keys), required=("tendons",))
+    check_keys(data, "", DESIGN_KEYS + tuple(extra_keys), required=DESIGN_REQUIRED)
     design_name = valid_name(data.get("name", name[: LIMITS["name_length"]]), "name")
     finger = read_finger(data.get("finger"))
     raw_pulleys = data.get("pulleys", [])

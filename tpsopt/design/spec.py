@@ -15,6 +15,8 @@ from tpsopt.names import JOINTS
 # Besides the catalogue's scalar requirements (``tpsopt.design.requirements``): which joints the
 # bowstringing limit covers, and a grasp posture (least joint angles at a tension).
 OTHER_KEYS = ("bowstringing_joints", "posture")
+SPEC_KEYS = ("name", "tension_N", "requirements", "finger")
+SPEC_REQUIRED = ("tension_N", "requirements")
 
 
 def requirement_keys() -> tuple[str, ...]:
@@ -61,7 +63,7 @@ def read_spec(data, *, name="spec", source="") -> Spec:
     if "tendons" in data or "pulleys" in data:
         raise ConfigError("", "this is a design file, not a spec: the command is `check SPEC.yaml DESIGN.yaml`, "
                           "the spec first")
-    check_keys(data, "", ("name", "tension_N", "requirements", "finger"), required=("tension_N", "requirements"))
+    check_keys(data, "", SPEC_KEYS, required=SPEC_REQUIRED)
     tension = number(data["tension_N"], "tension_N", within="tension_N")
     req = data["requirements"]
     check_keys(req, "requirements", requirement_keys())

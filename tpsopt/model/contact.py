@@ -3,8 +3,8 @@ thumb), touched by the phalanges.
 
 Each phalanx is a capsule: the points within r of its axis from xi = l_f / 2 to l - l_f / 2, r
 the bone's half width w_b / 2 (for the distal phalanx the fingertip pad's radius,
-``finger.pad_radius_mm``, by default the same). Its palmar side is the palmar edge of the bone tpsopt draws (eta
-= w_b / 2), and its ends are rounded: the fingertip's pad and the corners at the joints, so that
+``finger.pad_radius_mm``, by default the same). Its palmar side is the palmar edge of the bone
+tpsopt draws (eta = w_b / 2), and its ends are rounded: the fingertip's pad and the corners at the joints, so that
 an object touches the finger wherever it reaches it, not only along the edge. Its gap to the
 object, g (mm), and the object's normal push on it, f (N), are a complementarity like the joint
 limits: g >= 0, f >= 0, g f = 0. The contact is frictionless (the finger may slide over the
@@ -65,8 +65,7 @@ def contact_geometry(layout, params, geometry, phalanx: int):
 
 def along_phalanx(geometry, phalanx: int, point):
     """Where a point lies along a phalanx, mm from its proximal joint (its projection on the axis)."""
-    frame = geometry.frames[phalanx + 1]
-    return bk.dot(bk.sub(point, frame.origin), frame.axis)
+    return local_point(geometry, phalanx, point)[0]
 
 
 

@@ -25,7 +25,14 @@ import numpy as np
 from tpsopt.design import requirements as catalogue
 from tpsopt.design.domain import Design
 from tpsopt.design.errors import ConfigError
-from tpsopt.design.problem import Problem, hand_groups, objective_of, worse_hands
+from tpsopt.design.problem import (
+    Problem,
+    hand_groups,
+    hand_objectives,
+    objective_of,
+    worse_hands,
+    worst_of_objective,
+)
 from tpsopt.design.requirements import meets
 from tpsopt.optimize import screen as screening
 from tpsopt.optimize.polish import polish
@@ -312,12 +319,10 @@ def _percentile_steps(program: Program, best: Start | None, starts: list[Start])
     percentile = problem.robust.get("objective_percentile")
     if best is None or percentile is None:
         return best, 0
-    groups, quantity = hand_groups(problem), problem.objective.quantity
-    worst = min if problem.objective.sense == "maximize" else max
+    groups, worst = hand_groups(problem), worst_of_objective(problem)
     left_out: list[int] = []
     for _ in range(worse_hands(len(groups), percentile, problem.objective.sense)):
-        per_hand = {h: worst(best.scenarios[i][quantity] for i in group)
-                    for h, group in enumerate(groups) if h not in left_out}
+        per_hand = {h: v for h, v in enumerate(hand_objectives(problem, best.scenarios)) if h not in left_out}
         left_out.append(worst(per_hand, key=per_hand.get))
         kept = [i for h, group in enumerate(groups) if h not in left_out for i in group]
         step = Start(f"percentile: {len(left_out)} worst hand{'s' * (len(left_out) > 1)} left out", dict(best.values))

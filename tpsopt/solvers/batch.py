@@ -19,8 +19,7 @@ from tpsopt.names import JOINTS
 from tpsopt.settings import current as run_settings
 from tpsopt.solvers.actuation import end_values
 from tpsopt.solvers.functions import (
-    cached_or_background,
-    compiled_function,
+    builder,
     evaluators,
     start_background,
     summary_function,
@@ -105,7 +104,7 @@ def _evaluate_group(plans, layout, steps, compile_code, fallback=True):
     fns = evaluators(layout, compile_code)
     m = len(plans[0].at)
     summary, names = summary_function(layout, steps, m, RESIDUAL_TOLERANCE, CONTACT_MM)
-    summary = {True: compiled_function, None: cached_or_background}.get(compile_code, lambda fn: fn)(summary)
+    summary = builder(compile_code)(summary)
     start_background()
     n = len(plans)
     ok, rof, locks, outputs, start = (np.asarray(a) for a in _map(summary, n)(

@@ -377,6 +377,12 @@ def cached_or_background(fn: ca.Function, log=sys.stderr) -> ca.Function:
     return fn
 
 
+def builder(compiled: bool | None):
+    """How a function is made runnable: compiled now (True), the cache's compiled one or the
+    virtual machine while it builds in the background (None), the virtual machine (False)."""
+    return {True: compiled_function, None: cached_or_background}.get(compiled, lambda fn: fn)
+
+
 def _loaded_here(fn: ca.Function) -> bool:
     """Whether this process has loaded ``fn``'s library already."""
     return id(fn) in _COMPILED and _COMPILED[id(fn)][0] is fn
@@ -405,7 +411,7 @@ class Evaluators:
     ``output_names``), ``gaps`` (with ``gap_joints``) and ``loading(steps)``."""
 
     def __init__(self, layout: Layout, compiled: bool | None):
-        build = {True: compiled_function, None: cached_or_background}.get(compiled, lambda fn: fn)
+        build = builder(compiled)
         self.newton = build(newton_function(layout))
         self.lock = build(lock_function(layout))
         outputs, self.output_names = outputs_function(layout)

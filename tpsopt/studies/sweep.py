@@ -26,6 +26,7 @@ from tpsopt.design.domain import KINDS
 from tpsopt.design.errors import LIMITS, ConfigError, check_keys, number, show, whole
 from tpsopt.design.schema import (
     DESIGN_KEYS,
+    DESIGN_REQUIRED,
     MAX_DESIGNS,
     METHODS,
     RANGE_KINDS,
@@ -123,7 +124,7 @@ def _representative(r: Range):
 
 def read_sweep(data, *, name="sweep", source="") -> Sweep:
     """Validate a sweep from parsed YAML; errors name the key path."""
-    check_keys(data, "", DESIGN_KEYS + SWEEP_KEYS, required=("tendons",))
+    check_keys(data, "", DESIGN_KEYS + SWEEP_KEYS, required=DESIGN_REQUIRED)
     ranges = []
 
     def representative(node, path):
