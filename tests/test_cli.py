@@ -12,7 +12,9 @@ from tpsopt.cli import main
 from tpsopt.design.schema import read_yaml
 
 SHIPPED = sorted(PROBLEMS.rglob("*.yaml"))
-DESIGNS = [p for p in SHIPPED if not {"objective", "requirements", "samples"} & set(read_yaml(p))]
+DESIGNS = [p for p in SHIPPED if not {"objective", "requirements", "samples", "fingers"} & set(read_yaml(p))]
+HANDS = [p for p in SHIPPED if "fingers" in read_yaml(p) and "objective" not in read_yaml(p)]
+HAND_PROBLEMS = [p for p in SHIPPED if "fingers" in read_yaml(p) and "objective" in read_yaml(p)]
 SPECS = [p for p in SHIPPED if "requirements" in read_yaml(p)]
 ROW4 = PROBLEMS / "paper" / "table2" / "row04.yaml"
 

@@ -175,12 +175,12 @@ def _static_with_contacts(model, data, q0, tension, settle_s=4.0):
         f = net(q)
         if np.abs(f).max() < 1e-12:
             break
-        jac = np.column_stack([(net(q + dq) - net(q - dq)) / 2e-8 for dq in np.eye(3) * 1e-8])
+        jac = np.column_stack([(net(q + dq) - net(q - dq)) / 2e-8 for dq in np.eye(model.nq) * 1e-8])
         step, size = np.linalg.solve(jac, f), 1.0
         while size > 1e-6 and not np.linalg.norm(net(q - size * step)) < np.linalg.norm(f):
             size /= 2
         q = q - size * step
-    pushes = np.zeros(3)
+    pushes = np.zeros(model.nbody - 1)  # per phalanx, in the order of the bodies (a hand's fingers in turn)
     for i in range(data.ncon):
         contact, frame = data.contact[i], np.zeros(6)
         mujoco.mj_contactForce(model, data, i, frame)

@@ -23,6 +23,7 @@ from tests.strategies import designs
 from tpsopt.design import reference
 from tpsopt.design import requirements as catalogue
 from tpsopt.design.errors import ConfigError
+from tpsopt.design.hand import read_hand, read_hand_problem
 from tpsopt.design.problem import IPOPT_OPTIONS, PROBLEM_KEYS, read_problem
 from tpsopt.design.schema import (
     ACTUATOR_KEYS,
@@ -41,7 +42,9 @@ from tpsopt.design.spec import read_spec, requirement_keys
 from tpsopt.studies.sweep import SWEEP_KEYS, read_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
-READERS = {"design": read_design, "problem": read_problem, "spec": read_spec, "sweep": read_sweep}
+READERS = {"design": read_design, "problem": read_problem, "spec": read_spec, "sweep": read_sweep,
+           "hand": lambda data, source: (read_hand_problem if "objective" in data else read_hand)(
+               data, source=source, folder=Path(source).parent)}
 VALIDATORS = {k: jsonschema.Draft202012Validator(reference.json_schema(k)) for k in reference.FILE_KINDS}
 
 
@@ -57,7 +60,7 @@ def test_the_shipped_schemas_are_the_commands_output(tmp_path):
         assert run_cli(["schema", kind, "--out", str(tmp_path / f"{kind}.json")], None)[0] == 0
         assert (tmp_path / f"{kind}.json").read_text() == shipped.read_text()
         jsonschema.Draft202012Validator.check_schema(reference.json_schema(kind))
-    assert run_cli(["schema", "hand"], None)[0] == 2
+    assert run_cli(["schema", "glove"], None)[0] == 2
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: str(p.relative_to(ROOT)))

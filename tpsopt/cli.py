@@ -15,7 +15,8 @@ from pathlib import Path
 from tpsopt import settings
 from tpsopt.control import Interrupted, interruptible
 from tpsopt.design.errors import LIMITS, RANGES, ConfigError
-from tpsopt.design.schema import load_design
+from tpsopt.design.hand import is_hand
+from tpsopt.design.schema import load_design, read_yaml
 from tpsopt.files import WriteError, is_special, safe_name
 from tpsopt.output.atomic import json_text
 
@@ -102,7 +103,7 @@ def _writable_parent(folder: Path, option: str) -> None:
 
 
 def _setup_simulate(p):
-    p.add_argument("design", help="design file (YAML)")
+    p.add_argument("design", help="design file (YAML), or a hand file (several fingers on shared actuators)")
     p.add_argument("--tension", type=_positive(), help="final tension of the more loaded tendon, N")
     p.add_argument("--at", type=_positive(), nargs="+", metavar="T", help="report the ROF at these tensions, N")
     p.add_argument("--json", action="store_true", help="print only the summary, as one JSON object")
@@ -121,6 +122,8 @@ def _run_simulate(args) -> int:
     from tpsopt.solvers.simulation import simulate
 
     _at_most(args.at, "--at", LIMITS["tensions"])
+    if is_hand(read_yaml(args.design, "design")):
+        return _run_simulate_hand(args)
     design = load_design(args.design)
     if args.out:
         _writable_folder(args.out, "--out")
@@ -141,6 +144,38 @@ def _run_simulate(args) -> int:
         print(json_text(result.to_json()))
     else:
         print(format_summary(result.summary))
+        if args.out:
+            print(f"wrote {args.out}/")
+    if result.failure:
+        print(f"error: {result.failure}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _run_simulate_hand(args) -> int:
+    from tpsopt.design.hand import load_hand
+    from tpsopt.output.text import format_hand_summary
+    from tpsopt.solvers.hand import simulate_hand
+
+    for option in ("tension", "at", "release", "stroke"):
+        if getattr(args, option):
+            raise UsageError(f"--{option}: a hand file sets its actuators' loading (loading.tension_N or "
+                             "loading.stroke_mm by actuator); leave the option out")
+    hand = load_hand(args.design)
+    if args.out:
+        _writable_folder(args.out, "--out")
+    result = simulate_hand(hand)
+    if not len(result.lam):
+        print(f"error: {result.failure}", file=sys.stderr)
+        return 1
+    if args.out:
+        from tpsopt.output.folders import write_hand_simulation
+
+        write_hand_simulation(result, args.out)
+    if args.json:
+        print(json_text(result.to_json()))
+    else:
+        print(format_hand_summary(result.summary))
         if args.out:
             print(f"wrote {args.out}/")
     if result.failure:
@@ -279,6 +314,8 @@ def _run_solve(args) -> int:
     from tpsopt.optimize.multistart import solve
     from tpsopt.output.text import format_solve
 
+    if is_hand(read_yaml(args.problem, "problem")):
+        return _run_solve_hand(args)
     problem = load_problem(args.problem)
     out = _writable_folder(args.out or Path("results") / safe_name(problem.name), "--out")
     result = solve(problem, progress=None if args.json else _Progress("starts"))
@@ -298,6 +335,31 @@ def _run_solve(args) -> int:
         kept = f"; earlier results in {out}/ are kept" if out.exists() else "; nothing was written"
         print(f"error: {problem.name}: no verified optimum{kept}", file=sys.stderr)
         return 3
+    return 0
+
+
+def _run_solve_hand(args) -> int:
+    from tpsopt.design.hand import load_hand_problem
+    from tpsopt.optimize.hand_program import solve_hand_problem
+    from tpsopt.output.text import format_hand_solve
+
+    problem = load_hand_problem(args.problem)
+    out = _writable_folder(args.out or Path("results") / safe_name(problem.hand.name), "--out")
+    try:
+        solution = solve_hand_problem(problem)
+    except ValueError as exc:  # a fingertip that never touches: the problem's loading cannot decide it
+        raise ConfigError("loading.tension_N", str(exc)) from None
+    summary = solution.summary
+    if summary["verified"]:
+        from tpsopt.output.folders import write_hand_solve
+
+        write_hand_solve(solution, out)
+    print(json_text(summary) if args.json else format_hand_solve(summary))
+    if not summary["verified"]:
+        kept = f"; earlier results in {out}/ are kept" if out.exists() else "; nothing was written"
+        print(f"error: {problem.hand.name}: no verified optimum{kept}", file=sys.stderr)
+        return 3
+    print(f"wrote {out}/", file=sys.stderr if args.json else sys.stdout)
     return 0
 
 
@@ -421,7 +483,7 @@ def _run_check(args) -> int:
 
 
 def _setup_export(p):
-    p.add_argument("design", help="design file (YAML)")
+    p.add_argument("design", help="design file (YAML), or a hand file (to MJCF)")
     p.add_argument("--mjcf", type=Path, help="MuJoCo model file to write (.xml)")
     p.add_argument("--osim", type=Path, help="OpenSim model file to write (.osim)")
     p.add_argument("--tension", type=_positive(), help="tension at which flexible pulleys are placed, N "
@@ -450,6 +512,8 @@ def _export_targets(args) -> list:
 def _run_export(args) -> int:
     from tpsopt.output.atomic import write_file_atomic
 
+    if is_hand(read_yaml(args.design, "design")):
+        return _export_hand(args)
     design = load_design(args.design)
     targets = _export_targets(args)
     try:
@@ -471,6 +535,28 @@ def _run_export(args) -> int:
     notes = {note for _, note in texts.values() if note}
     print(f"wrote {' and '.join(str(p) for p in [*texts, *([args.png] if args.png else [])])}"
           + "".join(f"\nnote: {n}" for n in notes))
+    return 0
+
+
+def _export_hand(args) -> int:
+    """A hand file to MJCF (``tpsopt.output.mjcf.hand_to_mjcf``)."""
+    from tpsopt.design.hand import load_hand
+    from tpsopt.output.atomic import write_file_atomic
+    from tpsopt.output.mjcf import hand_to_mjcf
+
+    for option in ("osim", "tension", "png"):
+        if getattr(args, option):
+            raise UsageError(f"--{option}: a hand exports to MuJoCo only (--mjcf FILE.xml), its flexible pulleys "
+                             "placed at its actuators' final tensions")
+    hand = load_hand(args.design)
+    (_, path, _), = _export_targets(args)
+    try:
+        text, note = hand_to_mjcf(hand)
+    except RuntimeError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    write_file_atomic(path, lambda tmp: Path(tmp).write_text(text))
+    print(f"wrote {path}" + (f"\nnote: {note}" if note else ""))
     return 0
 
 

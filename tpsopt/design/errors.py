@@ -4,6 +4,7 @@ uses. Every message is one line: the key path (``pulleys[1].at``) and what is al
 from __future__ import annotations
 
 import math
+from contextlib import contextmanager
 
 from tpsopt.design import keypaths
 
@@ -12,8 +13,25 @@ class ConfigError(ValueError):
     """A design or problem file that cannot be used; the message names the key path."""
 
     def __init__(self, path: str, message: str):
-        self.path = path
+        self.path, self.detail = path, message
         super().__init__(f"{path}: {message}" if path else message)
+
+
+@contextmanager
+def under(prefix: str, part: str = ""):
+    """Errors of a block read where a file nests it: each key path under ``prefix`` (a hand's
+    ``fingers.index``), with ``part`` (such as ``actuator``), where the path starts with it, replaced."""
+    try:
+        yield
+    except ConfigError as exc:
+        path = exc.path
+        if part and (path == part or path.startswith((f"{part}.", f"{part}["))):
+            path = prefix + path[len(part):]
+        elif path:
+            path = keypaths.join(prefix, path) if not path.startswith("[") else prefix + path
+        else:
+            path = prefix
+        raise ConfigError(path, exc.detail) from None
 
 
 def check_keys(data, path, allowed, required=()):

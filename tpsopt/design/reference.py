@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
+from tpsopt.design import hand as hand_file
 from tpsopt.design import requirements as catalogue
 from tpsopt.design.anthropometry import DIGITS
 from tpsopt.design.domain import (
@@ -62,7 +63,7 @@ from tpsopt.design.spec import OTHER_KEYS as SPEC_OTHER_KEYS
 from tpsopt.design.spec import SPEC_KEYS, SPEC_REQUIRED, requirement_keys
 from tpsopt.names import JOINTS, PHALANGES, TENDONS
 
-FILE_KINDS = ("design", "problem", "spec", "sweep")
+FILE_KINDS = ("design", "problem", "spec", "sweep", "hand")
 SCHEMA_ID = "https://tpsopt.invalid/schemas/{kind}.schema.json"  # an identifier, never fetched
 
 
@@ -70,7 +71,8 @@ SCHEMA_ID = "https://tpsopt.invalid/schemas/{kind}.schema.json"  # an identifier
 class Key:
     """One key of a file: ``type`` is number, integer, boolean, string, choice, numbers (a fixed
     count of numbers; one number stands for three), list (of ``item``), mapping (of ``keys``),
-    or any (see ``text``); ``low``/``high`` the allowed range in ``unit``."""
+    named (a mapping of ``item`` by names the file gives, at most ``count``) or any (see
+    ``text``); ``low``/``high`` the allowed range in ``unit``."""
 
     name: str
     text: str
@@ -411,9 +413,79 @@ def sweep_keys() -> list[Key]:
     return design_keys() + list(mapping("sweep", "", SWEEP_KEYS, members).keys)
 
 
-KEYS_OF = {"design": design_keys, "problem": problem_keys, "spec": spec_keys, "sweep": sweep_keys}
+def _hand_finger() -> Key:
+    design = {k.name: k for k in design_keys()}
+    return mapping("finger", "a finger of the hand: a design file's finger, pulleys and tendons (inline, or from "
+                   "a design file)", hand_file.HAND_FINGER_KEYS, [
+                       Key("base_mm", "its MCP's position in the hand's frame (x distal, y dorsal, z across the "
+                           "hand); it flexes in the plane z = z_base", "numbers", unit="mm", count=3, low=-300.0,
+                           high=300.0, example=[0.0, 0.0, 20.0]),
+                       Key("design", "instead of finger, pulleys and tendons: a design file (from the hand file's "
+                           "folder) without object, loading or actuator", "string", example="index.yaml"),
+                       design["finger"], design["pulleys"], design["tendons"], design["loads"]],
+                   required=("base_mm",))
+
+
+def _hand_actuator() -> Key:
+    branch = mapping("tendons[]", "a tendon it drives", hand_file.BRANCH_KEYS, [
+        Key("finger", "the finger's name (a key of fingers)", "string", default="required"),
+        Key("tendon", "its tendon", "choice", choices=TENDONS, default="required"),
+        Key("ratio", "with a differential: this tendon's share of the actuator's tension (the ratios sum to 1)",
+            low=0.0, high=1.0, default="required with a differential")], required=("finger", "tendon"))
+    friction = mapping("friction", "a series routing's friction at each transfer from one finger to the next "
+                       "(capstan: the tension falls by exp(-mu theta))", ("coefficient", "wrap_deg"), [
+                           ranged("coefficient", "Coulomb coefficient", "friction"),
+                           Key("wrap_deg", "the wrap angle at each transfer", low=0.0, high=360.0, unit="deg")],
+                       required=("coefficient", "wrap_deg"))
+    cable = _actuator()
+    routing = Key("routing", "independent (one tendon), series (one cable through the fingers in turn: one tension, "
+                  "the strokes add) or differential (a whiffletree: the tensions in fixed ratios, the stroke the "
+                  "ratio-weighted sum)", "choice", choices=hand_file.ROUTINGS, default="required")
+    return mapping("actuator", "an actuator: its routing, the tendons it drives and its cable",
+                   hand_file.ACTUATOR_BLOCK_KEYS,
+                   [routing, Key("tendons", "the tendons it drives, in order from the actuator", "list", item=branch,
+                                 default="required"), friction, *cable.keys], required=("routing", "tendons"))
+
+
+def _hand_object() -> Key:
+    kinds = hand_file.HAND_OBJECT_KEYS
+    cylinder = mapping("object (cylinder)", "a cylinder whose axis runs across the hand (z)", kinds["cylinder"], [
+        Key("kind", "cylinder", "choice", choices=("cylinder",)),
+        Key("diameter_mm", "its diameter", unit="mm", low=0.0, high=500.0, example=60.0),
+        _point("centre_mm", "its axis (x, y) in the hand's frame")], required=kinds["cylinder"])
+    sphere = mapping("object (sphere)", "a ball", kinds["sphere"], [
+        Key("kind", "sphere", "choice", choices=("sphere",)),
+        Key("diameter_mm", "its diameter", unit="mm", low=0.0, high=500.0, example=80.0),
+        Key("centre_mm", "its centre (x, y, z) in the hand's frame", "numbers", unit="mm", count=3, low=-500.0,
+            high=500.0)], required=kinds["sphere"])
+    return Key("object", "what the fingers close on, held by its support", "any", keys=(cylinder, sphere))
+
+
+def hand_keys() -> list[Key]:
+    """The top-level keys of a hand file (``tpsopt.design.hand.HAND_FILE_KEYS``)."""
+    per = "each actuator's, by its name"
+    loading = mapping("loading", "how the actuators are loaded (every one from 0 to its target together)",
+                      hand_file.HAND_LOADING_KEYS, [
+                          Key("control", "tension, or stroke (the actuators' strokes)", "choice",
+                              choices=CONTROLS, default="tension"),
+                          Key("tension_N", f"with control: tension, {per} final tension", "named",
+                              item=ranged("tension", "N", "tension_N"), count=2 * hand_file.MAX_FINGERS),
+                          Key("stroke_mm", f"with control: stroke, {per} final stroke", "named",
+                              item=ranged("stroke", "mm", "stroke_mm"), count=2 * hand_file.MAX_FINGERS),
+                          Key("steps", "equal increments", "integer", low=1, high=LIMITS["steps"], default="200")])
+    members = [Key("name", f"shown in outputs (at most {LIMITS['name_length']} characters)", "string",
+                   default="the file's name"),
+               Key("fingers", f"the fingers by name (1 to {hand_file.MAX_FINGERS})", "named", item=_hand_finger(),
+                   count=hand_file.MAX_FINGERS, default="required"),
+               Key("actuators", "the actuators by name", "named", item=_hand_actuator(),
+                   count=2 * hand_file.MAX_FINGERS, default="required"),
+               _hand_object(), loading]
+    return list(mapping("hand", "", hand_file.HAND_FILE_KEYS, members, required=hand_file.HAND_FILE_REQUIRED).keys)
+
+
+KEYS_OF = {"design": design_keys, "problem": problem_keys, "spec": spec_keys, "sweep": sweep_keys, "hand": hand_keys}
 TOP_REQUIRED = {"design": DESIGN_REQUIRED, "problem": PROBLEM_REQUIRED, "spec": SPEC_REQUIRED,
-                "sweep": DESIGN_REQUIRED}  # the loaders' own
+                "sweep": DESIGN_REQUIRED, "hand": hand_file.HAND_FILE_REQUIRED}  # the loaders' own
 
 
 # JSON Schema (draft 2020-12)
@@ -458,6 +530,10 @@ def _typed_schema(key: Key, kind: str, parent: str) -> dict:
         return {"type": "array", "items": _value_schema(key.item, kind, key.name) if key.item else {}}
     if key.type == "mapping":
         return _mapping_schema(key, kind)
+    if key.type == "named":
+        return {"type": "object", "minProperties": 1, "maxProperties": key.count,
+                "propertyNames": {"minLength": 1, "maxLength": LIMITS["name_length"]},
+                "additionalProperties": _value_schema(key.item, kind, key.name)}
     if key.type == "any" and key.keys:  # one of several mappings (an object's kinds)
         return {"oneOf": [_mapping_schema(k, kind) for k in key.keys]}
     return {"boolean": {"type": "boolean"}, "choice": {"enum": list(key.choices)}}.get(key.type, {})
@@ -503,7 +579,8 @@ def json_schema(kind: str) -> dict:
            "description": f"A tpsopt {kind} file (python -m tpsopt schema {kind}). Keys, types, choices and ranges; "
                           "rules between values are the loader's.",
            **_mapping_schema(top, kind)}
-    out["$defs"] = {"flexure": _mapping_schema(top.member("finger").member("flexures").item, kind)}
+    finger = top.member("fingers").item.member("finger") if kind == "hand" else top.member("finger")
+    out["$defs"] = {"flexure": _mapping_schema(finger.member("flexures").item, kind)}
     return out
 
 
@@ -533,6 +610,8 @@ def reference_rows(kind: str) -> list[Row]:
                 rows[path] = Row(path, key)
             if key.type == "list" and key.item is not None:
                 walk(key.item.keys, f"{path}[].")
+            elif key.type == "named":
+                walk(key.item.keys, f"{path}.<name>.")
             elif key.type == "mapping":
                 walk(key.keys, f"{path}.")
             elif key.type == "any":
@@ -544,10 +623,13 @@ def reference_rows(kind: str) -> list[Row]:
 
 
 def file_kind(data) -> str:
-    """Which kind of file parsed YAML is: a problem (it has an objective), a spec (requirements),
-    a sweep (a range such as ``{uniform: [low, high]}`` anywhere, or a sweep's own keys) or a design."""
+    """Which kind of file parsed YAML is: a hand (it has fingers), a problem (an objective), a spec
+    (requirements), a sweep (a range such as ``{uniform: [low, high]}`` anywhere, or a sweep's own
+    keys) or a design."""
     if not isinstance(data, dict):
         return "design"
+    if "fingers" in data:
+        return "hand"
     if "objective" in data:
         return "problem"
     if "requirements" in data:

@@ -279,6 +279,20 @@ OBJECTIVES: dict[str, Objective] = {o.name: o for o in (
 )}
 
 
+# A hand's own quantities (``tpsopt.solvers.hand``: measured on a hand loading's summary), and the
+# finger requirements a hand problem holds every finger to (measured on each finger's final state).
+HAND_REQUIREMENTS: dict[str, Requirement] = {r.key: r for r in (
+    Requirement("fingertip_touch_spread_mm", True, (0.0, 100.0), "fingertip touch spread",
+                lambda row, joints: row.get("fingertip_touch_spread_mm"), solve="", spec=False, short="spread",
+                doc="per actuator driving several fingers, the spread of its stroke at their fingertips' first "
+                    "touches of the object (0: they close together)"),
+)}
+HAND_FINGER_REQUIREMENTS = ("bowstringing_mm_max", "pulley_stress_MPa_max")
+HAND_OBJECTIVES: dict[str, Objective] = {o.name: o for o in (
+    Objective("fingertip_touch_spread", "fingertip_touch_spread_mm", "minimize", 1e-6, 0.01, epigraph="none"),
+)}
+
+
 def requirement(key: str) -> Requirement:
     """The catalogue entry of a bound or spec key (KeyError if there is none)."""
     return CATALOGUE[key]

@@ -597,4 +597,7 @@ def load_design(path) -> Design:
     if "samples" in data:
         raise ConfigError("samples", "a design file has no samples: this is a sweep file, for "
                           "`python -m tpsopt sweep SWEEP.yaml`")
+    if "fingers" in data:
+        raise ConfigError("fingers", "a design file has one finger: this is a hand file, for `python -m tpsopt "
+                          "simulate HAND.yaml` (or `export HAND.yaml --mjcf FILE.xml`)")
     return read_design(data, name=Path(path).stem, source=str(path))

@@ -71,6 +71,17 @@ class Rows:
         self.ubg += other.ubg
 
 
+def state_bounds(layout, limits_deg) -> tuple[list, list, list]:
+    """A state's bounds beyond its joint angles (each flexible pulley's reach in [0, 1] and tilt
+    within +-90 deg, each phalanx's push from the object in [0, CONTACT_FORCE_MAX_N]), and the
+    joints' flexion limits in rad: (low, high, limits)."""
+    nf = len(layout.flexible)
+    low, high = [0.0, -math.pi / 2] * nf, [1.0, math.pi / 2] * nf
+    if layout.contact:  # the object's push on each phalanx, N
+        low, high = low + [0.0] * 3, high + [CONTACT_FORCE_MAX_N] * 3
+    return low, high, [math.radians(a) for a in limits_deg]
+
+
 def equilibrium_constraints(layout, params, state, statics, eps, held: int | None = None) -> tuple[Rows, list]:
     """The equilibrium with relaxed complementarities: per pair force >= 0, gap >= 0,
     gap * force <= eps; the bar balances == 0. Returns the rows and the products gap * force.
@@ -382,12 +393,8 @@ class Program:
     def _variables(self) -> Blocks:
         """The variable blocks and their bounds (the state's joint angles are set per solve: see
         :meth:`_variable_bounds`)."""
-        limits = [math.radians(a) for a in self.problem.design.finger.limits_deg]
-        nf = len(self.layout.flexible)
-        pulleys_low, pulleys_high = [0.0, -math.pi / 2] * nf, [1.0, math.pi / 2] * nf
-        if self.layout.contact:  # the object's push on each phalanx, N
-            pulleys_low, pulleys_high = pulleys_low + [0.0] * 3, pulleys_high + [CONTACT_FORCE_MAX_N] * 3
-        self._state_bounds = (pulleys_low, pulleys_high, limits)
+        self._state_bounds = state_bounds(self.layout, self.problem.design.finger.limits_deg)
+        pulleys_low, pulleys_high, limits = self._state_bounds
         n_held = self.ns if self._stage("pinch") else 0
         blocks = Blocks()
         blocks.add("u", ca.SX.sym("u", self.nu), np.zeros(self.nu), np.ones(self.nu))

@@ -45,6 +45,55 @@ def write_simulation(result, folder, after=None, held=None) -> None:
         write_drawing(result, [result.summary["tension_N"]], out / "finger.png")
 
 
+def write_hand_simulation(result, folder) -> None:
+    """A hand's loading into ``folder``, all or nothing: ``curve.csv``, ``summary.json``,
+    ``hand-side.png``, ``hand-palm.png`` and ``hand-loading.png`` (``tpsopt.output.hand_plots``)."""
+
+    with output_folder(folder) as out:
+        write_json(out / "summary.json", result.summary)
+        _hand_files(result, out)
+
+
+def write_hand_solve(solution, folder) -> None:
+    """A solved hand problem into ``folder``, all or nothing: ``summary.json`` (the solution and
+    its verifying loading), ``hand.yaml`` (the hand file at the optimum) and the loading's
+    ``curve.csv`` and figures (:func:`write_hand_simulation`)."""
+    import yaml
+
+    with output_folder(folder) as out:
+        write_json(out / "summary.json", solution.summary)
+        data = solution.problem.hand_data(solution.ratio)
+        for f in data["fingers"].values():  # a design file named from the problem's folder, from here
+            if "design" in f:
+                source = Path(solution.problem.hand.source).parent / f["design"]
+                f["design"] = os.path.relpath(source.resolve(), Path(folder).resolve())
+        text = (f"# {solution.problem.hand.name} at its solved ratio (python -m tpsopt solve): a tpsopt hand file\n"
+                + yaml.safe_dump(data, sort_keys=False))
+        (out / "hand.yaml").write_text(text)
+        _hand_files(solution.verified, out)
+
+
+def _hand_files(result, out) -> None:
+    """A hand loading's ``curve.csv`` and its figures into the folder being written."""
+    from tpsopt.output import hand_plots
+
+    curve = result.curve.copy()
+    curve.insert(2, "converged", result.failure is None)
+    curve.to_csv(out / "curve.csv", index=False)
+    what = f"{result.hand.name}, at the end of its loading"
+    ax = hand_plots.draw_hand_side(result)
+    ax.set_title(f"{what}: from the side (dotted: at rest)", fontsize="small")
+    plots.save(ax, out / "hand-side.png")
+    ax = hand_plots.draw_hand_palm(result)
+    ax.set_title(f"{what}: from the palm (outlined: at rest)", fontsize="small")
+    plots.save(ax, out / "hand-palm.png")
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.6), layout="constrained")
+    hand_plots.plot_hand_loading(result, axes)
+    fig.suptitle(f"{result.hand.name} ({result.hand.control}-controlled; thin lines: each finger's first touch)",
+                 fontsize="small")
+    plots.save(fig, out / "hand-loading.png")
+
+
 def write_force_stroke(result, path) -> None:
     """``force-stroke.png``: the actuator's view of a loading (``tpsopt.output.plots.plot_force_stroke``)."""
     actuator = result.design.actuator

@@ -47,29 +47,35 @@ def _object_lines(design: Design) -> list[str]:
             f'zaxis="{math.cos(angle):.12g} {math.sin(angle):.12g} 0" rgba="0.3 0.6 0.9 0.4"/>']
 
 
+def _preamble(model: str) -> list[str]:
+    """The model's opening: radians, no gravity, a short implicit step, stiff joint limits."""
+    return [f'<mujoco model="{model}">', '  <compiler angle="radian"/>',
+            '  <option gravity="0 0 0" timestep="0.0002" integrator="implicitfast"/>',
+            '  <default>',
+            '    <joint damping="0.02" armature="1e-5" solreflimit="0.001 1" solimplimit="0.9999 0.99999 0.00001"/>',
+            '    <geom contype="0" conaffinity="0" rgba="0.8 0.8 0.8 0.5"/>',
+            '    <site size="0.0005"/>',
+            "  </default>"]
+
+
+def _contact_lines(geoms) -> list[str]:
+    """Each phalanx's bone (``geoms``) against the object, frictionless as in tpsopt."""
+    return ["  <contact>", *[f'    <pair geom1="{g}" geom2="object" condim="1" solref="{CONTACT_SOLREF}" '
+                             f'solimp="{CONTACT_SOLIMP}"/>' for g in geoms], "  </contact>"]
+
+
 def to_mjcf(design: Design, tension_N: float | None = None) -> tuple[str, str]:
     """The MJCF text of a design, and a note on how flexible pulleys were exported."""
     layout = layout_of(design)
     sites, note = local_sites(design, tension_N)
     by_body = {b: [(n, x, y) for n, (bb, x, y) in sites.items() if bb == b] for b in range(4)}
-    lines = _header_lines(design, note)
-    lines += ['<mujoco model="tpsopt">', '  <compiler angle="radian"/>',
-              '  <option gravity="0 0 0" timestep="0.0002" integrator="implicitfast"/>',
-              '  <default>',
-              '    <joint damping="0.02" armature="1e-5" solreflimit="0.001 1" solimplimit="0.9999 0.99999 0.00001"/>',
-              '    <geom contype="0" conaffinity="0" rgba="0.8 0.8 0.8 0.5"/>',
-              '    <site size="0.0005"/>',
-              "  </default>",
-              "  <worldbody>"]
+    lines = [*_header_lines(design, note), *_preamble("tpsopt"), "  <worldbody>"]
     lines += [f'    <site name="{n}" pos="{x:.12g} {y:.12g} 0"/>' for n, x, y in by_body[0]]
     lines += _body_lines(design.finger, by_body)
     lines += _object_lines(design)
     lines.append("  </worldbody>")
-    if design.grasped is not None:  # each phalanx's bone against the object, frictionless as in tpsopt
-        lines.append("  <contact>")
-        lines += [f'    <pair geom1="{b}" geom2="object" condim="1" solref="{CONTACT_SOLREF}" '
-                  f'solimp="{CONTACT_SOLIMP}"/>' for b in BODY_NAMES]
-        lines.append("  </contact>")
+    if design.grasped is not None:
+        lines += _contact_lines(BODY_NAMES)
     lines += _tendon_lines(design, layout)
     lines += ["</mujoco>", ""]
     return "\n".join(lines), note
@@ -127,32 +133,106 @@ def _header_lines(design: Design, note: str) -> list[str]:
     return lines + ["-->"]
 
 
-def _body_lines(f, by_body) -> list[str]:
-    """The three phalanges as nested bodies: each hinge (spring, limits) with its bone and sites."""
+def _body_lines(f, by_body, prefix: str = "", base=(0.0, 0.0, 0.0)) -> list[str]:
+    """The three phalanges as nested bodies: each hinge (spring, limits) with its bone and sites;
+    names start with ``prefix`` (a hand's finger), the MCP at ``base`` (m)."""
     lengths = [v * MM for v in f.lengths_mm]
     half = f.bone_width_mm / 2 * MM
     lines, indent = [], "    "
     for j in range(3):
-        x0 = 0.0 if j == 0 else lengths[j - 1]
+        x0 = " ".join(f"{v:.12g}" for v in base) if j == 0 else f"{lengths[j - 1]:.12g} 0 0"
         k = stiffness_Nm_per_rad(f.stiffness_Nmm_per_deg[j])
-        lines.append(f'{indent}<body name="{BODY_NAMES[j]}" pos="{x0:.12g} 0 0">')
+        lines.append(f'{indent}<body name="{prefix}{BODY_NAMES[j]}" pos="{x0}">')
         indent += "  "
         low = math.radians(f.extension_limits_deg[j]) if f.extension_limits_deg else -math.pi / 2  # a stop, or none
-        lines.append(f'{indent}<joint name="{JOINTS[j]}" type="hinge" axis="0 0 -1" stiffness="{k:.12g}" '
+        lines.append(f'{indent}<joint name="{prefix}{JOINTS[j]}" type="hinge" axis="0 0 -1" stiffness="{k:.12g}" '
                      f'springref="{math.radians(f.neutral_deg[j]):.12g}" limited="true" '
                      f'range="{low:.12g} {math.radians(f.limits_deg[j]):.12g}"/>')
         # the phalanx as tpsopt's contact capsule: its axis between the flexures, radius the bone's half width
         # (the distal's: the fingertip pad's)
         start, end = f.flexure_length_mm / 2 * MM, lengths[j] - f.flexure_length_mm / 2 * MM
         radius = pad_radius_mm(f) * MM if j == 2 else half
-        lines.append(f'{indent}<geom name="{BODY_NAMES[j]}" type="capsule" fromto="{start:.12g} 0 0 {end:.12g} 0 0" '
-                     f'size="{radius:.12g}" mass="0.005"/>')
-        lines += [f'{indent}<site name="{n}" pos="{x:.12g} {y:.12g} 0"/>' for n, x, y in by_body[j + 1]]
+        lines.append(f'{indent}<geom name="{prefix}{BODY_NAMES[j]}" type="capsule" '
+                     f'fromto="{start:.12g} 0 0 {end:.12g} 0 0" size="{radius:.12g}" mass="0.005"/>')
+        lines += [f'{indent}<site name="{prefix}{n}" pos="{x:.12g} {y:.12g} 0"/>' for n, x, y in by_body[j + 1]]
     for _ in range(3):
         indent = indent[:-2]
         lines.append(f"{indent}</body>")
     return lines
 
+
+
+def hand_to_mjcf(hand) -> tuple[str, str]:
+    """The MJCF text of a hand: every finger's bodies, hinges and sites (names prefixed with the
+    finger's, ``index_PIP``) at its base, the object, a frictionless contact pair per phalanx,
+    and per actuator one spatial tendon whose branches are its fingers' tendons, each started by
+    a ``pulley`` whose divisor is one over the tendon's stroke weight: MuJoCo's tendon length is
+    then the routing's weighted sum (sum r_i L_i for a differential, sum L_i in series) and each
+    branch carries the tension the routing gives it; a motor on it. Returns the text and a note."""
+    bodies, layouts, notes = _hand_bodies(hand)
+    friction = [a.name for a in hand.actuators if a.friction]
+    if friction:
+        notes.append(f"not exported: the series routing's friction ({', '.join(friction)}), which MJCF's pulleys "
+                     "have not")
+    head = ["<!--", f"  tpsopt export of hand: {escape(hand.name)}",
+            *(["  from: " + escape(hand.source)] if hand.source else []),
+            "  units: m, N, rad. Flexion is clockwise: hinge axes are -z. A pull of T newtons by an actuator is",
+            "  the control -T. Each actuator's tendon has a branch per finger tendon, its pulley divisor one over",
+            "  the routing's stroke weight.", *[f"  {escape(n)}" for n in notes], "-->"]
+    out = [*head, *_preamble("tpsopt-hand"), "  <worldbody>", *bodies, *_hand_object_lines(hand), "  </worldbody>"]
+    if hand.grasped is not None:
+        out += _contact_lines(f"{f.name}_{b}" for f in hand.fingers for b in BODY_NAMES)
+    return "\n".join([*out, *_hand_tendon_lines(hand, layouts), "</mujoco>", ""]), "; ".join(notes)
+
+
+def _hand_tendon_lines(hand, layouts) -> list[str]:
+    """Per actuator its tendon (a pulley branch per finger tendon it drives) and its motor."""
+    out = ["  <tendon>"]
+    for a in hand.actuators:
+        path = ""
+        for b in a.branches:
+            t = next(t for t in layouts[b.finger].tendons if t.name == b.tendon)
+            path += f'<pulley divisor="{1 / b.stroke_weight:.12g}"/>' + "".join(
+                f'<site site="{b.finger}_{s}"/>' for s in tendon_site_names(layouts[b.finger], t))
+        out.append(f'    <spatial name="{a.name}">{path}</spatial>')
+    out += ["  </tendon>", "  <actuator>"]
+    for a in hand.actuators:
+        force = a.cable.force_N if a.cable.force_N is not None else 200.0
+        out.append(f'    <motor name="{a.name}" tendon="{a.name}" gear="1" ctrllimited="true" '
+                   f'ctrlrange="-{force:.12g} 0"/>')
+    return [*out, "  </actuator>"]
+
+
+def _hand_bodies(hand):
+    """Every finger's ground sites and bodies at its base; its layout; the notes of its export."""
+    lines, layouts, notes = [], {}, []
+    for f in hand.fingers:
+        design = hand.finger_design(f)
+        sites, note = local_sites(design)
+        if note:
+            notes.append(f"{f.name}: {note}")
+        by_body = {b: [(n, x, y) for n, (bb, x, y) in sites.items() if bb == b] for b in range(4)}
+        base = [v * MM for v in f.base_mm]
+        lines += [f'    <site name="{f.name}_{n}" pos="{base[0] + x:.12g} {base[1] + y:.12g} {base[2]:.12g}"/>'
+                  for n, x, y in by_body[0]]
+        lines += _body_lines(design.finger, by_body, f"{f.name}_", base)
+        layouts[f.name] = layout_of(design)
+    return lines, layouts, notes
+
+
+def _hand_object_lines(hand) -> list[str]:
+    """A hand's object as a world geom: a cylinder along z across every finger, or a sphere."""
+    g = hand.grasped
+    if g is None:
+        return []
+    x, y, z = (v * MM for v in hand.object_centre_mm)
+    if g.kind == "sphere":
+        return [f'    <geom name="object" type="sphere" size="{g.diameter_mm / 2 * MM:.12g}" '
+                f'pos="{x:.12g} {y:.12g} {z:.12g}" rgba="0.3 0.6 0.9 0.4"/>']
+    zs = [f.base_mm[2] * MM for f in hand.fingers]
+    half = (max(zs) - min(zs)) / 2 + 0.05
+    return [f'    <geom name="object" type="cylinder" size="{g.diameter_mm / 2 * MM:.12g} {half:.12g}" '
+            f'pos="{x:.12g} {y:.12g} {z:.12g}" rgba="0.3 0.6 0.9 0.4"/>']
 
 
 def mujoco_site_positions(text: str, theta_deg) -> dict:

@@ -31,6 +31,9 @@ def _cell(text) -> str:
 
 
 def _allowed(key: reference.Key) -> str:
+    if key.type == "named":
+        each = "the keys below" if key.item.type == "mapping" else _allowed(key.item)
+        return f"up to {key.count} by names you give; each: {each}"
     if key.type == "choice":
         return ", ".join(f"`{c}`" for c in key.choices)
     if key.low is not None and key.high is not None:
@@ -87,7 +90,7 @@ def _made_up(key: reference.Key):
 
 def _example(key: reference.Key, shipped) -> str:
     """A key's example: a shipped value, the reference's own, or a made-up valid one."""
-    if key.type == "mapping" or key.type == "list" and key.item is not None and key.item.type == "mapping":
+    if key.type == "mapping" or key.type in ("list", "named") and key.item is not None and key.item.type == "mapping":
         return "the keys below"
     value = next((v for v in (shipped, key.example, _made_up(key)) if v is not None), None)
     if value is None or isinstance(value, dict) and key.type == "any" and key.keys:

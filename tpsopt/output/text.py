@@ -58,6 +58,67 @@ def format_stroke_summary(summary: dict) -> str:
     return "\n".join(lines)
 
 
+def format_hand_summary(summary: dict) -> str:
+    """A hand loading's summary (``simulate HAND.yaml``): each actuator, each finger and the object."""
+    unit = "N" if summary["control"] == "tension" else "mm"
+    targets = summary["tension_N" if unit == "N" else "stroke_mm"]
+    lines = [summary["name"], f"  {summary['control']}-controlled to "
+             + ", ".join(f"{a} {v:g} {unit}" for a, v in targets.items())]
+    for name, a in summary.get("actuators", {}).items():
+        lines += _hand_actuator_lines(name, a)
+    for name, f in summary.get("fingers", {}).items():
+        lines += _hand_finger_lines(name, f)
+    g = summary.get("object")
+    if g:
+        force = ", ".join(f"{v:.3f}" for v in g["force_from_fingers_N"])
+        lines.append(f"  object ({g['kind']} {g['diameter_mm']:g} mm): grasp force {g['grasp_force_N']:.3f} N, the "
+                     f"fingers' push [{force}] N, held by its support")
+        lines.append(f"  touch order: {' then '.join(summary['touch_order']) or 'no finger'}")
+        for a, spread in summary["fingertip_touch_spread_mm"].items():
+            lines.append(f"  fingertips on {a} touch within {spread:.3f} mm of its stroke of each other")
+    lines.append(f"  {summary['states']} states")
+    return "\n".join(lines)
+
+
+def format_hand_solve(summary: dict) -> str:
+    """A solved hand problem (``solve HAND-PROBLEM.yaml``): the ratio, IPOPT's status, the spread
+    the program and the verifying loading found, and what the loading violates."""
+    r, solver = summary["ratio"], summary["solver"]
+    lines = [summary["name"],
+             f"  {r['actuator']}'s ratio {r['value']:.6f} (the second tendon's {1 - r['value']:.6f}; free in "
+             f"[{r['bounds'][0]:g}, {r['bounds'][1]:g}], from {r['start']:g})",
+             f"  IPOPT {solver['status']} in {solver['iterations']} iterations",
+             f"  fingertip touch spread: {summary['verified_spread_mm']:.3g} mm verified by the loading "
+             f"(the program's {summary['program_spread_mm']:.2g} mm)"]
+    lines += [f"  violates: {v}" for v in summary["violations"]]
+    lines.append("  verified: " + ("yes" if summary["verified"] else "no"))
+    return "\n".join([*lines, format_hand_summary(summary["hand"])])
+
+
+def _hand_actuator_lines(name: str, a: dict) -> list[str]:
+    tendons = ", ".join(f"{t['finger']} {t['tendon']} {t['tension_N']:.3g} N" for t in a["tendons"])
+    lines = [f"  actuator {name} ({a['routing']}): tension {a['tension_N']:.3f} N, stroke {a['stroke_mm']:.2f} mm, "
+             f"work {a['work_Nmm']:.1f} N mm; {tendons}"]
+    if "limits" in a:
+        short = "yes" if a["limits"]["meets"] else "no, " + "; ".join(a["limits"]["short_of"])
+        lines.append(f"    within its limits: {short}")
+    return lines
+
+
+def _hand_finger_lines(name: str, f: dict) -> list[str]:
+    angles = "  ".join(f"{j} {v:5.1f}" for j, v in f["theta_deg"].items())
+    locks = ", ".join(f"{j} at {v['load_fraction']:.3f}" for j, v in f["locks"].items()) or "none"
+    lines = [f"  finger {name:<8} ROF {f['rof_deg']:6.1f} deg ({angles}), Bw {f['bowstringing_mm']:.2f} mm at "
+             f"{f['bowstringing_joint']}, stress {f['pulley_stress_MPa']:.2f} MPa; locked: {locks}"]
+    if "grasp_force_N" in f:
+        touch = f.get("touch")
+        where = (f"first touch ({touch['phalanx']}) at " + ", ".join(f"{a} {s:.3f} mm" for a, s in
+                                                                     touch["stroke_mm"].items())
+                 if touch else "never touches the object")
+        lines.append(f"    pushes {f['grasp_force_N']:.3f} N on the object; {where}")
+    return lines
+
+
 def format_fit(result) -> str:
     """A fit's estimates with their 95 % intervals, the residuals and the warnings."""
     lines = [f"{result.design.name}: fit {'converged' if result.converged else 'did not converge'} (IPOPT "

@@ -204,10 +204,8 @@ def stroke_function(layout: Layout, driven: str, iterations: int = 8) -> ca.Func
     s = Symbols(layout)
     z = ca.vertcat(s.x, s.tension)
     length0, compliance, stroke = ca.SX.sym("L0"), ca.SX.sym("c"), ca.SX.sym("s")
-    geometry = finger_geometry(layout, s.params, s.state)
-    tendon = next(t for t in layout.tendons if t.name == driven)
-    length = sum(ca.norm_2(ca.vertcat(*b.position) - ca.vertcat(*a.position))
-                 for a, b in zip(tendon_path(tendon, geometry)[:-1], tendon_path(tendon, geometry)[1:], strict=True))
+    length = _path_length(next(t for t in layout.tendons if t.name == driven), finger_geometry(layout, s.params,
+                                                                                              s.state))
     r = ca.vertcat(*residual(layout, s.params, s.state, s.tension, s.share, s.locked),
                    length0 - length + compliance * s.tension - stroke)
     args = [s.p, s.share, s.locked, length0, compliance, stroke]
@@ -221,6 +219,88 @@ def stroke_function(layout: Layout, driven: str, iterations: int = 8) -> ca.Func
     finite = ca.sum1(ca.fabs(rk) < ca.inf) == rk.shape[0]
     rnorm = ca.if_else(ca.logic_and(admissible(layout, zk), finite), ca.norm_inf(rk), ca.inf)
     return ca.Function("stroke", [z0, *args], [zk, rnorm])
+
+
+def _path_length(tendon, geometry):
+    """A tendon's path length (mm) from the ground pulley to its insertion, symbolic."""
+    path = tendon_path(tendon, geometry)
+    return sum(ca.norm_2(ca.vertcat(*b.position) - ca.vertcat(*a.position)) for a, b in zip(path[:-1], path[1:],
+                                                                                             strict=True))
+
+
+@lru_cache(maxsize=32)
+def hand_function(layouts: tuple, drives: tuple, actuators: int, control: str) -> ca.Function:
+    """The equilibrium of a hand's fingers coupled through its actuators (``tpsopt.solvers.hand``).
+
+    Unknowns z: every finger's state in turn, then each actuator's tension (N). ``drives``: per
+    finger, per tendon of its layout, (actuator index, tension factor, stroke weight) or None (a
+    slack tendon). Rows: each finger's equilibrium (:func:`residual_function`) at its tendons'
+    tensions, then per actuator, with control ``tension``, ``T - u`` (N), with ``stroke``,
+    ``sum w (L0 - L(x)) + c T - u`` (mm; the routing's weighted stroke).
+    (z, p, locked, u, L0, c) -> (r, dr/dz); p and locked the fingers' in turn, L0 per driven
+    tendon slot (every finger's tendons in turn).
+    """
+    sizes = [layout.state_size for layout in layouts]
+    z = ca.SX.sym("z", sum(sizes) + actuators)
+    p = ca.SX.sym("p", sum(len(layout.parameter_names()) for layout in layouts))
+    locked = ca.SX.sym("locked", 3 * len(layouts))
+    u, c = ca.SX.sym("u", actuators), ca.SX.sym("c", actuators)
+    length0 = ca.SX.sym("L0", sum(len(layout.tendons) for layout in layouts))
+    tensions = z[sum(sizes):]
+    rows, strokes = [], [c[a] * tensions[a] - u[a] for a in range(actuators)]
+    at_x, at_p, slot = 0, 0, 0
+    for f, layout in enumerate(layouts):
+        names = layout.parameter_names()
+        params = {n: p[at_p + i] for i, n in enumerate(names)}
+        state = [z[at_x + i] for i in range(layout.state_size)]
+        pulls = {t.name: d[1] * tensions[d[0]] for t, d in zip(layout.tendons, drives[f], strict=True) if d}
+        tension, share = _finger_tension(layout, drives[f], pulls)
+        rows += residual(layout, params, state, tension, share, locked[3 * f: 3 * f + 3])
+        geometry = finger_geometry(layout, params, state)
+        for k, (t, d) in enumerate(zip(layout.tendons, drives[f], strict=True)):
+            if d:
+                strokes[d[0]] = strokes[d[0]] + d[2] * (length0[slot + k] - _path_length(t, geometry))
+        at_x, at_p, slot = at_x + layout.state_size, at_p + len(names), slot + len(layout.tendons)
+    own = [tensions[a] - u[a] for a in range(actuators)] if control == "tension" else strokes
+    r = ca.vertcat(*rows, *own)
+    return ca.Function("hand", [z, p, locked, u, length0, c], [r, ca.jacobian(r, z)],
+                       ["z", "p", "locked", "u", "L0", "c"], ["r", "J"])
+
+
+@lru_cache(maxsize=32)
+def hand_newton_function(layouts: tuple, drives: tuple, actuators: int, control: str,
+                         iterations: int = SOLVE_ITERATIONS) -> ca.Function:
+    """(z0, p, locked, u, L0, c) -> (z, |r|): ``iterations`` Newton steps on :func:`hand_function`
+    in one call (infinite |r| where a step was not finite or a finger's state is not
+    :func:`admissible`), like :func:`newton_function`."""
+    fn = hand_function(layouts, drives, actuators, control)
+    z0 = ca.SX.sym("z0", fn.size1_in(0))
+    args = [ca.SX.sym(fn.name_in(i), fn.size1_in(i)) for i in range(1, 6)]
+    z = z0
+    for _ in range(iterations):
+        r, jac = fn(z, *args)
+        z = z - ca.solve(jac, r)
+    r, _ = fn(z, *args)
+    ok, at = ca.sum1(ca.fabs(r) < ca.inf) == r.shape[0], 0
+    for layout in layouts:
+        ok = ca.logic_and(ok, admissible(layout, z[at: at + layout.state_size]))
+        at += layout.state_size
+    return ca.Function("hand_newton", [z0, *args], [z, ca.if_else(ok, ca.norm_inf(r), ca.inf)])
+
+
+def _finger_tension(layout, drive, pulls):
+    """The loading tension and FDS share (``tpsopt.model.statics.evaluate``) that give a finger's
+    tendons the tensions ``pulls`` (by name; a tendon no actuator drives is slack)."""
+    names = [t.name for t in layout.tendons]
+    if len(names) == 1:
+        return pulls[names[0]], 1.0 if names == ["FDS"] else 0.0
+    if len(pulls) == 1:
+        return next(iter(pulls.values())), 1.0 if "FDS" in pulls else 0.0
+    fdp, fds = pulls["FDP"], pulls["FDS"]
+    by = dict(zip(names, drive, strict=True))
+    if by["FDP"][0] == by["FDS"][0]:  # one actuator: a fixed share
+        return ca.fmax(fdp, fds), by["FDS"][1] / (by["FDP"][1] + by["FDS"][1])
+    return ca.fmax(fdp, fds), fds / ca.fmax(fdp + fds, 1e-12)
 
 
 @lru_cache(maxsize=64)
@@ -302,6 +382,22 @@ def segments_function(layout: Layout) -> ca.Function:
 
 
 @lru_cache(maxsize=256)
+def contact_function(layout: Layout) -> ca.Function:
+    """(x, p) -> per phalanx its gap to the object (mm), its contact point (x, y, mm) and the unit
+    push on the finger (``tpsopt.model.contact.contact_geometry``): 5 rows per phalanx; call it
+    with N columns for N states."""
+    from tpsopt.model.contact import PHALANX_COUNT, contact_geometry
+
+    s = Symbols(layout)
+    geometry = finger_geometry(layout, s.params, s.state)
+    rows = []
+    for i in range(PHALANX_COUNT):
+        gap, point, push = contact_geometry(layout, s.params, geometry, i)
+        rows += [gap, point[0], point[1], push[0], push[1]]
+    return ca.Function("contacts", [s.x, s.p], [ca.vertcat(*rows)])
+
+
+@lru_cache(maxsize=256)
 def guess_function(layout: Layout) -> ca.Function:
     """p -> x: the guess of the unloaded state (``tpsopt.model.statics.unloaded_guess``)."""
     s = Symbols(layout)
@@ -313,7 +409,7 @@ def clear_caches() -> None:
     for fn in (residual_function, jacobian_function, admissible_function, newton_function, step_function,
                loading_function, lock_function, outputs_function, sensitivity_function, guess_function,
                segments_function, stroke_function, stroke_loading_function, design_loading_function, gap_function,
-               _evaluators):
+               contact_function, hand_function, hand_newton_function, _evaluators):
         fn.cache_clear()
 
 
