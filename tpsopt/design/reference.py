@@ -292,7 +292,7 @@ def design_keys() -> list[Key]:
 
 
 def _bound(key: str) -> Key:
-    entry = catalogue.requirement(key)
+    entry = catalogue.HAND_REQUIREMENTS.get(key) or catalogue.requirement(key)
     low, high = entry.range
     return Key(key, f"{'at most' if entry.upper else 'at least'} this: {entry.doc}", low=low, high=high,
                unit=entry.unit)
@@ -480,7 +480,17 @@ def hand_keys() -> list[Key]:
                Key("actuators", "the actuators by name", "named", item=_hand_actuator(),
                    count=2 * hand_file.MAX_FINGERS, default="required"),
                _hand_object(), loading]
-    return list(mapping("hand", "", hand_file.HAND_FILE_KEYS, members, required=hand_file.HAND_FILE_REQUIRED).keys)
+    objectives = catalogue.HAND_OBJECTIVES.values()
+    problem = [
+        mapping("objective", "a hand problem's objective (solve), with the first tendon of one two-tendon "
+                "differential's ratio free: {free: [low, high], start}", ("minimize", "maximize"), [
+                    Key(sense, f"the quantity to {sense}", "choice", choices=tuple(
+                        o.name for o in objectives if o.sense == sense) or ("",))
+                    for sense in ("minimize", "maximize")]),
+        mapping("constraints", "a hand problem's bounds, verified on the hand's loading (each finger's at its "
+                "final state)", hand_file.HAND_CONSTRAINTS, [_bound(k) for k in hand_file.HAND_CONSTRAINTS])]
+    keys = (*hand_file.HAND_FILE_KEYS, "objective", "constraints")
+    return list(mapping("hand", "", keys, [*members, *problem], required=hand_file.HAND_FILE_REQUIRED).keys)
 
 
 KEYS_OF = {"design": design_keys, "problem": problem_keys, "spec": spec_keys, "sweep": sweep_keys, "hand": hand_keys}
@@ -545,7 +555,8 @@ def _value_schema(key: Key, kind: str, parent: str) -> dict:
     out = _typed_schema(key, kind, parent)
     if key.also:
         out = {"anyOf": [out, *key.also]}
-    if kind == "problem" and key.name in FREE_AT.get(parent, ()):
+    if kind == "problem" and key.name in FREE_AT.get(parent, ()) or kind == "hand" and (parent, key.name) == (
+            "tendons[]", "ratio"):
         out = {"anyOf": [out, FREE_NODE]}
     if kind == "sweep" and key.type != "numbers" and key.name in SWEEPABLE.get(parent, ()):
         out = {"anyOf": [out, RANGE_NODE]}
@@ -611,7 +622,7 @@ def reference_rows(kind: str) -> list[Row]:
             if key.type == "list" and key.item is not None:
                 walk(key.item.keys, f"{path}[].")
             elif key.type == "named":
-                walk(key.item.keys, f"{path}.<name>.")
+                walk(key.item.keys, f"{path}.NAME.")
             elif key.type == "mapping":
                 walk(key.keys, f"{path}.")
             elif key.type == "any":

@@ -287,7 +287,8 @@ HAND_REQUIREMENTS: dict[str, Requirement] = {r.key: r for r in (
                 doc="per actuator driving several fingers, the spread of its stroke at their fingertips' first "
                     "touches of the object (0: they close together)"),
 )}
-HAND_FINGER_REQUIREMENTS = ("bowstringing_mm_max", "pulley_stress_MPa_max")
+HAND_FINGER_REQUIREMENTS = tuple(k for k, r in CATALOGUE.items() if r.upper and r.quantity in (
+    "bowstringing_mm", "pulley_stress_MPa"))
 HAND_OBJECTIVES: dict[str, Objective] = {o.name: o for o in (
     Objective("fingertip_touch_spread", "fingertip_touch_spread_mm", "minimize", 1e-6, 0.01, epigraph="none"),
 )}
@@ -397,5 +398,11 @@ def markdown_table() -> str:
                      f"{r.unit} | {where} | {r.doc} |")
     lines += ["", "| objective | quantity | tie |", "|---|---|---|"]
     lines += [f"| `{o.sense}: {o.name}` | `{o.quantity}` | {o.tie:g} {o.unit} |" for o in OBJECTIVES.values()]
+    lines += ["", "A hand problem's (`solve HAND-PROBLEM.yaml`): the hand's own bounds and objectives, and the "
+              f"finger bounds it holds every finger to ({', '.join(f'`{k}`' for k in HAND_FINGER_REQUIREMENTS)}).",
+              "", "| key | sense | bound (unit) | what it limits |", "|---|---|---|---|"]
+    lines += [f"| `{r.key}` | {'at most' if r.upper else 'at least'} | {r.range[0]:g} to {r.range[1]:g} {r.unit} | "
+              f"{r.doc} |" for r in HAND_REQUIREMENTS.values()]
+    lines += [f"| `{o.sense}: {o.name}` | objective | {o.unit} | the least spread |" for o in HAND_OBJECTIVES.values()]
     return "\n".join(lines)
 

@@ -82,6 +82,11 @@ COLUMNS = (
     (r"tpsopt", "tpsopt's value"),
     (r"difference", "tpsopt's value minus the paper's"),
     (r"tolerance", "the tolerance of the comparison (the paper's rounding)"),
+    (r"contact_force_(?P<phalanx>proximal|middle|distal)_N", "the object's push on the {phalanx} phalanx, N"),
+    (r"contact_gap_(?P<phalanx>proximal|middle|distal)_mm", "the gap between the {phalanx} phalanx and the object, "
+                                                            "mm"),
+    (r"contact_at_(?P<phalanx>proximal|middle|distal)_mm", "where the object touches (or is nearest) the {phalanx} "
+                                                           "phalanx, mm along it from its proximal joint"),
     (r"within_tolerance", "whether the difference is within the tolerance"),
     (r"claim", "a claim in the paper's text"),
     (r"agrees", "whether tpsopt's model agrees with the claim"),
@@ -95,6 +100,32 @@ COLUMNS = (
     (r"cut", "how many times the step was cut"),
 )
 _COMPILED = tuple((re.compile(f"^{p}$"), m) for p, m in COLUMNS)
+
+
+# A hand's curve (``simulate HAND.yaml``): its own columns, and every finger's and actuator's
+# prefixed with its name (``index.rof_deg``, ``motor.stroke_mm``).
+HAND_COLUMNS = {
+    "load_fraction": "the fraction of the actuators' targets (tension or stroke) at this state",
+    "object.force_x_N": "the fingers' total push on the object along x (distal), N",
+    "object.force_y_N": "the fingers' total push on the object along y (dorsal), N",
+    "object.force_z_N": "the fingers' total push on the object along z (across the hand), N",
+    "object.grasp_force_N": "the sum of the magnitudes of the fingers' pushes on the object, N",
+}
+ACTUATOR_COLUMNS = {"tension_N": "its tension, N", "stroke_mm": "its stroke (the routing's weighted sum of the "
+                    "tendons' excursions, plus its cable's stretch), mm", "work_Nmm": "its work so far, N mm"}
+
+
+def hand_meaning(column: str, actuators=()) -> str | None:
+    """What a hand curve's column means (``actuators``: the actuators' names), or None."""
+    if column in HAND_COLUMNS:
+        return HAND_COLUMNS[column]
+    owner, _, rest = column.partition(".")
+    if owner in actuators and rest in ACTUATOR_COLUMNS:
+        return f"actuator {owner}: {ACTUATOR_COLUMNS[rest]}"
+    if rest.startswith("excursion_"):
+        return f"finger {owner}: how much the {rest.split('_')[1]} has shortened from rest, mm"
+    inner = meaning(rest) if rest else None
+    return f"finger {owner}: {inner}" if inner else None
 
 
 def meaning(column: str) -> str | None:

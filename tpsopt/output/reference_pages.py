@@ -12,9 +12,10 @@ from pathlib import Path
 
 from tpsopt.design import reference
 from tpsopt.design import requirements as catalogue
-from tpsopt.output.columns import meaning
+from tpsopt.output.columns import hand_meaning, meaning
 
-TITLES = {"design": "Design files", "problem": "Problem files", "spec": "Spec files", "sweep": "Sweep files"}
+TITLES = {"design": "Design files", "problem": "Problem files", "spec": "Spec files", "sweep": "Sweep files",
+          "hand": "Hand files"}
 INTROS = {
     "design": "A finger, its pulleys and tendons, and how it is loaded (`simulate`, `draw`, `export`, `fem`).",
     "problem": "A design file whose numbers may be free (`{free: [low, high], start: value}` at the free paths: "
@@ -23,6 +24,9 @@ INTROS = {
     "spec": "What a design must deliver, tested by `check SPEC DESIGN`.",
     "sweep": "A design file whose values may be ranges (`{grid: [low, high, n]}`, `{uniform: [low, high]}`, "
              "`{normal: [mean, sd]}`, a pulley's kind `{choice: [annular, flexible]}`), sampled by `sweep`.",
+    "hand": "Several fingers (each a design file's finger, pulleys and tendons) placed on a palm, the actuators "
+            "that drive their tendons through a routing, and an object they close on (`simulate`, `export "
+            "--mjcf`); with an objective and a free differential ratio, a hand problem (`solve`).",
 }
 
 
@@ -157,6 +161,8 @@ RESULT_FOLDERS = (
     ("fit", "fit", "`fit DATA DESIGN --out FILE`"),
     ("export", "mujoco", "`export DESIGN --out FILE.xml [--png]`"),
     ("export --osim", "opensim", "`export DESIGN --osim --out FILE.osim [--png]`"),
+    ("simulate (a hand)", "hands/two-finger-differential", "`simulate HAND --out DIR`"),
+    ("solve (a hand problem)", "hands/touch-together", "`solve HAND-PROBLEM --out DIR`"),
 )
 FILES = {
     "curve.csv": "the loading, state by state (columns below)", "summary.json": "the run's summary (keys below)",
@@ -170,6 +176,10 @@ FILES = {
     "rof_distribution.png": "the ROF's distribution over a population", "table2.csv": "Table 2 against tpsopt",
     "table2.md": "Table 2 as Markdown", "claims.csv": "the paper's claims checked", "configurations.csv":
     "every configuration of the paper's study", "report.txt": "the reproduction's report",
+    "hand-side.png": "the hand from the side, its fingers overlaid (dotted: at rest)",
+    "hand-palm.png": "the hand from the palm, its fingers side by side", "hand-loading.png":
+    "each finger's flexion and push, and the actuators' tensions, against the stroke",
+    "hand.yaml": "the hand file at the solved ratio",
 }
 
 
@@ -188,6 +198,21 @@ def _file_meaning(name: str) -> str:
     raise LookupError(f"results file {name} has no description in tpsopt.output.reference_pages.FILES")
 
 
+def _columns_table(table: Path, folder: str) -> list[str]:
+    """A results table's columns and their meanings (a hand's by ``hand_meaning``)."""
+    with table.open() as fh:
+        columns = next(csv.reader(fh))
+    lines = ["", f"`{table.name}`:", "", "| column | meaning |", "|---|---|"]
+    actuators = {c.split(".")[0] for c in columns if c.endswith(".work_Nmm")}
+    for c in columns:
+        text = meaning(c) or hand_meaning(c, actuators)
+        if text is None:
+            raise LookupError(f"column {c} of results/{folder}/{table.name} has no meaning in "
+                              "tpsopt.output.columns.COLUMNS")
+        lines.append(f"| `{c}` | {_cell(text)} |")
+    return lines
+
+
 def results_page(root: Path) -> str:
     """Every file each command writes and every column of its tables, read from the shipped
     ``results/`` folders (which the commands regenerate)."""
@@ -201,15 +226,7 @@ def results_page(root: Path) -> str:
         lines += [f"| `{p.name}` | {_cell(_file_meaning(p.name))} |" for p in files]
         for table in (p for p in files if p.suffix == ".csv" and not p.stem.endswith(("_arc", "_t2", "_t2.2", "_w11.4",
                                                                                     "_w11.8"))):
-            with table.open() as fh:
-                columns = next(csv.reader(fh))
-            lines += ["", f"`{table.name}`:", "", "| column | meaning |", "|---|---|"]
-            for c in columns:
-                text = meaning(c)
-                if text is None:
-                    raise LookupError(f"column {c} of results/{folder}/{table.name} has no meaning in "
-                                      "tpsopt.output.columns.COLUMNS")
-                lines.append(f"| `{c}` | {_cell(text)} |")
+            lines += _columns_table(table, folder)
         summary = path / "summary.json"
         if summary.is_file():
             lines += ["", "`summary.json` keys: " + ", ".join(f"`{k}`" for k in json.loads(summary.read_text())), ""]

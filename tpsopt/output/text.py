@@ -106,7 +106,7 @@ def _hand_actuator_lines(name: str, a: dict) -> list[str]:
 
 
 def _hand_finger_lines(name: str, f: dict) -> list[str]:
-    angles = "  ".join(f"{j} {v:5.1f}" for j, v in f["theta_deg"].items())
+    angles = "  ".join(f"{j} {round(v, 6) + 0.0:5.1f}" for j, v in f["theta_deg"].items())  # no "-0.0"
     locks = ", ".join(f"{j} at {v['load_fraction']:.3f}" for j, v in f["locks"].items()) or "none"
     lines = [f"  finger {name:<8} ROF {f['rof_deg']:6.1f} deg ({angles}), Bw {f['bowstringing_mm']:.2f} mm at "
              f"{f['bowstringing_joint']}, stress {f['pulley_stress_MPa']:.2f} MPa; locked: {locks}"]

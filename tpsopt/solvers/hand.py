@@ -27,8 +27,8 @@ from tpsopt.design.hand import Hand
 from tpsopt.model.contact import PHALANX_COUNT
 from tpsopt.names import JOINTS, PHALANGES, theta_column
 from tpsopt.settings import current as run_settings
-from tpsopt.solvers.actuation import path_integral
 from tpsopt.solvers.functions import LOCK_TOLERANCE_RAD, builder, contact_function, hand_function, hand_newton_function
+from tpsopt.solvers.hand_summary import TOUCH_N, actuator_columns, finger_outputs, summarize_hand
 from tpsopt.solvers.loading import (
     CONTACT_MM,
     MAX_HALVINGS,
@@ -42,8 +42,6 @@ from tpsopt.solvers.newton import bisect, newton
 
 NEWTON_ITERATIONS = 12
 NEAR_LIMIT_RAD = 1e-6  # a joint this close to its limit where the equations fail is locking there
-# Below this push a phalanx does not touch (N): the contact unknowns converge to ~1e-12 N when clear.
-TOUCH_N = 1e-9
 
 
 @dataclass
@@ -429,43 +427,6 @@ def _empty(hand, run, failure):
                       failure)
 
 
-def finger_outputs(run: HandRun, states) -> dict:
-    """Each finger's named outputs at the hand's states, and each tendon's excursion (mm)."""
-    out = {}
-    tensions = states[run.size - len(run.actuators):]
-    for f, drive in zip(run.fingers, run.drives, strict=True):
-        pulls = np.zeros((len(f.layout.tendons), states.shape[1]))
-        for k, d in enumerate(drive):
-            if d:
-                pulls[k] = d[1] * tensions[d[0]]
-        names = [t.name for t in f.layout.tendons]
-        tension = pulls.max(axis=0)
-        share = (pulls[names.index("FDS")] / np.maximum(pulls.sum(axis=0), 1e-300) if len(names) == 2 else
-                 np.full(states.shape[1], 1.0 if names == ["FDS"] else 0.0))
-        if len(names) == 2:
-            share = np.where(pulls.sum(axis=0) > 0, share, f.run.share)
-        y = np.asarray(f.run.evaluators.outputs(states[f.start: f.stop], f.run.p, tension[None, :], share[None, :]))
-        columns = dict(zip(f.run.evaluators.output_names, y, strict=True))
-        for t, length0 in zip(f.layout.tendons, run.finger_lengths0(f), strict=True):
-            columns[f"excursion_{t.name}_mm"] = length0 - columns[f"path_length_{t.name}_mm"]
-        out[f.name] = columns
-    return out
-
-
-def actuator_columns(run: HandRun, lam, states, outputs, events) -> dict:
-    """Per actuator: its tension (N), its stroke (mm: the routing's weighted sum of the tendons'
-    excursions plus its cable's stretch) and its work (N mm, the integral of tension over stroke)."""
-    out = {}
-    tensions = states[run.size - len(run.actuators):]
-    for i, a in enumerate(run.hand.actuators):
-        stroke = run.compliance[i] * tensions[i]
-        for b in a.branches:
-            stroke = stroke + b.stroke_weight * outputs[b.finger][f"excursion_{b.tendon}_mm"]
-        work = path_integral(lam, tensions[i], stroke, events) if len(lam) > 1 else np.zeros(len(lam))
-        out[a.name] = {"tension_N": tensions[i], "stroke_mm": stroke, "work_Nmm": work}
-    return out
-
-
 def contact_forces(run: HandRun, states, outputs) -> dict:
     """Each phalanx's push on the object (hand frame, N) and where (mm), the total on the object
     and its moment about the object's centre (N mm), at every state. A sphere's normal leans out of
@@ -501,7 +462,5 @@ def _result(run: HandRun, lam, states, locks, events, failure) -> HandResult:
         "force_N": np.zeros((3, len(lam))), "moment_Nmm": np.zeros((3, len(lam))), "grasp_force_N": np.zeros(len(lam)),
         "contacts": {}}
     result = HandResult(run.hand, run, lam, states, locks, events, outputs, actuators, forces, {}, failure)
-    from tpsopt.solvers.hand_summary import summarize_hand
-
     result.summary.update(summarize_hand(result))
     return result

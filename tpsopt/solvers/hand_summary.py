@@ -1,5 +1,6 @@
-"""A hand loading's JSON-ready summary: per finger, per actuator, the object, and where each finger
-first touched the object (bisected on the hand's coupled equations)."""
+"""A hand loading's results from its states (``tpsopt.solvers.hand``): each finger's outputs,
+each actuator's tension, stroke and work, and the JSON-ready summary (per finger, per actuator,
+the object, and where each finger first touched the object, found on the hand's equations)."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ import numpy as np
 
 from tpsopt.model.contact import PHALANX_COUNT, contact_index
 from tpsopt.names import JOINTS, PHALANGES, bowstringing_column, stress_column, theta_column
-from tpsopt.solvers.actuation import actuator_check
+from tpsopt.solvers.actuation import actuator_check, path_integral
 from tpsopt.solvers.functions import contact_function
 from tpsopt.solvers.loading import RESIDUAL_TOLERANCE
 from tpsopt.solvers.newton import touch_point
@@ -123,8 +124,6 @@ def touch_events(result, f) -> dict:
 
 def _strokes_at(result, z) -> dict:
     """The actuators' strokes (mm) and tensions (N) at one hand state."""
-    from tpsopt.solvers.hand import actuator_columns, finger_outputs
-
     run = result.run
     column = np.asarray(z)[:, None]
     columns = actuator_columns(run, np.zeros(1), column, finger_outputs(run, column), ("start",))
@@ -155,3 +154,40 @@ def _object_entry(result) -> dict:
                               "at_mm": [float(v) for v in c["at_mm"][i, :, -1]]} for i, p in enumerate(PHALANGES)
                              if np.linalg.norm(c["force_N"][i, :, -1]) > TOUCH_N]
                          for f, c in forces["contacts"].items()}}
+
+
+def finger_outputs(run, states) -> dict:
+    """Each finger's named outputs at the hand's states, and each tendon's excursion (mm)."""
+    out = {}
+    tensions = states[run.size - len(run.actuators):]
+    for f, drive in zip(run.fingers, run.drives, strict=True):
+        pulls = np.zeros((len(f.layout.tendons), states.shape[1]))
+        for k, d in enumerate(drive):
+            if d:
+                pulls[k] = d[1] * tensions[d[0]]
+        names = [t.name for t in f.layout.tendons]
+        tension = pulls.max(axis=0)
+        share = (pulls[names.index("FDS")] / np.maximum(pulls.sum(axis=0), 1e-300) if len(names) == 2 else
+                 np.full(states.shape[1], 1.0 if names == ["FDS"] else 0.0))
+        if len(names) == 2:
+            share = np.where(pulls.sum(axis=0) > 0, share, f.run.share)
+        y = np.asarray(f.run.evaluators.outputs(states[f.start: f.stop], f.run.p, tension[None, :], share[None, :]))
+        columns = dict(zip(f.run.evaluators.output_names, y, strict=True))
+        for t, length0 in zip(f.layout.tendons, run.finger_lengths0(f), strict=True):
+            columns[f"excursion_{t.name}_mm"] = length0 - columns[f"path_length_{t.name}_mm"]
+        out[f.name] = columns
+    return out
+
+
+def actuator_columns(run, lam, states, outputs, events) -> dict:
+    """Per actuator: its tension (N), its stroke (mm: the routing's weighted sum of the tendons'
+    excursions plus its cable's stretch) and its work (N mm, the integral of tension over stroke)."""
+    out = {}
+    tensions = states[run.size - len(run.actuators):]
+    for i, a in enumerate(run.hand.actuators):
+        stroke = run.compliance[i] * tensions[i]
+        for b in a.branches:
+            stroke = stroke + b.stroke_weight * outputs[b.finger][f"excursion_{b.tendon}_mm"]
+        work = path_integral(lam, tensions[i], stroke, events) if len(lam) > 1 else np.zeros(len(lam))
+        out[a.name] = {"tension_N": tensions[i], "stroke_mm": stroke, "work_Nmm": work}
+    return out
