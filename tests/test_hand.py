@@ -325,14 +325,13 @@ def test_the_differential_ratio_is_solved_so_that_the_fingertips_touch_together(
     summary = json.loads(capsys.readouterr().out)
     assert summary["verified"] and summary["solver"]["converged"] and not summary["violations"]
     ratio = summary["ratio"]["value"]
-    assert 0.2 < ratio < 0.5 and summary["verified_spread_mm"] < 1e-3
+    assert 0.2 < ratio < 0.5 and summary["verified_value"] < 1e-3
     problem = load_hand_problem(TOUCH)
     assert abs(_signed_spread(problem, 0.5)) > 3.0
     below, above = _signed_spread(problem, ratio - 0.005), _signed_spread(problem, ratio + 0.005)
-    assert below * above < 0 and min(abs(below), abs(above)) > 10 * summary["verified_spread_mm"]
+    assert below * above < 0 and min(abs(below), abs(above)) > 10 * summary["verified_value"]
     again = simulate_hand(load_hand(out / "hand.yaml"))
-    assert again.summary["fingertip_touch_spread_mm"]["motor"] == pytest.approx(summary["verified_spread_mm"],
-                                                                               abs=1e-9)
+    assert again.summary["fingertip_touch_spread_mm"]["motor"] == pytest.approx(summary["verified_value"], abs=1e-9)
     for name in ("curve.csv", "hand-side.png", "hand-loading.png"):
         assert (out / name).is_file()
 
@@ -353,8 +352,11 @@ def test_a_hand_problem_it_cannot_meet_writes_nothing_and_exits_3(tmp_path, caps
 
 
 BAD_PROBLEMS = [
-    ({"objective": {"maximize": "rof"}}, "objective.maximize: a hand problem can maximize nothing yet"),
-    ({"objective": {"minimize": "stroke"}}, "objective.minimize: a hand problem can minimize fingertip_touch_spread"),
+    ({"objective": {"maximize": "rof"}}, "objective.maximize: a hand problem can maximize grasp_force"),
+    ({"objective": {"minimize": "rof"}}, "objective.minimize: a hand problem can minimize fingertip_touch_spread, "
+                                         "tension, stroke"),
+    ({"objective": {"minimize": "stroke"}}, "constraints.grasp_force_N_min: is required with minimize: stroke"),
+    ({"objective": {"minimize": "tension"}}, "constraints.grasp_force_N_min: is required with minimize: tension"),
     ({"constraints": {"rof_deg_min": 200}}, "constraints.rof_deg_min: unknown key"),
     ({"constraints": {"fingertip_touch_spread_mm_max": -1}}, "constraints.fingertip_touch_spread_mm_max: must be"),
 ]
@@ -383,3 +385,87 @@ def test_a_free_ratio_needs_a_two_tendon_differential(tmp_path, capsys):
     assert "only the first tendon of a two-tendon differential may be free" in capsys.readouterr().err
     assert main(["simulate", str(TOUCH)]) == 2
     assert "this is a hand problem, for `python -m tpsopt solve" in capsys.readouterr().err
+
+
+def _problem(objective, constraints):
+    from pathlib import Path
+
+    from tpsopt.design.hand import read_hand_problem
+
+    return read_hand_problem({**_raw(TOUCH), "objective": objective, "constraints": constraints},
+                             folder=Path(TOUCH).parent)
+
+
+def _pushes(problem, ratio, tension):
+    from dataclasses import replace
+
+    from tpsopt.design.hand import with_ratio
+
+    hand = replace(with_ratio(problem.hand, problem.free, ratio), targets={"motor": tension})
+    s = simulate_hand(hand).summary["fingers"]
+    return [s[f]["grasp_force_N"] for f in ("index", "middle")]
+
+
+def test_the_least_tension_for_a_grasp_is_solved_and_both_fingers_bind():
+    """minimize: tension with each finger pushing at least 1 N: verified by the loading at the
+    solved ratio and tension; the loading alone shows neither can be cut: 1% less tension, or the
+    ratio moved 0.02 either way at that tension, leaves a finger below 1 N."""
+    from tpsopt.optimize.hand_program import solve_hand_problem
+
+    problem = _problem({"minimize": "tension"}, {"grasp_force_N_min": 1.0})
+    solution = solve_hand_problem(problem)
+    assert solution.summary["verified"], solution.violations
+    r, t = solution.ratio, solution.tension_N
+    assert min(_pushes(problem, r, t)) >= 1.0 * (1 - 1e-7)
+    assert min(_pushes(problem, r, 0.99 * t)) < 1.0
+    assert min(_pushes(problem, r - 0.02, t)) < 1.0 and min(_pushes(problem, r + 0.02, t)) < 1.0
+    # the least stroke for the same grasp: verified, and no longer than the least tension's stroke
+    shortest = solve_hand_problem(_problem({"minimize": "stroke"}, {"grasp_force_N_min": 1.0}))
+    assert shortest.summary["verified"], shortest.violations
+    assert shortest.value <= solution.verified.summary["actuators"]["motor"]["stroke_mm"] + 1e-6
+
+
+def test_the_most_grasp_force_at_the_actuators_tension_is_solved():
+    """maximize: grasp_force at the motor's 20 N: the verified total push is at least the
+    loading's at the even split and at the ratio moved 0.01 either way."""
+    from tpsopt.optimize.hand_program import solve_hand_problem
+
+    problem = _problem({"maximize": "grasp_force"}, {"bowstringing_mm_max": 11.0})
+    solution = solve_hand_problem(problem)
+    assert solution.summary["verified"], solution.violations
+    best = solution.value
+    assert best == pytest.approx(sum(_pushes(problem, solution.ratio, 20.0)), abs=1e-9)
+    for ratio in (0.5, solution.ratio - 0.01, solution.ratio + 0.01):
+        assert sum(_pushes(problem, ratio, 20.0)) <= best + 1e-6
+
+
+def test_a_finger_on_two_actuators_by_tension_and_by_stroke():
+    """FDP and FDS of one finger, each on its own actuator: by tension (2 N and 1 N, before any
+    joint locks: past a lock the strokes no longer fix the tensions) the states are the
+    single-finger loading's at 2 N with an FDS share of 1/3, bit for bit; by stroke, to the strokes
+    that loading reached, the coupled equations (the share now a ratio of unknowns) give back 2 N
+    and 1 N (1e-7 N) and the same joint angles (1e-7 deg)."""
+    tendons = {"FDP": {"insertion": {"phalanx": "distal", "at": "C"}},
+               "FDS": {"insertion": {"phalanx": "middle", "at": "C"}}}
+    finger = {"base_mm": [0.0, 0.0, 0.0], "pulleys": copy.deepcopy(STIFF), "tendons": tendons}
+    actuators = {"deep": {"routing": "independent", "tendons": [{"finger": "a", "tendon": "FDP"}]},
+                 "superficial": {"routing": "independent", "tendons": [{"finger": "a", "tendon": "FDS"}]}}
+    data = {"fingers": {"a": finger}, "actuators": actuators,
+            "loading": {"tension_N": {"deep": 2.0, "superficial": 1.0}, "steps": 60}}
+    by_tension = simulate_hand(hand_from_dict(data))
+    single = simulate(design_from_dict({"pulleys": STIFF, "tendons": tendons,
+                                        "loading": {"tension_N": 2.0, "fds_share": 1 / 3, "steps": 60}}))
+    steps = [k for k, e in enumerate(single.events) if e in ("start", "step")]
+    mine = [k for k, e in enumerate(by_tension.events) if e in ("start", "step")]
+    f = by_tension.run.fingers[0]
+    np.testing.assert_array_equal(by_tension.states[f.start: f.stop, mine], single.states[:, steps])
+    assert not any(e.startswith("lock") for e in by_tension.events)
+    strokes = {a: by_tension.summary["actuators"][a]["stroke_mm"] for a in actuators}
+    by_stroke = simulate_hand(hand_from_dict({**data, "loading": {"control": "stroke", "stroke_mm": strokes,
+                                                                  "steps": 60}}))
+    assert by_stroke.converged
+    for a, t in (("deep", 2.0), ("superficial", 1.0)):
+        assert by_stroke.summary["actuators"][a]["tension_N"] == pytest.approx(t, abs=1e-7)
+    for joint in JOINTS:
+        assert by_stroke.summary["fingers"]["a"]["theta_deg"][joint] == pytest.approx(
+            by_tension.summary["fingers"]["a"]["theta_deg"][joint], abs=1e-7)

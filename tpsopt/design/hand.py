@@ -336,22 +336,12 @@ def read_hand_problem(data, *, name="hand", source="", folder: Path = Path("."))
     """Validate a hand problem: a hand whose one differential has ``ratio: {free: [low, high],
     start}`` on its first tendon (the second's ratio left out), ``objective`` and ``constraints``."""
     check_keys(data, "", (*HAND_FILE_KEYS, "objective", "constraints"), required=(*HAND_FILE_REQUIRED, "objective"))
-    objective = data["objective"]
-    check_keys(objective, "objective", ("minimize", "maximize"))
-    if len(objective) != 1:
-        raise ConfigError("objective", f"must name one objective, {{minimize: NAME}} or {{maximize: NAME}}; got "
-                          f"{show(objective)}")
-    (sense, what), = objective.items()
-    allowed = [o.name for o in catalogue.HAND_OBJECTIVES.values() if o.sense == sense]
-    if what not in allowed:
-        raise ConfigError(f"objective.{sense}", f"a hand problem can {sense} {', '.join(allowed) or 'nothing yet'}; "
-                          f"got {show(what)}")
-    constraints = data.get("constraints") or {}
-    check_keys(constraints, "constraints", HAND_CONSTRAINTS)
-    bounds = {}
-    for key, value in constraints.items():
-        entry = catalogue.HAND_REQUIREMENTS.get(key) or catalogue.requirement(key)
-        bounds[key] = number(value, f"constraints.{key}", within=(*entry.range, f" {entry.unit}"))
+    sense, what = _read_objective(data["objective"])
+    bounds = _read_bounds(data.get("constraints") or {})
+    grasp = catalogue.by_quantity("grasp_force_N").key
+    if what in ("tension", "stroke") and grasp not in bounds:
+        raise ConfigError(f"constraints.{grasp}", f"is required with minimize: {what} (the push on the object each "
+                          "of the differential's fingers must reach)")
     plain, free = _free_ratio(data)
     plain = {k: v for k, v in plain.items() if k not in ("objective", "constraints")}
     hand = read_hand(plain, name=name, source=source, folder=folder)
@@ -362,16 +352,37 @@ def read_hand_problem(data, *, name="hand", source="", folder: Path = Path("."))
     return HandProblem(hand, free, what, sense, bounds, plain)
 
 
+def _read_objective(objective) -> tuple[str, str]:
+    check_keys(objective, "objective", ("minimize", "maximize"))
+    if len(objective) != 1:
+        raise ConfigError("objective", f"must name one objective, {{minimize: NAME}} or {{maximize: NAME}}; got "
+                          f"{show(objective)}")
+    (sense, what), = objective.items()
+    allowed = [o.name for o in catalogue.HAND_OBJECTIVES.values() if o.sense == sense]
+    if what not in allowed:
+        raise ConfigError(f"objective.{sense}", f"a hand problem can {sense} {', '.join(allowed)}; got {show(what)}")
+    return sense, what
+
+
+def _read_bounds(constraints) -> dict:
+    check_keys(constraints, "constraints", HAND_CONSTRAINTS)
+    bounds = {}
+    for key, value in constraints.items():
+        entry = catalogue.HAND_REQUIREMENTS.get(key) or catalogue.requirement(key)
+        bounds[key] = number(value, f"constraints.{key}", within=(*entry.range, f" {entry.unit}"))
+    return bounds
+
+
 def _free_ratio(data) -> tuple[dict, FreeRatio]:
     """The data with the free ratio at its start (the other tendon's 1 - start), and the ratio."""
     import copy
 
+    actuators = data.get("actuators") if isinstance(data.get("actuators"), dict) else {}
     found = []
-    for name, block in (data.get("actuators") or {}).items() if isinstance(data.get("actuators"), dict) else ():
+    for name, block in actuators.items():
         tendons = block.get("tendons") if isinstance(block, dict) else None
-        for k, branch in enumerate(tendons if isinstance(tendons, list) else []):
-            if isinstance(branch, dict) and isinstance(branch.get("ratio"), dict):
-                found.append((name, k))
+        found += [(name, k) for k, branch in enumerate(tendons if isinstance(tendons, list) else [])
+                  if isinstance(branch, dict) and isinstance(branch.get("ratio"), dict)]
     if len(found) != 1:
         raise ConfigError("actuators", "a hand problem frees one differential's ratio: its first tendon's "
                           f"ratio: {{free: [low, high], start: r}}; found {len(found)} free values")

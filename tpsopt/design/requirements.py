@@ -287,10 +287,13 @@ HAND_REQUIREMENTS: dict[str, Requirement] = {r.key: r for r in (
                 doc="per actuator driving several fingers, the spread of its stroke at their fingertips' first "
                     "touches of the object (0: they close together)"),
 )}
-HAND_FINGER_REQUIREMENTS = tuple(k for k, r in CATALOGUE.items() if r.upper and r.quantity in (
-    "bowstringing_mm", "pulley_stress_MPa"))
+HAND_FINGER_REQUIREMENTS = tuple(k for k, r in CATALOGUE.items() if r.quantity in (
+    "bowstringing_mm", "pulley_stress_MPa", "grasp_force_N", "fingertip_force_N"))
 HAND_OBJECTIVES: dict[str, Objective] = {o.name: o for o in (
     Objective("fingertip_touch_spread", "fingertip_touch_spread_mm", "minimize", 1e-6, 0.01, epigraph="none"),
+    Objective("tension", "tension_N", "minimize", 1e-6, 0.01, epigraph="none"),  # for a grasp: a grasp bound
+    Objective("stroke", "stroke_mm", "minimize", 1e-6, 0.01, epigraph="none"),  # the same
+    Objective("grasp_force", "grasp_force_N", "maximize", 1e-6, 0.01, epigraph="none"),
 )}
 
 
@@ -403,6 +406,10 @@ def markdown_table() -> str:
               "", "| key | sense | bound (unit) | what it limits |", "|---|---|---|---|"]
     lines += [f"| `{r.key}` | {'at most' if r.upper else 'at least'} | {r.range[0]:g} to {r.range[1]:g} {r.unit} | "
               f"{r.doc} |" for r in HAND_REQUIREMENTS.values()]
-    lines += [f"| `{o.sense}: {o.name}` | objective | {o.unit} | the least spread |" for o in HAND_OBJECTIVES.values()]
+    what = {"fingertip_touch_spread": "the least spread of the differential's fingertip touches",
+            "tension": "the least actuator tension at which each of its fingers pushes the grasp bound",
+            "stroke": "the least actuator stroke at which each of its fingers pushes the grasp bound",
+            "grasp_force": "the most total push of its fingers at the actuator's final tension"}
+    lines += [f"| `{o.sense}: {o.name}` | objective | {o.unit} | {what[o.name]} |" for o in HAND_OBJECTIVES.values()]
     return "\n".join(lines)
 

@@ -87,9 +87,15 @@ def format_hand_solve(summary: dict) -> str:
     lines = [summary["name"],
              f"  {r['actuator']}'s ratio {r['value']:.6f} (the second tendon's {1 - r['value']:.6f}; free in "
              f"[{r['bounds'][0]:g}, {r['bounds'][1]:g}], from {r['start']:g})",
-             f"  IPOPT {solver['status']} in {solver['iterations']} iterations",
-             f"  fingertip touch spread: {summary['verified_spread_mm']:.3g} mm verified by the loading "
-             f"(the program's {summary['program_spread_mm']:.2g} mm)"]
+             f"  IPOPT {solver['status']} in {solver['iterations']} iterations"]
+    (sense, name), = summary["objective"].items()
+    if name in ("tension", "stroke"):
+        lines.append(f"  {sense} {name}: {summary['verified_value']:.6g} {summary['unit']} (the actuator's, at "
+                     f"{summary['tension_N']:.6g} N, verified by the loading)")
+    else:
+        program = summary["program_value"] if name == "fingertip_touch_spread" else -summary["program_value"]
+        lines.append(f"  {sense} {name.replace('_', ' ')}: {summary['verified_value']:.4g} {summary['unit']} "
+                     f"verified by the loading (the program's {program:.4g})")
     lines += [f"  violates: {v}" for v in summary["violations"]]
     lines.append("  verified: " + ("yes" if summary["verified"] else "no"))
     return "\n".join([*lines, format_hand_summary(summary["hand"])])

@@ -308,7 +308,7 @@ def _by_stroke(run: HandRun, z0):
         while reached < target - 1e-12:
             checkpoint()
             trial_lam = min(target, reached + step)
-            z, norm = run.solve(_predict(history, trial_lam), trial_lam, lock)
+            z, norm = run.solve(_predict(history, trial_lam, len(run.actuators)), trial_lam, lock)
             if not norm <= RESIDUAL_TOLERANCE:
                 event = _lock_event(run, history[-1], lock, trial_lam, failure_crosses=True)
                 if event is not None and event[2] > reached:
@@ -352,9 +352,19 @@ def _arrays(lam, states, locks, events, failure):
     return np.array(lam), np.column_stack(states), np.column_stack(locks), tuple(events), failure
 
 
-def _predict(history, lam):
+# The actuators' tensions in the first step's guess, N: a finger on two actuators has its tendons'
+# share T_FDS / (T_FDP + T_FDS) among its unknowns, whose derivatives vanish at zero tension.
+FIRST_GUESS_N = 1e-3
+
+
+def _predict(history, lam, actuators: int = 0):
+    """The state at ``lam`` extrapolated from the last two accepted (the first: the unloaded state
+    with the actuators' tensions at ``FIRST_GUESS_N``)."""
     if len(history) < 2:
-        return history[-1][1]
+        z = np.array(history[-1][1], dtype=float)
+        if actuators:
+            z[-actuators:] = np.maximum(z[-actuators:], FIRST_GUESS_N)
+        return z
     (l1, z1), (l2, z2) = history[-2], history[-1]
     return z2 + (z2 - z1) * (lam - l2) / (l2 - l1) if l2 > l1 else z2
 
