@@ -469,3 +469,18 @@ def test_a_finger_on_two_actuators_by_tension_and_by_stroke():
     for joint in JOINTS:
         assert by_stroke.summary["fingers"]["a"]["theta_deg"][joint] == pytest.approx(
             by_tension.summary["fingers"]["a"]["theta_deg"][joint], abs=1e-7)
+
+
+def test_an_optimum_past_the_actuators_limits_is_not_verified():
+    """The least tension for a 1 N grasp is about 15 N; a motor that delivers 12 N cannot: the
+    violation names it, and no optimum is verified."""
+    from pathlib import Path
+
+    from tpsopt.design.hand import read_hand_problem
+    from tpsopt.optimize.hand_program import solve_hand_problem
+
+    data = {**_raw(TOUCH), "objective": {"minimize": "tension"}, "constraints": {"grasp_force_N_min": 1.0}}
+    data["actuators"]["motor"]["tension_N_max"] = 12.0
+    solution = solve_hand_problem(read_hand_problem(data, folder=Path(TOUCH).parent))
+    assert not solution.summary["verified"]
+    assert any(v.startswith("the actuator motor: tension") and "> 12 N" in v for v in solution.violations)

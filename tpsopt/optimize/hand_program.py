@@ -227,8 +227,11 @@ def solve_hand_problem(problem: HandProblem, ipopt: dict | None = None) -> HandS
 
 def violations(problem: HandProblem, verified) -> list[str]:
     """What the verifying loading violates: the hand's spread bound, every finger's catalogued
-    bounds at its final state (``tpsopt.design.requirements``), and a failed loading."""
+    bounds at its final state (``tpsopt.design.requirements``), an actuator's force or stroke
+    beyond what it delivers, and a failed loading."""
     out = [] if verified.converged else [f"the loading failed: {verified.failure}"]
+    for name, a in verified.summary.get("actuators", {}).items():
+        out += [f"the actuator {name}: {short}" for short in a.get("limits", {}).get("short_of", [])]
     row = {"fingertip_touch_spread_mm": verified.summary.get("fingertip_touch_spread_mm", {}).get(
         problem.free.actuator)}
     for key, bound in problem.constraints.items():
