@@ -287,18 +287,12 @@ def test_the_exported_hand_matches_mujoco():
             for j, joint in enumerate(JOINTS):
                 arm = float(result.outputs[f][f"moment_arm_FDP_{joint}_mm"][k])
                 assert -jac[3 * i + j] * 1e3 == pytest.approx(0.5 * arm, abs=1e-9)
-    from tests.test_mujoco import _static_with_contacts
+    from tests.test_mujoco import _static_with_contacts, assert_pushes_match
 
     posture, pushes = _static_with_contacts(model, mj, q, 8.0)[:2]
     np.testing.assert_allclose(np.degrees(posture), np.degrees(q), atol=0.5, rtol=0)
-    ours = np.concatenate([[result.summary["fingers"][f]["contacts_N"][p] for p in PHALANGES]
-                           for f in ("index", "middle")])
-    assert (ours > 0.1).sum() >= 2
-    for mine, theirs in zip(ours, pushes, strict=True):
-        if mine > 0.1:
-            assert theirs == pytest.approx(mine, rel=0.02)
-        else:
-            assert theirs < 0.02
+    assert_pushes_match(np.concatenate([[result.summary["fingers"][f]["contacts_N"][p] for p in PHALANGES]
+                                        for f in ("index", "middle")]), pushes)
 
 
 TOUCH = PROBLEMS / "hands" / "touch-together.yaml"
@@ -484,3 +478,71 @@ def test_an_optimum_past_the_actuators_limits_is_not_verified():
     solution = solve_hand_problem(read_hand_problem(data, folder=Path(TOUCH).parent))
     assert not solution.summary["verified"]
     assert any(v.startswith("the actuator motor: tension") and "> 12 N" in v for v in solution.violations)
+
+
+def _free_a2(data, shared=False):
+    for f in data["fingers"].values():
+        f["pulleys"][0] = {"name": "A2", "phalanx": "proximal", "at_fraction": {"free": [0.1, 0.9], "start": 0.5}}
+    return {**data, **({"shared_layout": True} if shared else {})}
+
+
+@pytest.mark.parametrize("shared", [False, True], ids=["each finger's A2", "one A2 for both"])
+def test_free_layouts_across_fingers_lower_the_least_tension_for_a_grasp(shared, tmp_path, capsys):
+    """The least tension for a 1 N grasp with each finger's A2 free (as a fraction of its
+    proximal phalanx), or one A2 fraction shared by both: verified, no more than the fixed layout's
+    (A2 at C), the shared one the same fraction in both; the loading at 1% less tension leaves a
+    finger short; the written hand file loads back to the verified pushes."""
+    from pathlib import Path
+
+    from tpsopt.design.hand import read_hand_problem
+    from tpsopt.optimize.hand_program import solve_hand_problem
+
+    fixed = solve_hand_problem(_problem({"minimize": "tension"}, {"grasp_force_N_min": 1.0}))
+    data = _free_a2({**_raw(TOUCH), "objective": {"minimize": "tension"}, "constraints": {"grasp_force_N_min": 1.0}},
+                    shared)
+    solution = solve_hand_problem(read_hand_problem(data, folder=Path(TOUCH).parent))
+    assert solution.summary["verified"], solution.violations
+    assert solution.tension_N <= fixed.tension_N + 1e-6
+    fractions = [solution.layout[(f, "pulleys[0].at_fraction")] for f in ("index", "middle")]
+    assert all(0.1 - 1e-7 <= v <= 0.9 + 1e-7 for v in fractions)  # IPOPT relaxes bounds by 1e-8
+    if shared:
+        assert fractions[0] == fractions[1]
+    import yaml
+
+    problem_file = tmp_path / "problem.yaml"
+    problem_file.write_text(yaml.safe_dump(data))
+    # the file's design of A2 is relative to the problem's folder: the fingers are inline, so it loads anywhere
+    assert main(["solve", str(problem_file), "--out", str(tmp_path / "out")]) == 0
+    capsys.readouterr()
+    again = simulate_hand(load_hand(tmp_path / "out" / "hand.yaml"))
+    pushes = [again.summary["fingers"][f]["grasp_force_N"] for f in ("index", "middle")]
+    assert min(pushes) >= 1.0 * (1 - 1e-7)
+    from dataclasses import replace
+
+    shorter = replace(again.hand, targets={"motor": 0.99 * again.hand.targets["motor"]})
+    assert min(simulate_hand(shorter).summary["fingers"][f]["grasp_force_N"] for f in ("index", "middle")) < 1.0
+
+
+BAD_LAYOUTS = [
+    (lambda d: d["fingers"]["index"]["pulleys"][0].update(height_mm={"free": [0.5, 3.0]}) or d, None),
+    (lambda d: d["fingers"]["index"]["finger"].update(bone_width_mm={"free": [8, 12]}) or d,
+     "fingers.index.finger.bone_width_mm: cannot be free"),
+    (lambda d: {**_free_a2(d), "shared_layout": True, "fingers": {**_free_a2(d)["fingers"], "middle": {
+        **_free_a2(d)["fingers"]["middle"], "pulleys": [{"name": "A2", "phalanx": "proximal", "at_fraction": {
+            "free": [0.2, 0.8]}}, _raw(TOUCH)["fingers"]["middle"]["pulleys"][1]]}}},
+     "fingers.index.pulleys[0].at_fraction.free: with shared_layout each free value is in every finger"),
+]
+
+
+@pytest.mark.parametrize(("change", "message"), BAD_LAYOUTS, ids=["a free height is fine", "the bone", "unequal"])
+def test_free_layout_values_are_checked(change, message):
+    from pathlib import Path
+
+    from tpsopt.design.hand import read_hand_problem
+
+    data = change({**_raw(TOUCH), "objective": {"minimize": "tension"}, "constraints": {"grasp_force_N_min": 1.0}})
+    if message is None:
+        assert read_hand_problem(data, folder=Path(TOUCH).parent).layout
+        return
+    with pytest.raises(ConfigError, match=message.replace("[", r"\[").replace("]", r"\]")):
+        read_hand_problem(data, folder=Path(TOUCH).parent)

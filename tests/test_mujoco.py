@@ -207,9 +207,15 @@ def test_contact_forces_and_posture_match_mujoco(tension, pad_mm):
     q, pushes, residual = _static_with_contacts(model, mj, theta, tension)
     assert residual < 1e-10
     np.testing.assert_allclose(np.degrees(q), np.degrees(theta), atol=0.5, rtol=0)
-    ours = np.array([c["force_N"] for c in summary["contacts"].values()])
+    assert_pushes_match([c["force_N"] for c in summary["contacts"].values()], pushes)
+
+
+def assert_pushes_match(ours, theirs_all) -> None:
+    """tpsopt's pushes per phalanx against MuJoCo's: at least two above 0.1 N, each of those within
+    2% of MuJoCo's, and MuJoCo's below 0.02 N where tpsopt has none."""
+    ours = np.asarray(ours)
     assert (ours > 0.1).sum() >= 2
-    for mine, theirs in zip(ours, pushes, strict=True):
+    for mine, theirs in zip(ours, theirs_all, strict=True):
         if mine > 0.1:
             assert theirs == pytest.approx(mine, rel=0.02)
         else:

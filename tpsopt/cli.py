@@ -133,17 +133,23 @@ def _run_simulate(args) -> int:
     _at_most(args.stroke, "--stroke", LIMITS["tensions"])
     result = simulate(design, tension_N=args.tension, at=args.at, release=True if args.release else None,
                       stroke_mm=args.stroke, stroke_path="--stroke")
-    if not len(result.tensions_N):
-        print(f"error: {result.failure}", file=sys.stderr)
-        return 1
-    if args.out:
+    if len(result.tensions_N) and args.out:
         from tpsopt.output.folders import write_simulation
 
         write_simulation(result, args.out, result.after, result.held)
+    return _reported(result, len(result.tensions_N), args, format_summary)
+
+
+def _reported(result, states: int, args, text) -> int:
+    """A simulation's summary printed (``--json``: as JSON; else ``text`` of it) and its failure on
+    standard error; exit status 1 where it failed (nothing printed where no state was found)."""
+    if not states:
+        print(f"error: {result.failure}", file=sys.stderr)
+        return 1
     if args.json:
         print(json_text(result.to_json()))
     else:
-        print(format_summary(result.summary))
+        print(text(result.summary))
         if args.out:
             print(f"wrote {args.out}/")
     if result.failure:
@@ -165,23 +171,11 @@ def _run_simulate_hand(args) -> int:
     if args.out:
         _writable_folder(args.out, "--out")
     result = simulate_hand(hand)
-    if not len(result.lam):
-        print(f"error: {result.failure}", file=sys.stderr)
-        return 1
-    if args.out:
+    if len(result.lam) and args.out:
         from tpsopt.output.folders import write_hand_simulation
 
         write_hand_simulation(result, args.out)
-    if args.json:
-        print(json_text(result.to_json()))
-    else:
-        print(format_hand_summary(result.summary))
-        if args.out:
-            print(f"wrote {args.out}/")
-    if result.failure:
-        print(f"error: {result.failure}", file=sys.stderr)
-        return 1
-    return 0
+    return _reported(result, len(result.lam), args, format_hand_summary)
 
 
 # reproduce

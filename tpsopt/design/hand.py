@@ -25,6 +25,7 @@ import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+from tpsopt.design import keypaths
 from tpsopt.design import requirements as catalogue
 from tpsopt.design.domain import Actuator, Design, GraspedObject, Loading, check_actuator
 from tpsopt.design.errors import LIMITS, ConfigError, check_keys, number, numbers, show, under, whole
@@ -317,15 +318,35 @@ class HandProblem:
     objective: str
     sense: str
     constraints: dict
-    data: dict = field(default_factory=dict, compare=False)  # the hand's keys, the ratio at its start
+    data: dict = field(default_factory=dict, compare=False)  # the hand's keys, the free values at their start
+    layout: tuple = ()  # (finger, tpsopt.design.problem.FreeValue): each finger's free layout values
+    shared: bool = False  # one layout for all fingers: a free value's path is one variable in every finger
 
-    def hand_data(self, ratio: float) -> dict:
-        """The hand file's keys with the free differential's ratios r and 1 - r (a hand file)."""
+    def groups(self) -> list[list[tuple[str, object]]]:
+        """The layout's program variables: the (finger, free value) pairs each one sets (one pair
+        each, or with ``shared`` every finger's of one path)."""
+        if not self.shared:
+            return [[item] for item in self.layout]
+        paths = list(dict.fromkeys(fv.path for _, fv in self.layout))
+        return [[item for item in self.layout if item[1].path == p] for p in paths]
+
+    def hand_data(self, ratio: float, values: dict | None = None, tension_N: float | None = None) -> dict:
+        """The hand file's keys with the free differential's ratios r and 1 - r, the layout's
+        values (by (finger, path), in their keys' units) and, where given, the differential's
+        actuator's final tension (N): a hand file."""
         import copy
 
         data = copy.deepcopy(self.data)
+        if tension_N is not None:
+            data["loading"]["tension_N"][self.free.actuator] = tension_N
         tendons = data["actuators"][self.free.actuator]["tendons"]
         tendons[0]["ratio"], tendons[1]["ratio"] = ratio, 1 - ratio
+        for (finger, path), value in (values or {}).items():
+            parts = keypaths.parse(path)
+            node = data["fingers"][finger]
+            for part in parts[:-1]:
+                node = node[part]
+            node[parts[-1]] = value
         return data
 
 
@@ -335,7 +356,7 @@ HAND_CONSTRAINTS = (*catalogue.HAND_REQUIREMENTS, *catalogue.HAND_FINGER_REQUIRE
 def read_hand_problem(data, *, name="hand", source="", folder: Path = Path(".")) -> HandProblem:
     """Validate a hand problem: a hand whose one differential has ``ratio: {free: [low, high],
     start}`` on its first tendon (the second's ratio left out), ``objective`` and ``constraints``."""
-    check_keys(data, "", (*HAND_FILE_KEYS, "objective", "constraints"), required=(*HAND_FILE_REQUIRED, "objective"))
+    check_keys(data, "", (*HAND_FILE_KEYS, *HAND_PROBLEM_KEYS), required=(*HAND_FILE_REQUIRED, "objective"))
     sense, what = _read_objective(data["objective"])
     bounds = _read_bounds(data.get("constraints") or {})
     grasp = catalogue.by_quantity("grasp_force_N").key
@@ -343,13 +364,76 @@ def read_hand_problem(data, *, name="hand", source="", folder: Path = Path("."))
         raise ConfigError(f"constraints.{grasp}", f"is required with minimize: {what} (the push on the object each "
                           "of the differential's fingers must reach)")
     plain, free = _free_ratio(data)
-    plain = {k: v for k, v in plain.items() if k not in ("objective", "constraints")}
+    plain = {k: v for k, v in plain.items() if k not in HAND_PROBLEM_KEYS}
+    plain, layout = _free_layout(plain)
     hand = read_hand(plain, name=name, source=source, folder=folder)
     for b in next(a for a in hand.actuators if a.name == free.actuator).branches:
         if len(hand.branches_of(b.finger)) > 1:
             raise ConfigError(f"actuators.{free.actuator}.tendons", f"the finger {b.finger} has a tendon on another "
-                              "actuator: a free ratio's fingers are driven by its differential alone")
-    return HandProblem(hand, free, what, sense, bounds, plain)
+                              "actuator: the differential's fingers are driven by it alone")
+    layout = _targets(layout, plain, hand, free)
+    shared = data.get("shared_layout", False)
+    if not isinstance(shared, bool):
+        raise ConfigError("shared_layout", f"must be true or false; got {show(shared)}")
+    if shared:
+        _check_shared(layout, hand)
+    if free.low == free.high and not layout:
+        raise ConfigError("", "no free value: free the differential's ratio ({free: [low, high]} on its first "
+                          "tendon) or a finger's pulley or insertion")
+    return HandProblem(hand, free, what, sense, bounds, plain, tuple(layout), shared)
+
+
+HAND_PROBLEM_KEYS = ("objective", "constraints", "shared_layout")
+LAYOUT_PARTS = ("pulleys", "tendons")  # where a finger's free values may be: its pulleys and insertions
+
+
+def _free_layout(plain: dict) -> tuple[dict, list]:
+    """Each inline finger's free values at their start (``tpsopt.design.problem.substitute_free``):
+    the data and the (finger, free value) pairs."""
+    from tpsopt.design.problem import substitute_free
+
+    fingers = plain.get("fingers")
+    if not isinstance(fingers, dict):
+        return plain, []
+    out = []
+    for name, finger in fingers.items():
+        if not isinstance(finger, dict):
+            continue
+        with under(f"fingers.{name}"):
+            substituted, free = substitute_free({k: v for k, v in finger.items() if k != "base_mm"})
+        for fv in free:
+            if keypaths.parse(fv.path)[0] not in LAYOUT_PARTS or ".extensor." in f".{fv.path}.":
+                raise ConfigError(f"fingers.{name}.{fv.path}", "cannot be free in a hand problem: a finger's "
+                                  "pulleys' and insertions' values may be free")
+        fingers[name] = {**substituted, **({"base_mm": finger["base_mm"]} if "base_mm" in finger else {})}
+        out += [(name, fv) for fv in free]
+    return plain, out
+
+
+def _targets(layout, plain, hand, free: FreeRatio) -> list:
+    """Each free layout value with the model value it sets (``with_target``), on a finger of the
+    free differential (the program's fingers)."""
+    from tpsopt.design.problem import with_target
+
+    fingers = {b.finger for b in next(a for a in hand.actuators if a.name == free.actuator).branches}
+    out = []
+    for name, fv in layout:
+        if name not in fingers:
+            raise ConfigError(f"fingers.{name}.{fv.path}", f"only the fingers of the differential "
+                              f"{free.actuator} may have free values")
+        with under(f"fingers.{name}"):
+            out.append((name, with_target(fv, plain["fingers"][name], hand.finger(name).design)))
+    return out
+
+
+def _check_shared(layout, hand) -> None:
+    """One layout for all: each free path in every finger of the differential, with one set of bounds."""
+    names = {n for n, _ in layout}
+    for name, fv in layout:
+        same = [g for n, g in layout if g.path == fv.path]
+        if len(same) != len(names) or any((g.low, g.high) != (fv.low, fv.high) for g in same):
+            raise ConfigError(f"fingers.{name}.{fv.path}.free", "with shared_layout each free value is in every "
+                              "finger, with the same bounds")
 
 
 def _read_objective(objective) -> tuple[str, str]:
@@ -374,7 +458,8 @@ def _read_bounds(constraints) -> dict:
 
 
 def _free_ratio(data) -> tuple[dict, FreeRatio]:
-    """The data with the free ratio at its start (the other tendon's 1 - start), and the ratio."""
+    """The data with the free ratio at its start (the other tendon's 1 - start), and the ratio;
+    without a free ratio, the hand's one two-tendon differential's, fixed (low = high)."""
     import copy
 
     actuators = data.get("actuators") if isinstance(data.get("actuators"), dict) else {}
@@ -383,6 +468,8 @@ def _free_ratio(data) -> tuple[dict, FreeRatio]:
         tendons = block.get("tendons") if isinstance(block, dict) else None
         found += [(name, k) for k, branch in enumerate(tendons if isinstance(tendons, list) else [])
                   if isinstance(branch, dict) and isinstance(branch.get("ratio"), dict)]
+    if not found:
+        return data, _fixed_ratio(actuators)
     if len(found) != 1:
         raise ConfigError("actuators", "a hand problem frees one differential's ratio: its first tendon's "
                           f"ratio: {{free: [low, high], start: r}}; found {len(found)} free values")
@@ -404,6 +491,27 @@ def _free_ratio(data) -> tuple[dict, FreeRatio]:
     plain["actuators"][name]["tendons"][0]["ratio"] = start
     plain["actuators"][name]["tendons"][1]["ratio"] = 1 - start
     return plain, FreeRatio(name, low, high, start)
+
+
+def _fixed_ratio(actuators: dict) -> FreeRatio:
+    """The hand's one two-tendon differential, its ratio fixed (for free layouts alone)."""
+    pairs = [(name, block["tendons"]) for name, block in actuators.items() if isinstance(block, dict)
+             and block.get("routing") == "differential" and isinstance(block.get("tendons"), list)
+             and len(block["tendons"]) == 2]
+    if len(pairs) != 1:
+        raise ConfigError("actuators", f"a hand problem is about one two-tendon differential; the hand has "
+                          f"{len(pairs)}")
+    (name, tendons), = pairs
+    ratio = number(tendons[0].get("ratio") if isinstance(tendons[0], dict) else None,
+                   f"actuators.{name}.tendons[0].ratio", positive=True, maximum=1.0)
+    return FreeRatio(name, ratio, ratio, ratio)
+
+
+def with_layout(hand: Hand, targets: dict) -> Hand:
+    """The hand with its fingers' model values set (``targets``: by finger, parameter name)."""
+    fingers = tuple(replace(f, design=f.design.with_values(targets[f.name])) if f.name in targets else f
+                    for f in hand.fingers)
+    return replace(hand, fingers=fingers)
 
 
 def with_ratio(hand: Hand, free: FreeRatio, ratio: float) -> Hand:

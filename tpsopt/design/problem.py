@@ -120,7 +120,7 @@ def _free_value(node, path) -> FreeValue:
     return FreeValue(path, low, high, start)
 
 
-def _substitute(data) -> tuple[dict, list[FreeValue]]:
+def substitute_free(data) -> tuple[dict, list[FreeValue]]:
     """Replace each ``{free: ...}`` by its start value; return the data and the free values found."""
     found = []
 
@@ -269,7 +269,7 @@ def _node(data, parts):
     return data
 
 
-def _with_target(fv: FreeValue, data, design: Design) -> FreeValue:
+def with_target(fv: FreeValue, data, design: Design) -> FreeValue:
     """The free value with the model value it sets (see :class:`FreeValue`), read from the problem's
     YAML (``data``) and its validated start design; free positions and offsets keep their pulley or
     insertion on bone at both bounds, and a start given as P, C or D lies within the bounds."""
@@ -379,13 +379,13 @@ def _check_least_tension(objective: Objective, constraints: dict, paths: set) ->
 def read_problem(data, *, name="problem", source="") -> Problem:
     """Validate a problem from parsed YAML; errors name the key path."""
     check_keys(data, "", DESIGN_KEYS + PROBLEM_KEYS, required=PROBLEM_REQUIRED)
-    substituted, free = _substitute(data)
+    substituted, free = substitute_free(data)
     design = read_design(substituted, name=name, source=source, extra_keys=PROBLEM_KEYS)
     objective = read_objective(data["objective"])
     constraints = read_constraints(data.get("constraints"), objective)
     if "spec" in (data.get("constraints") or {}):
         constraints, design = _with_spec(data, constraints, design, source)
-    free = [_with_target(fv, data, design) for fv in free]
+    free = [with_target(fv, data, design) for fv in free]
     paths = {f.path for f in free}
     _check_least_tension(objective, constraints, paths)
     if "loading.fds_share" in paths and len(design.tendons) != 2:

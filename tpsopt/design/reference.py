@@ -482,14 +482,18 @@ def hand_keys() -> list[Key]:
                _hand_object(), loading]
     objectives = catalogue.HAND_OBJECTIVES.values()
     problem = [
-        mapping("objective", "a hand problem's objective (solve), with the first tendon of one two-tendon "
-                "differential's ratio free: {free: [low, high], start}", ("minimize", "maximize"), [
+        mapping("objective", "a hand problem's objective (solve): its free values are one two-tendon "
+                "differential's ratio (its first tendon's: {free: [low, high], start}) and its fingers' pulley and "
+                "insertion values", ("minimize", "maximize"), [
                     Key(sense, f"the quantity to {sense}", "choice", choices=tuple(
                         o.name for o in objectives if o.sense == sense) or ("",))
                     for sense in ("minimize", "maximize")]),
         mapping("constraints", "a hand problem's bounds, verified on the hand's loading (each finger's at its "
-                "final state)", hand_file.HAND_CONSTRAINTS, [_bound(k) for k in hand_file.HAND_CONSTRAINTS])]
-    keys = (*hand_file.HAND_FILE_KEYS, "objective", "constraints")
+                "final state)", hand_file.HAND_CONSTRAINTS, [_bound(k) for k in hand_file.HAND_CONSTRAINTS]),
+        Key("shared_layout", "a hand problem's one layout for all its fingers: each free pulley or insertion "
+            "value (in every finger, with the same bounds; at_fraction for fingers of different lengths) one "
+            "variable", "boolean", default="false")]
+    keys = (*hand_file.HAND_FILE_KEYS, *hand_file.HAND_PROBLEM_KEYS)
     return list(mapping("hand", "", keys, [*members, *problem], required=hand_file.HAND_FILE_REQUIRED).keys)
 
 
@@ -555,8 +559,9 @@ def _value_schema(key: Key, kind: str, parent: str) -> dict:
     out = _typed_schema(key, kind, parent)
     if key.also:
         out = {"anyOf": [out, *key.also]}
-    if kind == "problem" and key.name in FREE_AT.get(parent, ()) or kind == "hand" and (parent, key.name) == (
-            "tendons[]", "ratio"):
+    hand_free = kind == "hand" and ((parent, key.name) == ("tendons[]", "ratio") or parent in (
+        "pulleys[]", "insertion") and key.name in FREE_AT[parent])
+    if kind == "problem" and key.name in FREE_AT.get(parent, ()) or hand_free:
         out = {"anyOf": [out, FREE_NODE]}
     if kind == "sweep" and key.type != "numbers" and key.name in SWEEPABLE.get(parent, ()):
         out = {"anyOf": [out, RANGE_NODE]}

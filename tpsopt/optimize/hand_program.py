@@ -25,15 +25,15 @@ bound on every finger (``violations``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
 
 from tpsopt.design import requirements as catalogue
-from tpsopt.design.hand import HandProblem, with_ratio
+from tpsopt.design.hand import HandProblem, with_layout, with_ratio
 from tpsopt.design.problem import DEFAULT_IPOPT
-from tpsopt.model.contact import contact_index
+from tpsopt.model.contact import PHALANX_COUNT, contact_index
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.statics import evaluate
 from tpsopt.model.tendon import path_length, tendon_path
@@ -41,6 +41,7 @@ from tpsopt.optimize.program import EPSILONS, SUCCESS, Rows, _relaxed, equilibri
 from tpsopt.solvers.hand import simulate_hand
 
 GRASP_KEY = catalogue.by_quantity("grasp_force_N").key
+DISTAL = PHALANX_COUNT - 1
 
 
 @dataclass(frozen=True)
@@ -57,6 +58,7 @@ class HandSolution:
     program_value: float
     verified: object
     violations: tuple[str, ...]
+    layout: dict = field(default_factory=dict)  # (finger, path) -> the free layout value, in its key's units
 
     @property
     def converged(self) -> bool:
@@ -75,6 +77,7 @@ class HandSolution:
                 "ratio": {"actuator": free.actuator, "value": self.ratio, "bounds": [free.low, free.high],
                           "start": free.start},
                 "tension_N": self.tension_N,
+                "layout": {f"fingers.{finger}.{path}": v for (finger, path), v in self.layout.items()},
                 "solver": {"status": self.status, "iterations": self.iterations, "converged": self.converged},
                 "program_value": self.program_value, "verified_value": self.value,
                 "constraints": dict(self.problem.constraints), "violations": list(self.violations),
@@ -106,30 +109,8 @@ class _Program:
     rows: Rows
 
 
-def _touch(result, actuator, k: int) -> tuple[float, float]:
-    """The branch's finger's tendon tension (N) and excursion (mm) at its fingertip's first touch."""
-    branch = actuator.branches[k]
-    touch = result.summary["fingers"][branch.finger].get("fingertip_touch")
-    if touch is None:
-        raise ValueError(f"the fingertip of {branch.finger} does not touch the object up to the loading's tension: "
-                         "raise loading.tension_N")
-    tension = touch["tension_N"][actuator.name] * branch.tension_factor
-    f = _finger(result, branch.finger)
-    return tension, _excursion(result, f, branch.tendon, _state_at(result, f, branch.tendon, tension))
-
-
 def _finger(result, name: str):
     return next(g for g in result.run.fingers if g.name == name)
-
-
-def _excursion(result, f, tendon: str, x) -> float:
-    """How much the tendon has shortened from rest at the finger's state x, mm."""
-    from tpsopt.solvers.model_inputs import parameters_of
-
-    geometry = finger_geometry(f.layout, parameters_of(f.design), list(x))
-    t = next(t for t in f.layout.tendons if t.name == tendon)
-    rest = result.run.finger_lengths0(f)[f.layout.tendons.index(t)]
-    return float(rest - path_length(tendon_path(t, geometry)))
 
 
 def _state_at(result, f, tendon: str, tension: float) -> np.ndarray:
@@ -143,47 +124,121 @@ def _state_at(result, f, tendon: str, tension: float) -> np.ndarray:
     return x
 
 
-def _equilibrium(program: _Program, result, f, tendon: str, tension, start_tension: float, eps):
-    """A finger's state as variables in equilibrium at ``tension`` (symbolic); returns the state,
-    its excursion (mm) and its total push on the object (N), symbolic."""
-    x = ca.SX.sym(f"x_{f.name}", f.layout.state_size)
-    low, high, limits = state_bounds(f.layout, f.design.finger.limits_deg)
-    program.w.append(x)
-    program.low += [-np.pi / 2] * 3 + low
-    program.high += [*limits, *high]
-    program.start += list(_state_at(result, f, tendon, start_tension))
-    params = dict(zip(f.layout.parameter_names(), (float(v) for v in f.run.p), strict=True))
-    state = [x[i] for i in range(x.shape[0])]
-    statics = evaluate(f.layout, params, state, tension, f.run.share)
-    program.rows.extend(equilibrium_constraints(f.layout, params, state, statics, eps)[0])
-    t = next(t for t in f.layout.tendons if t.name == tendon)
-    rest = float(result.run.finger_lengths0(f)[f.layout.tendons.index(t)])
-    push = sum(x[contact_index(f.layout, i)] for i in range(3)) if f.layout.contact else 0.0
-    return rest - path_length(tendon_path(t, statics.geometry)), push
+class _Finger:
+    """One finger of the program: its parameters (the free layout values' expressions of the
+    program's variables), its tendon, and its states as variables in equilibrium."""
+
+    def __init__(self, program: _Program, result, f, tendon: str, targets: dict, eps):
+        self.program, self.result, self.f, self.eps = program, result, f, eps
+        self.tendon = next(t for t in f.layout.tendons if t.name == tendon)
+        self.params = dict(zip(f.layout.parameter_names(), (float(v) for v in f.run.p), strict=True))
+        self.params.update(targets)
+        rest, _ = self.state(0.0, result.states[f.start: f.stop, 0])
+        self.rest_mm = self.length(rest)
+
+    def state(self, tension, start, held: int | None = None):
+        """A state of the finger as variables in equilibrium at ``tension`` (symbolic), started at
+        ``start``; ``held``: the phalanx whose contact is left to the caller (a touch). Returns the
+        state's variables and its statics."""
+        f, program = self.f, self.program
+        x = ca.SX.sym(f"x_{f.name}", f.layout.state_size)
+        low, high, limits = state_bounds(f.layout, f.design.finger.limits_deg)
+        program.w.append(x)
+        program.low += [-np.pi / 2] * 3 + low
+        program.high += [*limits, *high]
+        program.start += list(start)
+        state = [x[i] for i in range(x.shape[0])]
+        statics = evaluate(f.layout, self.params, state, tension, f.run.share)
+        program.rows.extend(equilibrium_constraints(f.layout, self.params, state, statics, self.eps, held)[0])
+        return x, statics
+
+    def length(self, x):
+        geometry = finger_geometry(self.f.layout, self.params, [x[i] for i in range(x.shape[0])])
+        return path_length(tendon_path(self.tendon, geometry))
+
+    def excursion(self, x):
+        return self.rest_mm - self.length(x)
+
+    def push(self, x):
+        return sum(x[contact_index(self.f.layout, i)] for i in range(3)) if self.f.layout.contact else 0.0
+
+    def at(self, tension, start_tension: float):
+        """The finger in equilibrium at its tendon's ``tension``: (excursion mm, push N)."""
+        x, _ = self.state(tension, _state_at(self.result, self.f, self.tendon.name, start_tension))
+        return self.excursion(x), self.push(x)
+
+    def touch(self, actuator, branch):
+        """Its fingertip's first touch: the tension (a variable, N) at which the distal phalanx
+        touches the object with no push yet (gap and push zero), the excursion there (mm) and the
+        loading's touch tension (its start, N)."""
+        summary = self.result.summary["fingers"][self.f.name].get("fingertip_touch")
+        if summary is None:
+            raise ValueError(f"the fingertip of {self.f.name} does not touch the object up to the loading's "
+                             "tension: raise loading.tension_N")
+        t0 = summary["tension_N"][actuator.name] * branch.tension_factor
+        t = ca.SX.sym(f"t_{self.f.name}")
+        self.program.w.append(t)
+        self.program.low.append(1e-3)
+        self.program.high.append(1e3)
+        self.program.start.append(t0)
+        x, statics = self.state(t, _state_at(self.result, self.f, self.tendon.name, t0), held=DISTAL)
+        gap = statics.contacts[DISTAL][0]
+        self.program.rows.add(ca.vertcat(gap, x[contact_index(self.f.layout, DISTAL)]), 0.0, 0.0)
+        return t, self.excursion(x), t0
 
 
-def _build(problem: HandProblem, start, eps) -> tuple[_Program, object]:
-    """The program of the problem's objective, and the symbolic tension of the actuator."""
+def _layout_variables(problem: HandProblem, program: _Program) -> tuple[dict, list]:
+    """The free layout values as program variables in [0, 1] (one per group): each finger's model
+    values as expressions of them, and the variables with the groups they set."""
+    targets, out = {}, []
+    for group in problem.groups():
+        fv0 = group[0][1]
+        u = ca.SX.sym(f"u_{fv0.path}")
+        program.w.append(u)
+        program.low.append(0.0)
+        program.high.append(1.0)
+        program.start.append(_start_fraction(problem, group))
+        for finger, fv in group:
+            targets.setdefault(finger, {})[fv.target] = fv.base + fv.gain * (fv.low + (fv.high - fv.low) * u)
+        out.append((u, group))
+    return targets, out
+
+
+def _start_fraction(problem: HandProblem, group) -> float:
+    """Where the group's first free value starts, as a fraction of its bounds (a P, C or D start
+    read from the finger's design)."""
+    finger, fv = group[0]
+    model = problem.hand.finger(finger).design.values()[fv.target]
+    value = (model - fv.base) / fv.gain
+    return float(np.clip((value - fv.low) / (fv.high - fv.low), 0.0, 1.0))
+
+
+def _build(problem: HandProblem, start, eps):
+    """The program of the problem's objective: with the actuator's tension (symbolic where free)
+    and the layout variables."""
     free = problem.free
     actuator = next(a for a in problem.hand.actuators if a.name == free.actuator)
-    (fa, ta), (fb, tb) = ((_finger(start, b.finger), b.tendon) for b in actuator.branches)
     r = ca.SX.sym("r")
     program = _Program([r], [free.low], [free.high], [free.start], None, Rows())
+    targets, layout = _layout_variables(problem, program)
+    a, b = (_Finger(program, start, _finger(start, br.finger), br.tendon, targets.get(br.finger, {}), eps)
+            for br in actuator.branches)
     r0, target = free.start, problem.hand.targets[free.actuator]
     if problem.objective == "fingertip_touch_spread":
-        (t_a, e_a), (t_b, e_b) = _touch(start, actuator, 0), _touch(start, actuator, 1)
+        (t_a, e_a, start_a), (t_b, e_b, start_b) = (f.touch(actuator, br) for f, br in zip((a, b), actuator.branches,
+                                                                                          strict=True))
         s = ca.SX.sym("s")
         program.w.append(s)
         program.low.append(0.0)
         program.high.append(np.inf)
         program.start.append(1.0)
-        excursion_a, _ = _equilibrium(program, start, fa, ta, r * t_b / (1 - r), r0 * t_b / (1 - r0), eps)
-        excursion_b, _ = _equilibrium(program, start, fb, tb, (1 - r) * t_a / r, (1 - r0) * t_a / r0, eps)
+        excursion_a, _ = a.at(r * t_b / (1 - r), r0 * start_b / (1 - r0))
+        excursion_b, _ = b.at((1 - r) * t_a / r, (1 - r0) * start_a / r0)
         difference = (r * e_a + (1 - r) * excursion_b) - (r * excursion_a + (1 - r) * e_b)
         program.rows.add(difference - s, -ca.inf, 0.0)
         program.rows.add(difference + s, 0.0, ca.inf)
         program.objective = s
-        return program, target
+        return program, target, layout
     for_grasp = problem.objective in ("tension", "stroke")
     tension = ca.SX.sym("T") if for_grasp else target
     if for_grasp:
@@ -191,8 +246,8 @@ def _build(problem: HandProblem, start, eps) -> tuple[_Program, object]:
         program.low.append(1e-3)
         program.high.append(1e3)
         program.start.append(target)
-    excursion_a, push_a = _equilibrium(program, start, fa, ta, r * tension, r0 * target, eps)
-    excursion_b, push_b = _equilibrium(program, start, fb, tb, (1 - r) * tension, (1 - r0) * target, eps)
+    excursion_a, push_a = a.at(r * tension, r0 * target)
+    excursion_b, push_b = b.at((1 - r) * tension, (1 - r0) * target)
     if for_grasp:
         least = problem.constraints[GRASP_KEY] * (1 + catalogue.BACKOFF)
         program.rows.add(ca.vertcat(push_a, push_b) - least, 0.0, ca.inf)
@@ -200,29 +255,42 @@ def _build(problem: HandProblem, start, eps) -> tuple[_Program, object]:
         program.objective = tension / target if problem.objective == "tension" else stroke / 10.0
     else:
         program.objective = -(push_a + push_b) / max(1.0, target)
-    return program, tension
+    return program, tension, layout
 
 
 def solve_hand_problem(problem: HandProblem, ipopt: dict | None = None) -> HandSolution:
-    """Solve a hand problem (its free differential ratio, and the tension where it is minimised)."""
+    """Solve a hand problem: its differential's ratio, its fingers' free layout values, and the
+    actuator's tension where that is minimised; the optimum verified by the hand's loading."""
     start = simulate_hand(problem.hand)
     eps = ca.SX.sym("eps")
-    program, tension = _build(problem, start, eps)
+    program, tension, layout = _build(problem, start, eps)
     w = ca.vertcat(*program.w)
     options = {"ipopt": {**DEFAULT_IPOPT, **(ipopt or {})}, "print_time": False, "error_on_fail": False}
     solver = ca.nlpsol("tpsopt_hand", "ipopt", {"x": w, "p": eps, "f": program.objective,
                                                 "g": ca.vertcat(*program.rows.g)}, options)
     sol, status, iterations = _relaxed(solver, np.array(program.start, dtype=float), program.low, program.high,
                                        program.rows.lbg, program.rows.ubg, lambda e: [e], EPSILONS)
-    ratio = float(sol[0])
-    tension_N = float(ca.Function("tension", [w], [tension])(sol)) if isinstance(tension, ca.SX) else float(tension)
-    hand = with_ratio(problem.hand, problem.free, ratio)
+    value_of = ca.Function("values", [w], [ca.vertcat(_expression(tension), program.objective,
+                                                      *[u for u, _ in layout])])
+    values = np.asarray(value_of(sol)).ravel()
+    ratio, tension_N, objective = float(sol[0]), float(values[0]), float(values[1])
+    chosen, model = {}, {}
+    for (_, group), u in zip(layout, values[2:], strict=True):
+        for finger, fv in group:
+            value = fv.low + (fv.high - fv.low) * float(u)
+            chosen[(finger, fv.path)] = value
+            model.setdefault(finger, {})[fv.target] = fv.base + fv.gain * value
+    hand = with_layout(with_ratio(problem.hand, problem.free, ratio), model)
     if problem.objective in ("tension", "stroke"):
         hand = replace(hand, targets={**hand.targets, problem.free.actuator: tension_N})
-    value = float(ca.Function("f", [w], [program.objective])(sol))
     verified = simulate_hand(hand)
-    return HandSolution(problem, ratio, tension_N, status, iterations, value, verified,
-                        tuple(violations(problem, verified)))
+    return HandSolution(problem, ratio, tension_N, status, iterations, objective, verified,
+                        tuple(violations(problem, verified)), chosen)
+
+
+def _expression(tension):
+    """The actuator's tension as an expression (a number where it is not free)."""
+    return tension if isinstance(tension, ca.SX) else ca.SX(tension)
 
 
 def violations(problem: HandProblem, verified) -> list[str]:

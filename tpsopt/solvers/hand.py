@@ -6,12 +6,14 @@ multiples of lambda, so each finger is the single-finger loading (``tpsopt.solve
 joint locking, pulley contacts and object contact) at its own tension, step for step. By stroke
 the actuators' tensions are unknowns and every finger's equilibrium and every actuator's stroke
 are solved together (``tpsopt.solvers.functions.hand_function``) by Newton with the exact
-Jacobian, step by step with halving; a joint that reaches its limit locks there (bisected in
-lambda to 1e-9 of it) and stays locked, as two pulleys that meet across a joint lock it.
+Jacobian (the unrolled iterations in one call, ``hand_newton_function``), step by step with
+halving; a joint that reaches its limit locks there (bisected in lambda to 1e-9 of it) and stays
+locked, as two pulleys that meet across a joint lock it.
 
-Where a finger first touches the object is bisected to 1e-9 of lambda on the coupled equations
-(each finger, and each finger's fingertip, with the actuators' strokes there). The object is held
-by its support: what the fingers push on it and the support's reaction are reported.
+Where each finger, and its fingertip, first touches the object is found to 1e-9 of lambda on the
+same equations (``tpsopt.solvers.hand_summary.touch_events``), with the actuators' strokes there.
+The object is held by its support: what the fingers push on it and the support's reaction are
+reported.
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ from tpsopt.control import checkpoint
 from tpsopt.design.errors import ConfigError
 from tpsopt.design.hand import Hand
 from tpsopt.model.contact import PHALANX_COUNT
-from tpsopt.names import JOINTS, PHALANGES, theta_column
+from tpsopt.names import JOINTS, PHALANGES
 from tpsopt.settings import current as run_settings
 from tpsopt.solvers.functions import LOCK_TOLERANCE_RAD, builder, contact_function, hand_function, hand_newton_function
 from tpsopt.solvers.hand_summary import TOUCH_N, actuator_columns, finger_outputs, summarize_hand
@@ -83,12 +85,17 @@ class HandRun:
             start += plan.run.layout.state_size
         self.size = start + len(self.actuators)
         self.drives = tuple(self._drives(f) for f in self.fingers)
-        key = (tuple(f.layout for f in self.fingers), self.drives, len(self.actuators), hand.control)
-        build = builder(run_settings().jit)
-        self.fn, self.newton = build(hand_function(*key)), build(hand_newton_function(*key))
         self.targets = np.array([hand.targets[a] for a in self.actuators])
         self.compliance = np.array([a.compliance_mm_per_N for a in hand.actuators])
         self.length0 = np.zeros(sum(len(f.layout.tendons) for f in self.fingers))
+
+    @cached_property
+    def _coupled(self):
+        """The coupled equations and their Newton in one call (by stroke only; by tension the
+        fingers are apart), compiled where the disk cache has them."""
+        key = (tuple(f.layout for f in self.fingers), self.drives, len(self.actuators), self.hand.control)
+        build = builder(run_settings().jit)
+        return build(hand_function(*key)), build(hand_newton_function(*key))
 
     def _drives(self, finger: _Finger) -> tuple:
         by = {b.tendon: (self.actuators.index(a.name), b.tension_factor, b.stroke_weight)
@@ -131,12 +138,13 @@ class HandRun:
                 z[f.start: f.stop], norm = x, max(norm, r)
             z[self.size - len(self.actuators):] = lam * self.targets
             return z, norm
+        fn, unrolled = self._coupled
         args = (self.p, lock, lam * self.targets, self.length0, self.compliance)
-        z, norm = (np.asarray(a, dtype=float).ravel() for a in self.newton(z0, *args))  # in one call
+        z, norm = (np.asarray(a, dtype=float).ravel() for a in unrolled(z0, *args))  # in one call
         norm = float(norm.item())
         if norm <= RESIDUAL_TOLERANCE:
             return z, norm
-        z, norm = newton(lambda v: self.fn(v, *args), np.asarray(z0, dtype=float), RESIDUAL_TOLERANCE,
+        z, norm = newton(lambda v: fn(v, *args), np.asarray(z0, dtype=float), RESIDUAL_TOLERANCE,
                          NEWTON_ITERATIONS)  # else with backtracking, from the start
         if norm <= RESIDUAL_TOLERANCE and not self._admissible(z):
             return z, np.inf
@@ -179,7 +187,7 @@ class HandResult:
     events: tuple
     outputs: dict  # finger -> {output name: array over the states}
     actuators: dict  # actuator -> {"tension_N", "stroke_mm", "work_Nmm"}: arrays
-    object_forces: dict  # "force_N" (3 x n), "moment_Nmm" (3 x n), per finger "contacts": list
+    object_forces: dict  # "force_N", "moment_Nmm" (3 x n), "grasp_force_N" (n), "contacts" (``contact_forces``)
     summary: dict
     failure: str | None = None
 
@@ -205,10 +213,6 @@ class HandResult:
 
     def to_json(self) -> dict:
         return dict(self.summary)
-
-
-FINGER_COLUMNS = ("rof_deg", "grasp_force_N", *(theta_column(j) for j in JOINTS),
-                  *(f"contact_force_{p}_N" for p in PHALANGES))
 
 
 def simulate_hand(hand: Hand) -> HandResult:
@@ -262,7 +266,7 @@ def _by_tension(run: HandRun, z0):
         states[f.start: f.stop] = result.states[:, keep[:count]]
         locks[3 * i: 3 * i + 3] = result.locked[:, keep[:count]]
         if result.summary.get("pulley_contacts"):  # pulleys met across a joint: it locked there
-            f.run.p, f.run.limits_rad = result_limits(result, f.run)
+            f.run.p, f.run.limits_rad = _contact_limits(result, f.run)
     states[run.size - len(run.actuators):] = run.targets[:, None] * lam[None, :]
     rows = [(lam[k], states[:, k], locks[:, k], "step" if k else "start") for k in range(count)]
     rows += _lock_rows(run, lam, states, locks, locking)
@@ -286,7 +290,7 @@ def _lock_rows(run: HandRun, lam, states, locks, locking) -> list:
     return rows
 
 
-def result_limits(result, run):
+def _contact_limits(result, run):
     """The run's parameters and limits with each joint where two pulleys met locked at that angle."""
     p, limits = run.p.copy(), run.limits_rad.copy()
     for joint, c in (result.summary.get("pulley_contacts") or {}).items():

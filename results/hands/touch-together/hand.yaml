@@ -2,10 +2,6 @@
 name: touch-together
 fingers:
   index:
-    base_mm:
-    - 0.0
-    - 0.0
-    - 0.0
     finger:
       hand:
         length_mm: 182.0
@@ -26,11 +22,11 @@ fingers:
         insertion:
           phalanx: distal
           at: C
-  middle:
     base_mm:
-    - 2.0
     - 0.0
-    - 21.0
+    - 0.0
+    - 0.0
+  middle:
     finger:
       hand:
         length_mm: 182.0
@@ -55,16 +51,20 @@ fingers:
         insertion:
           phalanx: distal
           at: C
+    base_mm:
+    - 2.0
+    - 0.0
+    - 21.0
 actuators:
   motor:
     routing: differential
     tendons:
     - finger: index
       tendon: FDP
-      ratio: 0.3246750418465019
+      ratio: 0.3246750418109297
     - finger: middle
       tendon: FDP
-      ratio: 0.6753249581534981
+      ratio: 0.6753249581890703
     tension_N_max: 40.0
     stroke_mm_max: 40.0
 object:
