@@ -420,17 +420,20 @@ def test_the_least_tension_for_a_grasp_is_solved_and_both_fingers_bind():
 
 
 def test_the_most_grasp_force_at_the_actuators_tension_is_solved():
-    """maximize: grasp_force at the motor's 20 N: the verified total push is at least the
-    loading's at the even split and at the ratio moved 0.01 either way."""
+    """maximize: grasp_force at the actuator's limit (the motor's tension_N_max, 40 N): the
+    verified total push is at least the loading's at the even split and at the ratio moved 0.01
+    either way within its bounds."""
     from tpsopt.optimize.hand_program import solve_hand_problem
 
     problem = _problem({"maximize": "grasp_force"}, {"bowstringing_mm_max": 11.0})
     solution = solve_hand_problem(problem)
     assert solution.summary["verified"], solution.violations
     best = solution.value
-    assert best == pytest.approx(sum(_pushes(problem, solution.ratio, 20.0)), abs=1e-9)
-    for ratio in (0.5, solution.ratio - 0.01, solution.ratio + 0.01):
-        assert sum(_pushes(problem, ratio, 20.0)) <= best + 1e-6
+    assert solution.tension_N == 40.0
+    assert best == pytest.approx(sum(_pushes(problem, solution.ratio, 40.0)), abs=1e-9)
+    for ratio in (0.5, solution.ratio - 0.01, solution.ratio + 0.01):  # within the free bounds
+        if problem.free.low <= ratio <= problem.free.high:
+            assert sum(_pushes(problem, ratio, 40.0)) <= best + 1e-6
 
 
 def test_a_finger_on_two_actuators_by_tension_and_by_stroke():
@@ -546,3 +549,37 @@ def test_free_layout_values_are_checked(change, message):
         return
     with pytest.raises(ConfigError, match=message.replace("[", r"\[").replace("]", r"\]")):
         read_hand_problem(data, folder=Path(TOUCH).parent)
+
+
+def test_a_free_spool_trades_the_actuators_force_against_its_travel():
+    """The most grasp force from a motor of 100 N mm turning half a turn, its spool's radius free
+    (2 to 12 mm): a small spool pulls harder but winds less cable. The solved radius puts the
+    stroke the grasp needs at the spool's travel (2 pi r turns) within 1e-6 mm, verified by the
+    loading; a 2% larger spool (less force) grasps less, a 2% smaller one cannot wind the stroke
+    (the loading at its force needs more than it travels)."""
+    import math
+    from dataclasses import replace
+    from pathlib import Path
+
+    from tpsopt.design.hand import read_hand_problem, with_layout, with_ratio, with_spool
+    from tpsopt.optimize.hand_program import solve_hand_problem
+
+    data = {**_raw(TOUCH), "objective": {"maximize": "grasp_force"}, "constraints": {"bowstringing_mm_max": 11.0}}
+    motor = data["actuators"]["motor"]
+    del motor["tension_N_max"], motor["stroke_mm_max"]
+    motor["spool"] = {"radius_mm": {"free": [2.0, 12.0], "start": 5.0}, "torque_Nmm": 100.0, "turns": 0.5}
+    problem = read_hand_problem(data, folder=Path(TOUCH).parent)
+    solution = solve_hand_problem(problem)
+    assert solution.summary["verified"], solution.violations
+    radius = solution.layout["spool_radius_mm"]
+    assert solution.tension_N == pytest.approx(100.0 / radius, rel=1e-12)
+    stroke = solution.verified.summary["actuators"]["motor"]["stroke_mm"]
+    assert stroke == pytest.approx(2 * math.pi * radius * 0.5, abs=1e-6)
+
+    def grasp(r_spool):
+        hand = with_spool(with_layout(with_ratio(problem.hand, problem.free, solution.ratio), {}), "motor", r_spool)
+        s = simulate_hand(replace(hand, targets={"motor": 100.0 / r_spool})).summary
+        return sum(s["fingers"][f]["grasp_force_N"] for f in ("index", "middle")), s["actuators"]["motor"]
+
+    assert grasp(1.02 * radius)[0] < solution.value
+    assert not grasp(0.98 * radius)[1]["limits"]["meets"]

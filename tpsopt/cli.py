@@ -339,10 +339,7 @@ def _run_solve_hand(args) -> int:
 
     problem = load_hand_problem(args.problem)
     out = _writable_folder(args.out or Path("results") / safe_name(problem.hand.name), "--out")
-    try:
-        solution = solve_hand_problem(problem)
-    except ValueError as exc:  # a fingertip that never touches: the problem's loading cannot decide it
-        raise ConfigError("loading.tension_N", str(exc)) from None
+    solution = solve_hand_problem(problem)
     summary = solution.summary
     if summary["verified"]:
         from tpsopt.output.folders import write_hand_solve

@@ -27,7 +27,7 @@ from pathlib import Path
 
 from tpsopt.design import keypaths
 from tpsopt.design import requirements as catalogue
-from tpsopt.design.domain import Actuator, Design, GraspedObject, Loading, check_actuator
+from tpsopt.design.domain import Actuator, Design, GraspedObject, Loading
 from tpsopt.design.errors import LIMITS, ConfigError, check_keys, number, numbers, show, under, whole
 from tpsopt.design.errors import choice as _choice
 from tpsopt.design.errors import name as valid_name
@@ -232,8 +232,7 @@ def _read_actuator(name: str, data, fingers: dict) -> HandActuator:
         branches = [Branch(f, t, loss**k, 1.0) for k, (f, t) in enumerate(pairs)]
     cable = {k: v for k, v in data.items() if k in ACTUATOR_KEYS}
     with under(path, "actuator"):
-        actuator = read_actuator(cable, path) or Actuator()
-        check_actuator(actuator)
+        actuator = read_actuator(cable, "actuator") or Actuator()
     return HandActuator(name, routing, tuple(branches), actuator, tuple(ratios), mu, wrap)
 
 
@@ -321,6 +320,7 @@ class HandProblem:
     data: dict = field(default_factory=dict, compare=False)  # the hand's keys, the free values at their start
     layout: tuple = ()  # (finger, tpsopt.design.problem.FreeValue): each finger's free layout values
     shared: bool = False  # one layout for all fingers: a free value's path is one variable in every finger
+    spool: tuple | None = None  # the differential's actuator's free spool radius: (low, high, start), mm
 
     def groups(self) -> list[list[tuple[str, object]]]:
         """The layout's program variables: the (finger, free value) pairs each one sets (one pair
@@ -339,6 +339,9 @@ class HandProblem:
         data = copy.deepcopy(self.data)
         if tension_N is not None:
             data["loading"]["tension_N"][self.free.actuator] = tension_N
+        if "spool_radius_mm" in (values or {}):
+            data["actuators"][self.free.actuator]["spool"]["radius_mm"] = values["spool_radius_mm"]
+            values = {k: v for k, v in values.items() if k != "spool_radius_mm"}
         tendons = data["actuators"][self.free.actuator]["tendons"]
         tendons[0]["ratio"], tendons[1]["ratio"] = ratio, 1 - ratio
         for (finger, path), value in (values or {}).items():
@@ -366,6 +369,7 @@ def read_hand_problem(data, *, name="hand", source="", folder: Path = Path("."))
     plain, free = _free_ratio(data)
     plain = {k: v for k, v in plain.items() if k not in HAND_PROBLEM_KEYS}
     plain, layout = _free_layout(plain)
+    plain, spool = _free_spool(plain, free.actuator)
     hand = read_hand(plain, name=name, source=source, folder=folder)
     for b in next(a for a in hand.actuators if a.name == free.actuator).branches:
         if len(hand.branches_of(b.finger)) > 1:
@@ -377,10 +381,39 @@ def read_hand_problem(data, *, name="hand", source="", folder: Path = Path("."))
         raise ConfigError("shared_layout", f"must be true or false; got {show(shared)}")
     if shared:
         _check_shared(layout, hand)
-    if free.low == free.high and not layout:
+    _check_free(free, layout, spool, what)
+    return HandProblem(hand, free, what, sense, bounds, plain, tuple(layout), shared, spool)
+
+
+def _check_free(free: FreeRatio, layout, spool, objective: str) -> None:
+    """At least one free value; a free spool only where the objective uses the actuator's limits."""
+    if free.low == free.high and not layout and spool is None:
         raise ConfigError("", "no free value: free the differential's ratio ({free: [low, high]} on its first "
-                          "tendon) or a finger's pulley or insertion")
-    return HandProblem(hand, free, what, sense, bounds, plain, tuple(layout), shared)
+                          "tendon), a finger's pulley or insertion, or its actuator's spool.radius_mm")
+    if spool is not None and objective == "fingertip_touch_spread":
+        raise ConfigError(f"actuators.{free.actuator}.spool.radius_mm", "a free spool trades the actuator's force "
+                          "against its travel, which the touch spread does not use: fix it, or choose another "
+                          "objective")
+
+
+def _free_spool(plain: dict, actuator: str) -> tuple[dict, tuple | None]:
+    """The differential's actuator's spool radius free (``spool: {radius_mm: {free: [low, high],
+    start}, torque_Nmm, turns}``): the data at its start and (low, high, start) in mm, or None."""
+    import copy
+
+    block = plain["actuators"][actuator]
+    node = (block.get("spool") or {}).get("radius_mm") if isinstance(block.get("spool"), dict) else None
+    if not isinstance(node, dict):
+        return plain, None
+    where = f"actuators.{actuator}.spool.radius_mm"
+    check_keys(node, where, ("free", "start"), required=("free",))
+    low, high = numbers(node["free"], f"{where}.free", 2, positive=True, maximum=200.0)
+    if not low < high:
+        raise ConfigError(f"{where}.free", f"needs low < high; got [{low:g}, {high:g}]")
+    start = number(node.get("start", (low + high) / 2), f"{where}.start", minimum=low, maximum=high)
+    plain = copy.deepcopy(plain)
+    plain["actuators"][actuator]["spool"]["radius_mm"] = start
+    return plain, (low, high, start)
 
 
 HAND_PROBLEM_KEYS = ("objective", "constraints", "shared_layout")
@@ -505,6 +538,12 @@ def _fixed_ratio(actuators: dict) -> FreeRatio:
     ratio = number(tendons[0].get("ratio") if isinstance(tendons[0], dict) else None,
                    f"actuators.{name}.tendons[0].ratio", positive=True, maximum=1.0)
     return FreeRatio(name, ratio, ratio, ratio)
+
+
+def with_spool(hand: Hand, actuator: str, radius_mm: float) -> Hand:
+    """The hand with the actuator's spool radius set (mm)."""
+    return replace(hand, actuators=tuple(replace(a, cable=replace(a.cable, spool_radius_mm=radius_mm))
+                                         if a.name == actuator else a for a in hand.actuators))
 
 
 def with_layout(hand: Hand, targets: dict) -> Hand:

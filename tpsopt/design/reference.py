@@ -559,8 +559,8 @@ def _value_schema(key: Key, kind: str, parent: str) -> dict:
     out = _typed_schema(key, kind, parent)
     if key.also:
         out = {"anyOf": [out, *key.also]}
-    hand_free = kind == "hand" and ((parent, key.name) == ("tendons[]", "ratio") or parent in (
-        "pulleys[]", "insertion") and key.name in FREE_AT[parent])
+    hand_free = kind == "hand" and ((parent, key.name) in (("tendons[]", "ratio"), ("spool", "radius_mm"))
+                                    or parent in ("pulleys[]", "insertion") and key.name in FREE_AT[parent])
     if kind == "problem" and key.name in FREE_AT.get(parent, ()) or hand_free:
         out = {"anyOf": [out, FREE_NODE]}
     if kind == "sweep" and key.type != "numbers" and key.name in SWEEPABLE.get(parent, ()):

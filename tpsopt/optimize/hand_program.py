@@ -31,7 +31,8 @@ import casadi as ca
 import numpy as np
 
 from tpsopt.design import requirements as catalogue
-from tpsopt.design.hand import HandProblem, with_layout, with_ratio
+from tpsopt.design.errors import ConfigError
+from tpsopt.design.hand import HandProblem, with_layout, with_ratio, with_spool
 from tpsopt.design.problem import DEFAULT_IPOPT
 from tpsopt.model.contact import PHALANX_COUNT, contact_index
 from tpsopt.model.geometry import finger_geometry
@@ -39,6 +40,7 @@ from tpsopt.model.statics import evaluate
 from tpsopt.model.tendon import path_length, tendon_path
 from tpsopt.optimize.program import EPSILONS, SUCCESS, Rows, _relaxed, equilibrium_constraints, state_bounds
 from tpsopt.solvers.hand import simulate_hand
+from tpsopt.solvers.newton import in_halves
 
 GRASP_KEY = catalogue.by_quantity("grasp_force_N").key
 DISTAL = PHALANX_COUNT - 1
@@ -77,7 +79,8 @@ class HandSolution:
                 "ratio": {"actuator": free.actuator, "value": self.ratio, "bounds": [free.low, free.high],
                           "start": free.start},
                 "tension_N": self.tension_N,
-                "layout": {f"fingers.{finger}.{path}": v for (finger, path), v in self.layout.items()},
+                "layout": {(f"actuators.{free.actuator}.spool.radius_mm" if key == "spool_radius_mm" else
+                            f"fingers.{key[0]}.{key[1]}"): v for key, v in self.layout.items()},
                 "solver": {"status": self.status, "iterations": self.iterations, "converged": self.converged},
                 "program_value": self.program_value, "verified_value": self.value,
                 "constraints": dict(self.problem.constraints), "violations": list(self.violations),
@@ -118,7 +121,9 @@ def _state_at(result, f, tendon: str, tension: float) -> np.ndarray:
     own = result.outputs[f.name][f"tension_{tendon}_N"]
     k = max(int(np.searchsorted(own, tension)) - 1, 0)
     i = result.run.fingers.index(f)
-    x, norm = f.run.solve(result.states[f.start: f.stop, k], tension, result.locked[3 * i: 3 * i + 3, k])
+    lock = result.locked[3 * i: 3 * i + 3, k]  # past the loading's last state, in steps (up to 256)
+    x, norm = in_halves(lambda z, t: f.run.solve(z, t, lock), result.states[f.start: f.stop, k], float(own[k]),
+                        tension, 1e-11)
     if not norm <= 1e-11:
         raise RuntimeError(f"{f.name}: no equilibrium found at {tension:.6g} N (residual {norm:.1e})")
     return x
@@ -133,19 +138,27 @@ class _Finger:
         self.tendon = next(t for t in f.layout.tendons if t.name == tendon)
         self.params = dict(zip(f.layout.parameter_names(), (float(v) for v in f.run.p), strict=True))
         self.params.update(targets)
-        rest, _ = self.state(0.0, result.states[f.start: f.stop, 0])
+        rest, _ = self.state(0.0, result.states[f.start: f.stop, 0], fixed=True)
         self.rest_mm = self.length(rest)
 
-    def state(self, tension, start, held: int | None = None):
+    def state(self, tension, start, held: int | None = None, fixed: bool = False):
         """A state of the finger as variables in equilibrium at ``tension`` (symbolic), started at
-        ``start``; ``held``: the phalanx whose contact is left to the caller (a touch). Returns the
-        state's variables and its statics."""
+        ``start``; ``held``: the phalanx whose contact is left to the caller (a touch). ``fixed``:
+        the rest state, whose joint angles and (zero) pushes are the loading's unloaded state's (on
+        a stop or at its neutral angle with no moment, a relaxed complementarity would let it drift;
+        they do not depend on the pulleys), its flexible pulleys' shapes free. Returns the state's
+        variables and its statics."""
         f, program = self.f, self.program
         x = ca.SX.sym(f"x_{f.name}", f.layout.state_size)
         low, high, limits = state_bounds(f.layout, f.design.finger.limits_deg)
+        low, high = [-np.pi / 2] * 3 + low, [*limits, *high]
+        if fixed:
+            pinned = [0, 1, 2, *[contact_index(f.layout, i) for i in range(3) if f.layout.contact]]
+            for i in pinned:
+                low[i] = high[i] = float(start[i])
         program.w.append(x)
-        program.low += [-np.pi / 2] * 3 + low
-        program.high += [*limits, *high]
+        program.low += low
+        program.high += high
         program.start += list(start)
         state = [x[i] for i in range(x.shape[0])]
         statics = evaluate(f.layout, self.params, state, tension, f.run.share)
@@ -173,8 +186,8 @@ class _Finger:
         loading's touch tension (its start, N)."""
         summary = self.result.summary["fingers"][self.f.name].get("fingertip_touch")
         if summary is None:
-            raise ValueError(f"the fingertip of {self.f.name} does not touch the object up to the loading's "
-                             "tension: raise loading.tension_N")
+            raise ConfigError("loading.tension_N", f"the fingertip of {self.f.name} does not touch the object up to "
+                              "the loading's tension: raise it")
         t0 = summary["tension_N"][actuator.name] * branch.tension_factor
         t = ca.SX.sym(f"t_{self.f.name}")
         self.program.w.append(t)
@@ -214,48 +227,86 @@ def _start_fraction(problem: HandProblem, group) -> float:
 
 
 def _build(problem: HandProblem, start, eps):
-    """The program of the problem's objective: with the actuator's tension (symbolic where free)
-    and the layout variables."""
+    """The program of the problem's objective: with the actuator's tension (symbolic where free),
+    the layout variables and the spool's radius (a variable where free, else None)."""
     free = problem.free
     actuator = next(a for a in problem.hand.actuators if a.name == free.actuator)
     r = ca.SX.sym("r")
     program = _Program([r], [free.low], [free.high], [free.start], None, Rows())
     targets, layout = _layout_variables(problem, program)
-    a, b = (_Finger(program, start, _finger(start, br.finger), br.tendon, targets.get(br.finger, {}), eps)
-            for br in actuator.branches)
-    r0, target = free.start, problem.hand.targets[free.actuator]
+    fingers = [_Finger(program, start, _finger(start, br.finger), br.tendon, targets.get(br.finger, {}), eps)
+               for br in actuator.branches]
     if problem.objective == "fingertip_touch_spread":
-        (t_a, e_a, start_a), (t_b, e_b, start_b) = (f.touch(actuator, br) for f, br in zip((a, b), actuator.branches,
-                                                                                          strict=True))
-        s = ca.SX.sym("s")
-        program.w.append(s)
-        program.low.append(0.0)
-        program.high.append(np.inf)
-        program.start.append(1.0)
-        excursion_a, _ = a.at(r * t_b / (1 - r), r0 * start_b / (1 - r0))
-        excursion_b, _ = b.at((1 - r) * t_a / r, (1 - r0) * start_a / r0)
-        difference = (r * e_a + (1 - r) * excursion_b) - (r * excursion_a + (1 - r) * e_b)
-        program.rows.add(difference - s, -ca.inf, 0.0)
-        program.rows.add(difference + s, 0.0, ca.inf)
-        program.objective = s
-        return program, target, layout
+        _spread(program, fingers, actuator, r, free.start)
+        return program, problem.hand.targets[free.actuator], layout, None
+    tension, radius = _grasp(problem, program, fingers, actuator, r)
+    return program, tension, layout, radius
+
+
+def _spread(program: _Program, fingers, actuator, r, r0: float) -> None:
+    """The touch spread's rows and objective: |S_a - S_b| as an epigraph s (module docstring)."""
+    a, b = fingers
+    (t_a, e_a, start_a), (t_b, e_b, start_b) = (f.touch(actuator, br) for f, br in zip(fingers, actuator.branches,
+                                                                                      strict=True))
+    s = ca.SX.sym("s")
+    program.w.append(s)
+    program.low.append(0.0)
+    program.high.append(np.inf)
+    program.start.append(1.0)
+    excursion_a, _ = a.at(r * t_b / (1 - r), r0 * start_b / (1 - r0))
+    excursion_b, _ = b.at((1 - r) * t_a / r, (1 - r0) * start_a / r0)
+    difference = (r * e_a + (1 - r) * excursion_b) - (r * excursion_a + (1 - r) * e_b)
+    program.rows.add(difference - s, -ca.inf, 0.0)
+    program.rows.add(difference + s, 0.0, ca.inf)
+    program.objective = s
+
+
+def _grasp(problem: HandProblem, program: _Program, fingers, actuator, r):
+    """The grasp objectives' rows and objective: the least tension or stroke at which both fingers
+    push the grasp bound, or the most push at the actuator's limit; the actuator's force and travel
+    held. Returns the tension (an expression) and the spool radius variable (or None)."""
+    a, b = fingers
+    r0, target = problem.free.start, problem.hand.targets[actuator.name]
+    force, travel, radius = _limits(problem, actuator, program)
     for_grasp = problem.objective in ("tension", "stroke")
-    tension = ca.SX.sym("T") if for_grasp else target
+    tension = ca.SX.sym("T") if for_grasp else (target if force is None else force)
+    start_tension = target if force is None or for_grasp else (
+        actuator.cable.spool_torque_Nmm / problem.spool[2] if radius is not None else force)
     if for_grasp:
         program.w.append(tension)
         program.low.append(1e-3)
         program.high.append(1e3)
         program.start.append(target)
-    excursion_a, push_a = a.at(r * tension, r0 * target)
-    excursion_b, push_b = b.at((1 - r) * tension, (1 - r0) * target)
+    excursion_a, push_a = a.at(r * tension, r0 * start_tension)
+    excursion_b, push_b = b.at((1 - r) * tension, (1 - r0) * start_tension)
+    stroke = r * excursion_a + (1 - r) * excursion_b + actuator.compliance_mm_per_N * tension
+    if force is not None and for_grasp:  # no more than the actuator delivers
+        program.rows.add(force / tension - 1, 0.0, ca.inf)
+    if travel is not None:
+        program.rows.add(travel - stroke, 0.0, ca.inf)
     if for_grasp:
         least = problem.constraints[GRASP_KEY] * (1 + catalogue.BACKOFF)
         program.rows.add(ca.vertcat(push_a, push_b) - least, 0.0, ca.inf)
-        stroke = r * excursion_a + (1 - r) * excursion_b + actuator.compliance_mm_per_N * tension
         program.objective = tension / target if problem.objective == "tension" else stroke / 10.0
     else:
         program.objective = -(push_a + push_b) / max(1.0, target)
-    return program, tension, layout
+    return tension, radius
+
+
+def _limits(problem: HandProblem, actuator, program: _Program):
+    """The actuator's force (N) and travel (mm) as expressions (None where it states none), and
+    its spool radius as a variable where it is free (else None): a spool's force is its torque over
+    its radius, its travel its turns times its circumference."""
+    cable = actuator.cable
+    if problem.spool is None:
+        return cable.force_N, cable.travel_mm, None
+    low, high, start = problem.spool
+    radius = ca.SX.sym("spool_radius_mm")
+    program.w.append(radius)
+    program.low.append(low)
+    program.high.append(high)
+    program.start.append(start)
+    return cable.spool_torque_Nmm / radius, 2 * np.pi * radius * cable.spool_turns, radius
 
 
 def solve_hand_problem(problem: HandProblem, ipopt: dict | None = None) -> HandSolution:
@@ -263,7 +314,7 @@ def solve_hand_problem(problem: HandProblem, ipopt: dict | None = None) -> HandS
     actuator's tension where that is minimised; the optimum verified by the hand's loading."""
     start = simulate_hand(problem.hand)
     eps = ca.SX.sym("eps")
-    program, tension, layout = _build(problem, start, eps)
+    program, tension, layout, radius = _build(problem, start, eps)
     w = ca.vertcat(*program.w)
     options = {"ipopt": {**DEFAULT_IPOPT, **(ipopt or {})}, "print_time": False, "error_on_fail": False}
     solver = ca.nlpsol("tpsopt_hand", "ipopt", {"x": w, "p": eps, "f": program.objective,
@@ -271,26 +322,28 @@ def solve_hand_problem(problem: HandProblem, ipopt: dict | None = None) -> HandS
     sol, status, iterations = _relaxed(solver, np.array(program.start, dtype=float), program.low, program.high,
                                        program.rows.lbg, program.rows.ubg, lambda e: [e], EPSILONS)
     value_of = ca.Function("values", [w], [ca.vertcat(_expression(tension), program.objective,
+                                                      _expression(radius if radius is not None else 0.0),
                                                       *[u for u, _ in layout])])
     values = np.asarray(value_of(sol)).ravel()
     ratio, tension_N, objective = float(sol[0]), float(values[0]), float(values[1])
-    chosen, model = {}, {}
-    for (_, group), u in zip(layout, values[2:], strict=True):
+    chosen, model = ({"spool_radius_mm": float(values[2])} if radius is not None else {}), {}
+    for (_, group), u in zip(layout, values[3:], strict=True):
         for finger, fv in group:
             value = fv.low + (fv.high - fv.low) * float(u)
             chosen[(finger, fv.path)] = value
             model.setdefault(finger, {})[fv.target] = fv.base + fv.gain * value
     hand = with_layout(with_ratio(problem.hand, problem.free, ratio), model)
-    if problem.objective in ("tension", "stroke"):
-        hand = replace(hand, targets={**hand.targets, problem.free.actuator: tension_N})
+    if radius is not None:
+        hand = with_spool(hand, problem.free.actuator, chosen["spool_radius_mm"])
+    hand = replace(hand, targets={**hand.targets, problem.free.actuator: tension_N})
     verified = simulate_hand(hand)
     return HandSolution(problem, ratio, tension_N, status, iterations, objective, verified,
                         tuple(violations(problem, verified)), chosen)
 
 
-def _expression(tension):
-    """The actuator's tension as an expression (a number where it is not free)."""
-    return tension if isinstance(tension, ca.SX) else ca.SX(tension)
+def _expression(value):
+    """A value as an expression (a number where it is not one)."""
+    return value if isinstance(value, ca.SX) else ca.SX(value)
 
 
 def violations(problem: HandProblem, verified) -> list[str]:

@@ -62,9 +62,7 @@ def write_hand_solve(solution, folder) -> None:
 
     with output_folder(folder) as out:
         write_json(out / "summary.json", solution.summary)
-        free_tension = solution.problem.objective in ("tension", "stroke")
-        data = solution.problem.hand_data(solution.ratio, solution.layout,
-                                          solution.tension_N if free_tension else None)
+        data = solution.problem.hand_data(solution.ratio, solution.layout, solution.tension_N)
         for f in data["fingers"].values():  # a design file named from the problem's folder, from here
             if "design" in f:
                 source = Path(solution.problem.hand.source).parent / f["design"]

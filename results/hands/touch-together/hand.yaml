@@ -61,10 +61,10 @@ actuators:
     tendons:
     - finger: index
       tendon: FDP
-      ratio: 0.3246750418109297
+      ratio: 0.32467504381474455
     - finger: middle
       tendon: FDP
-      ratio: 0.6753249581890703
+      ratio: 0.6753249561852555
     tension_N_max: 40.0
     stroke_mm_max: 40.0
 object:
