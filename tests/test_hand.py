@@ -583,3 +583,20 @@ def test_a_free_spool_trades_the_actuators_force_against_its_travel():
 
     assert grasp(1.02 * radius)[0] < solution.value
     assert not grasp(0.98 * radius)[1]["limits"]["meets"]
+
+
+def test_with_friction_each_fingertip_is_held_as_the_single_fingers_pinch():
+    """An object with friction: each finger's held pinch (by tension, fingers apart) is the single
+    finger's (``tpsopt.solvers.simulation.simulate``) at its own tension, and the report says it."""
+    from tpsopt.solvers.simulation import simulate as simulate_design
+
+    data = {**_raw(TWO), "object": {**_raw(TWO)["object"], "friction": 0.5},
+            "loading": {"tension_N": {"motor": 12.0}, "steps": 80}}
+    hand = hand_from_dict(data, folder=TWO.parent)
+    result = simulate_hand(hand)
+    for f in hand.fingers:
+        single = simulate_design(hand.finger_design(f)).summary["pinch"]
+        assert result.summary["fingers"][f.name]["pinch"] == single
+    from tpsopt.output.text import format_hand_summary
+
+    assert "fingertip held by friction 0.5" in format_hand_summary(result.summary)

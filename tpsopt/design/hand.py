@@ -39,7 +39,8 @@ HAND_FILE_REQUIRED = ("fingers", "actuators")
 HAND_FINGER_KEYS = ("base_mm", "design", "finger", "pulleys", "tendons", "loads")
 ACTUATOR_BLOCK_KEYS = ("routing", "tendons", "friction", *ACTUATOR_KEYS)
 BRANCH_KEYS = ("finger", "tendon", "ratio")
-HAND_OBJECT_KEYS = {"cylinder": ("kind", "diameter_mm", "centre_mm"), "sphere": ("kind", "diameter_mm", "centre_mm")}
+HAND_OBJECT_KEYS = {"cylinder": ("kind", "diameter_mm", "centre_mm", "friction"),
+                    "sphere": ("kind", "diameter_mm", "centre_mm", "friction")}
 HAND_LOADING_KEYS = ("control", "tension_N", "stroke_mm", "steps")
 MAX_FINGERS = 5
 RATIO_SUM_TOLERANCE = 1e-9
@@ -82,6 +83,7 @@ class HandObject:
     kind: str
     diameter_mm: float
     centre_mm: tuple[float, ...]
+    friction: float = 0.0  # Coulomb's coefficient: with it, each fingertip's held pinch (by tension)
 
     def section(self, z_mm: float) -> tuple[float, float, float] | None:
         """Its section in the plane z = z_mm: (x, y, diameter) in mm, or None if the plane misses it."""
@@ -154,7 +156,8 @@ class Hand:
         if section is None:
             return None
         x, y, d = section
-        return GraspedObject("cylinder", x - finger.base_mm[0], y - finger.base_mm[1], diameter_mm=d)
+        return GraspedObject("cylinder", x - finger.base_mm[0], y - finger.base_mm[1], diameter_mm=d,
+                             friction=self.grasped.friction)
 
 
 def _read_finger(name: str, data, folder: Path) -> HandFinger:
@@ -242,11 +245,11 @@ def _read_object(data) -> HandObject | None:
     if not isinstance(data, dict):
         raise ConfigError("object", f"must be a cylinder or a sphere {{kind: ...}}; got {show(data)}")
     kind = _choice(data.get("kind"), "object.kind", tuple(HAND_OBJECT_KEYS))
-    check_keys(data, "object", HAND_OBJECT_KEYS[kind], required=HAND_OBJECT_KEYS[kind])
+    check_keys(data, "object", HAND_OBJECT_KEYS[kind], required=HAND_OBJECT_KEYS[kind][:3])
     count = 2 if kind == "cylinder" else 3
     centre = numbers(data["centre_mm"], "object.centre_mm", count, minimum=-500.0, maximum=500.0)
     return HandObject(kind, number(data["diameter_mm"], "object.diameter_mm", positive=True, maximum=500.0),
-                      tuple(centre))
+                      tuple(centre), number(data.get("friction", 0.0), "object.friction", within="friction"))
 
 
 def _read_loading(data, actuators: dict) -> tuple[str, dict, int]:

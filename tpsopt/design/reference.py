@@ -447,17 +447,22 @@ def _hand_actuator() -> Key:
                                  default="required"), friction, *cable.keys], required=("routing", "tendons"))
 
 
+def _hand_friction() -> Key:
+    return ranged("friction", "Coulomb coefficient on the object: with it, by tension, each fingertip's held pinch "
+                  "(the single finger's, in its plane) is reported", "friction", default="0")
+
+
 def _hand_object() -> Key:
     kinds = hand_file.HAND_OBJECT_KEYS
     cylinder = mapping("object (cylinder)", "a cylinder whose axis runs across the hand (z)", kinds["cylinder"], [
         Key("kind", "cylinder", "choice", choices=("cylinder",)),
         Key("diameter_mm", "its diameter", unit="mm", low=0.0, high=500.0, example=60.0),
-        _point("centre_mm", "its axis (x, y) in the hand's frame")], required=kinds["cylinder"])
+        _point("centre_mm", "its axis (x, y) in the hand's frame"), _hand_friction()], required=kinds["cylinder"][:3])
     sphere = mapping("object (sphere)", "a ball", kinds["sphere"], [
         Key("kind", "sphere", "choice", choices=("sphere",)),
         Key("diameter_mm", "its diameter", unit="mm", low=0.0, high=500.0, example=80.0),
         Key("centre_mm", "its centre (x, y, z) in the hand's frame", "numbers", unit="mm", count=3, low=-500.0,
-            high=500.0)], required=kinds["sphere"])
+            high=500.0), _hand_friction()], required=kinds["sphere"][:3])
     return Key("object", "what the fingers close on, held by its support", "any", keys=(cylinder, sphere))
 
 

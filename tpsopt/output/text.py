@@ -122,6 +122,14 @@ def _hand_finger_lines(name: str, f: dict) -> list[str]:
                                                                      touch["stroke_mm"].items())
                  if touch else "never touches the object")
         lines.append(f"    pushes {f['grasp_force_N']:.3f} N on the object; {where}")
+    held = f.get("pinch")
+    if held:
+        verdict = (f"holds to {held['end_N']:.3g} N ({held['fingertip_normal_N']:.3g} N normal, friction needed "
+                   f"{held['friction_needed']:.3g})" if held["holds"] else
+                   f"slips at {held['slips_at_N']:.4g} N" if held["slips_at_N"] is not None else
+                   f"lifts off at {held['lifts_off_at_N']:.4g} N" if held["lifts_off_at_N"] is not None else
+                   f"stops: {held['failure']}")
+        lines.append(f"    fingertip held by friction {held['friction']:g} from {held['onset_N']:.4g} N: {verdict}")
     return lines
 
 

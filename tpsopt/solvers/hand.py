@@ -88,6 +88,7 @@ class HandRun:
         self.targets = np.array([hand.targets[a] for a in self.actuators])
         self.compliance = np.array([a.compliance_mm_per_N for a in hand.actuators])
         self.length0 = np.zeros(sum(len(f.layout.tendons) for f in self.fingers))
+        self.pinches = {}  # finger -> its held pinch's summary (by tension, with friction)
 
     @cached_property
     def _coupled(self):
@@ -252,6 +253,10 @@ def _by_tension(run: HandRun, z0):
     locking = []
     for f in run.fingers:
         result = simulate(f.design)
+        if f.design.grasped is not None and f.design.grasped.friction > 0 and not result.failure:
+            from tpsopt.solvers.pinch import pinch  # the fingertip held where it touched, by friction
+
+            run.pinches[f.name] = pinch(result).summary
         keep = [k for k, e in enumerate(result.events) if e in ("start", "step")]
         tracks.append((result, keep))
         if len(keep) < count:

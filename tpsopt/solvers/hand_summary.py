@@ -69,6 +69,8 @@ def _finger_entry(result, f, touch) -> dict:
              "tensions_N": {t.name: float(y[f"tension_{t.name}_N"][k]) for t in f.layout.tendons},
              "excursion_mm": {t.name: float(y[f"excursion_{t.name}_mm"][k]) for t in f.layout.tendons},
              "locks": _locks(result, f)}
+    if f.name in result.run.pinches:
+        entry["pinch"] = result.run.pinches[f.name]
     if f.layout.contact:
         entry["contacts_N"] = {p: float(y[f"contact_force_{p}_N"][k]) for p in PHALANGES}
         entry["grasp_force_N"] = float(y["grasp_force_N"][k])
