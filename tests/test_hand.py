@@ -318,7 +318,8 @@ def test_the_differential_ratio_is_solved_so_that_the_fingertips_touch_together(
     assert main(["solve", str(TOUCH), "--out", str(out), "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["verified"] and summary["solver"]["converged"] and not summary["violations"]
-    ratio = summary["ratio"]["value"]
+    ratio = summary["ratios"]["values"][0]
+    assert sum(summary["ratios"]["values"]) == pytest.approx(1.0, abs=1e-12)
     assert 0.2 < ratio < 0.5 and summary["verified_value"] < 1e-3
     problem = load_hand_problem(TOUCH)
     assert abs(_signed_spread(problem, 0.5)) > 3.0
@@ -368,7 +369,7 @@ def test_bad_hand_problems_are_refused_in_one_line(change, message, tmp_path, ca
     assert not (tmp_path / "out").exists()
 
 
-def test_a_free_ratio_needs_a_two_tendon_differential(tmp_path, capsys):
+def test_a_free_ratio_needs_a_differential(tmp_path, capsys):
     import yaml
 
     data = _raw(TOUCH)
@@ -376,7 +377,7 @@ def test_a_free_ratio_needs_a_two_tendon_differential(tmp_path, capsys):
     path = tmp_path / "problem.yaml"
     path.write_text(yaml.safe_dump(data))
     assert main(["solve", str(path)]) == 2
-    assert "only the first tendon of a two-tendon differential may be free" in capsys.readouterr().err
+    assert "free ratios are a differential's (routing: differential)" in capsys.readouterr().err
     assert main(["simulate", str(TOUCH)]) == 2
     assert "this is a hand problem, for `python -m tpsopt solve" in capsys.readouterr().err
 
@@ -432,7 +433,7 @@ def test_the_most_grasp_force_at_the_actuators_tension_is_solved():
     assert solution.tension_N == 40.0
     assert best == pytest.approx(sum(_pushes(problem, solution.ratio, 40.0)), abs=1e-9)
     for ratio in (0.5, solution.ratio - 0.01, solution.ratio + 0.01):  # within the free bounds
-        if problem.free.low <= ratio <= problem.free.high:
+        if problem.free.low[0] <= ratio <= problem.free.high[0]:
             assert sum(_pushes(problem, ratio, 40.0)) <= best + 1e-6
 
 
@@ -600,3 +601,35 @@ def test_with_friction_each_fingertip_is_held_as_the_single_fingers_pinch():
     from tpsopt.output.text import format_hand_summary
 
     assert "fingertip held by friction 0.5" in format_hand_summary(result.summary)
+
+
+def test_three_fingers_on_one_whiffletree_touch_together():
+    """Index, middle (spastic) and ring on one differential, its three ratios free (summing to 1):
+    solved so that the three fingertips touch the cylinder at one stroke of the motor; the loading
+    at the solved ratios has the three touches within 1e-3 mm of stroke, where even ratios leave
+    them more than 1 mm apart."""
+    from pathlib import Path
+
+    from tpsopt.design.hand import read_hand_problem, with_ratio
+    from tpsopt.optimize.hand_program import solve_hand_problem
+
+    data = _raw(TOUCH)
+    data["fingers"]["ring"] = {**copy.deepcopy(data["fingers"]["index"]), "base_mm": [0.0, 0.0, 42.0]}
+    data["fingers"]["ring"]["finger"] = {"hand": {"length_mm": 182.0}, "digit": "ring",
+                                         "extension_limits_deg": [0, 0, 0]}
+    free = {"free": [0.15, 0.6], "start": 1 / 3}
+    data["actuators"]["motor"]["tendons"] = [{"finger": f, "tendon": "FDP", "ratio": dict(free)}
+                                             for f in ("index", "middle", "ring")]
+    problem = read_hand_problem(data, folder=Path(TOUCH).parent)
+    solution = solve_hand_problem(problem)
+    assert solution.summary["verified"], solution.violations
+    assert sum(solution.ratios) == pytest.approx(1.0, abs=1e-9) and solution.value < 1e-3
+
+    def touches(ratios):
+        s = simulate_hand(with_ratio(problem.hand, problem.free, ratios)).summary["fingers"]
+        return [s[f]["fingertip_touch"]["stroke_mm"]["motor"] for f in ("index", "middle", "ring")]
+
+    at_optimum = touches(solution.ratios)
+    assert max(at_optimum) - min(at_optimum) < 1e-3
+    even = touches((1 / 3, 1 / 3, 1 / 3))
+    assert max(even) - min(even) > 1.0

@@ -302,12 +302,17 @@ def read_hand(data, *, name="hand", source="", folder: Path = Path(".")) -> Hand
 
 @dataclass(frozen=True)
 class FreeRatio:
-    """A two-tendon differential's free ratio: its first tendon's share r (the second's 1 - r)."""
+    """A differential's ratios, per tendon its bounds and start (a fixed one: low = high); they
+    sum to 1."""
 
     actuator: str
-    low: float
-    high: float
-    start: float
+    low: tuple[float, ...]
+    high: tuple[float, ...]
+    start: tuple[float, ...]
+
+    @property
+    def free(self) -> bool:
+        return any(lo < hi for lo, hi in zip(self.low, self.high, strict=True))
 
 
 @dataclass(frozen=True)
@@ -333,10 +338,10 @@ class HandProblem:
         paths = list(dict.fromkeys(fv.path for _, fv in self.layout))
         return [[item for item in self.layout if item[1].path == p] for p in paths]
 
-    def hand_data(self, ratio: float, values: dict | None = None, tension_N: float | None = None) -> dict:
-        """The hand file's keys with the free differential's ratios r and 1 - r, the layout's
-        values (by (finger, path), in their keys' units) and, where given, the differential's
-        actuator's final tension (N): a hand file."""
+    def hand_data(self, ratios, values: dict | None = None, tension_N: float | None = None) -> dict:
+        """The hand file's keys with the differential's ratios (per tendon), the layout's values
+        (by (finger, path), in their keys' units) and, where given, the differential's actuator's
+        final tension (N): a hand file."""
         import copy
 
         data = copy.deepcopy(self.data)
@@ -345,8 +350,8 @@ class HandProblem:
         if "spool_radius_mm" in (values or {}):
             data["actuators"][self.free.actuator]["spool"]["radius_mm"] = values["spool_radius_mm"]
             values = {k: v for k, v in values.items() if k != "spool_radius_mm"}
-        tendons = data["actuators"][self.free.actuator]["tendons"]
-        tendons[0]["ratio"], tendons[1]["ratio"] = ratio, 1 - ratio
+        for tendon, ratio in zip(data["actuators"][self.free.actuator]["tendons"], ratios, strict=True):
+            tendon["ratio"] = ratio
         for (finger, path), value in (values or {}).items():
             parts = keypaths.parse(path)
             node = data["fingers"][finger]
@@ -390,7 +395,7 @@ def read_hand_problem(data, *, name="hand", source="", folder: Path = Path("."))
 
 def _check_free(free: FreeRatio, layout, spool, objective: str) -> None:
     """At least one free value; a free spool only where the objective uses the actuator's limits."""
-    if free.low == free.high and not layout and spool is None:
+    if not free.free and not layout and spool is None:
         raise ConfigError("", "no free value: free the differential's ratio ({free: [low, high]} on its first "
                           "tendon), a finger's pulley or insertion, or its actuator's spool.radius_mm")
     if spool is not None and objective == "fingertip_touch_spread":
@@ -494,53 +499,70 @@ def _read_bounds(constraints) -> dict:
 
 
 def _free_ratio(data) -> tuple[dict, FreeRatio]:
-    """The data with the free ratio at its start (the other tendon's 1 - start), and the ratio;
-    without a free ratio, the hand's one two-tendon differential's, fixed (low = high)."""
+    """The data with the differential's ratios at their starts, and the ratios: each tendon's
+    ``ratio`` a number (fixed) or ``{free: [low, high], start}``, the starts summing to 1; with two
+    tendons the second's may be left out (1 less the first's). Without a free ratio, the hand's one
+    differential, fixed."""
     import copy
 
     actuators = data.get("actuators") if isinstance(data.get("actuators"), dict) else {}
-    found = []
-    for name, block in actuators.items():
-        tendons = block.get("tendons") if isinstance(block, dict) else None
-        found += [(name, k) for k, branch in enumerate(tendons if isinstance(tendons, list) else [])
-                  if isinstance(branch, dict) and isinstance(branch.get("ratio"), dict)]
+    found = sorted({name for name, block in actuators.items() if isinstance(block, dict)
+                    for branch in (block.get("tendons") if isinstance(block.get("tendons"), list) else [])
+                    if isinstance(branch, dict) and isinstance(branch.get("ratio"), dict)})
     if not found:
         return data, _fixed_ratio(actuators)
     if len(found) != 1:
-        raise ConfigError("actuators", "a hand problem frees one differential's ratio: its first tendon's "
-                          f"ratio: {{free: [low, high], start: r}}; found {len(found)} free values")
-    (name, k), = found
+        raise ConfigError("actuators", f"a hand problem frees one differential's ratios; found free ratios on "
+                          f"{', '.join(found)}")
+    name = found[0]
     where = f"actuators.{name}.tendons"
     tendons = data["actuators"][name]["tendons"]
-    if data["actuators"][name].get("routing") != "differential" or len(tendons) != 2 or k != 0:
-        raise ConfigError(f"{where}[{k}].ratio", "only the first tendon of a two-tendon differential may be free "
-                          "(the second's ratio is 1 less the first's)")
-    if "ratio" in tendons[1]:
-        raise ConfigError(f"{where}[1].ratio", "follows from the free ratio (1 less it): remove it")
-    node = tendons[0]["ratio"]
-    check_keys(node, f"{where}[0].ratio", ("free", "start"), required=("free",))
-    low, high = numbers(node["free"], f"{where}[0].ratio.free", 2, positive=True, maximum=1.0)
-    if not low < high < 1:
-        raise ConfigError(f"{where}[0].ratio.free", f"needs 0 < low < high < 1; got [{low:g}, {high:g}]")
-    start = number(node.get("start", (low + high) / 2), f"{where}[0].ratio.start", minimum=low, maximum=high)
+    if data["actuators"][name].get("routing") != "differential":
+        raise ConfigError(f"{where}", "free ratios are a differential's (routing: differential)")
+    bounds = [_ratio_bounds(branch, f"{where}[{k}].ratio") for k, branch in enumerate(tendons)]
+    if len(tendons) == 2 and bounds[1] is None and bounds[0][0] < bounds[0][1]:  # the second: 1 less the first
+        low, high, start = bounds[0]
+        bounds[1] = (1 - high, 1 - low, 1 - start)
+    if any(b is None for b in bounds):
+        k = bounds.index(None)
+        raise ConfigError(f"{where}[{k}].ratio", "is required: a number (fixed) or {free: [low, high], start}")
+    low, high, start = (tuple(b[i] for b in bounds) for i in range(3))
+    if abs(sum(start) - 1) > RATIO_SUM_TOLERANCE:
+        raise ConfigError(where, f"the ratios' starts must sum to 1; they sum to {sum(start):.6g}")
+    if sum(low) > 1 + RATIO_SUM_TOLERANCE or sum(high) < 1 - RATIO_SUM_TOLERANCE:
+        raise ConfigError(where, f"no ratios within their bounds sum to 1 (the lows sum to {sum(low):.6g}, the "
+                          f"highs to {sum(high):.6g})")
     plain = copy.deepcopy(data)
-    plain["actuators"][name]["tendons"][0]["ratio"] = start
-    plain["actuators"][name]["tendons"][1]["ratio"] = 1 - start
+    for k, value in enumerate(start):
+        plain["actuators"][name]["tendons"][k]["ratio"] = value
     return plain, FreeRatio(name, low, high, start)
 
 
+def _ratio_bounds(branch, where: str) -> tuple[float, float, float] | None:
+    """A tendon's ratio as (low, high, start): a number fixed, or a free one; None where absent."""
+    node = branch.get("ratio") if isinstance(branch, dict) else None
+    if node is None:
+        return None
+    if not isinstance(node, dict):
+        value = number(node, where, positive=True, maximum=1.0)
+        return value, value, value
+    check_keys(node, where, ("free", "start"), required=("free",))
+    low, high = numbers(node["free"], f"{where}.free", 2, positive=True, maximum=1.0)
+    if not low < high < 1:
+        raise ConfigError(f"{where}.free", f"needs 0 < low < high < 1; got [{low:g}, {high:g}]")
+    return low, high, number(node.get("start", (low + high) / 2), f"{where}.start", minimum=low, maximum=high)
+
+
 def _fixed_ratio(actuators: dict) -> FreeRatio:
-    """The hand's one two-tendon differential, its ratio fixed (for free layouts alone)."""
-    pairs = [(name, block["tendons"]) for name, block in actuators.items() if isinstance(block, dict)
-             and block.get("routing") == "differential" and isinstance(block.get("tendons"), list)
-             and len(block["tendons"]) == 2]
-    if len(pairs) != 1:
-        raise ConfigError("actuators", f"a hand problem is about one two-tendon differential; the hand has "
-                          f"{len(pairs)}")
-    (name, tendons), = pairs
-    ratio = number(tendons[0].get("ratio") if isinstance(tendons[0], dict) else None,
-                   f"actuators.{name}.tendons[0].ratio", positive=True, maximum=1.0)
-    return FreeRatio(name, ratio, ratio, ratio)
+    """The hand's one differential, its ratios fixed (for free layouts or a spool alone)."""
+    found = [(name, block["tendons"]) for name, block in actuators.items() if isinstance(block, dict)
+             and block.get("routing") == "differential" and isinstance(block.get("tendons"), list)]
+    if len(found) != 1:
+        raise ConfigError("actuators", f"a hand problem is about one differential; the hand has {len(found)}")
+    (name, tendons), = found
+    ratios = tuple(number(t.get("ratio") if isinstance(t, dict) else None, f"actuators.{name}.tendons[{k}].ratio",
+                          positive=True, maximum=1.0) for k, t in enumerate(tendons))
+    return FreeRatio(name, ratios, ratios, ratios)
 
 
 def with_spool(hand: Hand, actuator: str, radius_mm: float) -> Hand:
@@ -556,12 +578,13 @@ def with_layout(hand: Hand, targets: dict) -> Hand:
     return replace(hand, fingers=fingers)
 
 
-def with_ratio(hand: Hand, free: FreeRatio, ratio: float) -> Hand:
-    """The hand with the free differential's ratios r and 1 - r."""
+def with_ratio(hand: Hand, free: FreeRatio, ratios) -> Hand:
+    """The hand with the differential's ratios (one per tendon; with two, a number r stands for
+    r and 1 - r)."""
+    ratios = (ratios, 1 - ratios) if isinstance(ratios, int | float) else tuple(ratios)
     actuators = []
     for a in hand.actuators:
         if a.name == free.actuator:
-            ratios = (ratio, 1 - ratio)
             a = replace(a, ratios=ratios, branches=tuple(replace(b, tension_factor=r, stroke_weight=r)
                                                          for b, r in zip(a.branches, ratios, strict=True)))
         actuators.append(a)

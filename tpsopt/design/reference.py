@@ -430,7 +430,8 @@ def _hand_actuator() -> Key:
     branch = mapping("tendons[]", "a tendon it drives", hand_file.BRANCH_KEYS, [
         Key("finger", "the finger's name (a key of fingers)", "string", default="required"),
         Key("tendon", "its tendon", "choice", choices=TENDONS, default="required"),
-        Key("ratio", "with a differential: this tendon's share of the actuator's tension (the ratios sum to 1)",
+        Key("ratio", "with a differential: this tendon's share of the actuator's tension (the ratios sum to 1; in a "
+            "hand problem it may be free, and with two tendons the second's left out)",
             low=0.0, high=1.0, default="required with a differential")], required=("finger", "tendon"))
     friction = mapping("friction", "a series routing's friction at each transfer from one finger to the next "
                        "(capstan: the tension falls by exp(-mu theta))", ("coefficient", "wrap_deg"), [
@@ -487,9 +488,9 @@ def hand_keys() -> list[Key]:
                _hand_object(), loading]
     objectives = catalogue.HAND_OBJECTIVES.values()
     problem = [
-        mapping("objective", "a hand problem's objective (solve): its free values are one two-tendon "
-                "differential's ratio (its first tendon's: {free: [low, high], start}) and its fingers' pulley and "
-                "insertion values", ("minimize", "maximize"), [
+        mapping("objective", "a hand problem's objective (solve): its free values are one differential's "
+                "ratios (a tendon's: {free: [low, high], start}), its fingers' pulley and insertion values and its "
+                "actuator's spool radius", ("minimize", "maximize"), [
                     Key(sense, f"the quantity to {sense}", "choice", choices=tuple(
                         o.name for o in objectives if o.sense == sense) or ("",))
                     for sense in ("minimize", "maximize")]),

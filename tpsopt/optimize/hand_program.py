@@ -1,26 +1,28 @@
-"""A hand problem solved (``solve HAND-PROBLEM.yaml``): a two-tendon differential's ratio (and
-with ``minimize: tension`` its actuator's tension) chosen by IPOPT with CasADi's exact
-derivatives, then verified by the hand's loading.
+"""A hand problem solved (``solve HAND-PROBLEM.yaml``): a differential's ratios, its fingers'
+pulley and insertion values, its actuator's spool radius (and with ``minimize: tension`` or
+``stroke`` its tension) chosen by IPOPT with CasADi's exact derivatives, then verified by the
+hand's loading.
 
-By tension a finger's state depends on its own tendon's tension alone. With ratios r and 1 - r
-on the actuator's tension T, finger a's tendon carries r T and b's (1 - r) T; the program's
-unknowns are r (and T), the two fingers' equilibria at those tensions (each as the single-finger
-program's rows, ``tpsopt.optimize.program.equilibrium_constraints``, complementarities relaxed
-and driven to 1e-9) and, for the touch spread, an epigraph. The objectives
-(``tpsopt.design.requirements.HAND_OBJECTIVES``):
+By tension a finger's state depends on its own tendon's tension alone. With ratios r_i (summing
+to 1) on the actuator's tension T, finger i's tendon carries r_i T; the program's unknowns are
+the r_i (and T), the free layout values (scaled to [0, 1]; each finger's parameters their
+expressions), each finger's rest state (its joint angles the loading's unloaded ones) and its
+equilibria at the tensions the objective needs (each as the single-finger program's rows,
+``tpsopt.optimize.program.equilibrium_constraints``, complementarities relaxed and driven to
+1e-9). The objectives (``tpsopt.design.requirements.HAND_OBJECTIVES``):
 
-- ``fingertip_touch_spread``: finger f's fingertip first touches the object at a tension t_f of
-  its own whatever the ratio (found once by the loading), its tendon then shortened by e_f. The
-  actuator's strokes at the two touches are S_a = r e_a + (1 - r) (L0_b - L_b(x_b)), x_b the
-  equilibrium of b at (1 - r) t_a / r, and S_b = r (L0_a - L_a(x_a)) + (1 - r) e_b, x_a that of a
-  at r t_b / (1 - r); the program minimises |S_a - S_b|.
-- ``tension``: the least T at which each finger pushes on the object at least ``grasp_force_N_min``
-  (a required bound), the equilibria at r T and (1 - r) T; ``stroke``: the least actuator stroke
-  r e_a + (1 - r) e_b + c T there (c its cable's compliance);
-- ``grasp_force``: the most total push of the two fingers at the actuator's final tension.
+- ``fingertip_touch_spread``: finger i's fingertip first touches the object at a tension t_i of
+  its own (an unknown, with the touch state: the distal phalanx's gap and push both zero); the
+  actuator's tension is then t_i / r_i and its stroke S_i = sum_j r_j e_j, e_j finger j's
+  excursion at r_j t_i / r_i; the program minimises max S - min S.
+- ``tension`` / ``stroke``: the least T, or stroke sum r_i e_i + c T, at which each finger pushes
+  on the object at least ``grasp_force_N_min`` (a required bound);
+- ``grasp_force``: the most total push at the actuator's limit (its force; with a travel, the
+  stroke within it).
 
+The actuator's force and travel are held (a free spool's: torque over radius, 2 pi r turns).
 The hand's loading at the optimum verifies it: its values are the reported ones, with every
-bound on every finger (``violations``).
+bound on every finger and the actuator's limits (``violations``).
 """
 
 from __future__ import annotations
@@ -53,7 +55,7 @@ class HandSolution:
     it violates."""
 
     problem: HandProblem
-    ratio: float
+    ratios: tuple[float, ...]
     tension_N: float
     status: str
     iterations: int
@@ -67,6 +69,11 @@ class HandSolution:
         return self.status in SUCCESS
 
     @property
+    def ratio(self) -> float:
+        """The first tendon's ratio (with two tendons the second's is 1 less it)."""
+        return self.ratios[0]
+
+    @property
     def value(self) -> float:
         """The objective as the verifying loading measures it (mm or N)."""
         return objective_value(self.problem, self.verified)
@@ -76,8 +83,9 @@ class HandSolution:
         free, objective = self.problem.free, catalogue.HAND_OBJECTIVES[self.problem.objective]
         return {"name": self.problem.hand.name, "objective": {self.problem.sense: self.problem.objective},
                 "unit": objective.unit,
-                "ratio": {"actuator": free.actuator, "value": self.ratio, "bounds": [free.low, free.high],
-                          "start": free.start},
+                "ratios": {"actuator": free.actuator, "values": list(self.ratios),
+                           "bounds": [list(b) for b in zip(free.low, free.high, strict=True)],
+                           "start": list(free.start)},
                 "tension_N": self.tension_N,
                 "layout": {(f"actuators.{free.actuator}.spool.radius_mm" if key == "spool_radius_mm" else
                             f"fingers.{key[0]}.{key[1]}"): v for key, v in self.layout.items()},
@@ -227,12 +235,14 @@ def _start_fraction(problem: HandProblem, group) -> float:
 
 
 def _build(problem: HandProblem, start, eps):
-    """The program of the problem's objective: with the actuator's tension (symbolic where free),
-    the layout variables and the spool's radius (a variable where free, else None)."""
+    """The program of the problem's objective: the ratios r (one per tendon, summing to 1), the
+    actuator's tension (symbolic where free), the layout variables and the spool's radius (a
+    variable where free, else None)."""
     free = problem.free
     actuator = next(a for a in problem.hand.actuators if a.name == free.actuator)
-    r = ca.SX.sym("r")
-    program = _Program([r], [free.low], [free.high], [free.start], None, Rows())
+    r = ca.SX.sym("r", len(free.start))
+    program = _Program([r], list(free.low), list(free.high), list(free.start), None, Rows())
+    program.rows.add(ca.sum1(r) - 1, 0.0, 0.0)
     targets, layout = _layout_variables(problem, program)
     fingers = [_Finger(program, start, _finger(start, br.finger), br.tendon, targets.get(br.finger, {}), eps)
                for br in actuator.branches]
@@ -243,29 +253,32 @@ def _build(problem: HandProblem, start, eps):
     return program, tension, layout, radius
 
 
-def _spread(program: _Program, fingers, actuator, r, r0: float) -> None:
-    """The touch spread's rows and objective: |S_a - S_b| as an epigraph s (module docstring)."""
-    a, b = fingers
-    (t_a, e_a, start_a), (t_b, e_b, start_b) = (f.touch(actuator, br) for f, br in zip(fingers, actuator.branches,
-                                                                                      strict=True))
-    s = ca.SX.sym("s")
-    program.w.append(s)
-    program.low.append(0.0)
-    program.high.append(np.inf)
-    program.start.append(1.0)
-    excursion_a, _ = a.at(r * t_b / (1 - r), r0 * start_b / (1 - r0))
-    excursion_b, _ = b.at((1 - r) * t_a / r, (1 - r0) * start_a / r0)
-    difference = (r * e_a + (1 - r) * excursion_b) - (r * excursion_a + (1 - r) * e_b)
-    program.rows.add(difference - s, -ca.inf, 0.0)
-    program.rows.add(difference + s, 0.0, ca.inf)
-    program.objective = s
+def _spread(program: _Program, fingers, actuator, r, r0) -> None:
+    """The touch spread's rows and objective: finger i's fingertip touches at its own tension
+    t_i, the actuator's then t_i / r_i; there the actuator's stroke is S_i = sum_j r_j e_j, e_j
+    finger j's excursion at r_j t_i / r_i (its touch's, e_i, for j = i). The spread max S - min S
+    is minimised as an epigraph (``high`` and ``low`` bounds on every S_i)."""
+    touches = [f.touch(actuator, br) for f, br in zip(fingers, actuator.branches, strict=True)]
+    high, low = ca.SX.sym("S_high"), ca.SX.sym("S_low")
+    program.w += [high, low]
+    program.low += [-np.inf, -np.inf]
+    program.high += [np.inf, np.inf]
+    program.start += [0.0, 0.0]
+    for i, (t_i, e_i, start_i) in enumerate(touches):
+        stroke = r[i] * e_i
+        for j, f in enumerate(fingers):
+            if j != i:
+                excursion, _ = f.at(r[j] * t_i / r[i], r0[j] * start_i / r0[i])
+                stroke = stroke + r[j] * excursion
+        program.rows.add(high - stroke, 0.0, ca.inf)
+        program.rows.add(stroke - low, 0.0, ca.inf)
+    program.objective = high - low
 
 
 def _grasp(problem: HandProblem, program: _Program, fingers, actuator, r):
-    """The grasp objectives' rows and objective: the least tension or stroke at which both fingers
-    push the grasp bound, or the most push at the actuator's limit; the actuator's force and travel
-    held. Returns the tension (an expression) and the spool radius variable (or None)."""
-    a, b = fingers
+    """The grasp objectives' rows and objective: the least tension or stroke at which every finger
+    pushes the grasp bound, or the most push at the actuator's limit; the actuator's force and
+    travel held. Returns the tension (an expression) and the spool radius variable (or None)."""
     r0, target = problem.free.start, problem.hand.targets[actuator.name]
     force, travel, radius = _limits(problem, actuator, program)
     for_grasp = problem.objective in ("tension", "stroke")
@@ -277,19 +290,19 @@ def _grasp(problem: HandProblem, program: _Program, fingers, actuator, r):
         program.low.append(1e-3)
         program.high.append(1e3)
         program.start.append(target)
-    excursion_a, push_a = a.at(r * tension, r0 * start_tension)
-    excursion_b, push_b = b.at((1 - r) * tension, (1 - r0) * start_tension)
-    stroke = r * excursion_a + (1 - r) * excursion_b + actuator.compliance_mm_per_N * tension
+    at = [f.at(r[i] * tension, r0[i] * start_tension) for i, f in enumerate(fingers)]
+    stroke = sum(r[i] * excursion for i, (excursion, _) in enumerate(at)) + actuator.compliance_mm_per_N * tension
+    pushes = [push for _, push in at]
     if force is not None and for_grasp:  # no more than the actuator delivers
         program.rows.add(force / tension - 1, 0.0, ca.inf)
     if travel is not None:
         program.rows.add(travel - stroke, 0.0, ca.inf)
     if for_grasp:
         least = problem.constraints[GRASP_KEY] * (1 + catalogue.BACKOFF)
-        program.rows.add(ca.vertcat(push_a, push_b) - least, 0.0, ca.inf)
+        program.rows.add(ca.vertcat(*pushes) - least, 0.0, ca.inf)
         program.objective = tension / target if problem.objective == "tension" else stroke / 10.0
     else:
-        program.objective = -(push_a + push_b) / max(1.0, target)
+        program.objective = -sum(pushes) / max(1.0, target)
     return tension, radius
 
 
@@ -325,19 +338,20 @@ def solve_hand_problem(problem: HandProblem, ipopt: dict | None = None) -> HandS
                                                       _expression(radius if radius is not None else 0.0),
                                                       *[u for u, _ in layout])])
     values = np.asarray(value_of(sol)).ravel()
-    ratio, tension_N, objective = float(sol[0]), float(values[0]), float(values[1])
+    ratios = tuple(float(v) for v in sol[: len(problem.free.start)])
+    tension_N, objective = float(values[0]), float(values[1])
     chosen, model = ({"spool_radius_mm": float(values[2])} if radius is not None else {}), {}
     for (_, group), u in zip(layout, values[3:], strict=True):
         for finger, fv in group:
             value = fv.low + (fv.high - fv.low) * float(u)
             chosen[(finger, fv.path)] = value
             model.setdefault(finger, {})[fv.target] = fv.base + fv.gain * value
-    hand = with_layout(with_ratio(problem.hand, problem.free, ratio), model)
+    hand = with_layout(with_ratio(problem.hand, problem.free, ratios), model)
     if radius is not None:
         hand = with_spool(hand, problem.free.actuator, chosen["spool_radius_mm"])
     hand = replace(hand, targets={**hand.targets, problem.free.actuator: tension_N})
     verified = simulate_hand(hand)
-    return HandSolution(problem, ratio, tension_N, status, iterations, objective, verified,
+    return HandSolution(problem, ratios, tension_N, status, iterations, objective, verified,
                         tuple(violations(problem, verified)), chosen)
 
 

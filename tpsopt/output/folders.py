@@ -62,7 +62,7 @@ def write_hand_solve(solution, folder) -> None:
 
     with output_folder(folder) as out:
         write_json(out / "summary.json", solution.summary)
-        data = solution.problem.hand_data(solution.ratio, solution.layout, solution.tension_N)
+        data = solution.problem.hand_data(solution.ratios, solution.layout, solution.tension_N)
         for f in data["fingers"].values():  # a design file named from the problem's folder, from here
             if "design" in f:
                 source = Path(solution.problem.hand.source).parent / f["design"]

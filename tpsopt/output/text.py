@@ -83,10 +83,10 @@ def format_hand_summary(summary: dict) -> str:
 def format_hand_solve(summary: dict) -> str:
     """A solved hand problem (``solve HAND-PROBLEM.yaml``): the ratio, IPOPT's status, the spread
     the program and the verifying loading found, and what the loading violates."""
-    r, solver = summary["ratio"], summary["solver"]
-    lines = [summary["name"],
-             f"  {r['actuator']}'s ratio {r['value']:.6f} (the second tendon's {1 - r['value']:.6f}; free in "
-             f"[{r['bounds'][0]:g}, {r['bounds'][1]:g}], from {r['start']:g})",
+    r, solver = summary["ratios"], summary["solver"]
+    ratios = ", ".join(f"{v:.6f}" + (f" (in [{lo:g}, {hi:g}], from {s:g})" if lo < hi else " (fixed)")
+                       for v, (lo, hi), s in zip(r["values"], r["bounds"], r["start"], strict=True))
+    lines = [summary["name"], f"  {r['actuator']}'s ratios {ratios}",
              f"  IPOPT {solver['status']} in {solver['iterations']} iterations"]
     (sense, name), = summary["objective"].items()
     if name in ("tension", "stroke"):
