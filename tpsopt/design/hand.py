@@ -506,15 +506,9 @@ def _free_ratio(data) -> tuple[dict, FreeRatio]:
     import copy
 
     actuators = data.get("actuators") if isinstance(data.get("actuators"), dict) else {}
-    found = sorted({name for name, block in actuators.items() if isinstance(block, dict)
-                    for branch in (block.get("tendons") if isinstance(block.get("tendons"), list) else [])
-                    if isinstance(branch, dict) and isinstance(branch.get("ratio"), dict)})
-    if not found:
+    name = _free_actuator(actuators)
+    if name is None:
         return data, _fixed_ratio(actuators)
-    if len(found) != 1:
-        raise ConfigError("actuators", f"a hand problem frees one differential's ratios; found free ratios on "
-                          f"{', '.join(found)}")
-    name = found[0]
     where = f"actuators.{name}.tendons"
     tendons = data["actuators"][name]["tendons"]
     if data["actuators"][name].get("routing") != "differential":
@@ -527,15 +521,30 @@ def _free_ratio(data) -> tuple[dict, FreeRatio]:
         k = bounds.index(None)
         raise ConfigError(f"{where}[{k}].ratio", "is required: a number (fixed) or {free: [low, high], start}")
     low, high, start = (tuple(b[i] for b in bounds) for i in range(3))
+    _check_sums(where, low, high, start)
+    plain = copy.deepcopy(data)
+    for k, value in enumerate(start):
+        plain["actuators"][name]["tendons"][k]["ratio"] = value
+    return plain, FreeRatio(name, low, high, start)
+
+
+def _free_actuator(actuators: dict) -> str | None:
+    """The one actuator with a free ratio (None without one)."""
+    found = sorted({name for name, block in actuators.items() if isinstance(block, dict)
+                    for branch in (block.get("tendons") if isinstance(block.get("tendons"), list) else [])
+                    if isinstance(branch, dict) and isinstance(branch.get("ratio"), dict)})
+    if len(found) > 1:
+        raise ConfigError("actuators", f"a hand problem frees one differential's ratios; found free ratios on "
+                          f"{', '.join(found)}")
+    return found[0] if found else None
+
+
+def _check_sums(where: str, low, high, start) -> None:
     if abs(sum(start) - 1) > RATIO_SUM_TOLERANCE:
         raise ConfigError(where, f"the ratios' starts must sum to 1; they sum to {sum(start):.6g}")
     if sum(low) > 1 + RATIO_SUM_TOLERANCE or sum(high) < 1 - RATIO_SUM_TOLERANCE:
         raise ConfigError(where, f"no ratios within their bounds sum to 1 (the lows sum to {sum(low):.6g}, the "
                           f"highs to {sum(high):.6g})")
-    plain = copy.deepcopy(data)
-    for k, value in enumerate(start):
-        plain["actuators"][name]["tendons"][k]["ratio"] = value
-    return plain, FreeRatio(name, low, high, start)
 
 
 def _ratio_bounds(branch, where: str) -> tuple[float, float, float] | None:

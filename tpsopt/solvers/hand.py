@@ -249,21 +249,7 @@ def simulate_hand(hand: Hand) -> HandResult:
 def _by_tension(run: HandRun, z0):
     """Each finger's single-finger loading at its own tension, step for step (lambda = k / steps)."""
     steps = run.hand.steps
-    count, failure, tracks = steps + 1, None, []
-    locking = []
-    for f in run.fingers:
-        result = simulate(f.design)
-        if f.design.grasped is not None and f.design.grasped.friction > 0 and not result.failure:
-            from tpsopt.solvers.pinch import pinch  # the fingertip held where it touched, by friction
-
-            run.pinches[f.name] = pinch(result).summary
-        keep = [k for k, e in enumerate(result.events) if e in ("start", "step")]
-        tracks.append((result, keep))
-        if len(keep) < count:
-            count = len(keep)
-            failure = f"the finger {f.name}: {result.failure}"
-        locking += [(t / f.design.loading.tension_N, f, joint) for joint, t in result.summary.get(
-            "lock_tension_N", {}).items()]
+    tracks, count, failure, locking = _finger_loadings(run)
     lam = np.arange(count) / steps
     states = np.zeros((run.size, count))
     locks = np.zeros((3 * len(run.fingers), count))
@@ -278,6 +264,26 @@ def _by_tension(run: HandRun, z0):
     rows.sort(key=lambda r: (r[0], r[3] == "step"))
     return (np.array([r[0] for r in rows]), np.column_stack([r[1] for r in rows]),
             np.column_stack([r[2] for r in rows]), tuple(r[3] for r in rows), failure)
+
+
+def _finger_loadings(run: HandRun):
+    """Each finger's single-finger loading (with friction on the object, its held pinch too): the
+    loadings and their step states' indices, how many steps all reached, the first failure, and
+    each lock (lambda, finger, joint)."""
+    count, failure, tracks, locking = run.hand.steps + 1, None, [], []
+    for f in run.fingers:
+        result = simulate(f.design)
+        if f.design.grasped is not None and f.design.grasped.friction > 0 and not result.failure:
+            from tpsopt.solvers.pinch import pinch  # the fingertip held where it touched, by friction
+
+            run.pinches[f.name] = pinch(result).summary
+        keep = [k for k, e in enumerate(result.events) if e in ("start", "step")]
+        tracks.append((result, keep))
+        if len(keep) < count:
+            count, failure = len(keep), f"the finger {f.name}: {result.failure}"
+        locking += [(t / f.design.loading.tension_N, f, joint) for joint, t in result.summary.get(
+            "lock_tension_N", {}).items()]
+    return tracks, count, failure, locking
 
 
 def _lock_rows(run: HandRun, lam, states, locks, locking) -> list:
