@@ -633,3 +633,21 @@ def test_three_fingers_on_one_whiffletree_touch_together():
     assert max(at_optimum) - min(at_optimum) < 1e-3
     even = touches((1 / 3, 1 / 3, 1 / 3))
     assert max(even) - min(even) > 1.0
+
+
+def test_the_actuators_catalogued_bounds_hold_in_a_hand_problem():
+    """stroke_mm_max on the differential's actuator: the most grasp force at its 40 N with the
+    stroke at most 12.5 mm binds there (verified within 1e-7 of it) at another ratio than without
+    the bound; tension_N_max below the least tension a 1 N grasp needs leaves no verified optimum
+    (IPOPT finds the program infeasible, or the loading shows the actuator's bound violated)."""
+    from tpsopt.optimize.hand_program import solve_hand_problem
+
+    free = solve_hand_problem(_problem({"maximize": "grasp_force"}, {}))
+    bound = solve_hand_problem(_problem({"maximize": "grasp_force"}, {"stroke_mm_max": 12.5}))
+    assert bound.summary["verified"], bound.violations
+    stroke = bound.verified.summary["actuators"]["motor"]["stroke_mm"]
+    assert 12.5 * (1 - 1e-3) < stroke <= 12.5 * (1 + 1e-7)
+    assert abs(bound.ratio - free.ratio) > 0.05 and bound.value < free.value
+    short = solve_hand_problem(_problem({"minimize": "tension"}, {"grasp_force_N_min": 1.0, "tension_N_max": 14.0}))
+    assert not short.summary["verified"]
+    assert any(v.startswith("the actuator motor: tension") for v in short.violations) or not short.converged

@@ -361,7 +361,8 @@ class HandProblem:
         return data
 
 
-HAND_CONSTRAINTS = (*catalogue.HAND_REQUIREMENTS, *catalogue.HAND_FINGER_REQUIREMENTS)
+HAND_CONSTRAINTS = (*catalogue.HAND_REQUIREMENTS, *catalogue.HAND_FINGER_REQUIREMENTS,
+                    *catalogue.HAND_ACTUATOR_REQUIREMENTS)
 
 
 def read_hand_problem(data, *, name="hand", source="", folder: Path = Path(".")) -> HandProblem:

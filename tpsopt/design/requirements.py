@@ -289,6 +289,9 @@ HAND_REQUIREMENTS: dict[str, Requirement] = {r.key: r for r in (
 )}
 HAND_FINGER_REQUIREMENTS = tuple(k for k, r in CATALOGUE.items() if r.quantity in (
     "bowstringing_mm", "pulley_stress_MPa", "grasp_force_N", "fingertip_force_N"))
+# and the bounds it holds the differential's actuator to (its final tension and stroke)
+HAND_ACTUATOR_REQUIREMENTS = tuple(k for k, r in CATALOGUE.items() if r.upper and r.quantity in (
+    "tension_N", "stroke_mm"))
 HAND_OBJECTIVES: dict[str, Objective] = {o.name: o for o in (
     Objective("fingertip_touch_spread", "fingertip_touch_spread_mm", "minimize", 1e-6, 0.01, epigraph="none"),
     Objective("tension", "tension_N", "minimize", 1e-6, 0.01, epigraph="none"),  # for a grasp: a grasp bound
@@ -401,8 +404,10 @@ def markdown_table() -> str:
                      f"{r.unit} | {where} | {r.doc} |")
     lines += ["", "| objective | quantity | tie |", "|---|---|---|"]
     lines += [f"| `{o.sense}: {o.name}` | `{o.quantity}` | {o.tie:g} {o.unit} |" for o in OBJECTIVES.values()]
-    lines += ["", "A hand problem's (`solve HAND-PROBLEM.yaml`): the hand's own bounds and objectives, and the "
-              f"finger bounds it holds every finger to ({', '.join(f'`{k}`' for k in HAND_FINGER_REQUIREMENTS)}).",
+    lines += ["", "A hand problem's (`solve HAND-PROBLEM.yaml`): the hand's own bounds and objectives, the "
+              f"finger bounds it holds every finger to ({', '.join(f'`{k}`' for k in HAND_FINGER_REQUIREMENTS)}) "
+              f"and the actuator's ({', '.join(f'`{k}`' for k in HAND_ACTUATOR_REQUIREMENTS)}: its final "
+              "tension and stroke).",
               "", "| key | sense | bound (unit) | what it limits |", "|---|---|---|---|"]
     lines += [f"| `{r.key}` | {'at most' if r.upper else 'at least'} | {r.range[0]:g} to {r.range[1]:g} {r.unit} | "
               f"{r.doc} |" for r in HAND_REQUIREMENTS.values()]

@@ -297,6 +297,10 @@ def _grasp(problem: HandProblem, program: _Program, fingers, actuator, r):
         program.rows.add(force / tension - 1, 0.0, ca.inf)
     if travel is not None:
         program.rows.add(travel - stroke, 0.0, ca.inf)
+    for key, value in (("tension_N", tension), ("stroke_mm", stroke)):  # the catalogue's actuator bounds
+        bound = problem.constraints.get(catalogue.by_quantity(key).key)
+        if bound is not None:
+            program.rows.add(value / bound - 1, -ca.inf, -catalogue.BACKOFF)
     if for_grasp:
         least = problem.constraints[GRASP_KEY] * (1 + catalogue.BACKOFF)
         program.rows.add(ca.vertcat(*pushes) - least, 0.0, ca.inf)
@@ -369,9 +373,14 @@ def violations(problem: HandProblem, verified) -> list[str]:
         out += [f"the actuator {name}: {short}" for short in a.get("limits", {}).get("short_of", [])]
     row = {"fingertip_touch_spread_mm": verified.summary.get("fingertip_touch_spread_mm", {}).get(
         problem.free.actuator)}
+    actuator = verified.summary.get("actuators", {}).get(problem.free.actuator, {})
     for key, bound in problem.constraints.items():
         if key in catalogue.HAND_REQUIREMENTS:
             out += _violation(catalogue.HAND_REQUIREMENTS[key], row, bound, "the hand")
+            continue
+        if key in catalogue.HAND_ACTUATOR_REQUIREMENTS:
+            values = {q: actuator.get(q) for q in ("tension_N", "stroke_mm")}
+            out += _violation(catalogue.requirement(key), values, bound, f"the actuator {problem.free.actuator}")
             continue
         for f in verified.run.fingers:
             outputs = {n: float(v[-1]) for n, v in verified.outputs[f.name].items()}
