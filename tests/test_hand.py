@@ -651,3 +651,32 @@ def test_the_actuators_catalogued_bounds_hold_in_a_hand_problem():
     short = solve_hand_problem(_problem({"minimize": "tension"}, {"grasp_force_N_min": 1.0, "tension_N_max": 14.0}))
     assert not short.summary["verified"]
     assert any(v.startswith("the actuator motor: tension") for v in short.violations) or not short.converged
+
+
+def test_a_finger_from_a_design_file(tmp_path):
+    """A finger given as a design file (the paper's Table 2 row 10; its loading is the hand's) is
+    that design's finger: a one-finger hand of it loads as the design does at the hand's tension;
+    a design file with an object is refused, naming the key."""
+    import yaml
+
+    row10 = PROBLEMS / "paper" / "table2" / "row10.yaml"
+    alone = {"m": {"routing": "independent", "tendons": [{"finger": "a", "tendon": "FDP"}]}}
+    hand = hand_from_dict({"fingers": {"a": {"base_mm": [0, 0, 0], "design": str(row10)}}, "actuators": alone,
+                           "loading": {"tension_N": {"m": 5.0}, "steps": 50}})
+    result = simulate_hand(hand)
+    from tpsopt.design.schema import load_design
+
+    single = simulate(dataclasses_replace_loading(load_design(row10), 5.0, 50))
+    assert result.summary["fingers"]["a"]["rof_deg"] == pytest.approx(single.summary["rof_deg"]["5.0"], abs=1e-9)
+    grasping = tmp_path / "grasp.yaml"
+    grasping.write_text(yaml.safe_dump({**_raw(row10), "object": {"kind": "cylinder", "diameter_mm": 40,
+                                                                  "centre_mm": [30, -30]}}))
+    with pytest.raises(ConfigError, match=r"fingers\.a\.design: .*has an object key"):
+        hand_from_dict({"fingers": {"a": {"base_mm": [0, 0, 0], "design": str(grasping)}}, "actuators": alone,
+                        "loading": {"tension_N": {"m": 5.0}}})
+
+
+def dataclasses_replace_loading(design, tension_N, steps):
+    from dataclasses import replace
+
+    return replace(design, loading=replace(design.loading, tension_N=tension_N, steps=steps))

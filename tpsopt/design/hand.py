@@ -175,11 +175,11 @@ def _read_finger(name: str, data, folder: Path) -> HandFinger:
                               f"got {show(file)}")
         with under(f"{path}.design"):
             given = read_yaml(folder / file)
-        for key in ("object", "loading", "actuator"):
+        for key in ("object", "actuator"):
             if key in given:
-                raise ConfigError(f"{path}.design", f"{file} has an {key} key: in a hand the object, the loading "
-                                  "and the actuators are the hand file's; use a design without it")
-        with under(f"{path}.design"):
+                raise ConfigError(f"{path}.design", f"{file} has an {key} key: in a hand the object and the "
+                                  "actuators are the hand file's; use a design without it")
+        with under(f"{path}.design"):  # its loading is read (and checked) but the hand's loads the finger
             design = read_design(given, name=name, source=str(folder / file))
     else:
         if "tendons" not in data:

@@ -421,7 +421,8 @@ def _hand_finger() -> Key:
                            "hand); it flexes in the plane z = z_base", "numbers", unit="mm", count=3, low=-300.0,
                            high=300.0, example=[0.0, 0.0, 20.0]),
                        Key("design", "instead of finger, pulleys and tendons: a design file (from the hand file's "
-                           "folder) without object, loading or actuator", "string", example="index.yaml"),
+                           "folder) without object or actuator (its loading is the hand's)", "string",
+                           example="index.yaml"),
                        design["finger"], design["pulleys"], design["tendons"], design["loads"]],
                    required=("base_mm",))
 
