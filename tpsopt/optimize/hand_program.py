@@ -293,14 +293,7 @@ def _grasp(problem: HandProblem, program: _Program, fingers, actuator, r):
     at = [f.at(r[i] * tension, r0[i] * start_tension) for i, f in enumerate(fingers)]
     stroke = sum(r[i] * excursion for i, (excursion, _) in enumerate(at)) + actuator.compliance_mm_per_N * tension
     pushes = [push for _, push in at]
-    if force is not None and for_grasp:  # no more than the actuator delivers
-        program.rows.add(force / tension - 1, 0.0, ca.inf)
-    if travel is not None:
-        program.rows.add(travel - stroke, 0.0, ca.inf)
-    for key, value in (("tension_N", tension), ("stroke_mm", stroke)):  # the catalogue's actuator bounds
-        bound = problem.constraints.get(catalogue.by_quantity(key).key)
-        if bound is not None:
-            program.rows.add(value / bound - 1, -ca.inf, -catalogue.BACKOFF)
+    _actuator_rows(problem, program, force if for_grasp else None, travel, tension, stroke)
     if for_grasp:
         least = problem.constraints[GRASP_KEY] * (1 + catalogue.BACKOFF)
         program.rows.add(ca.vertcat(*pushes) - least, 0.0, ca.inf)
@@ -308,6 +301,19 @@ def _grasp(problem: HandProblem, program: _Program, fingers, actuator, r):
     else:
         program.objective = -sum(pushes) / max(1.0, target)
     return tension, radius
+
+
+def _actuator_rows(problem: HandProblem, program: _Program, force, travel, tension, stroke) -> None:
+    """No more tension than the actuator delivers (``force``, where the tension is free), no more
+    stroke than it travels, and the catalogue's bounds on its tension and stroke."""
+    if force is not None:
+        program.rows.add(force / tension - 1, 0.0, ca.inf)
+    if travel is not None:
+        program.rows.add(travel - stroke, 0.0, ca.inf)
+    for key, value in (("tension_N", tension), ("stroke_mm", stroke)):
+        bound = problem.constraints.get(catalogue.by_quantity(key).key)
+        if bound is not None:
+            program.rows.add(value / bound - 1, -ca.inf, -catalogue.BACKOFF)
 
 
 def _limits(problem: HandProblem, actuator, program: _Program):

@@ -11,7 +11,7 @@ from tpsopt.names import JOINTS, PHALANGES, bowstringing_column, stress_column, 
 from tpsopt.solvers.actuation import actuator_check, path_integral
 from tpsopt.solvers.functions import contact_function
 from tpsopt.solvers.loading import RESIDUAL_TOLERANCE
-from tpsopt.solvers.newton import touch_point
+from tpsopt.solvers.newton import crossing
 
 TOUCH_N = 1e-9  # a push below this is no touch (the contact unknowns converge to ~1e-12 N when clear)
 
@@ -95,7 +95,7 @@ def _drive_state(result, k: int) -> dict:
 
 def touch_events(result, f) -> dict:
     """Where the finger first touches the object (any phalanx) and where its fingertip (distal
-    phalanx) does: the load fraction to 1e-9 (``tpsopt.solvers.newton.touch_point`` on the least of gap -
+    phalanx) does: the load fraction to 1e-9 (``tpsopt.solvers.newton.crossing`` on the least of gap -
     push over the phalanges, positive before the touch and not after), with the actuators' strokes and
     tensions there."""
     run, out = result.run, {}
@@ -114,7 +114,7 @@ def touch_events(result, f) -> dict:
         lam, z = 0.0, result.states[:, 0]
         if k:
             lock = result.locked[:, k - 1]
-            found = touch_point(lambda z, t, lock=lock: run.solve(z, t, lock), result.states[:, k - 1],
+            found = crossing(lambda z, t, lock=lock: run.solve(z, t, lock), result.states[:, k - 1],
                              float(result.lam[k - 1]), float(result.lam[k]), measure, RESIDUAL_TOLERANCE)
             lam, z = found if found is not None else (float(result.lam[k]), result.states[:, k])
         first = [PHALANGES[i] for i, r in zip(phalanges, rows, strict=True) if z[r] > TOUCH_N]

@@ -33,7 +33,7 @@ from tpsopt.solvers.functions import (
 )
 from tpsopt.solvers.grasp import grasp_shares
 from tpsopt.solvers.model_inputs import layout_of, parameter_vector, parameters_of
-from tpsopt.solvers.newton import bisect
+from tpsopt.solvers.newton import crossing
 
 # Scaled residual (rad for joints, dimensionless for pulleys) below which a state is in equilibrium:
 # with joint stiffnesses of O(50 N mm/rad) this is below 1e-9 N mm.
@@ -341,8 +341,8 @@ def unloaded_lengths_mm(design: Design) -> dict[str, float]:
 
 def tension_for_rof(result: LoadingResult, rof_deg: float) -> float | None:
     """The actuator tension at which a loading first reaches ``rof_deg``, N (of the more loaded
-    tendon): bisected to 1e-9 of it between the recorded states around it, exact at a lock (within
-    ``ROF_REACHED_DEG``); None if the loading does not reach it."""
+    tendon): to 1e-9 of it between the recorded states around it (``tpsopt.solvers.newton.crossing``),
+    exact at a lock (within ``ROF_REACHED_DEG``); None if the loading does not reach it."""
     rof = result.column("rof_deg")  # in order of tension, the exact states too
     reached = np.nonzero(rof >= rof_deg - ROF_REACHED_DEG)[0]
     if not len(reached):
@@ -353,9 +353,10 @@ def tension_for_rof(result: LoadingResult, rof_deg: float) -> float | None:
     locked = result.locked[:, k - 1].astype(float)
     run = plan_loading(result.design).run
     low, high = float(result.tensions_N[k - 1]), float(result.tensions_N[k])
-    _, _, high = bisect(lambda x, _, t: run.solve(x, t, locked), result.states[:, k - 1], low, high,
-                        lambda x: x[:3].sum() >= np.radians(rof_deg), RESIDUAL_TOLERANCE)
-    return float(high)
+    level = np.radians(rof_deg)
+    found = crossing(lambda x, t: run.solve(x, t, locked), result.states[:, k - 1], low, high,
+                     lambda x: level - x[:3].sum(), RESIDUAL_TOLERANCE)
+    return float(found[0]) if found is not None else high
 
 
 def stroke_at(result: LoadingResult, tension_N: float, run=None) -> float | None:

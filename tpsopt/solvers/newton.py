@@ -90,16 +90,17 @@ def bisect(solve_between, z, before: float, after: float, crossed, tol: float, r
     return before, z, after
 
 
-def touch_point(solve_at, z, before: float, after: float, measure, tol: float, relative: float = 1e-9):
+def crossing(solve_at, z, before: float, after: float, measure, tol: float, relative: float = 1e-9):
     """Where ``measure(state)``, positive at ``before`` (state ``z``) and at most zero at ``after``,
-    first reaches zero (a gap closing: past it the measure is the push, another function), by
-    Brent's method (``scipy.optimize.brentq``: inverse interpolation where it gains, halving where
-    it does not, as at the kink); each trial solved from the nearest state before it,
-    ``solve_at(z, t) -> (z, norm)``. Returns (t, its state) to ``relative`` of t, or None where a
-    trial does not converge."""
+    reaches zero (a ROF level, or a gap closing, past which the measure is the push: another
+    function), by Brent's method (``scipy.optimize.brentq``: inverse interpolation where it gains,
+    halving where it does not, as at a kink; about 8 trials where bisection takes 30); each trial
+    solved from the nearest state before it, ``solve_at(z, t) -> (z, norm)``. Returns (t, its
+    state) to ``relative`` of t (t where the measure is at most zero), or None where a trial does
+    not converge."""
     from scipy.optimize import brentq
 
-    below, states = [(before, z)], {}
+    below, crossed = [(before, z)], []
 
     class Failed(Exception):
         pass
@@ -110,17 +111,13 @@ def touch_point(solve_at, z, before: float, after: float, measure, tol: float, r
         if not norm <= tol:
             raise Failed
         value = measure(zt)
-        states[t] = zt
-        if value > 0:
-            below.append((t, zt))
+        (below if value > 0 else crossed).append((t, zt))
         return value
 
     try:
         if not f(after) <= 0:
             return None
-        t = brentq(f, before, after, xtol=relative * max(abs(before), abs(after), 1.0), rtol=1e-15,
-                   maxiter=100)
+        brentq(f, before, after, xtol=relative * max(abs(before), abs(after), 1.0), rtol=1e-15, maxiter=100)
     except (Failed, ValueError, RuntimeError):
         return None
-    return (t, states[t]) if t in states else (t, solve_at(max((b for b in below if b[0] <= t),
-                                                                key=lambda b: b[0])[1], t)[0])
+    return min(crossed, key=lambda c: c[0])  # the first trial past the zero: within ``relative`` of it
