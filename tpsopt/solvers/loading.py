@@ -339,10 +339,11 @@ def unloaded_lengths_mm(design: Design) -> dict[str, float]:
     return {t.name: float(y[names.index(f"path_length_{t.name}_mm")]) for t in plan.run.layout.tendons}
 
 
-def tension_for_rof(result: LoadingResult, rof_deg: float) -> float | None:
+def tension_for_rof(result: LoadingResult, rof_deg: float, run=None) -> float | None:
     """The actuator tension at which a loading first reaches ``rof_deg``, N (of the more loaded
     tendon): to 1e-9 of it between the recorded states around it (``tpsopt.solvers.newton.crossing``),
-    exact at a lock (within ``ROF_REACHED_DEG``); None if the loading does not reach it."""
+    exact at a lock (within ``ROF_REACHED_DEG``); None if the loading does not reach it. ``run``:
+    the loading's (planned once by the caller)."""
     rof = result.column("rof_deg")  # in order of tension, the exact states too
     reached = np.nonzero(rof >= rof_deg - ROF_REACHED_DEG)[0]
     if not len(reached):
@@ -351,7 +352,7 @@ def tension_for_rof(result: LoadingResult, rof_deg: float) -> float | None:
     if k == 0 or abs(rof[k] - rof_deg) <= ROF_REACHED_DEG:
         return float(result.tensions_N[k])
     locked = result.locked[:, k - 1].astype(float)
-    run = plan_loading(result.design).run
+    run = run or plan_loading(result.design).run
     low, high = float(result.tensions_N[k - 1]), float(result.tensions_N[k])
     level = np.radians(rof_deg)
     found = crossing(lambda x, t: run.solve(x, t, locked), result.states[:, k - 1], low, high,
@@ -389,7 +390,8 @@ def tensions_for_rof(result: LoadingResult) -> dict:
     """``tension_for_rof_N``: the actuator tension (N) for a ROF of 90 and 180 deg and for full
     flexion, those the loading reaches, by the ROF in deg ("90", "180", "270")."""
     levels = [*ROF_LEVELS_DEG, float(sum(result.design.finger.limits_deg))]
-    found = {f"{level:g}": tension_for_rof(result, level) for level in sorted(set(levels))}
+    run = plan_loading(result.design).run
+    found = {f"{level:g}": tension_for_rof(result, level, run) for level in sorted(set(levels))}
     return {k: v for k, v in found.items() if v is not None}
 
 
