@@ -88,6 +88,8 @@ def draw_hand_palm(result, ax=None, k: int = -1):
             low, high = min(zs) - 15, max(zs) + 15
             ax.add_patch(Rectangle((x - r, low), 2 * r, high - low, fc="tab:cyan", ec="tab:blue", alpha=0.2, zorder=0))
     ax.set_aspect("equal", adjustable="datalim")
+    left = min(f.base_mm[0] for f in result.hand.fingers) - 18  # room for the fingers' names
+    ax.set_xlim(left=min(ax.get_xlim()[0], left))
     ax.set_xlabel("x (mm, distal)")
     ax.set_ylabel("z (mm, across the hand)")
     ax.grid(True, alpha=0.2)
