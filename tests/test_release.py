@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.conftest import PROBLEMS, free_a2_problem
+from tests.conftest import DATA, PROBLEMS, free_a2_problem
 from tpsopt import load_design, simulate
 from tpsopt.cli import main
 from tpsopt.solvers.release import actuator_work_Nmm, elastic_energy_Nmm, release
@@ -308,3 +308,29 @@ def test_solve_can_maximise_where_the_released_finger_starts_to_extend():
     assert result.screen.best is None or result.screen.best.objective <= value + 1e-3
     plain = simulate(problem.design, tension_N=10.0)
     assert value > plain.summary["release_extends_N"] + 0.5
+
+
+def test_a_rof_level_past_a_pulley_contact_is_found_with_the_joint_held_where_they_met():
+    """tests/data/pulleys-that-meet.yaml: P1 and M0 meet across the PIP at 8.4455 N and lock it
+    at 91.6 deg. A ROF level between that contact and the next step is found between them, in a
+    state with the PIP held where the pulleys met (1e-9 deg), not at its flexion limit, and the ROF
+    there is the level (1e-6 deg); the stroke there lies between the two steps'. (A loading from
+    zero to another tension meets the contact at another step: the bars have no thickness, and the
+    contact is found on the step states.)"""
+    from tpsopt.solvers.loading import replanned, stroke_at, tension_for_rof
+    from tpsopt.solvers.loading import simulate as load
+
+    design = load_design(DATA / "pulleys-that-meet.yaml")
+    loading = load(design)
+    met = loading.summary["pulley_contacts"]["PIP"]
+    rof, tensions = loading.column("rof_deg"), loading.tensions_N
+    k = int(np.searchsorted(tensions, met["tension_N"] + 0.1))
+    level = float(rof[k]) - 0.05  # reached just past the contact, between two steps
+    tension = tension_for_rof(loading, level)
+    assert tensions[k - 1] < tension < tensions[k]
+    x, r = replanned(loading).solve(loading.states[:, k - 1], tension, loading.locked[:, k - 1].astype(float))
+    assert r < 1e-11
+    assert np.degrees(x[1]) == pytest.approx(met["theta_deg"], abs=1e-9)
+    assert np.degrees(x[:3]).sum() == pytest.approx(level, abs=1e-6)
+    stroke = loading.column("stroke_mm")
+    assert stroke[k - 1] < stroke_at(loading, tension) < stroke[k]

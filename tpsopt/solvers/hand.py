@@ -37,6 +37,7 @@ from tpsopt.solvers.loading import (
     RESIDUAL_TOLERANCE,
     object_overlap,
     plan_loading,
+    replanned,
     simulate,
     unloaded_state,
 )
@@ -257,7 +258,8 @@ def _by_tension(run: HandRun, z0):
         states[f.start: f.stop] = result.states[:, keep[:count]]
         locks[3 * i: 3 * i + 3] = result.locked[:, keep[:count]]
         if result.summary.get("pulley_contacts"):  # pulleys met across a joint: it locked there
-            f.run.p, f.run.limits_rad = _contact_limits(result, f.run)
+            again = replanned(result)
+            f.run.p, f.run.limits_rad = again.p, again.limits_rad
     states[run.size - len(run.actuators):] = run.targets[:, None] * lam[None, :]
     rows = [(lam[k], states[:, k], locks[:, k], "step" if k else "start") for k in range(count)]
     rows += _lock_rows(run, lam, states, locks, locking)
@@ -299,16 +301,6 @@ def _lock_rows(run: HandRun, lam, states, locks, locking) -> list:
         if norm <= RESIDUAL_TOLERANCE:
             rows.append((at, z, lock.copy(), f"lock {f.name} {joint}"))
     return rows
-
-
-def _contact_limits(result, run):
-    """The run's parameters and limits with each joint where two pulleys met locked at that angle."""
-    p, limits = run.p.copy(), run.limits_rad.copy()
-    for joint, c in (result.summary.get("pulley_contacts") or {}).items():
-        j = JOINTS.index(joint)
-        limits[j] = np.radians(c["theta_deg"])
-        p[run.layout.parameter_names().index(f"limit_{joint}_deg")] = c["theta_deg"]
-    return p, limits
 
 
 def _by_stroke(run: HandRun, z0):

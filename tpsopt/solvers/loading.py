@@ -339,6 +339,20 @@ def unloaded_lengths_mm(design: Design) -> dict[str, float]:
     return {t.name: float(y[names.index(f"path_length_{t.name}_mm")]) for t in plan.run.layout.tendons}
 
 
+def replanned(result: LoadingResult):
+    """The loading's run planned again, for solves at tensions it passed: where two pulleys met
+    across a joint, that joint's limit is the angle where they met (as in the loading), not its
+    flexion limit."""
+    run = plan_loading(result.design).run
+    contacts = result.summary.get("pulley_contacts") or {}
+    if contacts:
+        run.p, run.limits_rad = run.p.copy(), run.limits_rad.copy()
+        for joint, c in contacts.items():
+            run.limits_rad[JOINTS.index(joint)] = np.radians(c["theta_deg"])
+            run.p[run.layout.parameter_names().index(f"limit_{joint}_deg")] = c["theta_deg"]
+    return run
+
+
 def tension_for_rof(result: LoadingResult, rof_deg: float, run=None) -> float | None:
     """The actuator tension at which a loading first reaches ``rof_deg``, N (of the more loaded
     tendon): to 1e-9 of it between the recorded states around it (``tpsopt.solvers.newton.crossing``),
@@ -352,7 +366,7 @@ def tension_for_rof(result: LoadingResult, rof_deg: float, run=None) -> float | 
     if k == 0 or abs(rof[k] - rof_deg) <= ROF_REACHED_DEG:
         return float(result.tensions_N[k])
     locked = result.locked[:, k - 1].astype(float)
-    run = run or plan_loading(result.design).run
+    run = run or replanned(result)
     low, high = float(result.tensions_N[k - 1]), float(result.tensions_N[k])
     level = np.radians(rof_deg)
     found = crossing(lambda x, t: run.solve(x, t, locked), result.states[:, k - 1], low, high,
@@ -368,7 +382,7 @@ def stroke_at(result: LoadingResult, tension_N: float, run=None) -> float | None
     k = int(below[np.argmax(result.tensions_N[below])])
     if abs(result.tensions_N[k] - tension_N) <= 1e-12 * max(1.0, tension_N):
         return float(result.column("stroke_mm")[k])
-    run = run or plan_loading(result.design).run
+    run = run or replanned(result)
     x, r = run.solve(result.states[:, k], tension_N, result.locked[:, k].astype(float))
     if not r <= RESIDUAL_TOLERANCE:
         return None
@@ -381,7 +395,7 @@ def stroke_at(result: LoadingResult, tension_N: float, run=None) -> float | None
 
 def strokes_for_rof(result: LoadingResult, tensions: dict) -> dict:
     """``stroke_for_rof_mm``: the driven tendon's stroke (mm) at each ROF level of ``tension_for_rof_N``."""
-    run = plan_loading(result.design).run
+    run = replanned(result)
     found = {level: stroke_at(result, t, run) for level, t in tensions.items()}
     return {level: s for level, s in found.items() if s is not None}
 
@@ -390,7 +404,7 @@ def tensions_for_rof(result: LoadingResult) -> dict:
     """``tension_for_rof_N``: the actuator tension (N) for a ROF of 90 and 180 deg and for full
     flexion, those the loading reaches, by the ROF in deg ("90", "180", "270")."""
     levels = [*ROF_LEVELS_DEG, float(sum(result.design.finger.limits_deg))]
-    run = plan_loading(result.design).run
+    run = replanned(result)
     found = {f"{level:g}": tension_for_rof(result, level, run) for level in sorted(set(levels))}
     return {k: v for k, v in found.items() if v is not None}
 
