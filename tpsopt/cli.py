@@ -122,9 +122,10 @@ def _run_simulate(args) -> int:
     from tpsopt.solvers.simulation import simulate
 
     _at_most(args.at, "--at", LIMITS["tensions"])
-    if is_hand(read_yaml(args.design, "design")):
-        return _run_simulate_hand(args)
-    design = load_design(args.design)
+    data = read_yaml(args.design, "design")
+    if is_hand(data):
+        return _run_simulate_hand(args, data)
+    design = load_design(args.design, data)
     if args.out:
         _writable_folder(args.out, "--out")
     if args.stroke and (args.tension or args.at or args.release):
@@ -158,7 +159,7 @@ def _reported(result, states: int, args, text) -> int:
     return 0
 
 
-def _run_simulate_hand(args) -> int:
+def _run_simulate_hand(args, data: dict) -> int:
     from tpsopt.design.hand import load_hand
     from tpsopt.output.text import format_hand_summary
     from tpsopt.solvers.hand import simulate_hand
@@ -167,7 +168,7 @@ def _run_simulate_hand(args) -> int:
         if getattr(args, option):
             raise UsageError(f"--{option}: a hand file sets its actuators' loading (loading.tension_N or "
                              "loading.stroke_mm by actuator); leave the option out")
-    hand = load_hand(args.design)
+    hand = load_hand(args.design, data)
     if args.out:
         _writable_folder(args.out, "--out")
     result = simulate_hand(hand)
@@ -308,9 +309,10 @@ def _run_solve(args) -> int:
     from tpsopt.optimize.multistart import solve
     from tpsopt.output.text import format_solve
 
-    if is_hand(read_yaml(args.problem, "problem")):
-        return _run_solve_hand(args)
-    problem = load_problem(args.problem)
+    data = read_yaml(args.problem, "problem")
+    if is_hand(data):
+        return _run_solve_hand(args, data)
+    problem = load_problem(args.problem, data)
     out = _writable_folder(args.out or Path("results") / safe_name(problem.name), "--out")
     result = solve(problem, progress=None if args.json else _Progress("starts"))
     if result.succeeded:
@@ -332,12 +334,12 @@ def _run_solve(args) -> int:
     return 0
 
 
-def _run_solve_hand(args) -> int:
+def _run_solve_hand(args, data: dict) -> int:
     from tpsopt.design.hand import load_hand_problem
     from tpsopt.optimize.hand_program import solve_hand_problem
     from tpsopt.output.text import format_hand_solve
 
-    problem = load_hand_problem(args.problem)
+    problem = load_hand_problem(args.problem, data)
     out = _writable_folder(args.out or Path("results") / safe_name(problem.hand.name), "--out")
     solution = solve_hand_problem(problem)
     summary = solution.summary
@@ -503,9 +505,10 @@ def _export_targets(args) -> list:
 def _run_export(args) -> int:
     from tpsopt.output.atomic import write_file_atomic
 
-    if is_hand(read_yaml(args.design, "design")):
-        return _export_hand(args)
-    design = load_design(args.design)
+    data = read_yaml(args.design, "design")
+    if is_hand(data):
+        return _export_hand(args, data)
+    design = load_design(args.design, data)
     targets = _export_targets(args)
     try:
         texts = {path: _export_text(option, design, args.tension) for option, path, _ in targets}
@@ -529,7 +532,7 @@ def _run_export(args) -> int:
     return 0
 
 
-def _export_hand(args) -> int:
+def _export_hand(args, data: dict) -> int:
     """A hand file to MJCF (``tpsopt.output.mjcf.hand_to_mjcf``)."""
     from tpsopt.design.hand import load_hand
     from tpsopt.output.atomic import write_file_atomic
@@ -539,7 +542,7 @@ def _export_hand(args) -> int:
         if getattr(args, option):
             raise UsageError(f"--{option}: a hand exports to MuJoCo only (--mjcf FILE.xml), its flexible pulleys "
                              "placed at its actuators' final tensions")
-    hand = load_hand(args.design)
+    hand = load_hand(args.design, data)
     (_, path, _), = _export_targets(args)
     try:
         text, note = hand_to_mjcf(hand)

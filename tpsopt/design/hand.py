@@ -66,9 +66,13 @@ class HandActuator:
     routing: str
     branches: tuple[Branch, ...]
     cable: Actuator
-    ratios: tuple[float, ...] = ()  # a differential's, in the order of ``branches``
     friction: float = 0.0  # a series routing's coefficient at each transfer
     wrap_deg: float = 0.0
+
+    @property
+    def ratios(self) -> tuple[float, ...]:
+        """A differential's ratios (its branches' shares), in the order of ``branches``; else ()."""
+        return tuple(b.tension_factor for b in self.branches) if self.routing == "differential" else ()
 
     @property
     def compliance_mm_per_N(self) -> float:
@@ -236,7 +240,7 @@ def _read_actuator(name: str, data, fingers: dict) -> HandActuator:
     cable = {k: v for k, v in data.items() if k in ACTUATOR_KEYS}
     with under(path, "actuator"):
         actuator = read_actuator(cable, "actuator") or Actuator()
-    return HandActuator(name, routing, tuple(branches), actuator, tuple(ratios), mu, wrap)
+    return HandActuator(name, routing, tuple(branches), actuator, mu, wrap)
 
 
 def _read_object(data) -> HandObject | None:
@@ -317,8 +321,9 @@ class FreeRatio:
 
 @dataclass(frozen=True)
 class HandProblem:
-    """A hand problem (``solve``): the hand at the start values, its free ratio, the objective
-    (``tpsopt.design.requirements.HAND_OBJECTIVES``) and the constraints' bounds by key."""
+    """A hand problem (``solve``): the hand at the start values, its differential's ratios, the
+    objective (``tpsopt.design.requirements.HAND_OBJECTIVES``), the constraints' bounds by key and
+    the other free values (the fingers' layouts, the spool)."""
 
     hand: Hand
     free: FreeRatio
@@ -366,8 +371,9 @@ HAND_CONSTRAINTS = (*catalogue.HAND_REQUIREMENTS, *catalogue.HAND_FINGER_REQUIRE
 
 
 def read_hand_problem(data, *, name="hand", source="", folder: Path = Path(".")) -> HandProblem:
-    """Validate a hand problem: a hand whose one differential has ``ratio: {free: [low, high],
-    start}`` on its first tendon (the second's ratio left out), ``objective`` and ``constraints``."""
+    """Validate a hand problem: a hand with free values (its one differential's ratios, its
+    fingers' pulley and insertion values, the differential's actuator's spool radius), an
+    ``objective`` and ``constraints``."""
     check_keys(data, "", (*HAND_FILE_KEYS, *HAND_PROBLEM_KEYS), required=(*HAND_FILE_REQUIRED, "objective"))
     sense, what = _read_objective(data["objective"])
     bounds = _read_bounds(data.get("constraints") or {})
@@ -397,8 +403,8 @@ def read_hand_problem(data, *, name="hand", source="", folder: Path = Path("."))
 def _check_free(free: FreeRatio, layout, spool, objective: str) -> None:
     """At least one free value; a free spool only where the objective uses the actuator's limits."""
     if not free.free and not layout and spool is None:
-        raise ConfigError("", "no free value: free the differential's ratio ({free: [low, high]} on its first "
-                          "tendon), a finger's pulley or insertion, or its actuator's spool.radius_mm")
+        raise ConfigError("", "no free value: free the differential's ratios ({free: [low, high]} on a tendon's "
+                          "ratio), a finger's pulley or insertion, or its actuator's spool.radius_mm")
     if spool is not None and objective == "fingertip_touch_spread":
         raise ConfigError(f"actuators.{free.actuator}.spool.radius_mm", "a free spool trades the actuator's force "
                           "against its travel, which the touch spread does not use: fix it, or choose another "
@@ -595,7 +601,7 @@ def with_ratio(hand: Hand, free: FreeRatio, ratios) -> Hand:
     actuators = []
     for a in hand.actuators:
         if a.name == free.actuator:
-            a = replace(a, ratios=ratios, branches=tuple(replace(b, tension_factor=r, stroke_weight=r)
+            a = replace(a, branches=tuple(replace(b, tension_factor=r, stroke_weight=r)
                                                          for b, r in zip(a.branches, ratios, strict=True)))
         actuators.append(a)
     return replace(hand, actuators=tuple(actuators))
@@ -628,14 +634,16 @@ def _check_driven(fingers: dict, actuators: dict) -> None:
             raise ConfigError("actuators", f"no actuator drives the finger {f}: route one of its tendons")
 
 
-def load_hand_problem(path) -> HandProblem:
-    """Read and validate a hand problem file (ConfigError naming the key path)."""
+def load_hand_problem(path, data: dict | None = None) -> HandProblem:
+    """Read and validate a hand problem file (ConfigError naming the key path); ``data``: the
+    file already parsed (``read_yaml``)."""
     path = Path(path)
-    return read_hand_problem(read_yaml(path, "hand problem"), name=path.stem, source=str(path), folder=path.parent)
+    data = read_yaml(path, "hand problem") if data is None else data
+    return read_hand_problem(data, name=path.stem, source=str(path), folder=path.parent)
 
 
-def load_hand(path) -> Hand:
-    """Read and validate a hand file.
+def load_hand(path, data: dict | None = None) -> Hand:
+    """Read and validate a hand file; ``data``: the file already parsed (``read_yaml``).
 
     Raises
     ------
@@ -643,7 +651,7 @@ def load_hand(path) -> Hand:
         With a one-line message naming the key path and what is allowed.
     """
     path = Path(path)
-    data = read_yaml(path, "hand")
+    data = read_yaml(path, "hand") if data is None else data
     return read_hand(data, name=path.stem, source=str(path), folder=path.parent)
 
 

@@ -541,8 +541,9 @@ def read_sizes(sizes, path: str) -> tuple[float, ...]:
     return values
 
 
-def load_problem(path) -> Problem:
-    """Read and validate a problem file (every key: the documentation's file reference, docs/reference).
+def load_problem(path, data: dict | None = None) -> Problem:
+    """Read and validate a problem file (every key: the documentation's file reference, docs/reference);
+    ``data``: the file already parsed (``read_yaml``).
 
     Returns
     -------
@@ -554,4 +555,5 @@ def load_problem(path) -> Problem:
     ConfigError
         With a one-line message naming the key path and what is allowed.
     """
-    return read_problem(read_yaml(path, "problem"), name=Path(path).stem, source=str(path))
+    data = read_yaml(path, "problem") if data is None else data
+    return read_problem(data, name=Path(path).stem, source=str(path))

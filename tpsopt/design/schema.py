@@ -575,8 +575,8 @@ def design_from_dict(data: dict, name: str = "design") -> Design:
     return read_design(data, name=name)
 
 
-def load_design(path) -> Design:
-    """Read and validate a design file.
+def load_design(path, data: dict | None = None) -> Design:
+    """Read and validate a design file (``data``: the file already parsed, ``read_yaml``).
 
     Returns
     -------
@@ -587,7 +587,7 @@ def load_design(path) -> Design:
     ConfigError
         With a one-line message naming the key path and what is allowed.
     """
-    data = read_yaml(path)
+    data = read_yaml(path) if data is None else data
     if "objective" in data:
         raise ConfigError("objective", "a design file has no objective: this is a problem file, for "
                           "`python -m tpsopt solve` (or `pareto`)")

@@ -137,7 +137,7 @@ def _state_at(result, f, tendon: str, tension: float) -> np.ndarray:
     return x
 
 
-class _Finger:
+class _ProgramFinger:
     """One finger of the program: its parameters (the free layout values' expressions of the
     program's variables), its tendon, and its states as variables in equilibrium."""
 
@@ -244,7 +244,7 @@ def _build(problem: HandProblem, start, eps):
     program = _Program([r], list(free.low), list(free.high), list(free.start), None, Rows())
     program.rows.add(ca.sum1(r) - 1, 0.0, 0.0)
     targets, layout = _layout_variables(problem, program)
-    fingers = [_Finger(program, start, _finger(start, br.finger), br.tendon, targets.get(br.finger, {}), eps)
+    fingers = [_ProgramFinger(program, start, _finger(start, br.finger), br.tendon, targets.get(br.finger, {}), eps)
                for br in actuator.branches]
     if problem.objective == "fingertip_touch_spread":
         _spread(program, fingers, actuator, r, free.start)

@@ -81,10 +81,11 @@ def _hand_files(result, out) -> None:
     curve.insert(2, "converged", result.failure is None)
     curve.to_csv(out / "curve.csv", index=False)
     what = f"{result.hand.name}, at the end of its loading"
-    ax = hand_plots.draw_hand_side(result)
+    shapes = hand_plots.shape_pairs(result)  # once for both views
+    ax = hand_plots.draw_hand_side(result, shapes=shapes)
     ax.set_title(f"{what}: from the side (dotted: at rest)", fontsize="small")
     plots.save(ax, out / "hand-side.png")
-    ax = hand_plots.draw_hand_palm(result)
+    ax = hand_plots.draw_hand_palm(result, shapes=shapes)
     ax.set_title(f"{what}: from the palm (outlined: at rest)", fontsize="small")
     plots.save(ax, out / "hand-palm.png")
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.6), layout="constrained")

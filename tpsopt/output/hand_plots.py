@@ -30,11 +30,17 @@ def hand_shapes(result, k: int = -1) -> list[dict]:
     return out
 
 
-def draw_hand_side(result, ax=None, k: int = -1):
+def shape_pairs(result, k: int = -1, shapes=None):
+    """(at rest, at state k) per finger: ``shapes`` if given (computed once for several views)."""
+    return shapes or list(zip(hand_shapes(result, 0), hand_shapes(result, k), strict=True))
+
+
+def draw_hand_side(result, ax=None, k: int = -1, shapes=None):
     """The hand from the side (x distal, y dorsal): every finger's bones and tendons overlaid in
-    its colour at rest (dotted) and at state ``k``, and the object's outline."""
+    its colour at rest (dotted) and at state ``k``, and the object's outline. ``shapes``: the
+    fingers' drawings at rest and at k (``hand_shapes``), where already computed."""
     ax = ax or plt.figure(figsize=(6.5, 5.0)).add_subplot()
-    for rest, now in zip(hand_shapes(result, 0), hand_shapes(result, k), strict=True):
+    for rest, now in shape_pairs(result, k, shapes):
         for bone in rest["bones"]:
             ax.plot(bone[:, 0], bone[:, 1], color=rest["colour"], lw=0.6, ls=":", alpha=0.7)
         for bone in now["bones"]:
@@ -58,12 +64,12 @@ def draw_hand_side(result, ax=None, k: int = -1):
     return ax
 
 
-def draw_hand_palm(result, ax=None, k: int = -1):
+def draw_hand_palm(result, ax=None, k: int = -1, shapes=None):
     """The hand from the palm (x distal, z across): each finger's phalanges as bars of its bone's
     width, straight at rest (outlined) and as their projections at state ``k`` (filled), and the
-    object's outline."""
+    object's outline (``shapes`` as for :func:`draw_hand_side`)."""
     ax = ax or plt.figure(figsize=(6.0, 5.0)).add_subplot()
-    for rest, now in zip(hand_shapes(result, 0), hand_shapes(result, k), strict=True):
+    for rest, now in shape_pairs(result, k, shapes):
         z, half = rest["base_mm"][2], rest["width_mm"] / 2
         for shapes, filled in ((rest, False), (now, True)):
             joints = [p[0] for p in shapes["joints"]]

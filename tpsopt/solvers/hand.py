@@ -116,6 +116,10 @@ class HandRun:
             if not r0 <= RESIDUAL_TOLERANCE:
                 raise HandFailure(f"the finger {f.name}: no unloaded equilibrium found (residual {r0:.1e})")
             z[f.start: f.stop] = x0
+        return self.at_rest(z)
+
+    def at_rest(self, z) -> np.ndarray:
+        """Take ``z`` as the hand at rest: the tendons' excursions start from its path lengths."""
         self.length0 = np.concatenate([self._lengths(f, z) for f in self.fingers])
         return z
 
@@ -237,20 +241,19 @@ def simulate_hand(hand: Hand) -> HandResult:
     checkpoint()
     run = HandRun(hand)
     try:
-        z0 = run.unloaded()
+        loaded = _by_tension(run) if hand.control == "tension" else _by_stroke(run, run.unloaded())
     except HandFailure as exc:
         return _empty(hand, run, str(exc))
-    if hand.control == "tension":
-        lam, states, locks, events, failure = _by_tension(run, z0)
-    else:
-        lam, states, locks, events, failure = _by_stroke(run, z0)
-    return _result(run, lam, states, locks, events, failure)
+    return _result(run, *loaded)
 
 
-def _by_tension(run: HandRun, z0):
-    """Each finger's single-finger loading at its own tension, step for step (lambda = k / steps)."""
+def _by_tension(run: HandRun):
+    """Each finger's single-finger loading at its own tension, step for step (lambda = k / steps);
+    the hand at rest is their unloaded states."""
     steps = run.hand.steps
     tracks, count, failure, locking = _finger_loadings(run)
+    if not count:  # a finger without an unloaded equilibrium
+        raise HandFailure(failure)
     lam = np.arange(count) / steps
     states = np.zeros((run.size, count))
     locks = np.zeros((3 * len(run.fingers), count))
@@ -261,6 +264,7 @@ def _by_tension(run: HandRun, z0):
             again = replanned(result)
             f.run.p, f.run.limits_rad = again.p, again.limits_rad
     states[run.size - len(run.actuators):] = run.targets[:, None] * lam[None, :]
+    run.at_rest(states[:, 0])
     rows = [(lam[k], states[:, k], locks[:, k], "step" if k else "start") for k in range(count)]
     rows += _lock_rows(run, lam, states, locks, locking)
     rows.sort(key=lambda r: (r[0], r[3] == "step"))
