@@ -20,6 +20,7 @@ import yaml
 
 from tests.conftest import PROBLEMS, free_a2_problem
 from tests.test_extensor import BALANCE_NMM, ROW10, _chain
+from tests.test_folds import check_corner_fold, stated_tension
 from tpsopt import load_design, simulate
 from tpsopt.design.errors import ConfigError
 from tpsopt.design.schema import read_design
@@ -396,17 +397,19 @@ def _random_grasps(count: int, seed: int):
 def test_random_grasps_converge_or_stop_at_a_fold_the_stroke_path_confirms():
     """50 random cylinders (a sphere centred in the finger's plane touches as the cylinder of its
     diameter: the model is sagittal). Each loading to 10 N converges, with every recorded state
-    balanced (1e-9 N mm) and every push >= 0, or stops saying the path may fold. Where it stops,
-    the stroke-controlled loading of the same design (which follows the path through folds) must
-    reach its greatest tension there (within 2 %) and then fall: a real snap (the fingertip slides
-    off the object round its pad). Measured with seed 3: 36 converge, 11 stop at confirmed folds,
-    3 stop unconfirmed (two where the fingertip's contact passes from the distal phalanx's flat
-    face onto its rounded end, where the capsule's curvature jumps and the stroke path stalls
-    too; one near the pad's apex, which the stroke path passes): at most 3 allowed, the known
-    limitation (issue 23 stays open for them)."""
+    balanced (1e-9 N mm) and every push >= 0, or stops at a fold it states and confirms
+    (``tpsopt.solvers.folds``), which an independent check confirms again:
+
+    - a fold ("the path folds at T N"): the stroke-controlled loading of the same design, which
+      follows the path through folds, has its first greatest tension past the stop within 2 % of
+      T and then falls (a snap: the fingertip slides off the object round its pad);
+    - a corner fold ("a corner fold at T N ... rounded fingertip pad"): as
+      ``tests.test_folds.check_corner_fold`` checks (stroke control stops there too, at T; the
+      contact carried on to T is at the end of the distal phalanx's flat face).
+
+    Measured with seed 3: 36 converge, 12 stop at folds, 2 at corner folds."""
     grasps = _random_grasps(50, seed=3)
-    touched = converged = confirmed = 0
-    unconfirmed = []
+    touched = converged = folds = corners = 0
     for design, run in grasps:
         pushes = np.vstack([run.column(f"contact_force_{p}_N") for p in PHALANGES])
         assert pushes.min() >= -FORCE_TOL_N
@@ -415,21 +418,25 @@ def test_random_grasps_converge_or_stop_at_a_fold_the_stroke_path_confirms():
             assert run.summary["max_residual_Nmm"] <= BALANCE_NMM
             converged += 1
             continue
-        assert "fold" in run.failure, run.failure
-        stop_N, stroke = float(run.tensions_N[-1]), float(run.column("stroke_mm")[-1])
+        if "a corner fold at" in run.failure:
+            check_corner_fold(design, run)
+            corners += 1
+            continue
+        stroke = float(run.column("stroke_mm")[-1])
         try:
             by_stroke = simulate(design, stroke_mm=stroke + 2.0)
         except ConfigError:  # 2 mm more is past full flexion: a little past the stop is enough
             by_stroke = simulate(design, stroke_mm=stroke + 0.3)
-        tension = by_stroke.tensions_N
-        peak = int(np.argmax(tension))
-        falls = tension[peak + 1:].min(initial=math.inf) < tension[peak]
-        if tension[peak] == pytest.approx(stop_N, rel=0.02) and falls:
-            confirmed += 1
-        else:
-            unconfirmed.append((design.grasped, float(run.column("contact_at_distal_mm")[-1])))
-    assert touched >= 40 and converged >= 30 and len(unconfirmed) <= 3, unconfirmed
-    assert converged + confirmed + len(unconfirmed) == len(grasps)
+        fold = stated_tension(run.failure, "the path folds at")
+        tension, strokes = by_stroke.tensions_N, by_stroke.column("stroke_mm")
+        after = np.flatnonzero((strokes >= stroke) & (np.r_[np.diff(tension), -np.inf] < 0))
+        assert after.size, run.failure  # the tension turns down somewhere past the stop
+        peak = int(after[0])
+        assert tension[peak] == pytest.approx(fold, rel=0.02) and tension[peak + 1:].min() < tension[peak]
+        folds += 1
+    assert touched >= 40 and converged >= 30, (touched, converged)
+    assert converged + folds + corners == len(grasps)
+    assert corners >= 1  # the seed holds the case this test is for
 
 
 def test_the_fingertip_pad_radius_is_a_design_value(tmp_path):

@@ -10,7 +10,9 @@ designs, seed 0), within 0.01 N / 0.05 deg; the loading from zero (``tpsopt.simu
 from __future__ import annotations
 
 import importlib.util
+import math
 
+import casadi as ca
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -18,7 +20,7 @@ from hypothesis import strategies as st
 
 from tests.conftest import PROBLEMS, ROOT
 from tpsopt.design.problem import load_problem, read_problem
-from tpsopt.design.requirements import meets
+from tpsopt.design.requirements import LIMIT_TOLERANCE, meets
 from tpsopt.design.schema import load_design
 from tpsopt.solvers.loading import simulate
 
@@ -64,8 +66,8 @@ FINGERS = st.fixed_dictionaries({
 def test_the_least_tension_for_full_flexion_is_where_the_loading_reaches_it(finger):
     """On random fingers with flexed neutral angles and both tendons: the least tension that the
     repair reports (``least_tension``) is one at which the loading from zero reaches 270 deg, and
-    2e-3 N less is one at which it does not (the program's full-flexion equilibrium is not the test:
-    the loading is)."""
+    2e-3 N less is one at which it does not; and the program's full-flexion equilibrium there is
+    the loading's state (the program's rows hold at it)."""
     from tpsopt.optimize.program import Program
     from tpsopt.optimize.verification import Start, least_tension
 
@@ -85,6 +87,15 @@ def test_the_least_tension_for_full_flexion_is_where_the_loading_reaches_it(fing
         return
     t = repaired.design.loading.tension_N
     assert repaired.is_verified and meets(repaired.verified["rof_deg"], 270.0, upper=False)
+    # the loading's fully flexed state there is a point of the program: every row within its
+    # bounds, with no relaxation of the complementarities (eps = 0), to what ``meets`` allows a
+    # ROF of 270 deg (LIMIT_TOLERANCE relative: the last joint may be 4.7e-7 rad short of its limit)
+    run = simulate(repaired.design)
+    w = program.initial(program.space.scaled(repaired.values), run.states[:, -1], {"tension_N": t})
+    rows = np.asarray(ca.Function("g", [program.w, program.eps, program.bounds_sym], [program.g])(
+        w, 0.0, program.bound_values())).ravel()
+    slack = math.radians(LIMIT_TOLERANCE * 270.0)
+    assert (rows >= program.lbg - slack).all() and (rows <= program.ubg + slack).all()
     if t - 2e-3 > 1.0:
         below = simulate(repaired.design.with_values({"tension_N": t - 2e-3}))
         assert not meets(list(below.summary["rof_deg"].values())[0], 270.0, upper=False)

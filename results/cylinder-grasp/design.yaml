@@ -25,14 +25,14 @@ finger:
 pulleys:
 - name: A2
   phalanx: proximal
-  at: 29.712326659309255
+  at: 29.712326658702636
   kind: annular
   height_mm: 0.5
   width_mm: 1.0
   depth_mm: 10.0
 - name: A4
   phalanx: middle
-  at: 15.889969667056462
+  at: 15.889969667127712
   kind: annular
   height_mm: 0.5
   width_mm: 1.0

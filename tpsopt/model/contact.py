@@ -48,8 +48,7 @@ def contact_geometry(layout, params, geometry, phalanx: int):
     if layout.contact == "cylinder":
         centre = (x, y)
         along = bk.sub(b, a)
-        t = bk.clip(bk.dot(bk.sub(centre, a), along) / bk.dot(along, along), 0.0, 1.0)
-        nearest = bk.add(a, bk.scale(along, t))
+        nearest = bk.add(a, bk.scale(along, bk.clip(axis_fraction(a, b, centre), 0.0, 1.0)))
         away = bk.sub(nearest, centre)
         distance = bk.norm(away)
         push = bk.scale(away, 1.0 / distance)
@@ -61,6 +60,20 @@ def contact_geometry(layout, params, geometry, phalanx: int):
     nearer_a = gap_a < gap_b
     end = (bk.where(nearer_a, a[0], b[0]), bk.where(nearer_a, a[1], b[1]))
     return bk.fmin(gap_a, gap_b) - radius, bk.sub(end, bk.scale(normal, radius)), normal
+
+
+def axis_fraction(a, b, point):
+    """Where a point's projection falls on the capsule's axis from a (0) to b (1), unclipped: in
+    (0, 1) the object meets the phalanx's palmar face, beyond the ends its rounded ends."""
+    along = bk.sub(b, a)
+    return bk.dot(bk.sub(point, a), along) / bk.dot(along, along)
+
+
+def end_fractions(layout, params, geometry) -> list:
+    """Per phalanx, :func:`axis_fraction` of a cylinder's centre (where the profile of its contact
+    changes: at 0 and 1 the flat face meets a rounded end, the curvature jumps from 0 to 1/r)."""
+    centre = (params["object.x_mm"], params["object.y_mm"])
+    return [axis_fraction(*capsule(geometry, params, i)[:2], centre) for i in range(PHALANX_COUNT)]
 
 
 def along_phalanx(geometry, phalanx: int, point):

@@ -16,6 +16,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from tpsopt.model.contact import end_fractions
 from tpsopt.model.friction import corners
 from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.layout import Layout
@@ -219,6 +220,25 @@ def stroke_function(layout: Layout, driven: str, iterations: int = 8) -> ca.Func
     finite = ca.sum1(ca.fabs(rk) < ca.inf) == rk.shape[0]
     rnorm = ca.if_else(ca.logic_and(admissible(layout, zk), finite), ca.norm_inf(rk), ca.inf)
     return ca.Function("stroke", [z0, *args], [zk, rnorm])
+
+
+@lru_cache(maxsize=64)
+def branch_function(layout: Layout, driven: str) -> ca.Function:
+    """The equilibrium path as a curve in (state, tension, excursion) with neither fixed, for
+    following it round a fold (``tpsopt.solvers.folds``).
+
+    Unknowns w = [x; T; e]: the state, the driven tendon's tension (N) and its excursion (mm, from
+    an origin where its path length is 0: ``e = -L(x)``). Rows: the equilibrium and ``-L(x) - e``;
+    with a cylinder, each phalanx's ``tpsopt.model.contact.end_fractions`` as further outputs.
+    (w, p, fds_share, locked) -> (r, dr/dw, ends, dends/dw)
+    """
+    s = Symbols(layout)
+    w = ca.vertcat(s.x, s.tension, ca.SX.sym("e"))
+    geometry = finger_geometry(layout, s.params, s.state)
+    length = _path_length(next(t for t in layout.tendons if t.name == driven), geometry)
+    r = ca.vertcat(*residual(layout, s.params, s.state, s.tension, s.share, s.locked), -length - w[-1])
+    ends = ca.vertcat(*end_fractions(layout, s.params, geometry)) if layout.contact == "cylinder" else ca.SX(0, 1)
+    return ca.Function("branch", [w, s.p, s.share, s.locked], [r, ca.jacobian(r, w), ends, ca.jacobian(ends, w)])
 
 
 def _path_length(tendon, geometry):

@@ -23,6 +23,7 @@ from tpsopt.model.statics import unloaded_guess
 from tpsopt.model.tendon import tendon_path
 from tpsopt.names import JOINTS, PHALANGES, bowstringing_column, locked_column, stress_column, theta_column
 from tpsopt.solvers.actuation import actuation_columns, end_values, summary_entries
+from tpsopt.solvers.folds import why_stuck
 from tpsopt.solvers.functions import (
     LOCK_TOLERANCE_RAD,
     Evaluators,
@@ -609,7 +610,7 @@ def _stepwise(run: _Run, x, lock, t_prev, tensions, first_step=1, steps=None):
                             f"step {first_step + len(states)} of {steps or len(tensions)}: "
                             f"no equilibrium found next to the last state beyond {reached:.4g} N "
                             f"(Newton residual {r:.1e} at {reached + step:.4g} N, even with steps "
-                            f"{2 ** MAX_HALVINGS} times smaller): {_why_stuck(run, x)}")
+                            f"{2 ** MAX_HALVINGS} times smaller): {_why_stuck(run, x, reached, lock)}")
                 dt = step / 2
                 continue
             reached, x = reached + step, trial
@@ -621,10 +622,10 @@ def _stepwise(run: _Run, x, lock, t_prev, tensions, first_step=1, steps=None):
     return np.array(states).T.reshape(run.layout.state_size, n), np.array(locks).T.reshape(3, n), None
 
 
-def _why_stuck(run: _Run, x) -> str:
+def _why_stuck(run: _Run, x, tension, lock) -> str:
     found = run.contact(x)
     if found is None:
-        return "the equilibrium path may fold there"
+        return why_stuck(run, x, tension, lock, RESIDUAL_TOLERANCE) or "the equilibrium path may fold there"
     j, (a, b), length = found
     return (f"pulleys {a} and {b} meet across the {JOINTS[j]} (the tendon between them is {length:.2f} mm long); "
             "the model has no contact between pulley bars, so the loading stops there")

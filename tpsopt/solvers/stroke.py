@@ -18,6 +18,7 @@ from tpsopt.control import checkpoint
 from tpsopt.design.errors import LIMITS, ConfigError, number, show
 from tpsopt.names import JOINTS
 from tpsopt.solvers.actuation import driven_tendon, summary_entries
+from tpsopt.solvers.folds import why_stuck
 from tpsopt.solvers.functions import LOCK_TOLERANCE_RAD, stroke_function, stroke_loading_function
 from tpsopt.solvers.loading import (
     CONTACT_MM,
@@ -177,8 +178,11 @@ def _march(sr: _StrokeRun, rows, strokes, path, target):
                     continue
                 halvings += 1
                 if halvings > MAX_HALVINGS:
+                    last = history[-1][1]
+                    why = why_stuck(run, last[:-1], last[-1], lock, RESIDUAL_TOLERANCE, control="stroke")
                     return rows, (f"no equilibrium found next to the last state beyond {reached:.4g} mm of stroke "
-                                  f"(residual {r:.1e}, even with steps {2 ** MAX_HALVINGS} times smaller)")
+                                  f"(residual {r:.1e}, even with steps {2 ** MAX_HALVINGS} times smaller)"
+                                  + (f": {why}" if why else ""))
                 ds = step / 2
                 continue
             if z[-1] < -1e-9:
