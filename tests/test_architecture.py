@@ -148,9 +148,12 @@ def _imported_modules(code: str) -> set[str]:
 
 
 def test_import_tpsopt_loads_neither_pandas_nor_matplotlib():
+    """``import tpsopt`` loads no heavy library (its public names load on first use); the first
+    use of ``simulate`` loads CasADi, still neither pandas nor matplotlib (nor the optimiser)."""
     loaded = _imported_modules("import tpsopt")
-    assert "tpsopt" in loaded and "casadi" in loaded
-    assert "pandas" not in loaded and "matplotlib" not in loaded
+    assert "tpsopt" in loaded and not loaded & {"casadi", "numpy", "pandas", "matplotlib"}
+    used = _imported_modules("import tpsopt; tpsopt.simulate")
+    assert "casadi" in used and not used & {"pandas", "matplotlib", "tpsopt.optimize.program"}
 
 
 def test_cli_simulate_loads_neither_pandas_nor_matplotlib():

@@ -439,6 +439,42 @@ def test_random_grasps_converge_or_stop_at_a_fold_the_stroke_path_confirms():
     assert corners >= 1  # the seed holds the case this test is for
 
 
+@pytest.mark.slow
+def test_random_spheres_in_a_one_finger_hand_converge_or_stop_at_a_stated_fold():
+    """20 random balls (10-60 mm, centred up to 0.8 of their radius off the finger's plane) held
+    in front of a one-finger hand of the Table 2 row 4 layout, loaded to 10 N: the finger meets
+    each as the circle the ball cuts from its plane (diameter 2 sqrt(R^2 - dz^2), to 1e-12 mm),
+    and each loading converges or stops at a fold it states and confirms (``the path folds at``,
+    ``a corner fold at``), like the cylinders above. Measured with seed 5: all 20 touch, 16
+    converge, 4 stop at folds."""
+    from tpsopt.design.hand import hand_from_dict
+    from tpsopt.solvers.hand import simulate_hand
+
+    base = yaml.safe_load((PROBLEMS / "paper" / "table2" / "row04.yaml").read_text())
+    finger = {"base_mm": [0.0, 0.0, 0.0], "finger": {"extension_limits_deg": [0, 0, 0]},
+              "pulleys": base["pulleys"], "tendons": base["tendons"]}
+    rng = np.random.default_rng(5)
+    outcomes = []
+    while len(outcomes) < 20:
+        radius = float(rng.uniform(5, 30))
+        centre = [float(rng.uniform(-10, 90)), float(rng.uniform(-70, -5)), float(rng.uniform(-0.8, 0.8) * radius)]
+        data = {"name": "one finger", "fingers": {"a": finger},
+                "actuators": {"m": {"routing": "independent", "tendons": [{"finger": "a", "tendon": "FDP"}]}},
+                "object": {"kind": "sphere", "diameter_mm": 2 * radius, "centre_mm": centre},
+                "loading": {"tension_N": {"m": 10.0}}}
+        try:
+            result = simulate_hand(hand_from_dict(data))
+        except ConfigError:  # it cuts into the finger at rest, or misses its plane: not a grasp
+            continue
+        section = result.run.fingers[0].design.grasped
+        assert section.diameter_mm == pytest.approx(2 * math.sqrt(radius**2 - centre[2] ** 2), abs=1e-12)
+        stated = result.failure and ("the path folds at" in result.failure or "a corner fold at" in result.failure)
+        assert result.converged or stated, result.failure
+        pushes = [result.outputs["a"][f"contact_force_{p}_N"] for p in PHALANGES]
+        outcomes.append((result.converged, max(float(np.max(f)) for f in pushes) > 0))
+    assert sum(c for c, _ in outcomes) >= 10 and all(t for _, t in outcomes)
+
+
 def test_the_fingertip_pad_radius_is_a_design_value(tmp_path):
     """``finger.pad_radius_mm``: the distal phalanx's capsule. Equal to half the bone width it is
     the default, bit for bit; a fuller pad (5 mm) meets the thumb earlier; it round-trips through a

@@ -14,43 +14,41 @@ import sys as _sys
 if _sys.argv and (_sys.argv[0] == "-m" or _sys.argv[0].endswith("/tpsopt")):  # the command line starts
     from tpsopt.control import record_signals as _record_signals
 
-    _record_signals()  # before the heavy imports below: a Ctrl-C while they load is acted on cleanly
+    _record_signals()  # before any heavy import (the command's, next): a Ctrl-C while they load is acted on cleanly
 
-from tpsopt.design.domain import Design  # noqa: E402
-from tpsopt.design.errors import ConfigError
-from tpsopt.design.problem import Problem, load_problem
-from tpsopt.design.schema import design_from_dict, load_design
-from tpsopt.design.spec import load_spec
-from tpsopt.optimize.multistart import SolveResult, solve
-from tpsopt.optimize.pareto import pareto
-from tpsopt.solvers.batch import evaluate
-from tpsopt.solvers.loading import LoadingResult
-from tpsopt.solvers.simulation import simulate
-from tpsopt.specs.check import check
-
-
-def _version() -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("tpsopt")
-    except PackageNotFoundError:
-        return "unknown"
+# The public names, each imported on first use (PEP 562): a command loads only what it runs (the
+# optimiser's modules, matplotlib and pandas stay out of a ``simulate``).
+_PUBLIC = {
+    "ConfigError": "tpsopt.design.errors", "Design": "tpsopt.design.domain", "Problem": "tpsopt.design.problem",
+    "load_problem": "tpsopt.design.problem", "design_from_dict": "tpsopt.design.schema",
+    "load_design": "tpsopt.design.schema", "load_spec": "tpsopt.design.spec",
+    "SolveResult": "tpsopt.optimize.multistart", "solve": "tpsopt.optimize.multistart",
+    "pareto": "tpsopt.optimize.pareto", "evaluate": "tpsopt.solvers.batch", "LoadingResult": "tpsopt.solvers.loading",
+    "simulate": "tpsopt.solvers.simulation", "check": "tpsopt.specs.check",
+    "draw_finger": "tpsopt.output.views", "plot_flexion": "tpsopt.output.views", "plot_front": "tpsopt.output.views",
+}
 
 
-
-__version__ = _version()
-
-__all__ = ["__version__", "ConfigError", "Design", "LoadingResult", "Problem", "SolveResult", "check",
-           "design_from_dict", "draw_finger", "evaluate", "load_design", "load_problem", "load_spec", "pareto",
-           "plot_flexion", "plot_front", "simulate", "solve"]
-_VIEWS = ("draw_finger", "plot_flexion", "plot_front")
+__all__ = ["__version__", *sorted(_PUBLIC)]
 
 
 def __getattr__(name):
-    """The plotting functions, imported on first use (they load matplotlib)."""
-    if name in _VIEWS:
-        from tpsopt.output import views
+    """A public name, imported from its module on first use; the installed version."""
+    if name == "__version__":
+        from importlib.metadata import PackageNotFoundError, version
 
-        return getattr(views, name)
+        try:
+            return version("tpsopt")
+        except PackageNotFoundError:
+            return "unknown"
+    if name in _PUBLIC:
+        import importlib
+
+        value = getattr(importlib.import_module(_PUBLIC[name]), name)
+        globals()[name] = value
+        return value
     raise AttributeError(f"module 'tpsopt' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted([*globals(), *_PUBLIC])

@@ -697,7 +697,7 @@ def _run_requirements(args) -> int:
 
 
 def _setup_schema(p):
-    from tpsopt.design.reference import FILE_KINDS
+    from tpsopt.names import FILE_KINDS
 
     p.add_argument("kind", choices=FILE_KINDS, help="the file kind")
     p.add_argument("--out", type=Path, help="write the schema to this file instead of printing it")
@@ -800,13 +800,24 @@ COMMANDS = {
 }
 
 
+class _Version(argparse.Action):
+    """``--version``, looked up only when asked for (reading the package's metadata costs start-up)."""
+
+    def __init__(self, option_strings, dest, **kwargs):
+        super().__init__(option_strings, dest, nargs=0, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        import tpsopt
+
+        print(f"tpsopt {tpsopt.__version__}")
+        parser.exit()
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="tpsopt", description="Design the flexor tendon-pulley system of a finger.",
                      epilog="Run `python -m tpsopt COMMAND --help` for a command's options. Exit status: 0 success, "
                      "1 solver failure, 2 bad input, 3 no verified optimum, 130/143 interrupted.")
-    from tpsopt import __version__
-
-    parser.add_argument("--version", action="version", version=f"tpsopt {__version__}")
+    parser.add_argument("--version", action=_Version, help="show the installed version and exit")
     sub = parser.add_subparsers(dest="command", title="commands", metavar="COMMAND", parser_class=_Parser)
     for name, (setup, _, help_text) in COMMANDS.items():
         setup(sub.add_parser(name, help=help_text, description=help_text))

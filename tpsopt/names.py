@@ -4,6 +4,7 @@ columns of a loading curve. Units are in the names (mm, N, deg, MPa, N mm)."""
 from __future__ import annotations
 
 JOINTS = ("MCP", "PIP", "DIP")
+FILE_KINDS = ("design", "problem", "spec", "sweep", "hand")  # the kinds of input file, each with a schema
 PHALANGES = ("proximal", "middle", "distal")
 TENDONS = ("FDP", "FDS")
 

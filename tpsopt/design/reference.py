@@ -61,9 +61,8 @@ from tpsopt.design.schema import (
 )
 from tpsopt.design.spec import OTHER_KEYS as SPEC_OTHER_KEYS
 from tpsopt.design.spec import SPEC_KEYS, SPEC_REQUIRED, requirement_keys
-from tpsopt.names import JOINTS, PHALANGES, TENDONS
+from tpsopt.names import FILE_KINDS, JOINTS, PHALANGES, TENDONS
 
-FILE_KINDS = ("design", "problem", "spec", "sweep", "hand")
 SCHEMA_ID = "https://tpsopt.invalid/schemas/{kind}.schema.json"  # an identifier, never fetched
 
 

@@ -40,6 +40,9 @@ from dataclasses import dataclass
 # 9 mm limit, 3e-5 deg of full flexion; above the 1e-8 by which the program's complementarity
 # relaxation and the loading from zero differ). The program aims ``BACKOFF`` inside each limit.
 LIMIT_TOLERANCE = 1e-7
+# A constraint is active when its margin is below this fraction of its limit (the program's
+# back-off from each limit is 1e-6 of it).
+ACTIVE = 1e-4
 BACKOFF = 1e-6
 UNIT_SUFFIXES = {"_Nmm": "N mm", "_mm": "mm", "_deg": "deg", "_N": "N", "_MPa": "MPa"}
 

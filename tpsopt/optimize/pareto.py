@@ -23,12 +23,11 @@ import numpy as np
 from tpsopt.design import requirements as catalogue
 from tpsopt.design.errors import ConfigError
 from tpsopt.design.problem import Problem, vary_for
-from tpsopt.design.requirements import margin, meets, violations
+from tpsopt.design.requirements import ACTIVE, margin, meets, violations
 from tpsopt.optimize import screen as screening
 from tpsopt.optimize.multistart import best_verified, grid_starts, multistart, run_start, verify_start
 from tpsopt.optimize.program import Program
 from tpsopt.optimize.space import DesignSpace
-from tpsopt.optimize.summary import ACTIVE
 from tpsopt.optimize.verification import Start, verified_metrics
 from tpsopt.solvers.loading import simulate
 

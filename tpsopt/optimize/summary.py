@@ -9,14 +9,11 @@ from __future__ import annotations
 import math
 
 from tpsopt.design import requirements as catalogue
-from tpsopt.design.requirements import margin, violations
+from tpsopt.design.requirements import ACTIVE, margin, violations
 from tpsopt.optimize.verification import LEAST_TENSION, POLISHED
 
 SCREENED = "screened design"  # the status of a screened design reported as it is
 
-# A constraint is active when its margin is below this fraction of its limit (the program's
-# back-off from each limit is 1e-6 of it).
-ACTIVE = 1e-4
 # A free value is at a bound when within this fraction of its range of it.
 AT_BOUND = 1e-4
 

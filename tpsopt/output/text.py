@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from tpsopt.design import requirements as catalogue
+from tpsopt.design.requirements import ACTIVE
 from tpsopt.names import JOINTS
-from tpsopt.optimize.summary import ACTIVE
 
 
 def format_summary(summary: dict) -> str:

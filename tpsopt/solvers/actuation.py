@@ -54,21 +54,72 @@ def pieces(control: np.ndarray, events) -> list[np.ndarray]:
     return [r for r in runs if len(r) >= 2]
 
 
+def not_a_knot_slopes(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """The slopes at the knots of the cubic spline through (x, y) with not-a-knot ends (de Boor,
+    *A Practical Guide to Splines*, ch. IV; the system ``scipy.interpolate.CubicSpline`` solves,
+    tested to 1e-12, here so that a loading does not import ``scipy.interpolate``, a third of a
+    second of a command's start-up): a line through two points, a parabola through three."""
+    h, slope = np.diff(x), np.diff(y) / np.diff(x)
+    n = len(x)
+    if n == 2:
+        return np.full(2, slope[0])
+    if n == 3:
+        a = np.array([[1.0, 1.0, 0.0], [h[1], 2 * (h[0] + h[1]), h[0]], [0.0, 1.0, 1.0]])
+        return np.linalg.solve(a, [2 * slope[0], 3 * (h[0] * slope[1] + h[1] * slope[0]), 2 * slope[1]])
+    lower, diag, upper = np.r_[0.0, h[1:], 0.0], np.r_[0.0, 2 * (h[:-1] + h[1:]), 0.0], np.r_[0.0, h[:-1], 0.0]
+    rhs = np.r_[0.0, 3 * (h[1:] * slope[:-1] + h[:-1] * slope[1:]), 0.0]
+    d = x[2] - x[0]
+    diag[0], upper[0] = h[1], d
+    rhs[0] = ((h[0] + 2 * d) * h[1] * slope[0] + h[0] ** 2 * slope[1]) / d
+    d = x[-1] - x[-3]
+    lower[-1], diag[-1] = d, h[-2]
+    rhs[-1] = (h[-1] ** 2 * slope[-2] + (2 * d + h[-1]) * h[-2] * slope[-1]) / d
+    return tridiagonal(lower, diag, upper, rhs)
+
+
+def tridiagonal(lower, diag, upper, rhs) -> np.ndarray:
+    """x with lower[i] x[i-1] + diag[i] x[i] + upper[i] x[i+1] = rhs[i] (Thomas's algorithm, no
+    pivoting: the spline's rows keep their pivots positive; plain floats, as a dense or banded
+    LAPACK solve of 200 rows costs more in its calls than in its arithmetic)."""
+    lower, diag, upper, rhs = (np.asarray(a, dtype=float).tolist() for a in (lower, diag, upper, rhs))
+    n = len(diag)
+    ratio, value = [0.0] * n, [0.0] * n
+    ratio[0], value[0] = upper[0] / diag[0], rhs[0] / diag[0]
+    for i in range(1, n):
+        pivot = diag[i] - lower[i] * ratio[i - 1]
+        ratio[i] = upper[i] / pivot
+        value[i] = (rhs[i] - lower[i] * value[i - 1]) / pivot
+    for i in range(n - 2, -1, -1):
+        value[i] -= ratio[i] * value[i + 1]
+    return np.array(value)
+
+
+def _spline_at(x, y, t, derivative: bool = False) -> np.ndarray:
+    """The not-a-knot spline through (x, y), or its derivative, at t (rows: intervals, mm along
+    each from its left knot)."""
+    s, h = not_a_knot_slopes(x, y), np.diff(x)[:, None]
+    secant = (np.diff(y) / np.diff(x))[:, None]
+    curl = (s[:-1, None] + s[1:, None] - 2 * secant) / h
+    cubic, square = curl / h, (secant - s[:-1, None]) / h - curl
+    if derivative:
+        return (3 * cubic * t + 2 * square) * t + s[:-1, None]
+    return ((cubic * t + square) * t + s[:-1, None]) * t + y[:-1, None]
+
+
 def path_integral(control: np.ndarray, f: np.ndarray, g: np.ndarray, events) -> np.ndarray:
     """The integral of f dg along the recorded states from the first, at every state (f, g given
-    at each state, in the order of ``control``, the loading's monotone control variable)."""
-    from scipy.interpolate import CubicSpline
-
+    at each state, in the order of ``control``, the loading's monotone control variable): f and g
+    as not-a-knot cubic splines in the control on each smooth piece, 4-point Gauss-Legendre on
+    each interval (fourth order)."""
     total = np.zeros(len(control))
     reached = np.zeros(len(control), dtype=bool)
     reached[0] = True
     for run in pieces(control, events):
         lam = control[run]
-        sf, sg = CubicSpline(lam, f[run]), CubicSpline(lam, g[run]).derivative()
         h = np.diff(lam)
-        points = lam[:-1, None] + h[:, None] * _NODES[None, :]
-        parts = (sf(points) * sg(points) * _WEIGHTS[None, :]).sum(axis=1) * h
-        total[run[1:]] = total[run[0]] + np.cumsum(parts)
+        t = h[:, None] * _NODES[None, :]
+        parts = (_spline_at(lam, f[run], t) * _spline_at(lam, g[run], t, derivative=True) * _WEIGHTS[None, :])
+        total[run[1:]] = total[run[0]] + np.cumsum(parts.sum(axis=1) * h)
         reached[run] = True
     # states at a repeated control value (an exact state at a step's tension) share its value
     for k in np.flatnonzero(~reached):

@@ -29,6 +29,9 @@ from tpsopt.solvers.functions import branch_function
 END_FRACTION = 1e-3  # how near an end of its capsule's axis (a fraction of it) a contact is examined
 BEYOND = 1e-6  # how far past the corner (along the path, in w's units) the other branch is sampled
 CHECK_N = 1e-3  # how much less tension (N, relative to at least 1 N) the end's branch is solved at
+WALK_STEPS = 60  # arclength steps from the last state before the walk gives up looking for a fold
+FIRST_STEP, LONGEST_STEP, SHORTEST_STEP = 1e-4, 0.05, 1e-10  # of the walk, in w's units
+PEAK_STEP = 1e-3  # the longest step across which a turn is accepted (the peak's accuracy)
 
 
 def _along(jacobian, direction) -> np.ndarray:
@@ -43,16 +46,12 @@ def _where(phalanx: int, end: int) -> str:
     return "rounded fingertip pad" if phalanx == len(PHALANGES) - 1 else f"rounded corner at the {JOINTS[phalanx + 1]}"
 
 
-WALK_STEPS = 60  # arclength steps from the last state before the walk gives up looking for a fold
-FIRST_STEP, LONGEST_STEP, SHORTEST_STEP = 1e-4, 0.05, 1e-10  # of the walk, in w's units
-PEAK_STEP = 1e-3  # the longest step across which a turn is accepted (the peak's accuracy)
-CONTROLLED = {"tension": -2, "stroke": -1}  # where each control's variable sits in w
-
-
-def why_stuck(run, x, tension_N: float, locked, tolerance: float, control: str = "tension") -> str | None:
-    """Why a loading under ``control`` (``tension`` or ``stroke``) cannot go on from the state
-    ``x`` (at ``tension_N``, joints ``locked``), if a fold, found and confirmed, is the reason: a
-    sentence with its tension (and for a corner fold the phalanx and end); else None.
+def why_stuck(run, x, tension_N: float, locked, tolerance: float,
+              compliance_mm_per_N: float | None = None) -> str | None:
+    """Why a loading cannot go on from the state ``x`` (at ``tension_N``, joints ``locked``), if a
+    fold, found and confirmed, is the reason: a sentence with its tension (and for a corner fold
+    the phalanx and end); else None. Under tension control by default; under stroke control with
+    the cable's ``compliance_mm_per_N`` (the stroke is the excursion plus it times the tension).
 
     ``run`` is a loading's run (``tpsopt.solvers.loading``: layout, parameters, ``solve``);
     ``tolerance`` its residual tolerance (scaled rows)."""
@@ -60,8 +59,13 @@ def why_stuck(run, x, tension_N: float, locked, tolerance: float, control: str =
     args = (run.p, run.share, np.asarray(locked, dtype=float))
     w = np.r_[x, tension_N, 0.0]
     w[-1] = float(np.asarray(fn(w, *args)[0])[-1, 0])  # the excursion's origin: its row holds at x
-    outcome, w = _walk(fn, args, w, tolerance, CONTROLLED[control])
-    if outcome == "fold" and control == "tension":
+    controlled = np.zeros(w.size)  # the gradient in w of what the loading controls
+    if compliance_mm_per_N is None:
+        controlled[-2] = 1.0
+    else:
+        controlled[-2:] = compliance_mm_per_N, 1.0
+    outcome, w = _walk(fn, args, w, tolerance, controlled)
+    if outcome == "fold" and compliance_mm_per_N is None:
         return (f"the path folds at {w[-2]:.4g} N: past it the equilibria need less tension (a snap-through, "
                 "which tension control cannot follow; stroke control, loading.control: stroke, follows the "
                 "path through such folds)")
@@ -71,13 +75,11 @@ def why_stuck(run, x, tension_N: float, locked, tolerance: float, control: str =
     return _corner(run, fn, args, w, tolerance) if outcome == "stuck" else None
 
 
-def _walk(fn, args, w, tolerance, index: int):
-    """Follow the path from w by arclength toward more of the controlled variable, ``w[index]``
-    (the tension or the excursion): ("fold", the peak) where it turns back, ("stuck", the last
-    point) where no step however short goes on, or ("on", w) after ``WALK_STEPS`` steps."""
-    more = np.zeros(w.size)
-    more[index] = 1.0
-    v, h = _along(np.asarray(fn(w, *args)[1]), more), FIRST_STEP
+def _walk(fn, args, w, tolerance, controlled):
+    """Follow the path from w by arclength toward more of the controlled variable (gradient
+    ``controlled``): ("fold", the peak) where it turns back, ("stuck", the last point) where no
+    step however short goes on, or ("on", w) after ``WALK_STEPS`` steps."""
+    v, h = _along(np.asarray(fn(w, *args)[1]), controlled), FIRST_STEP
     for _ in range(WALK_STEPS):
         trial = _correct(fn, args, w + h * v, v, tolerance)
         if trial is None:
@@ -86,12 +88,11 @@ def _walk(fn, args, w, tolerance, index: int):
                 return "stuck", w
             continue
         v_next = _along(np.asarray(fn(trial, *args)[1]), v)  # on in the same sense
-        if v_next[index] < 0:
+        if controlled @ v_next < 0:
             if h > PEAK_STEP:  # the turn lies in this step: take it again, shorter
                 h /= 8
                 continue
-            peak = max((w, trial), key=lambda p: p[index])
-            return "fold", peak
+            return "fold", max((w, trial), key=lambda p: controlled @ p)
         w, v, h = trial, v_next, min(2 * h, LONGEST_STEP)
     return "on", w
 

@@ -7,6 +7,8 @@ Numbers only (numpy); the residuals and Jacobians come from CasADi functions of 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 SMALLEST_STEP = 1e-4  # of a Newton step, in the backtracking
@@ -90,16 +92,63 @@ def bisect(solve_between, z, before: float, after: float, crossed, tol: float, r
     return before, z, after
 
 
+def brent(f, a: float, b: float, xtol: float, rtol: float, maxiter: int = 100) -> float:
+    """A zero of f in [a, b] (f(a), f(b) of opposite signs) by Brent's method (Brent, *Algorithms
+    for Minimization without Derivatives*, 1973, ch. 4): inverse quadratic interpolation or the
+    secant where it gains, halving where it does not; the same steps as ``scipy.optimize.brentq``
+    (tested trial for trial), here so that a loading does not import ``scipy.optimize`` (a third of
+    a second of a command's start-up). Within ``xtol + rtol |x|`` of the zero; ValueError where
+    the signs do not differ, RuntimeError after ``maxiter`` trials."""
+    x_pre, x_cur = a, b
+    f_pre, f_cur = f(x_pre), f(x_cur)
+    if f_pre == 0:
+        return x_pre
+    if f_cur == 0:
+        return x_cur
+    if math.copysign(1.0, f_pre) == math.copysign(1.0, f_cur):
+        raise ValueError("f(a) and f(b) must have different signs")
+    x_blk = f_blk = s_pre = s_cur = 0.0
+    for _ in range(maxiter):
+        if f_pre != 0 and f_cur != 0 and math.copysign(1.0, f_pre) != math.copysign(1.0, f_cur):
+            x_blk, f_blk = x_pre, f_pre  # the zero lies between x_cur and x_blk
+            s_pre = s_cur = x_cur - x_pre
+        if abs(f_blk) < abs(f_cur):
+            x_pre, x_cur, x_blk = x_cur, x_blk, x_cur
+            f_pre, f_cur, f_blk = f_cur, f_blk, f_cur
+        delta = (xtol + rtol * abs(x_cur)) / 2
+        s_bis = (x_blk - x_cur) / 2
+        if f_cur == 0 or abs(s_bis) < delta:
+            return x_cur
+        s_pre, s_cur = _brent_step(x_pre, x_cur, x_blk, f_pre, f_cur, f_blk, s_pre, s_bis, delta, s_cur)
+        x_pre, f_pre = x_cur, f_cur
+        x_cur += s_cur if abs(s_cur) > delta else (delta if s_bis > 0 else -delta)
+        f_cur = f(x_cur)
+    raise RuntimeError(f"no zero within {maxiter} trials")
+
+
+def _brent_step(x_pre, x_cur, x_blk, f_pre, f_cur, f_blk, s_pre, s_bis, delta, s_cur):
+    """The next (previous step, step) of :func:`brent`: an interpolation if it is short enough,
+    else a halving."""
+    if abs(s_pre) > delta and abs(f_cur) < abs(f_pre):
+        if x_pre == x_blk:  # the secant
+            trial = -f_cur * (x_cur - x_pre) / (f_cur - f_pre)
+        else:  # inverse quadratic interpolation
+            d_pre = (f_pre - f_cur) / (x_pre - x_cur)
+            d_blk = (f_blk - f_cur) / (x_blk - x_cur)
+            trial = -f_cur * (f_blk * d_blk - f_pre * d_pre) / (d_blk * d_pre * (f_blk - f_pre))
+        if 2 * abs(trial) < min(abs(s_pre), 3 * abs(s_bis) - delta):
+            return s_cur, trial
+    return s_bis, s_bis
+
+
 def crossing(solve_at, z, before: float, after: float, measure, tol: float, relative: float = 1e-9):
     """Where ``measure(state)``, positive at ``before`` (state ``z``) and at most zero at ``after``,
     reaches zero (a ROF level, or a gap closing, past which the measure is the push: another
-    function), by Brent's method (``scipy.optimize.brentq``: inverse interpolation where it gains,
-    halving where it does not, as at a kink; about 8 trials where bisection takes 30); each trial
-    solved from the nearest state before it, ``solve_at(z, t) -> (z, norm)``. Returns (t, its
+    function), by Brent's method (:func:`brent`: interpolation where it gains, halving where it
+    does not, as at a kink; about 8 trials where bisection takes 30); each trial solved from the
+    nearest state before it, ``solve_at(z, t) -> (z, norm)``. Returns (t, its
     state) to ``relative`` of t (t where the measure is at most zero), or None where a trial does
     not converge."""
-    from scipy.optimize import brentq
-
     below, crossed = [(before, z)], []
 
     class Failed(Exception):
@@ -117,7 +166,7 @@ def crossing(solve_at, z, before: float, after: float, measure, tol: float, rela
     try:
         if not f(after) <= 0:
             return None
-        brentq(f, before, after, xtol=relative * max(abs(before), abs(after), 1.0), rtol=1e-15, maxiter=100)
+        brent(f, before, after, xtol=relative * max(abs(before), abs(after), 1.0), rtol=1e-15)
     except (Failed, ValueError, RuntimeError):
         return None
     return min(crossed, key=lambda c: c[0])  # the first trial past the zero: within ``relative`` of it

@@ -179,7 +179,7 @@ def _march(sr: _StrokeRun, rows, strokes, path, target):
                 halvings += 1
                 if halvings > MAX_HALVINGS:
                     last = history[-1][1]
-                    why = why_stuck(run, last[:-1], last[-1], lock, RESIDUAL_TOLERANCE, control="stroke")
+                    why = why_stuck(run, last[:-1], last[-1], lock, RESIDUAL_TOLERANCE, sr.compliance)
                     return rows, (f"no equilibrium found next to the last state beyond {reached:.4g} mm of stroke "
                                   f"(residual {r:.1e}, even with steps {2 ** MAX_HALVINGS} times smaller)"
                                   + (f": {why}" if why else ""))
