@@ -27,13 +27,28 @@ def cache_folder() -> Path:
     return run_settings().cache
 
 
-def library_path(fn: ca.Function) -> Path:
-    """Where ``fn``'s compiled library is cached: its name and a key of everything it depends on."""
+def library_path(fn: ca.Function, recipe: str | None = None) -> Path:
+    """Where ``fn``'s compiled library is cached: its name and a key of everything it depends on:
+    the function's own serialization, or, for a function named by a ``recipe`` (the factory and
+    its arguments, such as ``"newton Layout(...)"``), the recipe and tpsopt's source (every file
+    of the package: any change to the code is another key), which costs no serialization (a
+    fifth of a second for a loading's functions) and lets a run look its libraries up at once."""
     from importlib.metadata import version
 
+    made = f"{recipe} {source_digest()}".encode() if recipe else fn.serialize().encode()
     key = hashlib.sha256(f"{CACHE_VERSION} {ca.__version__} {version('tpsopt')} {COMPILE_FLAGS} "
-                         f"{compiler_identity()}".encode() + fn.serialize().encode()).hexdigest()[:24]
+                         f"{compiler_identity()}".encode() + made).hexdigest()[:24]
     return cache_folder() / f"{fn.name()}-{key}.so"
+
+
+@lru_cache(maxsize=1)
+def source_digest() -> str:
+    """SHA-256 of tpsopt's own source: every ``.py`` file of the package, by path and content."""
+    package = Path(__file__).resolve().parents[1]
+    h = hashlib.sha256()
+    for path in sorted(package.rglob("*.py")):
+        h.update(path.relative_to(package).as_posix().encode() + b"\0" + path.read_bytes())
+    return h.hexdigest()
 
 
 @lru_cache(maxsize=4)
