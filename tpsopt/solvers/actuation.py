@@ -43,9 +43,9 @@ def driven_tendon(layout, fds_share: float) -> str:
 def pieces(control: np.ndarray, events) -> list[np.ndarray]:
     """Index runs of the recorded states along which the path is smooth: split at the states where
     a joint locks (kinks); states at the same value of the control variable kept once."""
-    runs, current = [], [0]
-    for k in range(1, len(control)):
-        if control[k] > control[current[-1]] + 1e-12 * max(1.0, abs(control[k])):
+    values, runs, current = np.asarray(control, dtype=float).tolist(), [], [0]
+    for k in range(1, len(values)):
+        if values[k] > values[current[-1]] + 1e-12 * max(1.0, abs(values[k])):
             current.append(k)
         if str(events[k]).startswith("lock"):
             runs.append(np.array(current))
@@ -54,77 +54,95 @@ def pieces(control: np.ndarray, events) -> list[np.ndarray]:
     return [r for r in runs if len(r) >= 2]
 
 
+class _Knots:
+    """The not-a-knot cubic splines on one set of knots (de Boor, *A Practical Guide to Splines*,
+    ch. IV; the system ``scipy.interpolate.CubicSpline`` solves, tested to 1e-12, here so that a
+    loading does not import ``scipy.interpolate``, a third of a second of a command's start-up):
+    a line through two points, a parabola through three; more, a tridiagonal system in the slopes
+    whose matrix depends on the knots alone, factored once (Thomas's algorithm: its pivots stay
+    positive for these rows) for every curve on them."""
+
+    def __init__(self, x: np.ndarray):
+        self.x, self.h = x, np.diff(x)
+        h, n = self.h, len(x)
+        if n <= 3:
+            return
+        lower, diag, upper = np.r_[0.0, h[1:], 0.0], np.r_[0.0, 2 * (h[:-1] + h[1:]), 0.0], np.r_[0.0, h[:-1], 0.0]
+        self.start, self.end = x[2] - x[0], x[-1] - x[-3]
+        diag[0], upper[0], lower[-1], diag[-1] = h[1], self.start, self.end, h[-2]
+        self.lower, diag, upper = lower.tolist(), diag.tolist(), upper.tolist()
+        self.ratio, self.pivot = [upper[0] / diag[0]], [diag[0]]
+        for i in range(1, n):
+            self.pivot.append(diag[i] - self.lower[i] * self.ratio[i - 1])
+            self.ratio.append(upper[i] / self.pivot[i])
+
+    def slopes(self, y: np.ndarray) -> np.ndarray:
+        """The spline's slopes at the knots."""
+        h, slope, n = self.h, np.diff(y) / self.h, len(self.x)
+        if n == 2:
+            return np.full(2, slope[0])
+        if n == 3:
+            a = np.array([[1.0, 1.0, 0.0], [h[1], 2 * (h[0] + h[1]), h[0]], [0.0, 1.0, 1.0]])
+            return np.linalg.solve(a, [2 * slope[0], 3 * (h[0] * slope[1] + h[1] * slope[0]), 2 * slope[1]])
+        d, e = self.start, self.end
+        rhs = np.r_[((h[0] + 2 * d) * h[1] * slope[0] + h[0] ** 2 * slope[1]) / d,
+                    3 * (h[1:] * slope[:-1] + h[:-1] * slope[1:]),
+                    (h[-1] ** 2 * slope[-2] + (2 * e + h[-1]) * h[-2] * slope[-1]) / e].tolist()
+        lower, ratio, pivot = self.lower, self.ratio, self.pivot
+        value = [rhs[0] / pivot[0]]
+        for i in range(1, n):
+            value.append((rhs[i] - lower[i] * value[i - 1]) / pivot[i])
+        for i in range(n - 2, -1, -1):
+            value[i] -= ratio[i] * value[i + 1]
+        return np.array(value)
+
+    def at(self, y: np.ndarray, t: np.ndarray, derivative: bool = False) -> np.ndarray:
+        """The spline through (x, y), or its derivative, at t (rows: intervals; from each one's left knot)."""
+        s, h = self.slopes(y), self.h[:, None]
+        secant = (np.diff(y) / self.h)[:, None]
+        curl = (s[:-1, None] + s[1:, None] - 2 * secant) / h
+        cubic, square = curl / h, (secant - s[:-1, None]) / h - curl
+        if derivative:
+            return (3 * cubic * t + 2 * square) * t + s[:-1, None]
+        return ((cubic * t + square) * t + s[:-1, None]) * t + y[:-1, None]
+
+
 def not_a_knot_slopes(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """The slopes at the knots of the cubic spline through (x, y) with not-a-knot ends (de Boor,
-    *A Practical Guide to Splines*, ch. IV; the system ``scipy.interpolate.CubicSpline`` solves,
-    tested to 1e-12, here so that a loading does not import ``scipy.interpolate``, a third of a
-    second of a command's start-up): a line through two points, a parabola through three."""
-    h, slope = np.diff(x), np.diff(y) / np.diff(x)
-    n = len(x)
-    if n == 2:
-        return np.full(2, slope[0])
-    if n == 3:
-        a = np.array([[1.0, 1.0, 0.0], [h[1], 2 * (h[0] + h[1]), h[0]], [0.0, 1.0, 1.0]])
-        return np.linalg.solve(a, [2 * slope[0], 3 * (h[0] * slope[1] + h[1] * slope[0]), 2 * slope[1]])
-    lower, diag, upper = np.r_[0.0, h[1:], 0.0], np.r_[0.0, 2 * (h[:-1] + h[1:]), 0.0], np.r_[0.0, h[:-1], 0.0]
-    rhs = np.r_[0.0, 3 * (h[1:] * slope[:-1] + h[:-1] * slope[1:]), 0.0]
-    d = x[2] - x[0]
-    diag[0], upper[0] = h[1], d
-    rhs[0] = ((h[0] + 2 * d) * h[1] * slope[0] + h[0] ** 2 * slope[1]) / d
-    d = x[-1] - x[-3]
-    lower[-1], diag[-1] = d, h[-2]
-    rhs[-1] = (h[-1] ** 2 * slope[-2] + (2 * d + h[-1]) * h[-2] * slope[-1]) / d
-    return tridiagonal(lower, diag, upper, rhs)
+    """The slopes at the knots x of the not-a-knot cubic spline through (x, y)."""
+    return _Knots(np.asarray(x, dtype=float)).slopes(np.asarray(y, dtype=float))
 
 
-def tridiagonal(lower, diag, upper, rhs) -> np.ndarray:
-    """x with lower[i] x[i-1] + diag[i] x[i] + upper[i] x[i+1] = rhs[i] (Thomas's algorithm, no
-    pivoting: the spline's rows keep their pivots positive; plain floats, as a dense or banded
-    LAPACK solve of 200 rows costs more in its calls than in its arithmetic)."""
-    lower, diag, upper, rhs = (np.asarray(a, dtype=float).tolist() for a in (lower, diag, upper, rhs))
-    n = len(diag)
-    ratio, value = [0.0] * n, [0.0] * n
-    ratio[0], value[0] = upper[0] / diag[0], rhs[0] / diag[0]
-    for i in range(1, n):
-        pivot = diag[i] - lower[i] * ratio[i - 1]
-        ratio[i] = upper[i] / pivot
-        value[i] = (rhs[i] - lower[i] * value[i - 1]) / pivot
-    for i in range(n - 2, -1, -1):
-        value[i] -= ratio[i] * value[i + 1]
-    return np.array(value)
+class PathQuadrature:
+    """Integrals of f dg along a loading's recorded states from the first, at every state (f, g
+    given at each state, in the order of ``control``, the loading's monotone control variable): f
+    and g as not-a-knot cubic splines in the control on each smooth piece (:func:`pieces`),
+    4-point Gauss-Legendre on each interval (fourth order). The pieces and their splines' systems
+    are found once for every pair (f, g)."""
 
+    def __init__(self, control: np.ndarray, events):
+        self.size = len(control)
+        self.runs = pieces(control, events)
+        self.knots = [_Knots(control[run]) for run in self.runs]
+        self.points = [k.h[:, None] * _NODES[None, :] for k in self.knots]
 
-def _spline_at(x, y, t, derivative: bool = False) -> np.ndarray:
-    """The not-a-knot spline through (x, y), or its derivative, at t (rows: intervals, mm along
-    each from its left knot)."""
-    s, h = not_a_knot_slopes(x, y), np.diff(x)[:, None]
-    secant = (np.diff(y) / np.diff(x))[:, None]
-    curl = (s[:-1, None] + s[1:, None] - 2 * secant) / h
-    cubic, square = curl / h, (secant - s[:-1, None]) / h - curl
-    if derivative:
-        return (3 * cubic * t + 2 * square) * t + s[:-1, None]
-    return ((cubic * t + square) * t + s[:-1, None]) * t + y[:-1, None]
+    def integral(self, f: np.ndarray, g: np.ndarray) -> np.ndarray:
+        total = np.zeros(self.size)
+        reached = np.zeros(self.size, dtype=bool)
+        reached[0] = True
+        for run, knots, t in zip(self.runs, self.knots, self.points, strict=True):
+            parts = knots.at(f[run], t) * knots.at(g[run], t, derivative=True) * _WEIGHTS[None, :]
+            total[run[1:]] = total[run[0]] + np.cumsum(parts.sum(axis=1) * knots.h)
+            reached[run] = True
+        # states at a repeated control value (an exact state at a step's tension) share its value
+        for k in np.flatnonzero(~reached):
+            total[k] = total[k - 1]
+        return total
 
 
 def path_integral(control: np.ndarray, f: np.ndarray, g: np.ndarray, events) -> np.ndarray:
-    """The integral of f dg along the recorded states from the first, at every state (f, g given
-    at each state, in the order of ``control``, the loading's monotone control variable): f and g
-    as not-a-knot cubic splines in the control on each smooth piece, 4-point Gauss-Legendre on
-    each interval (fourth order)."""
-    total = np.zeros(len(control))
-    reached = np.zeros(len(control), dtype=bool)
-    reached[0] = True
-    for run in pieces(control, events):
-        lam = control[run]
-        h = np.diff(lam)
-        t = h[:, None] * _NODES[None, :]
-        parts = (_spline_at(lam, f[run], t) * _spline_at(lam, g[run], t, derivative=True) * _WEIGHTS[None, :])
-        total[run[1:]] = total[run[0]] + np.cumsum(parts.sum(axis=1) * h)
-        reached[run] = True
-    # states at a repeated control value (an exact state at a step's tension) share its value
-    for k in np.flatnonzero(~reached):
-        total[k] = total[k - 1]
-    return total
+    """The integral of f dg along the recorded states from the first, at every state
+    (:class:`PathQuadrature`, for one pair)."""
+    return PathQuadrature(control, events).integral(f, g)
 
 
 def end_values(layout, compliance_mm_per_N, fds_share, start: dict, final: dict) -> dict:
@@ -153,27 +171,27 @@ def actuation_columns(layout, design, names, y, control, events, states=None, p=
     tendon's), ``work_Nmm``, ``stored_energy_Nmm`` and, with friction, ``dissipated_Nmm``."""
     row = {n: y[i] for i, n in enumerate(names)}
     c = design.compliance_mm_per_N
-    out, work = {}, np.zeros(y.shape[1])
+    out, work, quadrature = {}, np.zeros(y.shape[1]), PathQuadrature(control, events)
     stored = row["spring_energy_Nmm"] - row["spring_energy_Nmm"][0]
     for t in layout.tendons:
         tension = row[f"tension_{t.name}_N"]
         excursion = row[f"path_length_{t.name}_mm"][0] - row[f"path_length_{t.name}_mm"]
         out[f"excursion_{t.name}_mm"] = excursion
         out[f"stroke_{t.name}_mm"] = excursion + c * tension
-        work = work + path_integral(control, tension, excursion, events) + 0.5 * c * (tension**2 - tension[0] ** 2)
+        work = work + quadrature.integral(tension, excursion) + 0.5 * c * (tension**2 - tension[0] ** 2)
         stored = stored + 0.5 * c * (tension**2 - tension[0] ** 2)
     out["stroke_mm"] = out[f"stroke_{driven_tendon(layout, design.loading.fds_share)}_mm"]
     if layout.spool:  # the spool pays the extensor out as it pulls the flexor in: the extensor gives work back
         wound = out[f"stroke_{layout.tendons[0].name}_mm"]
-        work = work - design.extensor.spool_ratio * path_integral(control, row["extensor_tension_N"], wound, events)
+        work = work - design.extensor.spool_ratio * quadrature.integral(row["extensor_tension_N"], wound)
     out["work_Nmm"] = work
     out["stored_energy_Nmm"] = stored
     if layout.friction and states is not None:
-        out["dissipated_Nmm"] = _dissipated(layout, states, p, row, control, events)
+        out["dissipated_Nmm"] = _dissipated(layout, states, p, row, quadrature)
     return out
 
 
-def _dissipated(layout, states, p, row, control, events) -> np.ndarray:
+def _dissipated(layout, states, p, row, quadrature) -> np.ndarray:
     """Work lost to friction up to each state, N mm: per segment, the integral of (T - T_seg) d(-length)."""
     from tpsopt.solvers.functions import segments_function
 
@@ -182,7 +200,7 @@ def _dissipated(layout, states, p, row, control, events) -> np.ndarray:
     for t in layout.tendons:
         tension = row[f"tension_{t.name}_N"]
         for _ in range(2 * len(t.pulleys) + 1):
-            lost = lost + path_integral(control, tension * (1 - factors[k]), -lengths[k], events)
+            lost = lost + quadrature.integral(tension * (1 - factors[k]), -lengths[k])
             k += 1
     return lost
 

@@ -61,10 +61,10 @@ actuators:
     tendons:
     - finger: index
       tendon: FDP
-      ratio: 0.3246750432854413
+      ratio: 0.3246750432852352
     - finger: middle
       tendon: FDP
-      ratio: 0.6753249567145587
+      ratio: 0.6753249567147648
     tension_N_max: 40.0
     stroke_mm_max: 40.0
 object:
