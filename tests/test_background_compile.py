@@ -37,6 +37,19 @@ print(json.dumps({"compiled": evaluators(layout_of(design)).compiled, "rof": sim
 """
 
 
+# The same, recording which of a loading's functions the run had to make (build in CasADi) itself.
+MADE_PROBE = """
+import json, sys
+import tpsopt.solvers.functions as functions
+made = []
+for name in ("newton_function", "lock_function", "outputs_function", "gap_function", "design_loading_function"):
+    def recording(*args, _original=getattr(functions, name), _name=name, **kwargs):
+        made.append(_name)
+        return _original(*args, **kwargs)
+    setattr(functions, name, recording)
+""" + PROBE.replace('"rof": simulate(design).rof_at(8.0)', '"rof": simulate(design).rof_at(8.0), "made": made')
+
+
 def _env(cache: Path, jit: str | None = None, **extra) -> dict:
     env = {k: v for k, v in os.environ.items() if k != "TPSOPT_JIT"}
     env.update(TPSOPT_CACHE=str(cache), **extra)
@@ -45,8 +58,8 @@ def _env(cache: Path, jit: str | None = None, **extra) -> dict:
     return env
 
 
-def _probe(cache: Path, jit: str | None = None, **extra) -> tuple[dict, str]:
-    out = subprocess.run([sys.executable, "-c", PROBE, str(ROW4)], env=_env(cache, jit, **extra), cwd=ROOT,
+def _probe(cache: Path, jit: str | None = None, code: str = PROBE, **extra) -> tuple[dict, str]:
+    out = subprocess.run([sys.executable, "-c", code, str(ROW4)], env=_env(cache, jit, **extra), cwd=ROOT,
                          capture_output=True, text=True, check=True)
     return json.loads(out.stdout), out.stderr
 
@@ -73,14 +86,24 @@ def vm_rof(tmp_path_factory):
 
 def test_a_new_layout_runs_at_once_and_is_compiled_for_the_next_run(tmp_path, vm_rof):
     cache = tmp_path / "cache"
-    first, _ = _probe(cache)
+    """A new layout runs at once in the virtual machine, its functions compiled in the background;
+    the next run loads them without making (building) them first: their libraries are found by how
+    they are made (``tpsopt.solvers.functions.made``), their output names beside them."""
+    cache = tmp_path / "cache"
+    first, _ = _probe(cache, code=MADE_PROBE)
     assert not first["compiled"] and first["rof"] == pytest.approx(vm_rof, abs=1e-12)  # the VM, at once
+    assert {"newton_function", "lock_function", "outputs_function", "design_loading_function"} <= set(first["made"])
     _wait_until(lambda: _built(cache), "the background build")
     names = {p.name.split("-")[0] for p in cache.glob("*.so")}
     assert {"newton", "lock", "outputs", "design_loading"} <= names
-    second, stderr = _probe(cache)
+    second, stderr = _probe(cache, code=MADE_PROBE)
     assert second["compiled"] and second["rof"] == pytest.approx(vm_rof, abs=1e-9)
+    assert second["made"] == []  # nothing built: every function from the cache
     assert "note:" not in stderr  # nothing to say: the cache was whole
+    for sidecar in cache.glob("*.json"):  # what came with each, whole; a damaged one is made again
+        sidecar.write_text("{not json")
+    third, _ = _probe(cache, code=MADE_PROBE)
+    assert third["compiled"] and third["rof"] == pytest.approx(vm_rof, abs=1e-9) and third["made"]
 
 
 def test_tpsopt_jit_forces_one_path(tmp_path, vm_rof):

@@ -33,12 +33,22 @@ def library_path(fn: ca.Function, recipe: str | None = None) -> Path:
     its arguments, such as ``"newton Layout(...)"``), the recipe and tpsopt's source (every file
     of the package: any change to the code is another key), which costs no serialization (a
     fifth of a second for a loading's functions) and lets a run look its libraries up at once."""
+    if recipe:
+        return recipe_path(fn.name(), recipe)
+    return _path(fn.name(), fn.serialize().encode())
+
+
+def recipe_path(name: str, recipe: str) -> Path:
+    """:func:`library_path` of the function called ``name`` made by ``recipe``, without making it."""
+    return _path(name, f"{recipe} {source_digest()}".encode())
+
+
+def _path(name: str, made: bytes) -> Path:
     from importlib.metadata import version
 
-    made = f"{recipe} {source_digest()}".encode() if recipe else fn.serialize().encode()
     key = hashlib.sha256(f"{CACHE_VERSION} {ca.__version__} {version('tpsopt')} {COMPILE_FLAGS} "
                          f"{compiler_identity()}".encode() + made).hexdigest()[:24]
-    return cache_folder() / f"{fn.name()}-{key}.so"
+    return cache_folder() / f"{name}-{key}.so"
 
 
 @lru_cache(maxsize=1)
@@ -63,6 +73,14 @@ def _compiler_identity(compiler: str) -> str:
 def compiler_identity() -> str:
     """The C compiler's first line of ``--version`` (a cache built by another compiler is another key)."""
     return _compiler_identity(run_settings().compiler)
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write a small file of the cache whole or not at all (a temporary file renamed into place)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.NamedTemporaryFile("w", dir=path.parent, delete=False, suffix=".tmp") as handle:
+        handle.write(text)
+    os.replace(handle.name, path)
 
 
 def digest(path: Path) -> str:

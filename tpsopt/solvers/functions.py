@@ -8,6 +8,7 @@ of any number of states in one call.
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from functools import lru_cache
@@ -25,7 +26,7 @@ from tpsopt.model.statics import RAD_PER_DEG, evaluate, residual, unloaded_guess
 from tpsopt.model.tendon import tendon_path
 from tpsopt.names import JOINTS
 from tpsopt.settings import current as run_settings
-from tpsopt.solvers.cache import build, cache_folder, damaged, library_path
+from tpsopt.solvers.cache import build, cache_folder, damaged, library_path, recipe_path, write_atomic
 
 # Newton iterations unrolled in one loading step. The extrapolated start is second-order accurate;
 # with two iterations 26 of 94 random flexible-pulley designs (tests/random_designs.py, seed 5) had
@@ -431,6 +432,7 @@ def clear_caches() -> None:
                segments_function, stroke_function, stroke_loading_function, design_loading_function, gap_function,
                contact_function, hand_function, hand_newton_function, _evaluators):
         fn.cache_clear()
+    _MADE.clear()
 
 
 @lru_cache(maxsize=256)
@@ -527,20 +529,57 @@ def _load(fn: ca.Function, library: Path, log, then: str) -> ca.Function | None:
     return None
 
 
+def made(name: str, recipe: str, make, compiled: bool | None, cache_if=lambda extra: True):
+    """A cached function looked up by how it is made before it is made: ``make()`` returns the
+    function (called ``name``) and what comes with it (its output names, say, JSON-ready). Where
+    the disk cache has its library whole and, beside it, what came with it (``.json``), that
+    library and that, and ``make`` is not called (building a loading's functions costs about 0.2 s
+    of a process); otherwise ``make()``, made runnable as ``builder(compiled)`` makes it, what
+    came with it written beside its library (unless ``cache_if(it)`` is false: a function not worth
+    compiling, such as one with no rows, stays in the virtual machine). Returns (function, what
+    came with it)."""
+    if compiled is False:
+        return make()
+    if recipe in _MADE:
+        return _MADE[recipe]
+    library = recipe_path(name, recipe)
+    extras = library.with_suffix(".json")
+    if not damaged(library):
+        try:
+            loaded = ca.external(name, str(library)), json.loads(extras.read_text())
+        except (OSError, ValueError, RuntimeError):  # not whole after all: made again below
+            pass
+        else:
+            _COMPILED[("made", recipe)] = (None, loaded[0])
+            _MADE[recipe] = loaded
+            return loaded
+    fn, extra = make()
+    if fn.name() != name:
+        raise ValueError(f"{recipe!r} makes {fn.name()!r}, not {name!r}")
+    if not cache_if(extra):
+        return fn, extra
+    write_atomic(extras, json.dumps(extra))
+    _MADE[recipe] = builder(compiled)(fn, recipe), extra
+    return _MADE[recipe]
+
+
+_MADE: dict = {}
+
+
 class Evaluators:
     """The functions a loading calls for one layout, in CasADi's virtual machine or compiled to
     machine code (``compiled_function``, cached on disk): ``newton``, ``lock``, ``outputs`` (with
     ``output_names``), ``gaps`` (with ``gap_joints``) and ``loading(steps)``."""
 
     def __init__(self, layout: Layout, compiled: bool | None):
-        build = builder(compiled)
-        self.newton = build(newton_function(layout), f"newton {layout!r}")
-        self.lock = build(lock_function(layout), f"lock {layout!r}")
-        outputs, self.output_names = outputs_function(layout)
-        self.outputs = build(outputs, f"outputs {layout!r}")
-        gaps, self.gap_joints = gap_function(layout)
-        self.gaps = build(gaps, f"gaps {layout!r}") if self.gap_joints else gaps
-        self._build, self._loading = build, {}
+        self.newton, _ = made("newton", f"newton {layout!r}", lambda: (newton_function(layout), None), compiled)
+        self.lock, _ = made("lock", f"lock {layout!r}", lambda: (lock_function(layout), None), compiled)
+        self.outputs, names = made("outputs", f"outputs {layout!r}", lambda: outputs_function(layout), compiled)
+        self.output_names = tuple(names)
+        gaps, joints = made("gaps", f"gaps {layout!r}", lambda: gap_function(layout), compiled, cache_if=bool)
+        self.gaps, self.gap_joints = gaps, tuple(joints)
+        self._compiled = compiled
+        self._loading = {}
         self.layout = layout
         # whether every function runs as machine code (False: some in the virtual machine, for
         # want of a compiler or, by default, while the background build of a new layout runs)
@@ -549,8 +588,9 @@ class Evaluators:
 
     def loading(self, steps: int) -> ca.Function:
         if steps not in self._loading:
-            self._loading[steps] = self._build(design_loading_function(layout=self.layout, steps=steps),
-                                               f"design_loading {self.layout!r} {steps}")
+            self._loading[steps], _ = made("design_loading", f"design_loading {self.layout!r} {steps}",
+                                           lambda: (design_loading_function(layout=self.layout, steps=steps), None),
+                                           self._compiled)
             start_background()
         return self._loading[steps]
 
