@@ -11,6 +11,7 @@ process and its wall time.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import resource
 import statistics
@@ -37,31 +38,38 @@ def run(tree: Path, args) -> tuple[float, float]:
     return after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime, wall
 
 
+@contextlib.contextmanager
+def worktree(revision: str):
+    """A temporary git worktree of ``revision`` (the baseline a benchmark compares against), removed after."""
+    with tempfile.TemporaryDirectory() as tmp:
+        base = Path(tmp) / "baseline"
+        subprocess.run(["git", "worktree", "add", "--detach", str(base), revision], cwd=ROOT, check=True,
+                       capture_output=True)
+        try:
+            yield base
+        finally:
+            subprocess.run(["git", "worktree", "remove", "--force", str(base)], cwd=ROOT, check=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--baseline", default="9eaa817", help="git revision to compare against")
     parser.add_argument("--repeats", type=int, default=15)
     args = parser.parse_args()
-    with tempfile.TemporaryDirectory() as tmp:
-        base = Path(tmp) / "baseline"
-        subprocess.run(["git", "worktree", "add", "--detach", str(base), args.baseline], cwd=ROOT, check=True,
-                       capture_output=True)
-        try:
-            trees = {"baseline": base, "this tree": ROOT}
-            for tree in trees.values():  # warm the file cache and CasADi's shared libraries
-                run(tree, COMMANDS[f"simulate {DESIGN}"])
-            for name, command in COMMANDS.items():
-                times = {k: [] for k in trees}
-                for _ in range(args.repeats):
-                    for k, tree in trees.items():
-                        times[k].append(run(tree, command))
-                cpu = {k: statistics.median(c for c, _ in v) for k, v in times.items()}
-                wall = {k: statistics.median(w for _, w in v) for k, v in times.items()}
-                print(f"{name}: baseline {cpu['baseline'] * 1e3:.0f} ms CPU ({wall['baseline'] * 1e3:.0f} ms wall), "
-                      f"this tree {cpu['this tree'] * 1e3:.0f} ms CPU ({wall['this tree'] * 1e3:.0f} ms wall): "
-                      f"ratio {cpu['this tree'] / cpu['baseline']:.2f}")
-        finally:
-            subprocess.run(["git", "worktree", "remove", "--force", str(base)], cwd=ROOT, check=True)
+    with worktree(args.baseline) as base:
+        trees = {"baseline": base, "this tree": ROOT}
+        for tree in trees.values():  # warm the file cache and CasADi's shared libraries
+            run(tree, COMMANDS[f"simulate {DESIGN}"])
+        for name, command in COMMANDS.items():
+            times = {k: [] for k in trees}
+            for _ in range(args.repeats):
+                for k, tree in trees.items():
+                    times[k].append(run(tree, command))
+            cpu = {k: statistics.median(c for c, _ in v) for k, v in times.items()}
+            wall = {k: statistics.median(w for _, w in v) for k, v in times.items()}
+            print(f"{name}: baseline {cpu['baseline'] * 1e3:.0f} ms CPU ({wall['baseline'] * 1e3:.0f} ms wall), "
+                  f"this tree {cpu['this tree'] * 1e3:.0f} ms CPU ({wall['this tree'] * 1e3:.0f} ms wall): "
+                  f"ratio {cpu['this tree'] / cpu['baseline']:.2f}")
 
 
 if __name__ == "__main__":

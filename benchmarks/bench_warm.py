@@ -15,8 +15,9 @@ import json
 import os
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
+
+from bench_cli import worktree  # the baseline's worktree (benchmarks/ is on the path when run)
 
 ROOT = Path(__file__).resolve().parents[1]
 ROWS = ("row03", "row10")
@@ -47,18 +48,12 @@ def main() -> None:
     parser.add_argument("--baseline", default="3b5a598", help="git revision to compare against")
     parser.add_argument("--rounds", type=int, default=3)
     args = parser.parse_args()
-    with tempfile.TemporaryDirectory() as tmp:
-        base = Path(tmp) / "baseline"
-        subprocess.run(["git", "worktree", "add", "--detach", str(base), args.baseline], cwd=ROOT, check=True,
-                       capture_output=True)
-        try:
-            for k in range(args.rounds):
-                theirs, ours = best(base), best(ROOT)
-                print(f"round {k + 1}: " + "; ".join(f"{row} {ours[row] * 1e3:.2f} ms against "
-                                                     f"{theirs[row] * 1e3:.2f} ms ({ours[row] / theirs[row]:.2f}x)"
-                                                     for row in ROWS))
-        finally:
-            subprocess.run(["git", "worktree", "remove", "--force", str(base)], cwd=ROOT, check=True)
+    with worktree(args.baseline) as base:
+        for k in range(args.rounds):
+            theirs, ours = best(base), best(ROOT)
+            print(f"round {k + 1}: " + "; ".join(f"{row} {ours[row] * 1e3:.2f} ms against "
+                                                 f"{theirs[row] * 1e3:.2f} ms ({ours[row] / theirs[row]:.2f}x)"
+                                                 for row in ROWS))
 
 
 if __name__ == "__main__":
