@@ -106,6 +106,13 @@ def test_a_new_layout_runs_at_once_and_is_compiled_for_the_next_run(tmp_path, vm
     assert third["compiled"] and third["rof"] == pytest.approx(vm_rof, abs=1e-9) and third["made"]
 
 
+def test_a_cache_that_cannot_be_written_leaves_the_run_in_the_virtual_machine(tmp_path, vm_rof):
+    """``TPSOPT_CACHE`` under a file (no folder can be made there): the run goes on, uncompiled."""
+    (tmp_path / "file").write_text("not a folder")
+    out, _ = _probe(tmp_path / "file" / "cache", code=MADE_PROBE)
+    assert not out["compiled"] and out["rof"] == pytest.approx(vm_rof, abs=1e-12)
+
+
 def test_tpsopt_jit_forces_one_path(tmp_path, vm_rof):
     never, _ = _probe(tmp_path / "never", "0")
     assert not never["compiled"] and not (tmp_path / "never").exists()

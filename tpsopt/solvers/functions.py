@@ -8,6 +8,7 @@ of any number of states in one call.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import subprocess
 import sys
@@ -558,7 +559,8 @@ def made(name: str, recipe: str, make, compiled: bool | None, cache_if=lambda ex
         raise ValueError(f"{recipe!r} makes {fn.name()!r}, not {name!r}")
     if not cache_if(extra):
         return fn, extra
-    write_atomic(extras, json.dumps(extra))
+    with contextlib.suppress(OSError):  # a cache that cannot be written: its functions made each run
+        write_atomic(extras, json.dumps(extra))
     _MADE[recipe] = builder(compiled)(fn, recipe), extra
     return _MADE[recipe]
 
