@@ -20,7 +20,7 @@ import yaml
 
 from tests.conftest import PROBLEMS, free_a2_problem
 from tests.test_extensor import BALANCE_NMM, ROW10, _chain
-from tests.test_folds import check_corner_fold, stated_tension
+from tests.test_folds import check_corner_fold, stated_tension, stroke_past
 from tpsopt import load_design, simulate
 from tpsopt.design.errors import ConfigError
 from tpsopt.design.schema import read_design
@@ -422,11 +422,7 @@ def test_random_grasps_converge_or_stop_at_a_fold_the_stroke_path_confirms():
             check_corner_fold(design, run)
             corners += 1
             continue
-        stroke = float(run.column("stroke_mm")[-1])
-        try:
-            by_stroke = simulate(design, stroke_mm=stroke + 2.0)
-        except ConfigError:  # 2 mm more is past full flexion: a little past the stop is enough
-            by_stroke = simulate(design, stroke_mm=stroke + 0.3)
+        stroke, by_stroke = float(run.column("stroke_mm")[-1]), stroke_past(design, run)
         fold = stated_tension(run.failure, "the path folds at")
         tension, strokes = by_stroke.tensions_N, by_stroke.column("stroke_mm")
         after = np.flatnonzero((strokes >= stroke) & (np.r_[np.diff(tension), -np.inf] < 0))

@@ -31,15 +31,22 @@ def stated_tension(failure: str, where: str) -> float:
     return float(re.search(re.escape(where) + r" ([0-9.]+) N", failure).group(1))
 
 
+def stroke_past(design, run):
+    """The stroke-controlled loading of ``design`` to 2 mm past the stroke where ``run`` stopped
+    (0.3 mm where 2 mm more is past full flexion: a little past the stop is enough)."""
+    stroke = float(run.column("stroke_mm")[-1])
+    try:
+        return simulate(design, stroke_mm=stroke + 2.0)
+    except ConfigError:
+        return simulate(design, stroke_mm=stroke + 0.3)
+
+
 def check_corner_fold(design, run) -> None:
     """A loading that stops at a corner fold at the fingertip's pad: the stroke-controlled loading
     stops there too, at one tension, and the contact, carried on to it, is at the face's end."""
     assert "a corner fold at" in run.failure and "rounded fingertip pad" in run.failure
     corner = stated_tension(run.failure, "a corner fold at")
-    try:
-        by_stroke = simulate(design, stroke_mm=float(run.column("stroke_mm")[-1]) + 2.0)
-    except ConfigError:  # 2 mm more is past full flexion: a little past the stop is enough
-        by_stroke = simulate(design, stroke_mm=float(run.column("stroke_mm")[-1]) + 0.3)
+    by_stroke = stroke_past(design, run)
     assert "no stroke-controlled step passes it" in by_stroke.failure
     assert stated_tension(by_stroke.failure, "a corner fold at") == pytest.approx(corner, rel=1e-3)
     at, tensions = run.column("contact_at_distal_mm")[-2:], run.tensions_N[-2:]

@@ -25,6 +25,7 @@ from tpsopt.model.contact import contact_index
 from tpsopt.names import JOINTS, PHALANGES
 from tpsopt.solvers.actuation import driven_tendon
 from tpsopt.solvers.functions import branch_function
+from tpsopt.solvers.newton import newton
 
 END_FRACTION = 1e-3  # how near an end of its capsule's axis (a fraction of it) a contact is examined
 BEYOND = 1e-6  # how far past the corner (along the path, in w's units) the other branch is sampled
@@ -98,20 +99,14 @@ def _walk(fn, args, w, tolerance, controlled):
 
 
 def _correct(fn, args, guess, v, tolerance, iterations=12):
-    """Newton on the path's rows and the arclength row ``v . (w - guess) = 0``: the point, or None."""
-    w = guess.copy()
-    for _ in range(iterations):
-        r, jac = (np.asarray(a) for a in fn(w, *args)[:2])
-        r = r.ravel()
-        if np.abs(r).max() <= tolerance:
-            return w
-        try:
-            w = w - np.linalg.solve(np.vstack([jac, v]), np.r_[r, v @ (w - guess)])
-        except np.linalg.LinAlgError:
-            return None
-        if not np.isfinite(w).all():
-            return None
-    return None
+    """Newton (``tpsopt.solvers.newton.newton``) on the path's rows and the arclength row
+    ``v . (w - guess) = 0``: the point, or None."""
+    def bordered(w):
+        r, jac = fn(w, *args)[:2]
+        return np.r_[np.asarray(r).ravel(), v @ (w - guess)], np.vstack([np.asarray(jac), v])
+
+    w, norm = newton(bordered, guess.copy(), tolerance, iterations)
+    return w if norm <= tolerance else None
 
 
 def _corner(run, fn, args, w, tolerance) -> str | None:
@@ -133,7 +128,7 @@ def _corner(run, fn, args, w, tolerance) -> str | None:
         corner, away = found
         if max(away[1][-2], away[-1][-2]) >= 0:
             continue  # the path goes on past the corner: not a fold
-        if not all(_holds(run, fn, args, corner, away[k], k, i, end, tolerance) for k in (1.0, -1.0)):
+        if not all(_holds(run, fn, args, corner, away[k], (i, end, k * orient), tolerance) for k in (1.0, -1.0)):
             continue
         stroke = " and less tendon excursion (so no stroke-controlled step passes it either)" \
             if max(away[1][-1], away[-1][-1]) < 0 else ""
@@ -160,10 +155,12 @@ def _branches(fn, args, w, jac, orient, beyond, contact):
     return corner, {side: -toward, -side: _along(jac_o, -side * orient * d_ends_o[phalanx])}
 
 
-def _holds(run, fn, args, corner, away, side, phalanx, end, tolerance) -> bool:
+def _holds(run, fn, args, corner, away, contact, tolerance) -> bool:
     """Whether a loading's equilibrium lies on the branch leaving ``corner`` along ``away`` at a
-    little less tension, with the contact on that branch's side of the end (+1 the end, -1 the face)."""
+    little less tension, with the contact on that branch's side of the end. ``contact``: (phalanx,
+    end fraction, the sign of ``t - end`` on that side)."""
+    phalanx, end, sign = contact
     guess = corner + away * (CHECK_N * max(1.0, corner[-2]) / -away[-2])
     x, r = run.solve(guess[:-2], guess[-2], args[2])
     t = float(np.asarray(fn(np.r_[x, guess[-2:]], *args)[2])[phalanx, 0])
-    return r <= tolerance and side * (1.0 if end else -1.0) * (t - end) > 0
+    return r <= tolerance and sign * (t - end) > 0
