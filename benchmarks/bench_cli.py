@@ -27,11 +27,11 @@ COMMANDS = {"import tpsopt": ["-c", "import tpsopt"],
             f"simulate {DESIGN}": ["-m", "tpsopt", "simulate", DESIGN]}
 
 
-def run(tree: Path, args) -> tuple[float, float]:
+def run(tree: Path, args, **env) -> tuple[float, float]:
     """CPU seconds (user + system) and wall seconds of one child Python process in ``tree``."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, *args], cwd=tree, env={**os.environ, "PYTHONPATH": str(tree)}, check=True,
+    subprocess.run([sys.executable, *args], cwd=tree, env={**os.environ, "PYTHONPATH": str(tree), **env}, check=True,
                    stdout=subprocess.DEVNULL)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -58,8 +58,8 @@ def main() -> None:
     args = parser.parse_args()
     with worktree(args.baseline) as base:
         trees = {"baseline": base, "this tree": ROOT}
-        for tree in trees.values():  # warm the file cache and CasADi's shared libraries
-            run(tree, COMMANDS[f"simulate {DESIGN}"])
+        for tree in trees.values():  # warm the file cache, CasADi's shared libraries and the compiled functions
+            run(tree, COMMANDS[f"simulate {DESIGN}"], TPSOPT_JIT="1")
         for name, command in COMMANDS.items():
             times = {k: [] for k in trees}
             for _ in range(args.repeats):

@@ -178,9 +178,9 @@ import json, sys
 import numpy as np
 from tpsopt.design.schema import load_design
 from tpsopt.solvers import functions
-from tpsopt.solvers.batch import COMPILE_FROM, evaluate_rows
+from tpsopt.solvers.batch import evaluate_rows
 design = load_design(sys.argv[1])
-designs = [design.with_values({"stiffness_MCP_Nmm_per_deg": k}) for k in np.linspace(0.5, 1.5, COMPILE_FROM + 1)]
+designs = [design.with_values({"stiffness_MCP_Nmm_per_deg": k}) for k in np.linspace(0.5, 1.5, 40)]
 rows = evaluate_rows(designs, compile_code=None if sys.argv[2] == "default" else False)
 names = [p.name.split("-")[0] for p in functions.cache_folder().glob("*.so")]
 print(json.dumps({"angles": [r["theta_MCP_deg"] + r["theta_PIP_deg"] for r in rows], "libraries": names}))
@@ -193,8 +193,8 @@ def _batch(cache: Path, how: str) -> dict:
     return json.loads(out.stdout)
 
 
-def test_a_large_batch_of_a_new_layout_runs_at_once_and_is_compiled_for_the_next():
-    """A batch above ``COMPILE_FROM`` designs (a solve's screen, a sweep's chunk) on an empty
+def test_a_batch_of_a_new_layout_runs_at_once_and_is_compiled_for_the_next():
+    """A batch of 40 designs (a solve's screen, a sweep's chunk, a generation of a search) on an empty
     cache: the virtual machine's numbers at once, no library yet; the summary function compiled in
     the background; the next batch from the cache, with the same numbers (1e-9 deg)."""
     import tempfile

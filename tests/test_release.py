@@ -228,6 +228,40 @@ def test_the_tension_for_a_rof_is_where_the_loading_reaches_it():
         assert simulate(design, tension_N=tension * (1 - 1e-6)).rof_at(tension * (1 - 1e-6)) < float(level)
 
 
+def test_a_rof_level_solved_in_state_and_tension_is_brents_crossing():
+    """``rof_level``: the one Newton solve in (state, tension) at the ROF level is where Brent's
+    method on the tension, an equilibrium solved at each trial, puts it (1e-8 of the tension, its
+    own tolerance 1e-9), with the ROF at the level (1e-9 deg), on 12 random designs of both
+    pulley kinds and one or two tendons; where the Newton solve fails, the crossing is used."""
+    from tests.random_designs import random_designs
+    from tpsopt.solvers.loading import RESIDUAL_TOLERANCE, replanned, rof_level
+    from tpsopt.solvers.loading import simulate as load
+    from tpsopt.solvers.newton import crossing
+
+    checked = 0
+    for design in random_designs(12, seed=3):
+        loading = load(design, tension_N=12.0)
+        run = replanned(loading)
+        for level in (90.0, 180.0):
+            found = rof_level(loading, level, run)
+            if found is None or found[1] is None:
+                continue
+            tension, x, k = found
+            locked = loading.locked[:, k - 1].astype(float)
+            brent = crossing(lambda z, t, locked=locked, run=run: run.solve(z, t, locked), loading.states[:, k - 1],
+                             loading.tensions_N[k - 1], loading.tensions_N[k],
+                             lambda z, level=level: np.radians(level) - z[:3].sum(), RESIDUAL_TOLERANCE)
+            assert tension == pytest.approx(brent[0], rel=1e-8)
+            assert np.degrees(x[:3].sum()) == pytest.approx(level, abs=1e-9)
+            checked += 1
+    assert checked >= 15
+    failing = replanned(loading)
+    failing.evaluators = type("Failing", (), {"level": staticmethod(lambda *a: (np.zeros(len(x) + 1), np.inf)),
+                                             "newton": run.evaluators.newton})()
+    again = rof_level(loading, 90.0, failing)
+    assert again[0] == pytest.approx(rof_level(loading, 90.0, run)[0], rel=1e-8) and again[1] is not None
+
+
 def test_solve_bounds_the_release_and_the_stepped_release_meets_the_bound():
     """problems/friction-glove.yaml: full flexion at least tension with the finger extending again
     above 9 N on release. The program's bound (a closed form with a weight per joint on the

@@ -15,7 +15,10 @@ from __future__ import annotations
 import os
 from contextlib import contextmanager
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
+
+VARIABLES = ("TPSOPT_JIT", "TPSOPT_CACHE", "CC", "TPSOPT_DEBUG", "HOME")  # what the settings depend on
 
 
 @dataclass(frozen=True)
@@ -50,5 +53,11 @@ def run_with(settings: Settings):
 
 
 def current() -> Settings:
-    """The settings of the run in progress, or, outside one, the environment's as it is now."""
-    return _RUN[-1] if _RUN else Settings.from_environment()
+    """The settings of the run in progress, or, outside one, the environment's as it is now (read
+    again whenever one of its variables changes: a solver asks for them per design)."""
+    return _RUN[-1] if _RUN else _of(tuple(os.environ.get(k) for k in VARIABLES))
+
+
+@lru_cache(maxsize=8)
+def _of(values: tuple) -> Settings:
+    return Settings.from_environment({k: v for k, v in zip(VARIABLES, values, strict=True) if v is not None})

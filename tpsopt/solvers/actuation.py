@@ -43,15 +43,31 @@ def driven_tendon(layout, fds_share: float) -> str:
 def pieces(control: np.ndarray, events) -> list[np.ndarray]:
     """Index runs of the recorded states along which the path is smooth: split at the states where
     a joint locks (kinks); states at the same value of the control variable kept once."""
-    values, runs, current = np.asarray(control, dtype=float).tolist(), [], [0]
-    for k in range(1, len(values)):
-        if values[k] > values[current[-1]] + 1e-12 * max(1.0, abs(values[k])):
-            current.append(k)
-        if str(events[k]).startswith("lock"):
-            runs.append(np.array(current))
-            current = [current[-1]]
-    runs.append(np.array(current))
+    values = np.asarray(control, dtype=float)
+    locks = [k for k, e in enumerate(events) if k and str(e).startswith("lock")]
+    # a state is kept where it passes the last kept one (1e-12 relative): where each passes its
+    # predecessor or equals it, that is where it passes its predecessor (no chain of tiny rises)
+    tol = 1e-12 * np.maximum(1.0, np.abs(values[1:]))
+    rises = values[1:] > values[:-1] + tol
+    kept = np.flatnonzero(np.r_[True, rises])
+    if not (rises | (values[1:] == values[:-1])).all():
+        kept = _kept_by_walking(values)
+    runs, start = [], 0
+    for k in locks:  # a lock ends a run at the last kept state up to it, which starts the next
+        end = int(np.searchsorted(kept, k, side="right"))
+        runs.append(kept[start:end])
+        start = end - 1
+    runs.append(kept[start:])
     return [r for r in runs if len(r) >= 2]
+
+
+def _kept_by_walking(values: np.ndarray) -> np.ndarray:
+    """The states :func:`pieces` keeps, one by one against the last kept."""
+    kept = [0]
+    for k in range(1, len(values)):
+        if values[k] > values[kept[-1]] + 1e-12 * max(1.0, abs(values[k])):
+            kept.append(k)
+    return np.array(kept)
 
 
 class _Knots:
@@ -67,10 +83,11 @@ class _Knots:
         h, n = self.h, len(x)
         if n <= 3:
             return
-        lower, diag, upper = np.r_[0.0, h[1:], 0.0], np.r_[0.0, 2 * (h[:-1] + h[1:]), 0.0], np.r_[0.0, h[:-1], 0.0]
-        self.start, self.end = x[2] - x[0], x[-1] - x[-3]
-        diag[0], upper[0], lower[-1], diag[-1] = h[1], self.start, self.end, h[-2]
-        self.lower, diag, upper = lower.tolist(), diag.tolist(), upper.tolist()
+        self.start, self.end = float(x[2] - x[0]), float(x[-1] - x[-3])
+        widths = h.tolist()  # (plain floats: a loop over numpy scalars costs ten times as much)
+        self.lower = [0.0, *widths[1:], self.end]
+        diag = [widths[1], *(2 * (h[:-1] + h[1:])).tolist(), widths[-2]]
+        upper = [self.start, *widths[:-1], 0.0]
         self.ratio, self.pivot = [upper[0] / diag[0]], [diag[0]]
         for i in range(1, n):
             self.pivot.append(diag[i] - self.lower[i] * self.ratio[i - 1])
@@ -78,33 +95,63 @@ class _Knots:
 
     def slopes(self, y: np.ndarray) -> np.ndarray:
         """The spline's slopes at the knots."""
-        h, slope, n = self.h, np.diff(y) / self.h, len(self.x)
-        if n == 2:
-            return np.full(2, slope[0])
-        if n == 3:
-            a = np.array([[1.0, 1.0, 0.0], [h[1], 2 * (h[0] + h[1]), h[0]], [0.0, 1.0, 1.0]])
-            return np.linalg.solve(a, [2 * slope[0], 3 * (h[0] * slope[1] + h[1] * slope[0]), 2 * slope[1]])
-        d, e = self.start, self.end
-        rhs = np.r_[((h[0] + 2 * d) * h[1] * slope[0] + h[0] ** 2 * slope[1]) / d,
-                    3 * (h[1:] * slope[:-1] + h[:-1] * slope[1:]),
-                    (h[-1] ** 2 * slope[-2] + (2 * e + h[-1]) * h[-2] * slope[-1]) / e].tolist()
+        return self.slopes_pair(y, None)[0]
+
+    def slopes_pair(self, y: np.ndarray, z: np.ndarray | None) -> tuple:
+        """The slopes of the splines through y and through z (None: y's alone), solved together:
+        one pass of Thomas's algorithm for both (its loop, not its arithmetic, is the cost)."""
+        n = len(self.x)
+        if n <= 3:
+            return self._few(y), None if z is None else self._few(z)
+        ry, rz = self._rhs(y), None if z is None else self._rhs(z)
         lower, ratio, pivot = self.lower, self.ratio, self.pivot
-        value = [rhs[0] / pivot[0]]
+        vy = [ry[0] / pivot[0]]
+        if rz is None:
+            for i in range(1, n):
+                vy.append((ry[i] - lower[i] * vy[i - 1]) / pivot[i])
+            for i in range(n - 2, -1, -1):
+                vy[i] -= ratio[i] * vy[i + 1]
+            return np.array(vy), None
+        vz = [rz[0] / pivot[0]]
         for i in range(1, n):
-            value.append((rhs[i] - lower[i] * value[i - 1]) / pivot[i])
+            low, p = lower[i], pivot[i]
+            vy.append((ry[i] - low * vy[i - 1]) / p)
+            vz.append((rz[i] - low * vz[i - 1]) / p)
         for i in range(n - 2, -1, -1):
-            value[i] -= ratio[i] * value[i + 1]
-        return np.array(value)
+            r = ratio[i]
+            vy[i] -= r * vy[i + 1]
+            vz[i] -= r * vz[i + 1]
+        return np.array(vy), np.array(vz)
+
+    def _few(self, y: np.ndarray) -> np.ndarray:
+        """The slopes through two knots (a line) or three (a parabola)."""
+        h, slope = self.h, np.diff(y) / self.h
+        if len(self.x) == 2:
+            return np.full(2, slope[0])
+        a = np.array([[1.0, 1.0, 0.0], [h[1], 2 * (h[0] + h[1]), h[0]], [0.0, 1.0, 1.0]])
+        return np.linalg.solve(a, [2 * slope[0], 3 * (h[0] * slope[1] + h[1] * slope[0]), 2 * slope[1]])
+
+    def _rhs(self, y: np.ndarray) -> list:
+        h, slope, d, e = self.h, np.diff(y) / self.h, self.start, self.end
+        return [((h[0] + 2 * d) * h[1] * slope[0] + h[0] ** 2 * slope[1]) / d,
+                *(3 * (h[1:] * slope[:-1] + h[:-1] * slope[1:])).tolist(),
+                (h[-1] ** 2 * slope[-2] + (2 * e + h[-1]) * h[-2] * slope[-1]) / e]
 
     def at(self, y: np.ndarray, t: np.ndarray, derivative: bool = False) -> np.ndarray:
         """The spline through (x, y), or its derivative, at t (rows: intervals; from each one's left knot)."""
-        s, h = self.slopes(y), self.h[:, None]
-        secant = (np.diff(y) / self.h)[:, None]
-        curl = (s[:-1, None] + s[1:, None] - 2 * secant) / h
-        cubic, square = curl / h, (secant - s[:-1, None]) / h - curl
-        if derivative:
-            return (3 * cubic * t + 2 * square) * t + s[:-1, None]
-        return ((cubic * t + square) * t + s[:-1, None]) * t + y[:-1, None]
+        s = self.slopes(y)
+        return _cubic(y[:-1, None], (np.diff(y) / self.h)[:, None], s[:-1, None], s[1:, None], self.h[:, None], t,
+                      derivative)
+
+
+def _cubic(left, secant, s_left, s_right, h, t, derivative):
+    """The Hermite cubic of each interval (its left value, secant, end slopes, width; columns:
+    the points ``t`` from its left knot), or its derivative."""
+    curl = (s_left + s_right - 2 * secant) / h
+    cubic, square = curl / h, (secant - s_left) / h - curl
+    if derivative:
+        return (3 * cubic * t + 2 * square) * t + s_left
+    return ((cubic * t + square) * t + s_left) * t + left
 
 
 def not_a_knot_slopes(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -123,16 +170,32 @@ class PathQuadrature:
         self.size = len(control)
         self.runs = pieces(control, events)
         self.knots = [_Knots(control[run]) for run in self.runs]
-        self.points = [k.h[:, None] * _NODES[None, :] for k in self.knots]
+        # every piece's intervals in one column, so that both splines are evaluated at once
+        self.h = np.concatenate([k.h for k in self.knots])[:, None] if self.runs else np.zeros((0, 1))
+        self.points = self.h * _NODES[None, :]
+        self.left = np.concatenate([run[:-1] for run in self.runs]) if self.runs else np.zeros(0, dtype=int)
+        self.ends = np.cumsum([len(run) - 1 for run in self.runs])
+
+    def _products(self, f: np.ndarray, g: np.ndarray) -> np.ndarray:
+        """f's spline times g's derivative at every interval's Gauss points."""
+        pairs = [k.slopes_pair(f[run], g[run]) for run, k in zip(self.runs, self.knots, strict=True)]
+        out = 1.0
+        for y, which, derivative in ((f, 0, False), (g, 1, True)):
+            secant = np.concatenate([np.diff(y[run]) / k.h for run, k in zip(self.runs, self.knots, strict=True)])
+            s_left = np.concatenate([p[which][:-1] for p in pairs])[:, None]
+            s_right = np.concatenate([p[which][1:] for p in pairs])[:, None]
+            out = out * _cubic(y[self.left][:, None], secant[:, None], s_left, s_right, self.h, self.points, derivative)
+        return out
 
     def integral(self, f: np.ndarray, g: np.ndarray) -> np.ndarray:
         total = np.zeros(self.size)
         reached = np.zeros(self.size, dtype=bool)
         reached[0] = True
-        for run, knots, t in zip(self.runs, self.knots, self.points, strict=True):
-            parts = knots.at(f[run], t) * knots.at(g[run], t, derivative=True) * _WEIGHTS[None, :]
-            total[run[1:]] = total[run[0]] + np.cumsum(parts.sum(axis=1) * knots.h)
-            reached[run] = True
+        if self.runs:
+            parts = (self._products(f, g) * _WEIGHTS[None, :]).sum(axis=1) * self.h[:, 0]
+            for run, end in zip(self.runs, self.ends, strict=True):
+                total[run[1:]] = total[run[0]] + np.cumsum(parts[end - len(run) + 1: end])
+                reached[run] = True
         # states at a repeated control value (an exact state at a step's tension) share its value
         for k in np.flatnonzero(~reached):
             total[k] = total[k - 1]

@@ -34,9 +34,6 @@ from tpsopt.solvers.loading import (
     unloaded_state,
 )
 
-COMPILE_FROM = 200  # designs of one layout from which a batch compiles by default
-
-
 BATCH_ONLY = "not settled by the batch's loading (simulate would cut the steps)"
 
 
@@ -54,9 +51,9 @@ def evaluate(designs, tension_N: float | None = None, at=(), compile_code: bool 
         Further tensions (N) at which to report the ROF exactly.
     compile_code : bool, optional
         True: compile the mapped functions to machine code now (cached on disk); False: CasADi's
-        virtual machine. Default: for groups of more than ``COMPILE_FROM`` designs, the compiled
-        functions where the disk cache has them, else the virtual machine at once while a
-        background process compiles them for the next run (``TPSOPT_JIT`` forces either way).
+        virtual machine. Default: the compiled functions where the disk cache has them, else the
+        virtual machine at once while a background process compiles them for the next batch of
+        the layout (``TPSOPT_JIT`` forces either way).
     fallback : bool
         Finish a design the batch's fixed steps cannot settle as ``simulate`` does (smaller
         steps, far slower); without it such a design fails with ``BATCH_ONLY`` (a screen's choice).
@@ -83,19 +80,17 @@ def evaluate_rows(designs, tension_N: float | None = None, at=(), compile_code: 
     rows = [None] * len(plans)
     for (layout, steps, _), members in groups.items():
         for k, row in zip(members, _evaluate_group([plans[k] for k in members], layout, steps,
-                                                   _compiling(compile_code, len(members)), fallback), strict=True):
+                                                   _compiling(compile_code), fallback), strict=True):
             rows[k] = row
     return rows
 
 
-def _compiling(compile_code: bool | None, count: int) -> bool | None:
-    """How a group of ``count`` designs runs: True (compile now), False (the virtual machine) or
-    None (the cache's compiled functions, else the virtual machine while they build in the
-    background); ``TPSOPT_JIT`` decides where ``compile_code`` does not."""
-    if compile_code is not None:
-        return compile_code
-    jit = run_settings().jit
-    return jit if jit is not None else (None if count > COMPILE_FROM else False)
+def _compiling(compile_code: bool | None) -> bool | None:
+    """How a group of designs runs: True (compile now), False (the virtual machine) or None (the
+    cache's compiled functions, else the virtual machine while they build in the background: a
+    search that calls many small batches, such as differential evolution's generations, has them
+    compiled from its second batch of a layout on); ``TPSOPT_JIT`` decides where ``compile_code`` does not."""
+    return compile_code if compile_code is not None else run_settings().jit
 
 
 def _evaluate_group(plans, layout, steps, compile_code, fallback=True):

@@ -44,9 +44,9 @@ def recipe_path(name: str, recipe: str) -> Path:
 
 
 def _path(name: str, made: bytes) -> Path:
-    from importlib.metadata import version
-
-    key = hashlib.sha256(f"{CACHE_VERSION} {ca.__version__} {version('tpsopt')} {COMPILE_FLAGS} "
+    # (not tpsopt's version: what a function computes is in its serialization or its recipe's
+    # source digest, and reading the package metadata costs a command's start-up 40 ms)
+    key = hashlib.sha256(f"{CACHE_VERSION} {ca.__version__} {COMPILE_FLAGS} "
                          f"{compiler_identity()}".encode() + made).hexdigest()[:24]
     return cache_folder() / f"{name}-{key}.so"
 

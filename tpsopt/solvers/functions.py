@@ -28,6 +28,7 @@ from tpsopt.model.tendon import tendon_path
 from tpsopt.names import JOINTS
 from tpsopt.settings import current as run_settings
 from tpsopt.solvers.cache import build, cache_folder, damaged, library_path, recipe_path, write_atomic
+from tpsopt.solvers.calls import Direct
 
 # Newton iterations unrolled in one loading step. The extrapolated start is second-order accurate;
 # with two iterations 26 of 94 random flexible-pulley designs (tests/random_designs.py, seed 5) had
@@ -195,6 +196,38 @@ def lock_function(layout: Layout, iterations: int = 10) -> ca.Function:
 
 
 @lru_cache(maxsize=256)
+def level_function(layout: Layout, iterations: int = 8) -> ca.Function:
+    """The equilibrium at which the ROF reaches a level, the tension unknown (the actuator tension
+    for 90 and 180 deg and full flexion, ``tpsopt.solvers.loading.rof_levels``).
+
+    Unknowns: the state and the tension. Rows: the equilibrium (:func:`residual_function`) and
+    the ROF, ``theta_MCP + theta_PIP + theta_DIP - level`` in rad. (z0 = [x0; T0], p, fds_share,
+    locked, level_rad) -> (z, |r|)
+    """
+    s = Symbols(layout)
+    level = ca.SX.sym("level_rad")
+    r = ca.vertcat(*residual(layout, s.params, s.state, s.tension, s.share, s.locked), ca.sum1(s.x[:3]) - level)
+    return _bordered_newton("level", layout, ca.vertcat(s.x, s.tension), r, [s.p, s.share, s.locked, level],
+                            iterations)
+
+
+def _bordered_newton(name: str, layout: Layout, z, r, args, iterations: int) -> ca.Function:
+    """(z0, *args) -> (z, |r|): ``iterations`` Newton steps on the rows ``r`` in the unknowns ``z``
+    (a state and its tension); the residual's inf-norm infinite for a state that is not
+    :func:`admissible` or where a step was not finite."""
+    f = ca.Function(f"{name}_residual", [z, *args], [r])
+    jac = ca.Function(f"{name}_jacobian", [z, *args], [ca.jacobian(r, z)])
+    z0 = ca.SX.sym("z0", z.shape[0])
+    zk = z0
+    for _ in range(iterations):
+        zk = zk - ca.solve(jac(zk, *args), f(zk, *args))
+    rk = f(zk, *args)
+    finite = ca.sum1(ca.fabs(rk) < ca.inf) == rk.shape[0]
+    rnorm = ca.if_else(ca.logic_and(admissible(layout, zk), finite), ca.norm_inf(rk), ca.inf)
+    return ca.Function(name, [z0, *args], [zk, rnorm])
+
+
+@lru_cache(maxsize=256)
 def stroke_function(layout: Layout, driven: str, iterations: int = 8) -> ca.Function:
     """The equilibrium at a given stroke of the driven tendon, the tension unknown (a
     stroke-controlled loading, ``tpsopt.solvers.stroke``).
@@ -211,17 +244,8 @@ def stroke_function(layout: Layout, driven: str, iterations: int = 8) -> ca.Func
                                                                                               s.state))
     r = ca.vertcat(*residual(layout, s.params, s.state, s.tension, s.share, s.locked),
                    length0 - length + compliance * s.tension - stroke)
-    args = [s.p, s.share, s.locked, length0, compliance, stroke]
-    f = ca.Function("stroke_residual", [z, *args], [r])
-    jac = ca.Function("stroke_jacobian", [z, *args], [ca.jacobian(r, z)])
-    z0 = ca.SX.sym("z0", z.shape[0])
-    zk = z0
-    for _ in range(iterations):
-        zk = zk - ca.solve(jac(zk, *args), f(zk, *args))
-    rk = f(zk, *args)
-    finite = ca.sum1(ca.fabs(rk) < ca.inf) == rk.shape[0]
-    rnorm = ca.if_else(ca.logic_and(admissible(layout, zk), finite), ca.norm_inf(rk), ca.inf)
-    return ca.Function("stroke", [z0, *args], [zk, rnorm])
+    return _bordered_newton("stroke", layout, z, r, [s.p, s.share, s.locked, length0, compliance, stroke],
+                            iterations)
 
 
 @lru_cache(maxsize=64)
@@ -429,7 +453,7 @@ def guess_function(layout: Layout) -> ca.Function:
 def clear_caches() -> None:
     """Forget every built function (for benchmarks that time the first call)."""
     for fn in (residual_function, jacobian_function, admissible_function, newton_function, step_function,
-               loading_function, lock_function, outputs_function, sensitivity_function, guess_function,
+               loading_function, lock_function, level_function, outputs_function, sensitivity_function, guess_function,
                segments_function, stroke_function, stroke_loading_function, design_loading_function, gap_function,
                contact_function, hand_function, hand_newton_function, _evaluators):
         fn.cache_clear()
@@ -570,29 +594,33 @@ _MADE: dict = {}
 
 class Evaluators:
     """The functions a loading calls for one layout, in CasADi's virtual machine or compiled to
-    machine code (``compiled_function``, cached on disk): ``newton``, ``lock``, ``outputs`` (with
-    ``output_names``), ``gaps`` (with ``gap_joints``) and ``loading(steps)``."""
+    machine code (``compiled_function``, cached on disk): ``newton``, ``lock``, ``level``, ``outputs`` (with
+    ``output_names``), ``gaps`` (with ``gap_joints``), ``guess`` (the unloaded state's) and ``loading(steps)``."""
 
     def __init__(self, layout: Layout, compiled: bool | None):
-        self.newton, _ = made("newton", f"newton {layout!r}", lambda: (newton_function(layout), None), compiled)
-        self.lock, _ = made("lock", f"lock {layout!r}", lambda: (lock_function(layout), None), compiled)
-        self.outputs, names = made("outputs", f"outputs {layout!r}", lambda: outputs_function(layout), compiled)
-        self.output_names = tuple(names)
+        newton, _ = made("newton", f"newton {layout!r}", lambda: (newton_function(layout), None), compiled)
+        lock, _ = made("lock", f"lock {layout!r}", lambda: (lock_function(layout), None), compiled)
+        level, _ = made("level", f"level {layout!r}", lambda: (level_function(layout), None), compiled)
+        outputs, names = made("outputs", f"outputs {layout!r}", lambda: outputs_function(layout), compiled)
         gaps, joints = made("gaps", f"gaps {layout!r}", lambda: gap_function(layout), compiled, cache_if=bool)
-        self.gaps, self.gap_joints = gaps, tuple(joints)
+        guess, _ = made("guess", f"guess {layout!r}", lambda: (guess_function(layout), None), compiled)
+        # called through their buffers (``tpsopt.solvers.calls``): a tenth of a plain call's overhead
+        self.newton, self.lock, self.level, self.outputs, self.gaps, self.guess = map(
+            Direct, (newton, lock, level, outputs, gaps, guess))
+        self.output_names, self.gap_joints = tuple(names), tuple(joints)
         self._compiled = compiled
         self._loading = {}
         self.layout = layout
         # whether every function runs as machine code (False: some in the virtual machine, for
         # want of a compiler or, by default, while the background build of a new layout runs)
-        self.compiled = all(is_compiled(f) for f in (self.newton, self.lock, self.outputs))
+        self.compiled = all(is_compiled(f) for f in (newton, lock, level, outputs))
         start_background()
 
-    def loading(self, steps: int) -> ca.Function:
+    def loading(self, steps: int) -> Direct:
         if steps not in self._loading:
-            self._loading[steps], _ = made("design_loading", f"design_loading {self.layout!r} {steps}",
-                                           lambda: (design_loading_function(layout=self.layout, steps=steps), None),
-                                           self._compiled)
+            fn, _ = made("design_loading", f"design_loading {self.layout!r} {steps}",
+                         lambda: (design_loading_function(layout=self.layout, steps=steps), None), self._compiled)
+            self._loading[steps] = Direct(fn)
             start_background()
         return self._loading[steps]
 

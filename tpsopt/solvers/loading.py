@@ -139,11 +139,17 @@ class _Run:
     limits_rad: np.ndarray
     contacts: dict = field(default_factory=dict)
     contact_states: dict = field(default_factory=dict)
-    evaluators: Evaluators | None = None
+    functions: Evaluators | None = None  # made on first use: a batch's plans never call them
 
-    def __post_init__(self):
-        if self.evaluators is None:
-            self.evaluators = evaluators(self.layout)
+    @property
+    def evaluators(self) -> Evaluators:
+        if self.functions is None:
+            self.functions = evaluators(self.layout)
+        return self.functions
+
+    @evaluators.setter
+    def evaluators(self, value: Evaluators) -> None:
+        self.functions = value
 
     def solve(self, x0, tension, locked):
         """Newton from x0; if it does not converge, a damped Newton with backtracking on |r|.
@@ -231,7 +237,7 @@ def unloaded_state(run: _Run, design: Design, continuation_steps: int = 10):
     (several flexible pulleys side by side, whose guesses ignore each other), continuation from
     a stiff-like finger whose flexible loops are a tenth as long, all taut, to the real loops."""
     layout = run.layout
-    x, r = run.solve(initial_state(design, layout), 0.0, np.zeros(3))
+    x, r = run.solve(np.asarray(run.evaluators.guess(run.p)).ravel(), 0.0, np.zeros(3))  # initial_state's guess
     if r <= RESIDUAL_TOLERANCE or not layout.flexible:
         return x, r
     names = layout.parameter_names()
@@ -356,23 +362,40 @@ def replanned(result: LoadingResult):
 
 def tension_for_rof(result: LoadingResult, rof_deg: float, run=None) -> float | None:
     """The actuator tension at which a loading first reaches ``rof_deg``, N (of the more loaded
-    tendon): to 1e-9 of it between the recorded states around it (``tpsopt.solvers.newton.crossing``),
-    exact at a lock (within ``ROF_REACHED_DEG``); None if the loading does not reach it. ``run``:
-    the loading's (planned once by the caller)."""
+    tendon): :func:`rof_level`'s; None if the loading does not reach it. ``run``: the loading's
+    (planned once by the caller)."""
+    found = rof_level(result, rof_deg, run)
+    return None if found is None else found[0]
+
+
+def rof_level(result: LoadingResult, rof_deg: float, run=None):
+    """Where a loading first reaches ``rof_deg``: (tension N, the state there or None where it is
+    the recorded state ``k``, ``k``), or None if it does not. Exact at a recorded state (within
+    ``ROF_REACHED_DEG``: a lock); otherwise the equilibrium in (state, tension) on which the ROF is
+    the level, one Newton solve from the secant between the recorded states around it (the locks
+    of the one before held), to ``RESIDUAL_TOLERANCE``; where that does not converge inside them,
+    Brent's method on the tension (``tpsopt.solvers.newton.crossing``, to 1e-9 of it)."""
     rof = result.column("rof_deg")  # in order of tension, the exact states too
     reached = np.nonzero(rof >= rof_deg - ROF_REACHED_DEG)[0]
     if not len(reached):
         return None
     k = int(reached[0])
     if k == 0 or abs(rof[k] - rof_deg) <= ROF_REACHED_DEG:
-        return float(result.tensions_N[k])
+        return float(result.tensions_N[k]), None, k
     locked = result.locked[:, k - 1].astype(float)
     run = run or replanned(result)
     low, high = float(result.tensions_N[k - 1]), float(result.tensions_N[k])
     level = np.radians(rof_deg)
+    share = (rof_deg - rof[k - 1]) / (rof[k] - rof[k - 1])
+    guess = np.append(result.states[:, k - 1] + share * (result.states[:, k] - result.states[:, k - 1]),
+                      low + share * (high - low))
+    z, r = run.evaluators.level(guess, run.p, run.share, locked, level)
+    z = np.asarray(z).ravel()
+    if float(r) <= RESIDUAL_TOLERANCE and low <= z[-1] <= high:
+        return float(z[-1]), z[:-1], k
     found = crossing(lambda x, t: run.solve(x, t, locked), result.states[:, k - 1], low, high,
                      lambda x: level - x[:3].sum(), RESIDUAL_TOLERANCE)
-    return float(found[0]) if found is not None else high
+    return (float(found[0]), found[1], k) if found is not None else (high, None, k)
 
 
 def stroke_at(result: LoadingResult, tension_N: float, run=None) -> float | None:
@@ -387,27 +410,41 @@ def stroke_at(result: LoadingResult, tension_N: float, run=None) -> float | None
     x, r = run.solve(result.states[:, k], tension_N, result.locked[:, k].astype(float))
     if not r <= RESIDUAL_TOLERANCE:
         return None
+    return float(_strokes(result, run, x[:, None], np.array([tension_N]))[0])
+
+
+def _strokes(result: LoadingResult, run, x, tensions_N) -> np.ndarray:
+    """The driven tendon's stroke (mm) at states ``x`` (one column each) of the loading's finger at
+    ``tensions_N``: their outputs in one call, against the unloaded state's."""
     names = run.evaluators.output_names
-    final = dict(zip(names, np.asarray(run.evaluators.outputs(x, run.p, tension_N, run.share)).ravel(), strict=True))
+    y = np.asarray(run.evaluators.outputs(x, run.p, tensions_N[None, :], run.share))
     start = dict(zip(names, result.outputs[: len(names), 0], strict=True))
-    return float(end_values(run.layout, result.design.compliance_mm_per_N, result.design.loading.fds_share, start,
-                            final)["stroke_mm"])
+    final = dict(zip(names, y, strict=True))
+    return np.atleast_1d(end_values(run.layout, result.design.compliance_mm_per_N, result.design.loading.fds_share,
+                                    start, final)["stroke_mm"])
 
 
-def strokes_for_rof(result: LoadingResult, tensions: dict) -> dict:
-    """``stroke_for_rof_mm``: the driven tendon's stroke (mm) at each ROF level of ``tension_for_rof_N``."""
+def rof_levels(result: LoadingResult) -> tuple[dict, dict]:
+    """``tension_for_rof_N`` and ``stroke_for_rof_mm``: the actuator tension (N) and the driven
+    tendon's stroke (mm) at which the loading first reaches a ROF of 90 and 180 deg and full
+    flexion, those it reaches, by the ROF in deg ("90", "180", "270") (:func:`rof_level`)."""
+    levels = [*ROF_LEVELS_DEG, float(sum(result.design.finger.limits_deg))]
     run = replanned(result)
-    found = {level: stroke_at(result, t, run) for level, t in tensions.items()}
-    return {level: s for level, s in found.items() if s is not None}
+    found = {f"{level:g}": rof_level(result, level, run) for level in sorted(set(levels))}
+    found = {key: f for key, f in found.items() if f is not None}
+    tensions = {key: t for key, (t, _, _) in found.items()}
+    strokes = {key: float(result.column("stroke_mm")[k]) for key, (_, x, k) in found.items() if x is None}
+    solved = [(key, t, x) for key, (t, x, _) in found.items() if x is not None]
+    if solved:
+        strokes.update(zip([key for key, _, _ in solved],
+                           _strokes(result, run, np.column_stack([x for _, _, x in solved]),
+                                    np.array([t for _, t, _ in solved])).tolist(), strict=True))
+    return tensions, {key: strokes[key] for key in tensions}
 
 
 def tensions_for_rof(result: LoadingResult) -> dict:
-    """``tension_for_rof_N``: the actuator tension (N) for a ROF of 90 and 180 deg and for full
-    flexion, those the loading reaches, by the ROF in deg ("90", "180", "270")."""
-    levels = [*ROF_LEVELS_DEG, float(sum(result.design.finger.limits_deg))]
-    run = replanned(result)
-    found = {f"{level:g}": tension_for_rof(result, level, run) for level in sorted(set(levels))}
-    return {k: v for k, v in found.items() if v is not None}
+    """``tension_for_rof_N`` of :func:`rof_levels`."""
+    return rof_levels(result)[0]
 
 
 @dataclass
@@ -457,13 +494,12 @@ def finish_loading(plan: LoadingPlan, x0, settled, steps_recorded: bool = True) 
     states, locks, tensions, failure = settled
     rows = _recorded_states(run, x0, tensions, states, locks)
     if not failure:
-        exact, missing = _exact_states(run, rows, sorted({*at, target}))
+        wanted = sorted({*at, target})
+        exact, missing = _exact_states(run, rows + _steps_below(tensions, states, locks, wanted), wanted)
         rows += exact
         if missing:
             failure = f"no equilibrium found exactly at {', '.join(f'{t:g}' for t in missing)} N"
-    rank = {"start": 0, "step": 2, "at": 3}
-    rows.sort(key=lambda r: (r[0], rank.get(r[3], 1)))
-    tensions_N, x, locked, events = _arrays(run, rows)
+    tensions_N, x, locked, events = _merged(tensions, states, locks, rows)
     fn, names = run.evaluators.outputs, run.evaluators.output_names
     y = np.asarray(fn(x, run.p, tensions_N[None, :], run.share))
     bad = ~np.isfinite(y).all(axis=0)
@@ -497,10 +533,9 @@ def with_actuation(layout, design, names, y, control, events, x, p):
 
 
 def _recorded_states(run: _Run, x0, tensions, states, locks) -> list:
-    """Rows (tension, state, locks, event) of the unloaded state, the steps, and the exact states
-    at which joints locked (at their limits or where pulleys met)."""
+    """Rows (tension, state, locks, event) of the unloaded state and of the exact states at which
+    joints locked (at their limits or where pulleys met); the steps stay arrays (:func:`_merged`)."""
     rows = [(0.0, x0, np.zeros(3), "start")]
-    rows += [(tensions[k], states[:, k], locks[:, k], "step") for k in range(states.shape[1])]
     before = np.hstack([np.zeros((3, 1)), locks[:, :-1]]) if locks.size else locks
     for k in np.flatnonzero((locks > before).any(axis=0)):  # steps in which joints locked
         x_prev = x0 if k == 0 else states[:, k - 1]
@@ -511,11 +546,29 @@ def _recorded_states(run: _Run, x0, tensions, states, locks) -> list:
     return rows
 
 
-def _arrays(run: _Run, rows):
-    tensions_N = np.array([r[0] for r in rows])
-    x = np.column_stack([r[1] for r in rows])
-    locked = np.column_stack([r[2] for r in rows]).astype(bool)
-    return tensions_N, x, locked, tuple(r[3] for r in rows)
+def _steps_below(tensions, states, locks, wanted) -> list:
+    """Rows of the steps of highest tension at most each wanted tension (where an exact state there
+    starts from, with the rows of :func:`_recorded_states`)."""
+    ks = sorted({int(k) - 1 for k in np.searchsorted(tensions, np.asarray(wanted) + 1e-12, side="right")} - {-1})
+    return [(tensions[k], states[:, k], locks[:, k], "step") for k in ks]
+
+
+# At one tension: the unloaded state, then lock events, then the step, then an exact state.
+_RANK = {"start": 0, "step": 2, "at": 3}
+
+
+def _merged(tensions, states, locks, rows):
+    """The recorded states as arrays in order of tension (the start, the steps, then the other
+    rows: ``_RANK`` orders equal tensions, a stable sort the rest): tensions (n,), states,
+    locks (3 x n, bool) and the events."""
+    n = states.shape[1]
+    head, tail = rows[:1], rows[1:]
+    events = [r[3] for r in head] + ["step"] * n + [r[3] for r in tail]
+    t = np.array([r[0] for r in head] + tensions[:n].tolist() + [r[0] for r in tail], dtype=float)
+    x = np.column_stack([r[1] for r in head] + [states] + [r[1] for r in tail])
+    locked = np.column_stack([r[2] for r in head] + [locks] + [r[2] for r in tail])
+    order = np.lexsort((np.array([_RANK.get(e, 1) for e in events]), t))
+    return t[order], x[:, order], locked[:, order].astype(bool), tuple(events[i] for i in order)
 
 
 def settle(run: _Run, x0, tensions):

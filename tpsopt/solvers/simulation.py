@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from tpsopt.solvers.loading import LoadingResult, strokes_for_rof, tensions_for_rof
+from tpsopt.solvers.loading import LoadingResult, rof_levels
 from tpsopt.solvers.loading import simulate as load
 
 
@@ -43,8 +43,7 @@ def simulate(design, tension_N: float | None = None, at=None, release: bool | No
     result = load(design, tension_N=tension_N, at=at)
     if not len(result.tensions_N):
         return result
-    result.summary["tension_for_rof_N"] = tensions_for_rof(result)
-    result.summary["stroke_for_rof_mm"] = strokes_for_rof(result, result.summary["tension_for_rof_N"])
+    result.summary["tension_for_rof_N"], result.summary["stroke_for_rof_mm"] = rof_levels(result)
     held = after = None
     if design.grasped is not None and design.grasped.friction > 0 and not result.failure:
         from tpsopt.solvers.pinch import pinch

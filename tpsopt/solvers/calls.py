@@ -1,0 +1,96 @@
+"""Calling a CasADi function from numpy without CasADi's Python conversions.
+
+A plain call (``fn(x, p, ...)``) turns every argument into a ``DM`` and every result back, about
+70 microseconds a call on this project's machine even for a function that runs in one; a loading
+makes a dozen such calls and a solve thousands. :class:`Direct` evaluates through the function's
+own buffers (``Function.buffer``: its arguments and results are numpy arrays it reads and writes
+in place), about 3 microseconds with the copies, and gives the same numbers: the same machine code
+or virtual machine runs, on the same doubles.
+
+It accepts what the loading passes a function: each argument of its declared shape (a number for
+a scalar, a flat array for a column), or with a whole multiple of its columns, one evaluation per
+block of columns (CasADi's own rule for such a call: arguments of the declared shape are shared
+by every evaluation; ``Function.map``, built once per count). Anything else goes to the plain
+call, which explains itself.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+
+class Direct:
+    """``fn`` called through its buffers: numpy arrays in, numpy arrays out (a 1 x 1 result as a
+    float), as the plain call would give them (``fn`` is kept as ``.fn``)."""
+
+    def __init__(self, fn: ca.Function):
+        self.fn = fn
+        self._maps: dict[int, _Buffers] = {1: _Buffers(fn)}
+        self._shapes = [(fn.size1_in(i), fn.size2_in(i)) for i in range(fn.n_in())]
+
+    def name(self) -> str:
+        return self.fn.name()
+
+    def __call__(self, *args):
+        if len(args) != len(self._shapes):
+            return self.fn(*args)
+        arrays, count = [], 1
+        for value, (rows, cols) in zip(args, self._shapes, strict=True):
+            a = np.asarray(value, dtype=float)
+            if a.ndim < 2:  # a number, or a flat array: a column (as CasADi reads them)
+                a = a.reshape(-1, 1)
+            if a.shape[0] != rows or cols == 0 or a.shape[1] % cols:
+                return self.fn(*args)
+            blocks = a.shape[1] // cols
+            if blocks != 1 and count not in (1, blocks):
+                return self.fn(*args)
+            count = max(count, blocks)
+            arrays.append(a)
+        if count not in self._maps:
+            if len(self._maps) > 32:  # the counts a run uses are few; never grow without end
+                self._maps = {1: self._maps[1]}
+            self._maps[count] = _Buffers(self.fn.map(count))
+        return self._maps[count].evaluate([a if a.shape[1] == cols * count else np.tile(a, (1, count))
+                                           for a, (_, cols) in zip(arrays, self._shapes, strict=True)])
+
+
+class _Buffers:
+    """One function's argument and result buffers, bound once; dense views of sparse patterns."""
+
+    def __init__(self, fn: ca.Function):
+        self.buffer, self.run = fn.buffer()
+        self.args = [np.zeros(fn.nnz_in(i)) for i in range(fn.n_in())]
+        self.results = [np.zeros(fn.nnz_out(i)) for i in range(fn.n_out())]
+        self.arg_index = [_nonzeros(fn.sparsity_in(i)) for i in range(fn.n_in())]
+        self.result_index = [_nonzeros(fn.sparsity_out(i)) for i in range(fn.n_out())]
+        self.result_shapes = [(fn.size1_out(i), fn.size2_out(i)) for i in range(fn.n_out())]
+        for i, a in enumerate(self.args):
+            self.buffer.set_arg(i, memoryview(a))
+        for i, r in enumerate(self.results):
+            self.buffer.set_res(i, memoryview(r))
+
+    def evaluate(self, arrays):
+        for target, a, index in zip(self.args, arrays, self.arg_index, strict=True):
+            flat = a.ravel(order="F")
+            target[:] = flat if index is None else flat[index]
+        self.run()
+        out = []
+        for values, index, shape in zip(self.results, self.result_index, self.result_shapes, strict=True):
+            if shape == (1, 1):
+                out.append(float(values[0]) if values.size else 0.0)
+                continue
+            full = values.copy() if index is None else _scatter(values, index, shape)
+            out.append(full.reshape(shape, order="F"))
+        return out[0] if len(out) == 1 else tuple(out)
+
+
+def _nonzeros(sparsity: ca.Sparsity):
+    """Column-major positions of a pattern's entries, or None where it is dense."""
+    return None if sparsity.is_dense() else np.array(sparsity.find(), dtype=int)
+
+
+def _scatter(values, index, shape):
+    full = np.zeros(shape[0] * shape[1])
+    full[index] = values
+    return full
