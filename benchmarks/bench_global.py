@@ -7,7 +7,9 @@ population evaluated by the batch evaluator (``evaluate_rows``, the numbers ``si
 worst case over a stiffness band), with a penalty for broken constraints. DE's budget is about
 4,000 designs (per scenario). Reported per problem: the best verified objective of each, the
 difference (positive: solve is better), the seconds each needs, and when DE's best feasible value
-first came within 0.1 deg (0.01 N, mm, MPa) of solve's.
+first came within 0.1 deg (0.01 N, mm, MPa) of solve's. Each problem is solved once before it is
+timed, its functions compiled then (a layout's first run on a machine evaluates in the virtual
+machine while they compile in the background; every later run finds them compiled).
 
 Spec requirements beyond the bounds (a posture, full flexion) are not in DE's penalty; DE's best is
 then checked against them afterwards (``spec`` column).
@@ -16,6 +18,7 @@ then checked against them afterwards (``spec`` column).
 from __future__ import annotations
 
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -38,7 +41,7 @@ from tpsopt.optimize.verification import spec_failures  # noqa: E402
 from tpsopt.solvers.batch import evaluate_rows  # noqa: E402
 
 BUDGET = 4000
-CLOSE = {"rof": 0.1, "tension": 0.01, "bowstringing": 0.01, "pulley_stress": 0.01}
+CLOSE = {"rof": 0.1}  # deg; any other objective (N, mm, MPa): 0.01
 
 
 def random_problem(seed: int):
@@ -104,7 +107,19 @@ def black_box(problem, budget=BUDGET, seed=0):
     return best, time.perf_counter() - t0, history
 
 
+def warm(problem) -> None:
+    """One solve before timing, compiling what the cache lacks (``TPSOPT_JIT=1``), so that the
+    timed runs find every function compiled, as any run after a layout's first does."""
+    os.environ["TPSOPT_JIT"] = "1"
+    try:
+        solve(problem)
+        black_box(problem, budget=100)
+    finally:
+        os.environ.pop("TPSOPT_JIT")
+
+
 def compare(problem):
+    warm(problem)
     t0 = time.perf_counter()
     result = solve(problem)
     solve_s = time.perf_counter() - t0
@@ -114,7 +129,7 @@ def compare(problem):
     sign = 1.0 if problem.objective.sense == "maximize" else -1.0
     close = None
     if ours is not None:
-        close = next((t for t, v in history if v is not None and sign * (ours - v) <= CLOSE[what]), None)
+        close = next((t for t, v in history if v is not None and sign * (ours - v) <= CLOSE.get(what, 0.01)), None)
     spec = "-"
     if box["values"] is not None and any(k in problem.constraints for k in ("posture", *catalogue.case_keys())):
         spec = "fails" if spec_failures(problem, DesignSpace(problem).design(box["values"])) else "passes"

@@ -183,7 +183,7 @@ def test_one_design_build_per_start_and_per_verification(monkeypatch):
     problem = tpsopt.load_problem(PROBLEMS / "orthosis.yaml")
     result = tpsopt.solve(problem)
     verifications = sum(1 for s in result.starts if s.design is not None)
-    assert result.succeeded and len(result.starts) >= 30
+    assert result.succeeded and result.summary["multistart"]["planned"] >= 30
     assert calls["with_values"] <= result.screen.samples + len(result.starts) + verifications
 
 

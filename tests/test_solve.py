@@ -59,11 +59,34 @@ def test_orthosis_beats_a_brute_force_search(orthosis):
     assert orthosis.summary["rof_deg"] > 210 + 30  # far above the paper's grid
 
 
-def test_starts_are_all_kept(orthosis):
-    labels = [s.label for s in orthosis.starts]
+def test_the_multistart_stops_at_the_first_start_where_three_agree(orthosis):
+    """The early stop's rule (``multistart.agreed``): the starts run in order (screened first) and
+    stop at the first at which 3 verified starts are within the tie tolerance of the best; the
+    summary says how many of the planned ran."""
+    from tpsopt.optimize.multistart import AGREE, agreed
+
+    planned = orthosis.summary["multistart"]
+    assert planned == {"planned": 36, "run": planned["run"], "agree": AGREE, "stopped_early": True}
+    run = orthosis.starts[: planned["run"]]
+    assert run[0].label.startswith("screen") and all(s.status != "not run" for s in run)
+    assert agreed(orthosis.problem, run, AGREE) and not agreed(orthosis.problem, run[:-1], AGREE)
+    assert all(s.label == "tie-break" for s in orthosis.starts[planned["run"]:])
+
+
+def test_agree_0_runs_every_start_and_the_early_stop_changes_nothing(orthosis):
+    """``starts.agree: 0``: all 27 grid and 4 random starts run; the same verified optimum as the
+    early-stopped solve (objective 1e-6 deg, design the golden tests' 0.05 mm)."""
+    import dataclasses
+
+    problem = orthosis.problem
+    every = solve(dataclasses.replace(problem, starts={**problem.starts, "agree": 0}))
+    labels = [s.label for s in every.starts]
     assert sum(label.startswith("grid") for label in labels) == 27
     assert sum(label.startswith("random") for label in labels) == 4
-    assert all(s.status != "not run" for s in orthosis.starts)
+    assert every.summary["multistart"]["stopped_early"] is False
+    assert every.summary["objective"]["value"] == pytest.approx(orthosis.summary["objective"]["value"], abs=1e-6)
+    for key, value in every.summary["design"].items():
+        assert orthosis.summary["design"][key] == pytest.approx(value, abs=0.05), key
 
 
 @pytest.mark.slow
@@ -126,6 +149,7 @@ BAD = [
     ({"constraints": {"bowstringing_joints": ["PIP", "knee"]}}, "constraints.bowstringing_joints: must be a list"),
     ({"constraints": {"bowstring_mm_max": 9}}, "constraints.bowstring_mm_max: unknown key"),
     ({"starts": {"count": -1}}, "starts.count: must be a whole number"),
+    ({"starts": {"agree": -1}}, "starts.agree: must be a whole number"),
 ]
 
 

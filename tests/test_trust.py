@@ -201,7 +201,7 @@ def test_the_solve_report_says_what_binds_and_how_sure_it_is(shipped_solve):
     assert s["loading"]["lock_tension_N"] and s["loading"]["bowstringing_joint"] in ("MCP", "PIP", "DIP")
     a = s["agreement"]
     assert a["starts_at_best"] >= 2 and a["best"] - s["objective"]["value"] <= OBJECTIVES["rof"].tie
-    assert s["screen"]["samples"] == 1024 and s["screen"]["feasible"] > 0
+    assert s["screen"]["samples"] == 256 and s["screen"]["feasible"] > 0
     assert s["objective"]["value"] >= 255.78  # the best start's 255.789 less at most the tie
     assert result.values.keys() == {fv.path for fv in result.problem.free}
     assert all(isinstance(v, float) for v in result.values.values())
@@ -298,14 +298,16 @@ def test_a_missing_requested_tension_is_a_failure_not_a_converged_result(monkeyp
 def test_both_tendons_starts_converge_inside_the_iteration_cap(shipped_solve):
     """Issue 13: 2 of 8 both-tendons starts hit IPOPT's 400-iteration cap and the rest used
     383-392. With the exact Hessian capped at 150 per stage and a quasi-Newton retry of a stalled
-    start, most starts verify, and the best is reached by several."""
+    start, most starts verify, and the best is reached by several: the ``AGREE`` that end the
+    multi-start early."""
+    from tpsopt.optimize.multistart import AGREE
     from tpsopt.optimize.program import EXACT_ITERATIONS
 
     result = shipped_solve("both-tendons.yaml")[3]
     starts = [s for s in result.starts if s.label.startswith(("start", "random", "screen"))]
     verified = [s for s in starts if s.is_verified]
     assert len(verified) >= 0.8 * len(starts)
-    assert result.summary["agreement"]["starts_at_best"] >= 5
+    assert result.summary["agreement"]["starts_at_best"] >= AGREE and result.summary["multistart"]["stopped_early"]
     assert EXACT_ITERATIONS < 400
     assert result.summary["objective"]["value"] == pytest.approx(6.323, abs=0.002)
 

@@ -179,15 +179,17 @@ def read_constraints(data, objective: Objective | None = None, path="constraints
 
 
 def read_starts(data, path="starts", free=()) -> dict:
-    """``starts``: random ``count`` and ``seed``, the P/C/D ``grid``, the ``screen`` size, and
+    """``starts``: random ``count`` and ``seed``, the P/C/D ``grid``, the ``screen`` size,
     ``values``: starts given as free values by key path (tried first; ``explore`` saves its design
-    as one)."""
+    as one), and ``agree``: how many verified starts at the best end the multi-start (0: none)."""
     data = {} if data is None else data
-    check_keys(data, path, ("count", "seed", "grid", "screen", "values"))
+    check_keys(data, path, ("count", "seed", "grid", "screen", "values", "agree"))
     count = whole(data.get("count", 4), f"{path}.count", 0, LIMITS["starts"])
     out = {}
     if "screen" in data:
         out["screen"] = whole(data["screen"], f"{path}.screen", 0, LIMITS["screen"])
+    if "agree" in data:
+        out["agree"] = whole(data["agree"], f"{path}.agree", 0, LIMITS["starts"])
     seed = whole(data.get("seed", 0), f"{path}.seed", 0, 2**32 - 1)
     grid = data.get("grid", True)
     if not isinstance(grid, bool):

@@ -342,14 +342,16 @@ def _solver() -> Key:
 
 
 def _starts() -> Key:
-    return mapping("starts", "the multi-start", ("count", "seed", "grid", "screen", "values"), [
+    return mapping("starts", "the multi-start", ("count", "seed", "grid", "screen", "values", "agree"), [
         Key("count", "seeded random starts", "integer", low=0, high=LIMITS["starts"], default="4"),
         Key("seed", "their seed (and the screen's)", "integer", low=0, high=2**32 - 1, default="0"),
         Key("grid", "the P/C/D grid of the positions whose start is a code", "boolean", default="true"),
         Key("screen", "Sobol samples loaded before IPOPT", "integer", low=0, high=LIMITS["screen"],
-            default="1024 (128 with a stiffness band)"),
+            default="256 (128 with a stiffness band)"),
         Key("values", "starts given as free values by key path, tried first", "list",
-            item=Key("start", "free values by key path", "any"), example=[{"pulleys[0].at": 14.3}])])
+            item=Key("start", "free values by key path", "any"), example=[{"pulleys[0].at": 14.3}]),
+        Key("agree", "stop the multi-start once this many verified starts reach the best within the tie "
+            "tolerance (0: run every start)", "integer", low=0, high=LIMITS["starts"], default="3")])
 
 
 def _band(name="stiffness_band") -> Key:

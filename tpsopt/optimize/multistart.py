@@ -9,7 +9,9 @@ at its loading's values (whether the program's equilibrium agreed is recorded: R
 0.05 mm, PS 0.05 MPa). For the least tension, a design that did not verify at its tension is
 loaded at the least tension that meets its limits instead (``least_tension``). Where the best is
 not a program optimum the loading agrees with, a Nelder-Mead polish on the loading moves it
-(``tpsopt.optimize.polish``). The best verified start wins; a tie-break solve then picks, among
+(``tpsopt.optimize.polish``). The starts run in order (given, screened, grid, random) and stop once
+three verified starts agree on the best within the tie tolerance (``starts.agree``; 0 runs every
+start). The best verified start wins; a tie-break solve then picks, among
 designs within the tie tolerance of it (0.01 deg, 1e-3 N, mm or MPa), the least pulley stress.
 """
 
@@ -51,6 +53,7 @@ from tpsopt.optimize.verification import (
 )
 from tpsopt.solvers.loading import LoadingResult, simulate
 
+AGREE = 3  # the multi-start stops once this many verified starts agree on the best (``starts.agree``)
 RELEASE_AGREEMENT_N = 1e-4  # the stepped release's onset against the closed form (they agree to 1e-6 N)
 
 
@@ -71,6 +74,7 @@ class SolveResult:
     warnings: list = field(default_factory=list)
     spec_check: object = None  # CheckResult of the spec requirements, when the problem has them
     release: dict | None = None  # the optimum released step by step, when the problem bounds its release
+    multistart: dict = field(default_factory=dict)  # starts planned and run, and whether the early stop ended them
 
     @property
     def succeeded(self) -> bool:
@@ -221,16 +225,18 @@ def adopt_screened(program: Program, candidate: screening.Candidate, bounds=None
 
 
 def start_specs(space: DesignSpace, screened: screening.Screen | None = None) -> list[Start]:
-    """The multi-start: the given starts (``starts.values``), the P/C/D grid of coded positions (or
-    the file's start), random starts, then the screen's candidates."""
+    """The multi-start in the order it runs: the given starts (``starts.values``), the screen's
+    candidates (the best sampled designs: the likeliest to reach the best, so that the early stop
+    of :func:`multistart` comes soon), the P/C/D grid of coded positions (or the file's start),
+    then random starts."""
     problem = space.problem
     specs = [Start(f"given {k + 1}", dict(v)) for k, v in enumerate(problem.starts.get("values", ()))]
-    specs += [Start(f"grid {'-'.join(g.values())}", g) for g in grid_starts(problem)] or [Start("start", {})]
-    specs += [Start(f"random {k + 1}", values, start_design=design)
-              for k, (values, design) in enumerate(random_starts(space))]
     for k, c in enumerate(screened.starts if screened else []):
         kind = "feasible" if c.feasible else "least infeasible"
         specs.append(Start(f"screen {k + 1} ({kind})", dict(c.values), start_design=c.design))
+    specs += [Start(f"grid {'-'.join(g.values())}", g) for g in grid_starts(problem)] or [Start("start", {})]
+    specs += [Start(f"random {k + 1}", values, start_design=design)
+              for k, (values, design) in enumerate(random_starts(space))]
     return specs
 
 
@@ -244,14 +250,34 @@ def best_verified(problem: Problem, starts: list[Start]) -> Start | None:
     return best
 
 
-def multistart(program: Program, bounds=None, progress=None, screened=None) -> list[Start]:
-    """Every start of the multi-start, solved and verified, at the given constraint bounds."""
+def agreed(problem: Problem, starts: list[Start], count: int) -> bool:
+    """The early stop's rule: ``count`` verified starts have reached the best verified objective
+    so far within the problem's tie tolerance (0.01 deg, 1e-3 N, mm or MPa)."""
+    best = best_verified(problem, starts)
+    if best is None:
+        return False
+    value, tie = best.verified["objective"], problem.objective.tie
+    return sum(s.is_verified and abs(s.verified["objective"] - value) <= tie for s in starts) >= count
+
+
+def multistart(program: Program, bounds=None, progress=None, screened=None, record=None) -> list[Start]:
+    """The starts of the multi-start, each solved and verified at the given constraint bounds, in
+    :func:`start_specs`'s order, until ``starts.agree`` of them (default ``AGREE``; 0: every start)
+    agree on the best (:func:`agreed`); the starts run. ``record``, a dict, gets how many were
+    planned and whether the rule stopped them."""
     starts = start_specs(program.space, screened)
+    count = program.problem.starts.get("agree", AGREE)
+    done = []
     for i, start in enumerate(starts):
         run_start(program, start, bounds)
+        done.append(start)
         if progress:
             progress(i + 1, len(starts), start)
-    return starts
+        if count and len(done) < len(starts) and agreed(program.problem, done, count):
+            break
+    if record is not None:
+        record.update(planned=len(starts), run=len(done), agree=count, stopped_early=len(done) < len(starts))
+    return done
 
 
 def solve(problem: Problem, progress=None) -> SolveResult:
@@ -278,7 +304,8 @@ def solve(problem: Problem, progress=None) -> SolveResult:
     t0 = time.perf_counter()
     program = Program(problem)
     screened = screening.screen(program.space, program.scenarios)
-    starts = multistart(program, progress=progress, screened=screened)
+    planned: dict = {}
+    starts = multistart(program, progress=progress, screened=screened, record=planned)
     starts += repaired_starts(program, starts)
     best, warnings = _screen_or_program(program, screened, starts)
     best = _polished(program, best, starts)
@@ -288,7 +315,7 @@ def solve(problem: Problem, progress=None) -> SolveResult:
         best, tie_break = _tie_break(program, problem, best, starts)
     start_result = simulate(problem.design)
     result = SolveResult(problem, best, starts, start_result, best.result if best else None, tie_break,
-                         time.perf_counter() - t0, screen=screened)
+                         time.perf_counter() - t0, screen=screened, multistart=planned)
     if best is not None:
         warnings += _checks_of(program, result)
     result.warnings = warnings
@@ -386,20 +413,35 @@ def release_check(problem: Problem, best: Start) -> tuple[dict, str | None]:
 
 def _tie_break(program: Program, problem: Problem, best: Start, starts: list[Start]):
     """Among designs within the tie tolerance of the best, the one with the least pulley stress:
-    the program aims at half the tolerance, and a result within the whole tolerance is accepted."""
+    the program aims at half the tolerance, from the best and from the next verified starts that
+    reached it (``AGREE`` in all: those that stopped the multi-start; a family of optima, such as
+    the least tension that A2 alone sets, has designs of every stress and each start reaches
+    another), and a result within the whole tolerance with the least stress is kept."""
     if problem.objective.quantity == "pulley_stress_MPa" or not program.layout.pulleys:
         return best, {}
     tol = problem.objective.tie
     value = best.verified["objective"]
     aim = value - tol / 2 if problem.objective.sense == "maximize" else value + tol / 2
-    w, status, iterations = program.solve_tie_break(best.solution, aim)
-    tie = Start("tie-break", dict(best.values))
-    verify_start(program, tie, w, status, iterations)
-    starts.append(tie)
-    held = tie.is_verified and abs(tie.verified["objective"] - value) <= tol
-    saved = best.verified["pulley_stress_MPa"] - tie.verified.get("pulley_stress_MPa", math.inf)
-    if not (held and saved > 1e-4):
+    chosen = None
+    for source in _at_best(best, starts, tol):
+        w, status, iterations = program.solve_tie_break(source.solution, aim)
+        tie = Start("tie-break", dict(source.values))
+        verify_start(program, tie, w, status, iterations)
+        starts.append(tie)
+        held = tie.is_verified and abs(tie.verified["objective"] - value) <= tol
+        if held and (chosen is None or tie.verified["pulley_stress_MPa"] < chosen.verified["pulley_stress_MPa"]):
+            chosen = tie
+    saved = best.verified["pulley_stress_MPa"] - (chosen.verified["pulley_stress_MPa"] if chosen else math.inf)
+    if not saved > 1e-4:
         return best, {}
-    return tie, {"tolerance": tol, "gave_up": abs(value - tie.verified["objective"]),
-                 "stress_MPa": tie.verified["pulley_stress_MPa"], "best_stress_MPa": best.verified["pulley_stress_MPa"],
-                 "best_objective": value}
+    return chosen, {"tolerance": tol, "gave_up": abs(value - chosen.verified["objective"]),
+                    "stress_MPa": chosen.verified["pulley_stress_MPa"],
+                    "best_stress_MPa": best.verified["pulley_stress_MPa"], "best_objective": value}
+
+
+def _at_best(best: Start, starts: list[Start], tol: float) -> list[Start]:
+    """The tie-break's sources: the best and the next verified starts within ``tol`` of it, ``AGREE`` in all."""
+    value = best.verified["objective"]
+    others = [s for s in starts if s is not best and s.is_verified and s.solution is not None
+              and s.label != "tie-break" and abs(s.verified["objective"] - value) <= tol]
+    return [best, *others][:AGREE]

@@ -21,7 +21,9 @@ from tpsopt.names import JOINTS
 from tpsopt.optimize.sobol import sobol
 from tpsopt.optimize.space import DesignSpace
 
-DEFAULT_SAMPLES = 1024
+# 256: on every shipped problem and 20 random ones of benchmarks/bench_global.py (up to 5 free
+# values) the solve's verified optimum is that of 1024 samples (to 1e-4 deg), at a quarter of the cost.
+DEFAULT_SAMPLES = 256
 # With a stiffness band every sample is loaded on each scenario's finger (the nominal and 8 corners).
 DEFAULT_SAMPLES_ROBUST = 128
 # Two candidates with the same lock pattern are the same start when closer than this RMS distance

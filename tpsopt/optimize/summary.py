@@ -169,6 +169,7 @@ def summarize(result) -> dict:
     summary.update({
         "tie_break": result.tie_break or None,
         "starts": len(result.starts),
+        "multistart": dict(result.multistart) or None,
         "verified_starts": len(counted_starts(result)),
         "agreement": {k: v for k, v in agree.items() if k != "warnings"},
         "screen": result.screen.as_dict() if result.screen else None,

@@ -404,6 +404,10 @@ def _confidence_lines(summary: dict) -> list[str]:
     unit = catalogue.OBJECTIVES[quantity].unit
     lines = [f"  starts: {summary['verified_starts']} of {summary['starts']} verified; {a['starts_at_best']} reached "
              f"the best within {a['tie_tolerance']:g} {unit}"]
+    planned = summary.get("multistart") or {}
+    if planned.get("stopped_early"):
+        lines[-1] += (f" (stopped after {planned['run']} of {planned['planned']} planned starts: "
+                      f"{planned['agree']} agreed on the best)")
     screen = summary.get("screen")
     if screen and screen["samples"]:
         best = "none feasible" if screen["best_objective"] is None else f"best {screen['best_objective']:.2f} {unit}"
