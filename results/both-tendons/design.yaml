@@ -25,7 +25,7 @@ finger:
 pulleys:
 - name: A2
   phalanx: proximal
-  at: 11.343986088192686
+  at: 11.343986088192695
   kind: annular
   height_mm: 0.5
   width_mm: 2.0
@@ -39,7 +39,7 @@ pulleys:
   depth_mm: 10.0
 - name: A4
   phalanx: middle
-  at: 16.98887215115686
+  at: 16.988872151155192
   kind: annular
   height_mm: 0.5
   width_mm: 2.0
@@ -65,6 +65,6 @@ tendons:
       height_mm: 0.5
       width_mm: 1.0
 loading:
-  tension_N: 6.323401111118811
-  fds_share: 0.33337462524482153
+  tension_N: 6.323401111118884
+  fds_share: 0.33337462524481376
   steps: 200

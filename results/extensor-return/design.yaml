@@ -51,7 +51,7 @@ tendons:
   extensor:
     insertion:
       phalanx: distal
-    preload_N: 2.70422381731338
+    preload_N: 2.7042238173133764
     stiffness_N_per_mm: 0.05
     moment_arm_mm: 4.0
 loading:

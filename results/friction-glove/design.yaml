@@ -26,7 +26,7 @@ finger:
 pulleys:
 - name: A2
   phalanx: proximal
-  at: 8.461136826035998
+  at: 8.461136826036
   kind: annular
   height_mm: 0.5
   width_mm: 2.0
@@ -44,10 +44,10 @@ tendons:
   FDP:
     insertion:
       phalanx: distal
-      at: 8.132234482384261
+      at: 8.132234482384256
       height_mm: 0.5
       width_mm: 1.0
 loading:
-  tension_N: 11.500251093246476
+  tension_N: 11.50025109324648
   release: true
   steps: 200

@@ -25,28 +25,28 @@ finger:
 pulleys:
 - name: A2
   phalanx: proximal
-  at: 10.666493446360304
+  at: 10.666493446360278
   kind: annular
   height_mm: 0.5
   width_mm: 2.0
   depth_mm: 10.0
 - name: C1
   phalanx: proximal
-  at: 35.20869912681901
+  at: 35.208699126819
   kind: flexible
   height_mm: 2.0
   width_mm: 1.0
   depth_mm: 10.0
 - name: A4
   phalanx: middle
-  at: 9.227718041477882
+  at: 9.227718041477887
   kind: annular
   height_mm: 0.5
   width_mm: 2.0
   depth_mm: 10.0
 - name: C3
   phalanx: middle
-  at: 15.108578746975263
+  at: 15.108578742918736
   kind: flexible
   height_mm: 2.0
   width_mm: 1.0

@@ -28,14 +28,14 @@ finger:
 pulleys:
 - name: A2
   phalanx: proximal
-  at: 7.997454179031976
+  at: 7.997454179031975
   kind: annular
   height_mm: 0.5
   width_mm: 1.0
   depth_mm: 10.0
 - name: A4
   phalanx: middle
-  at: 7.54871183504471
+  at: 7.548711835044709
   kind: annular
   height_mm: 0.5
   width_mm: 1.0
@@ -44,7 +44,7 @@ tendons:
   FDP:
     insertion:
       phalanx: distal
-      at: 6.292509517649358
+      at: 6.292509517649359
       height_mm: 0.5
       width_mm: 1.0
 loading:

@@ -32,7 +32,7 @@ pulleys:
   depth_mm: 10.0
 - name: A4
   phalanx: middle
-  at: 7.199118839572652
+  at: 7.199118839572654
   kind: annular
   height_mm: 0.5
   width_mm: 1.0
@@ -41,7 +41,7 @@ tendons:
   FDP:
     insertion:
       phalanx: distal
-      at: 6.6444208414134405
+      at: 6.644420841413446
       height_mm: 0.5
       width_mm: 1.0
 loading:

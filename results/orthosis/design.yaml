@@ -25,14 +25,14 @@ finger:
 pulleys:
 - name: A2
   phalanx: proximal
-  at: 14.27945933508593
+  at: 14.279459335085898
   kind: annular
   height_mm: 0.5
   width_mm: 1.0
   depth_mm: 10.0
 - name: A4
   phalanx: middle
-  at: 8.562247801855747
+  at: 8.56224780185575
   kind: annular
   height_mm: 0.5
   width_mm: 1.0
@@ -41,7 +41,7 @@ tendons:
   FDP:
     insertion:
       phalanx: distal
-      at: 5.572989684691233
+      at: 5.57298968469123
       height_mm: 0.5
       width_mm: 1.0
 loading:

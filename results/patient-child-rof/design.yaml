@@ -25,14 +25,14 @@ finger:
 pulleys:
 - name: A2
   phalanx: proximal
-  at: 7.6332411721133395
+  at: 7.633241127901745
   kind: annular
   height_mm: 0.5
   width_mm: 2.0
   depth_mm: 10.0
 - name: A4
   phalanx: middle
-  at: 7.633241183286801
+  at: 7.633241175968696
   kind: annular
   height_mm: 0.5
   width_mm: 2.0
@@ -47,10 +47,10 @@ tendons:
   FDS:
     insertion:
       phalanx: middle
-      at: 13.26653708467612
+      at: 13.266533947365003
       height_mm: 0.5
       width_mm: 1.0
 loading:
   tension_N: 10.0
-  fds_share: 0.6221262795067475
+  fds_share: 0.6221262794038256
   steps: 200

@@ -46,7 +46,7 @@ pulleys:
   depth_mm: 10.0
 - name: C3
   phalanx: middle
-  at: 21.847598761248946
+  at: 21.847598761248932
   kind: flexible
   height_mm: 2.0
   width_mm: 1.0

@@ -25,14 +25,14 @@ finger:
 pulleys:
 - name: A2
   phalanx: proximal
-  at: 32.91317709620616
+  at: 32.913177096219236
   kind: annular
   height_mm: 0.5
   width_mm: 1.0
   depth_mm: 10.0
 - name: A4
   phalanx: middle
-  at: 9.094400044299565
+  at: 9.094400044286422
   kind: annular
   height_mm: 0.5
   width_mm: 1.0
@@ -41,7 +41,7 @@ tendons:
   FDP:
     insertion:
       phalanx: distal
-      at: 6.393948024344736
+      at: 6.39394802434499
       height_mm: 0.5
       width_mm: 1.0
 loading:

@@ -25,7 +25,7 @@ finger:
 pulleys:
 - name: A2
   phalanx: proximal
-  at: 14.279457756611258
+  at: 14.279457756611283
   kind: annular
   height_mm: 0.5
   width_mm: 1.0
@@ -34,21 +34,21 @@ pulleys:
   phalanx: proximal
   at: 35.59950281932974
   kind: flexible
-  height_mm: 1.556956383839872
+  height_mm: 1.5569563838398714
   width_mm: 1.0
   depth_mm: 10.0
 - name: A4
   phalanx: middle
-  at: 8.790315106453445
+  at: 8.790315106453448
   kind: annular
   height_mm: 0.5
   width_mm: 1.0
   depth_mm: 10.0
 - name: C3
   phalanx: middle
-  at: 21.233757636497348
+  at: 21.23375763649735
   kind: flexible
-  height_mm: 1.6761276119190702
+  height_mm: 1.67612761191907
   width_mm: 1.0
   depth_mm: 10.0
 tendons:

@@ -11,10 +11,13 @@ It accepts what the loading passes a function: each argument of its declared sha
 a scalar, a flat array for a column), or with a whole multiple of its columns, one evaluation per
 block of columns (CasADi's own rule for such a call: arguments of the declared shape are shared
 by every evaluation; ``Function.map``, built once per count). Anything else goes to the plain
-call, which explains itself.
+call, which explains itself. The buffers are a function's own, so one call at a time uses them
+(a lock: the explorer checks a design on one thread while it evaluates another on a second).
 """
 
 from __future__ import annotations
+
+import threading
 
 import casadi as ca
 import numpy as np
@@ -69,8 +72,13 @@ class _Buffers:
             self.buffer.set_arg(i, memoryview(a))
         for i, r in enumerate(self.results):
             self.buffer.set_res(i, memoryview(r))
+        self.lock = threading.Lock()
 
     def evaluate(self, arrays):
+        with self.lock:
+            return self._evaluate(arrays)
+
+    def _evaluate(self, arrays):
         for target, a, index in zip(self.args, arrays, self.arg_index, strict=True):
             flat = a.ravel(order="F")
             target[:] = flat if index is None else flat[index]
