@@ -123,7 +123,8 @@ def test_tpsopt_jit_forces_one_path(tmp_path, vm_rof):
 
 def test_a_killed_build_leaves_no_library_a_run_would_load(tmp_path, vm_rof):
     """The builder killed while its compiler runs (a compiler that says so, then waits): no library
-    at its place; the next run takes the stale build over and the library comes whole."""
+    at its place; the next run takes the stale build over (removing any job a builder was killed
+    before reading: ``_built`` allows none) and the library comes whole."""
     cache, started = tmp_path / "cache", tmp_path / "compiler-started"
     slow = tmp_path / "slow-cc"
     slow.write_text(f'#!/bin/sh\nif [ "$1" = "--version" ]; then exec cc --version; fi\ntouch {started}\n'
@@ -132,7 +133,7 @@ def test_a_killed_build_leaves_no_library_a_run_would_load(tmp_path, vm_rof):
     first, _ = _probe(cache, CC=str(slow))
     assert not first["compiled"]
     _wait_until(started.exists, "the compiler's start")
-    builders = {int(m.read_text()) for m in cache.glob("*.building")}  # the layout's and its loading's
+    builders = {int(m.read_text().split()[0]) for m in cache.glob("*.building")}  # the layout's and its loading's
     for builder in builders:
         os.killpg(builder, signal.SIGKILL)
     _wait_until(lambda: not any(_alive(b) for b in builders), "the builders' end")

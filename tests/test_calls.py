@@ -29,11 +29,12 @@ def test_direct_calls_equal_plain_ones(columns):
     fn, rng = _function(), np.random.default_rng(0)
     x = rng.normal(size=(3, columns)) if columns > 1 else rng.normal(size=3)
     p, t = rng.normal(size=2), rng.normal(size=(1, columns)) if columns > 1 else 0.7
-    got, want = Direct(fn)(x, p, t), _plain(fn, x, p, t)
+    got, want = Direct(fn, numbers=(1,) if columns == 1 else ())(x, p, t), _plain(fn, x, p, t)
     for g, w in zip(got, want, strict=True):
         np.testing.assert_array_equal(np.asarray(g, dtype=float).reshape(w.shape), w)
     if columns == 1:
-        assert isinstance(got[1], float)  # a 1 x 1 result as a number
+        assert isinstance(got[1], float)  # a 1 x 1 result asked for as a number
+    assert got[2].shape == (4, columns)  # the rest as the plain call's matrices
 
 
 def test_an_unusual_shape_goes_to_the_plain_call():

@@ -4,8 +4,9 @@ it in CasADi's virtual machine at once and hands its build to a detached, low-pr
 
 The job file (the functions' own serialization and where each library goes) is written whole,
 under a temporary name then renamed; a marker beside each library (``.building``, holding the
-builder's process id) keeps two runs from building it at once, and a marker whose process is gone
-(killed, crashed) is taken over. Libraries are renamed into place whole with their digest after
+builder's process id and its job) keeps two runs from building it at once, and a marker whose
+process is gone (killed, crashed) is taken over, the job removed with it (a builder killed before it
+read its job leaves it behind). Libraries are renamed into place whole with their digest after
 (``tpsopt.solvers.cache.build``), so a build killed at any point leaves no half-written
 library where a run would load it.
 """
@@ -51,12 +52,15 @@ def _claim(library: Path) -> bool:
             fd = os.open(marker, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
         except FileExistsError:
             try:
-                pid = int(marker.read_text().split()[0])
+                held = marker.read_text().split()
+                pid = int(held[0])
                 stale = time.time() - marker.stat().st_mtime > STALE_S or not _alive(pid)
             except (OSError, ValueError, IndexError):
-                stale = True
+                held, stale = [], True
             if not stale:
                 return False
+            if len(held) > 1:  # a builder killed before it read its job leaves the job: remove it
+                Path(held[1]).unlink(missing_ok=True)
             marker.unlink(missing_ok=True)  # its builder is gone: take it over
             continue
         with os.fdopen(fd, "w") as f:
@@ -110,7 +114,7 @@ def _start(job: Path, libraries: list[Path]) -> None:
                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                start_new_session=True, preexec_fn=lambda: os.nice(10))
     for library in libraries:
-        _marker(library).write_text(f"{process.pid}\n")
+        _marker(library).write_text(f"{process.pid} {job}\n")
 
 
 def build_job(job: Path) -> None:

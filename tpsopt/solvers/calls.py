@@ -24,12 +24,14 @@ import numpy as np
 
 
 class Direct:
-    """``fn`` called through its buffers: numpy arrays in, numpy arrays out (a 1 x 1 result as a
-    float), as the plain call would give them (``fn`` is kept as ``.fn``)."""
+    """``fn`` called through its buffers: numpy arrays in, two-dimensional numpy arrays out, as
+    the plain call would give them (``fn`` is kept as ``.fn``); the results at the indices
+    ``numbers`` (each 1 x 1, such as a residual's norm) as floats."""
 
-    def __init__(self, fn: ca.Function):
+    def __init__(self, fn: ca.Function, numbers: tuple[int, ...] = ()):
         self.fn = fn
-        self._maps: dict[int, _Buffers] = {1: _Buffers(fn)}
+        self.numbers = numbers
+        self._maps: dict[int, _Buffers] = {1: _Buffers(fn, numbers)}
         self._shapes = [(fn.size1_in(i), fn.size2_in(i)) for i in range(fn.n_in())]
 
     def name(self) -> str:
@@ -53,7 +55,7 @@ class Direct:
         if count not in self._maps:
             if len(self._maps) > 32:  # the counts a run uses are few; never grow without end
                 self._maps = {1: self._maps[1]}
-            self._maps[count] = _Buffers(self.fn.map(count))
+            self._maps[count] = _Buffers(self.fn.map(count), ())
         return self._maps[count].evaluate([a if a.shape[1] == cols * count else np.tile(a, (1, count))
                                            for a, (_, cols) in zip(arrays, self._shapes, strict=True)])
 
@@ -61,7 +63,8 @@ class Direct:
 class _Buffers:
     """One function's argument and result buffers, bound once; dense views of sparse patterns."""
 
-    def __init__(self, fn: ca.Function):
+    def __init__(self, fn: ca.Function, numbers: tuple[int, ...]):
+        self.numbers = numbers
         self.buffer, self.run = fn.buffer()
         self.args = [np.zeros(fn.nnz_in(i)) for i in range(fn.n_in())]
         self.results = [np.zeros(fn.nnz_out(i)) for i in range(fn.n_out())]
@@ -84,8 +87,9 @@ class _Buffers:
             target[:] = flat if index is None else flat[index]
         self.run()
         out = []
-        for values, index, shape in zip(self.results, self.result_index, self.result_shapes, strict=True):
-            if shape == (1, 1):
+        for k, (values, index, shape) in enumerate(zip(self.results, self.result_index, self.result_shapes,
+                                                       strict=True)):
+            if k in self.numbers:
                 out.append(float(values[0]) if values.size else 0.0)
                 continue
             full = values.copy() if index is None else _scatter(values, index, shape)

@@ -605,8 +605,8 @@ class Evaluators:
         gaps, joints = made("gaps", f"gaps {layout!r}", lambda: gap_function(layout), compiled, cache_if=bool)
         guess, _ = made("guess", f"guess {layout!r}", lambda: (guess_function(layout), None), compiled)
         # called through their buffers (``tpsopt.solvers.calls``): a tenth of a plain call's overhead
-        self.newton, self.lock, self.level, self.outputs, self.gaps, self.guess = map(
-            Direct, (newton, lock, level, outputs, gaps, guess))
+        self.newton, self.lock, self.level = (Direct(f, numbers=(1,)) for f in (newton, lock, level))  # (x, |r|)
+        self.outputs, self.gaps, self.guess = map(Direct, (outputs, gaps, guess))
         self.output_names, self.gap_joints = tuple(names), tuple(joints)
         self._compiled = compiled
         self._loading = {}
