@@ -74,9 +74,11 @@ def _child(args, cwd):
 
 def _logging(problem: Path, folder: Path) -> Path:
     """A copy of a problem file whose IPOPT writes its iteration log (to standard error): the
-    markers the interrupt tests wait for."""
+    markers the interrupt tests wait for; every start runs (``starts.agree: 0``), so that a
+    solve has late IPOPT solves to be interrupted in."""
     data = yaml.safe_load(problem.read_text())
     data["solver"] = {**(data.get("solver") or {}), "print_level": 5}
+    data["starts"] = {**(data.get("starts") or {}), "agree": 0}
     copy = folder / problem.name
     copy.write_text(yaml.safe_dump(data, sort_keys=False))
     return copy
