@@ -4,12 +4,13 @@ For every shipped problem and 20 seeded random problems (free positions and size
 pulleys and the insertion, random bowstringing and stress limits), ``solve`` (screen + multi-start
 IPOPT, verified) against scipy's differential evolution over the same free values, each
 population evaluated by the batch evaluator (``evaluate_rows``, the numbers ``simulate`` gives,
-worst case over a stiffness band), with a penalty for broken constraints. DE's budget is about
-4,000 designs (per scenario). Reported per problem: the best verified objective of each, the
-difference (positive: solve is better), the seconds each needs, and when DE's best feasible value
-first came within 0.1 deg (0.01 N, mm, MPa) of solve's. Each problem is solved once before it is
-timed, its functions compiled then (a layout's first run on a machine evaluates in the virtual
-machine while they compile in the background; every later run finds them compiled).
+worst case over a stiffness band and a population's hand sizes, as the screen loads them), with
+a penalty for broken constraints. DE's budget is about 4,000 designs (per scenario). Reported
+per problem: the best verified objective of each, the difference (positive: solve is better),
+the seconds each needs, and when DE's best feasible value first came within 0.1 deg (0.01 N,
+mm, MPa) of solve's. Each problem is solved once before it is timed, its functions compiled
+then (a layout's first run on a machine evaluates in the virtual machine while they compile in
+the background; every later run finds them compiled).
 
 Spec requirements beyond the bounds (a posture, full flexion) are not in DE's penalty; DE's best is
 then checked against them afterwards (``spec`` column).
@@ -30,7 +31,7 @@ import numpy as np  # noqa: E402
 from scipy.optimize import differential_evolution  # noqa: E402
 
 from tpsopt.design import requirements as catalogue  # noqa: E402
-from tpsopt.design.domain import with_stiffness  # noqa: E402
+from tpsopt.design.domain import with_scenario  # noqa: E402
 from tpsopt.design.errors import ConfigError  # noqa: E402
 from tpsopt.design.problem import load_problem, read_problem  # noqa: E402
 from tpsopt.optimize.multistart import solve  # noqa: E402
@@ -85,7 +86,7 @@ def black_box(problem, budget=BUDGET, seed=0):
                 index.append(k)
             except ConfigError:
                 pass
-        rows = evaluate_rows([with_stiffness(d, m) for _, _, d in valid for m in scenarios], fallback=False)
+        rows = evaluate_rows([with_scenario(d, m) for _, _, d in valid for m in scenarios], fallback=False)
         out = np.full(len(population), 1e6)
         scored = rank(problem, candidates(problem, valid, rows, len(scenarios)))
         by_u = {tuple(c.u): c for c in scored}
@@ -143,10 +144,11 @@ def fmt(v) -> str:
     return "none" if v is None else f"{v:.3f}"
 
 
-def main(quick=False, only=()):
+def main(quick=False, only=(), random_only=False):
     """Every shipped problem and 20 random ones (5 with ``--quick``); ``--only NAME ...``: those
-    shipped problems alone (their file names without .yaml)."""
-    problems = [load_problem(p) for p in sorted((ROOT / "problems").glob("*.yaml")) if not only or p.stem in only]
+    shipped problems alone (their file names without .yaml); ``--random``: the random ones alone."""
+    problems = [] if random_only else [load_problem(p) for p in sorted((ROOT / "problems").glob("*.yaml"))
+                                       if not only or p.stem in only]
     problems += [] if only else [random_problem(seed) for seed in range(5 if quick else 20)]
     print("| problem | objective | solve | DE (4,000 designs) | solve ahead by | solve (s) | DE (s) | "
           "DE within 0.1 deg / 0.01 N of solve after (s) | DE's best vs spec |")
@@ -168,4 +170,4 @@ def main(quick=False, only=()):
 
 if __name__ == "__main__":
     names = sys.argv[sys.argv.index("--only") + 1:] if "--only" in sys.argv else ()
-    main("--quick" in sys.argv, tuple(names))
+    main("--quick" in sys.argv, tuple(names), "--random" in sys.argv)

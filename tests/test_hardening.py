@@ -219,12 +219,14 @@ def test_command_line_tensions_have_a_range(tension):
 
 @pytest.mark.slow
 def test_solve_keeps_going_when_a_start_fails(tmp_path):
-    """Four free pulleys, Bw <= 7.44 mm, 40 seeded starts: some starts' loadings stop partway (the
-    start design, or the optimum being verified); each is one row of starts.csv, the rest go on."""
+    """Four free pulleys, Bw <= 7.44 mm, 40 seeded starts, all run (``agree: 0``): some starts'
+    loadings stop partway (the start design, or the optimum being verified); each is one row of
+    starts.csv, the rest go on."""
     import csv
 
     problem = yaml.safe_load((PROBLEMS / "two-pulley-flexible.yaml").read_text())
-    problem.update(name="four-free", constraints={"bowstringing_mm_max": 7.44}, starts={"count": 40, "seed": 3})
+    problem.update(name="four-free", constraints={"bowstringing_mm_max": 7.44},
+                   starts={"count": 40, "seed": 3, "agree": 0})
     out = tmp_path / "out"
     code, stdout, err = cli("solve", write(tmp_path, "p.yaml", problem), "--json", "--out", out)
     assert code == 0 and "Traceback" not in err and "internal error" not in err
