@@ -254,10 +254,7 @@ def agreed(problem: Problem, starts: list[Start], count: int) -> bool:
     """The early stop's rule: ``count`` verified starts have reached the best verified objective
     so far within the problem's tie tolerance (0.01 deg, 1e-3 N, mm or MPa)."""
     best = best_verified(problem, starts)
-    if best is None:
-        return False
-    value, tie = best.verified["objective"], problem.objective.tie
-    return sum(s.is_verified and abs(s.verified["objective"] - value) <= tie for s in starts) >= count
+    return best is not None and len(_at_best(best, starts, problem.objective.tie)) >= count
 
 
 def multistart(program: Program, bounds=None, progress=None, screened=None, record=None) -> list[Start]:
@@ -423,7 +420,7 @@ def _tie_break(program: Program, problem: Problem, best: Start, starts: list[Sta
     value = best.verified["objective"]
     aim = value - tol / 2 if problem.objective.sense == "maximize" else value + tol / 2
     chosen = None
-    for source in _at_best(best, starts, tol):
+    for source in _at_best(best, starts, tol)[:AGREE]:
         w, status, iterations = program.solve_tie_break(source.solution, aim)
         tie = Start("tie-break", dict(source.values))
         verify_start(program, tie, w, status, iterations)
@@ -440,8 +437,8 @@ def _tie_break(program: Program, problem: Problem, best: Start, starts: list[Sta
 
 
 def _at_best(best: Start, starts: list[Start], tol: float) -> list[Start]:
-    """The tie-break's sources: the best and the next verified starts within ``tol`` of it, ``AGREE`` in all."""
+    """The best and, in order, the other verified starts within ``tol`` of it (tie-breaks not
+    counted): those that agree on it (:func:`agreed`), and the tie-break's sources (the first ``AGREE``)."""
     value = best.verified["objective"]
-    others = [s for s in starts if s is not best and s.is_verified and s.solution is not None
-              and s.label != "tie-break" and abs(s.verified["objective"] - value) <= tol]
-    return [best, *others][:AGREE]
+    return [best, *[s for s in starts if s is not best and s.is_verified and s.solution is not None
+                    and s.label != "tie-break" and abs(s.verified["objective"] - value) <= tol]]

@@ -95,24 +95,17 @@ class _Knots:
 
     def slopes(self, y: np.ndarray) -> np.ndarray:
         """The spline's slopes at the knots."""
-        return self.slopes_pair(y, None)[0]
+        return self.slopes_pair(y, y)[0]
 
-    def slopes_pair(self, y: np.ndarray, z: np.ndarray | None) -> tuple:
-        """The slopes of the splines through y and through z (None: y's alone), solved together:
-        one pass of Thomas's algorithm for both (its loop, not its arithmetic, is the cost)."""
+    def slopes_pair(self, y: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The slopes of the splines through y and through z, solved together: one pass of
+        Thomas's algorithm for both (its loop, not its arithmetic, is the cost)."""
         n = len(self.x)
         if n <= 3:
-            return self._few(y), None if z is None else self._few(z)
-        ry, rz = self._rhs(y), None if z is None else self._rhs(z)
+            return self._few(y), self._few(z)
+        ry, rz = self._rhs(y), self._rhs(z)
         lower, ratio, pivot = self.lower, self.ratio, self.pivot
-        vy = [ry[0] / pivot[0]]
-        if rz is None:
-            for i in range(1, n):
-                vy.append((ry[i] - lower[i] * vy[i - 1]) / pivot[i])
-            for i in range(n - 2, -1, -1):
-                vy[i] -= ratio[i] * vy[i + 1]
-            return np.array(vy), None
-        vz = [rz[0] / pivot[0]]
+        vy, vz = [ry[0] / pivot[0]], [rz[0] / pivot[0]]
         for i in range(1, n):
             low, p = lower[i], pivot[i]
             vy.append((ry[i] - low * vy[i - 1]) / p)
@@ -136,12 +129,6 @@ class _Knots:
         return [((h[0] + 2 * d) * h[1] * slope[0] + h[0] ** 2 * slope[1]) / d,
                 *(3 * (h[1:] * slope[:-1] + h[:-1] * slope[1:])).tolist(),
                 (h[-1] ** 2 * slope[-2] + (2 * e + h[-1]) * h[-2] * slope[-1]) / e]
-
-    def at(self, y: np.ndarray, t: np.ndarray, derivative: bool = False) -> np.ndarray:
-        """The spline through (x, y), or its derivative, at t (rows: intervals; from each one's left knot)."""
-        s = self.slopes(y)
-        return _cubic(y[:-1, None], (np.diff(y) / self.h)[:, None], s[:-1, None], s[1:, None], self.h[:, None], t,
-                      derivative)
 
 
 def _cubic(left, secant, s_left, s_right, h, t, derivative):

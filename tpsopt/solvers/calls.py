@@ -30,12 +30,8 @@ class Direct:
 
     def __init__(self, fn: ca.Function, numbers: tuple[int, ...] = ()):
         self.fn = fn
-        self.numbers = numbers
         self._maps: dict[int, _Buffers] = {1: _Buffers(fn, numbers)}
         self._shapes = [(fn.size1_in(i), fn.size2_in(i)) for i in range(fn.n_in())]
-
-    def name(self) -> str:
-        return self.fn.name()
 
     def __call__(self, *args):
         if len(args) != len(self._shapes):
