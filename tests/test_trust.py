@@ -270,10 +270,14 @@ def test_the_exact_final_state_is_sought_from_the_highest_tension_state():
 
     seen = []
 
+    class Evaluators:
+        @staticmethod
+        def newton(x, p, tensions, share, locks):  # every requested tension's start, one column each
+            seen.extend(np.asarray(x)[0].tolist())
+            return x, np.zeros((1, x.shape[1]))
+
     class Run:
-        def solve(self, x, t, lock):
-            seen.append(float(x[0]))
-            return x, 0.0
+        p, share, evaluators = np.zeros(1), 0.5, Evaluators
 
         def newly_locked(self, x, lock):
             return lock

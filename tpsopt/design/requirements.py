@@ -108,6 +108,7 @@ class Requirement:
     sweep: bool = False  # a filter of a sweep's best designs
     takes_tension: bool = False  # something the least tension can be solved for
     at_zero: bool = False  # measured with the tendon let go (0 N)
+    actuator: bool = False  # measured on the actuator's columns (stroke, work: along the path from 0 N)
     checked: Callable | None = None  # check's own measure: (probe, limit) -> value (a stepped release, ...)
     column: Callable | None = None  # (row, joints) -> the output whose derivative check's suggestion follows
     short: str = ""  # its name in a figure's legend
@@ -245,11 +246,11 @@ CATALOGUE: dict[str, Requirement] = {r.key: r for r in (
                 checked=lambda probe, limit: probe.pinch_force_N,
                 doc="the fingertip held where it first touched: the object's normal force"),
     Requirement("stroke_mm", True, (0.1, 1000.0), "actuator stroke at {t:g} N", _output("stroke_mm"),
-                lambda c: [c.stroke_mm], stage="unloaded", sweep=True, short="stroke",
+                lambda c: [c.stroke_mm], stage="unloaded", sweep=True, actuator=True, short="stroke",
                 doc="the driven tendon's excursion since 0 N plus the cable's stretch (`actuator`)"),
     Requirement("work_Nmm", True, (1e-3, 1e5), "actuator work at {t:g} N", _output("work_Nmm"),
                 lambda c: [c.work_Nmm], stage="unloaded", solve_needs=_needs_no_friction_in_solve, sweep=True,
-                short="work", doc="the actuator's work from 0 N (tension times stroke, integrated)"),
+                actuator=True, short="work", doc="the actuator's work from 0 N (tension times stroke, integrated)"),
     Requirement("extensor_least_tension_N", False, (0.0, 1000.0), "extensor's least tension up to {t:g} N",
                 _output("extensor_least_tension_N"), lambda c: c.extensor_tension_terms, stage="unloaded",
                 needs=_needs_extensor, short="ext. least",
@@ -338,14 +339,22 @@ def quantities() -> tuple[str, ...]:
     return tuple(r.quantity for r in CATALOGUE.values())
 
 
-def measure(row, joints) -> dict:
-    """Every catalogued quantity a state's named outputs (``row``) give, by quantity."""
+def measure(row, joints, keys=None) -> dict:
+    """Every catalogued quantity a state's named outputs (``row``) give, by quantity (``keys``:
+    only those of these requirements)."""
     out = {}
-    for r in CATALOGUE.values():
+    for r in CATALOGUE.values() if keys is None else [CATALOGUE[k] for k in keys if k in CATALOGUE]:
         value = r.measure(row, joints) if r.measure else None
         if value is not None:
             out[r.quantity] = float(value)
     return out
+
+
+def on_states(keys) -> bool:
+    """Whether every catalogued key of ``keys`` is measured on a state's own outputs, as a
+    loading's exact states give them without its curve (``tpsopt.solvers.loading.state_rows``):
+    none on the actuator's columns or the held pinch."""
+    return not any(k in CATALOGUE and (CATALOGUE[k].actuator or CATALOGUE[k].stage == "pinch") for k in keys)
 
 
 def worst_of(metrics: list[dict]) -> dict:

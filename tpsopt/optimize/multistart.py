@@ -54,6 +54,10 @@ from tpsopt.optimize.verification import (
 from tpsopt.solvers.loading import LoadingResult, simulate
 
 AGREE = 3  # the multi-start stops once this many verified starts agree on the best (``starts.agree``)
+# Two optima this close in every scaled free value (of 0 to 1: 0.04 mm of a 40 mm range) are one
+# point, one tie-break from it: the starts that agree on an optimum end this close along its flat
+# directions (orthosis: 4e-5 in the insertion), where IPOPT from each goes to the same design.
+SAME_POINT = 1e-3
 RELEASE_AGREEMENT_N = 1e-4  # the stepped release's onset against the closed form (they agree to 1e-6 N)
 
 
@@ -413,14 +417,19 @@ def _tie_break(program: Program, problem: Problem, best: Start, starts: list[Sta
     the program aims at half the tolerance, from the best and from the next verified starts that
     reached it (``AGREE`` in all: those that stopped the multi-start; a family of optima, such as
     the least tension that A2 alone sets, has designs of every stress and each start reaches
-    another), and a result within the whole tolerance with the least stress is kept."""
+    another; a start at the same point as one taken, ``SAME_POINT``, is not solved again), and a
+    result within the whole tolerance with the least stress is kept."""
     if problem.objective.quantity == "pulley_stress_MPa" or not program.layout.pulleys:
         return best, {}
     tol = problem.objective.tie
     value = best.verified["objective"]
     aim = value - tol / 2 if problem.objective.sense == "maximize" else value + tol / 2
-    chosen = None
+    chosen, sources = None, []
     for source in _at_best(best, starts, tol)[:AGREE]:
+        u = program.space.scaled(source.values)
+        if any(np.abs(u - v).max() <= SAME_POINT for v in sources):
+            continue  # the optimum of a source already taken: its tie-break would be that one's
+        sources.append(u)
         w, status, iterations = program.solve_tie_break(source.solution, aim)
         tie = Start("tie-break", dict(source.values))
         verify_start(program, tie, w, status, iterations)

@@ -7,7 +7,7 @@ finger than the one the loading verifies. Then a Nelder-Mead search (scipy) move
 values from that design, each point judged by the loading from zero: its verified objective if it
 meets every limit, else a penalty. For the least tension the tension is not one of the searched
 values: each point's objective is the least tension at which its loading meets every limit
-(:func:`least_tension_N`). The polished design is verified like every start.
+(``verification.least_tension_N``). The polished design is verified like every start.
 """
 
 from __future__ import annotations
@@ -16,47 +16,22 @@ import math
 
 import numpy as np
 
-from tpsopt.control import checkpoint
 from tpsopt.design import requirements as catalogue
-from tpsopt.design.domain import with_scenario
 from tpsopt.design.errors import ConfigError
-from tpsopt.optimize.verification import POLISHED, Start, least_tension, load_and_judge, worst_loaded
-from tpsopt.solvers.loading import simulate
+from tpsopt.optimize.verification import (
+    POLISHED,
+    Start,
+    least_tension,
+    least_tension_N,
+    load_and_judge,
+    worst_loaded,
+)
 
 # Nelder-Mead's budget and stopping rule; the first simplex steps this far (scaled free values).
 MAX_EVALUATIONS = 240
 SIMPLEX_STEP = 0.05
-# The least tension is bracketed by loadings reporting this many exact states each, to this width.
-BRACKET_STATES = 24
-BRACKET_WIDTH_N = 2e-4
+BRACKET_WIDTH_N = 2e-4  # each point's least tension, to this width
 PENALTY = 1e6
-
-
-def least_tension_N(problem, design, scenarios, low: float, high: float) -> float | None:
-    """The least tension in [low, high] at which the design's loading from zero meets every limit
-    of the problem (worst over the stiffness scenarios), to ``BRACKET_WIDTH_N``: each pass loads
-    to the bracket's top and reads ``BRACKET_STATES`` exact states inside it (no bisection of
-    whole loadings); None where no tension of the range meets them."""
-    joints = problem.constraints["bowstringing_joints"]
-    limits = {k: v for k, v in problem.constraints.items() if k in catalogue.CATALOGUE}
-    while True:
-        checkpoint()
-        tensions = np.linspace(low, high, BRACKET_STATES + 1)[1:]
-        meets = np.ones(len(tensions), dtype=bool)
-        for m in scenarios:
-            run = simulate(with_scenario(design, m).with_values({"tension_N": high}), at=list(tensions))
-            if run.failure:
-                return None
-            for i, t in enumerate(tensions):
-                metrics = catalogue.measure(run.state_row(float(t)), joints)
-                meets[i] &= not catalogue.violations(limits, metrics)
-        if not meets.any():
-            return None
-        first = int(np.argmax(meets))
-        below = low if first == 0 else float(tensions[first - 1])
-        if tensions[first] - below <= BRACKET_WIDTH_N:
-            return float(tensions[first])
-        low, high = below, float(tensions[first])
 
 
 def polish(program, best):
@@ -85,10 +60,7 @@ def polish(program, best):
             design = space.design(values_of(u))
         except ConfigError:
             return PENALTY
-        if least:
-            t = least_tension_N(problem, design, program.scenarios, tension.low, tension.high)
-            return PENALTY if t is None else t
-        return _loaded_cost(program, design, sign)
+        return _least_tension_cost(program, design, tension) if least else _loaded_cost(program, design, sign)
 
     start_cost = cost(u_best)
     found = minimize(cost, u_best, method="Nelder-Mead",
@@ -122,6 +94,14 @@ def _simplex(u):
         p[k] += SIMPLEX_STEP if p[k] + SIMPLEX_STEP <= 1.0 else -SIMPLEX_STEP
         points.append(p)
     return np.array(points)
+
+
+def _least_tension_cost(program, design, tension) -> float:
+    """The least tension (N) in the free tension's range at which the design's loading from zero
+    meets every limit, or a penalty where none does."""
+    limits = {k: v for k, v in program.problem.constraints.items() if k in catalogue.CATALOGUE}
+    t = least_tension_N(program.problem, design, program.scenarios, limits, tension.low, tension.high, BRACKET_WIDTH_N)
+    return PENALTY if t is None else t
 
 
 def _loaded_cost(program, design, sign: float) -> float:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 
@@ -20,7 +21,7 @@ from tpsopt.design.problem import Problem, objective_of
 from tpsopt.design.requirements import violations
 from tpsopt.design.spec import Spec
 from tpsopt.optimize.program import SUCCESS, Program
-from tpsopt.solvers.loading import LoadingResult, simulate
+from tpsopt.solvers.loading import ExactStates, LoadingResult, simulate
 from tpsopt.specs.check import check
 
 # A start's program and the loading from zero agree when this close.
@@ -204,15 +205,69 @@ POLISHED = "polished on the loading"  # the status of a start found by ``tpsopt.
 LEAST_TENSION = "least tension by loading"  # the status of a start repaired by :func:`least_tension`
 
 
-TENSION_TOL_N = 1e-5  # the bisection's width: far inside the 1e-3 N tie
+TENSION_TOL_N = 1e-5  # the least tension's bracket width: far inside the 1e-3 N tie
+# A bracket of the least tension is narrowed by one loading that reports this many exact states in it.
+BRACKET_STATES = 24
 
 
-def _least_meeting(meets_at, low: float, high: float) -> float | None:
-    """The least tension in [low, high] (to ``TENSION_TOL_N``, from above) at which ``meets_at``
-    holds, by bisection (it holds from there up); None where it does not hold at ``high``."""
+def least_tension_N(problem: Problem, design: Design, scenarios, limits: dict, low: float, high: float,
+                    width: float = TENSION_TOL_N) -> float | None:
+    """The least tension in [low, high] (to ``width`` N, from above) at which the design's loading
+    from zero meets ``limits`` (bounds by key) on every scenario's finger, assumed to hold from
+    there up. One loading to ``high`` per scenario, read at ``BRACKET_STATES`` exact states across
+    the bracket, then across the narrower bracket they leave, and so on (``ExactStates``: about
+    five readings from 20 N to 1e-5 N, where bisection takes twenty loadings); where a limit needs
+    the actuator's columns, a loading per reading; where it is on the held pinch, which is each
+    loading's own, bisection of whole loadings. None where no tension of the range meets them."""
+    if any(k in catalogue.CATALOGUE and catalogue.requirement(k).stage == "pinch" for k in limits):
+        return _bisected(problem, design, scenarios, limits, low, high, width)
+    joints = problem.constraints["bowstringing_joints"]
+    readers = _readers([with_scenario(design, m) for m in scenarios], limits, high)
+    while True:
+        checkpoint()
+        tensions = [float(t) for t in np.linspace(low, high, BRACKET_STATES + 1)[1:]]
+        meets = np.ones(len(tensions), dtype=bool)
+        for rows_at in readers:
+            rows = rows_at(tensions)
+            if rows is None:
+                return None
+            meets &= [not violations(limits, catalogue.measure(row, joints, limits)) for row in rows]
+        if not meets.any():
+            return None
+        first = int(np.argmax(meets))
+        below = low if first == 0 else tensions[first - 1]
+        if tensions[first] - below <= width:
+            return tensions[first]
+        low, high = below, tensions[first]
+
+
+def _readers(designs: list, limits: dict, high: float) -> list:
+    """Per design, ``rows(tensions)``: its loading to ``high`` read at those tensions (one
+    loading for every reading, :class:`ExactStates`; where a limit needs the actuator's columns,
+    a ``simulate`` per reading)."""
+    if catalogue.on_states(limits):
+        return [ExactStates(d, high).rows for d in designs]
+    return [partial(_simulated_rows, d, high) for d in designs]
+
+
+def _simulated_rows(design: Design, high: float, tensions: list) -> list | None:
+    """The state rows of the design's loading to ``high`` at ``tensions``, its actuator's columns
+    too, or None where it fails."""
+    run = simulate(design, high, at=tensions)
+    return None if run.failure else [run.state_row(t) for t in tensions]
+
+
+def _bisected(problem: Problem, design: Design, scenarios, limits: dict, low: float, high: float, width: float):
+    """:func:`least_tension_N` by bisection of whole loadings, each judged by its verified
+    metrics (its held pinch too)."""
+    def meets_at(t) -> bool:
+        runs = [simulate(with_scenario(design, m).with_values({"tension_N": t})) for m in scenarios]
+        return not any(r.failure for r in runs) and not violations(
+            limits, catalogue.worst_of([verified_metrics(problem, r) for r in runs]))
+
     if not meets_at(high):
         return None
-    while high - low > TENSION_TOL_N:
+    while high - low > width:
         checkpoint()
         mid = (low + high) / 2
         low, high = (low, mid) if meets_at(mid) else (mid, high)
@@ -224,7 +279,7 @@ def least_tension(program: Program, start: Start, bounds=None) -> Start | None:
     program equilibrium is not the loading's (a full flexion the loading from zero never reaches at
     that tension: flexed neutral angles, two tendons sharing the moment): the same design at the
     least tension at which its loading from zero meets the bounds that take tension (a ROF, a
-    grasp, a pinch), bisected to ``TENSION_TOL_N``, then verified against every limit there. None
+    grasp, a pinch), to ``TENSION_TOL_N`` (:func:`least_tension_N`), then verified against every limit there. None
     where even the tension's upper bound does not meet them."""
     problem, space = program.problem, program.space
     tension = next((v for v in space.variables if v.target == "tension_N"), None)
@@ -237,16 +292,12 @@ def least_tension(program: Program, start: Start, bounds=None) -> Start | None:
     def design_at(t):
         return space.design({**start.values, tension.path: t})
 
-    def meets_at(t) -> bool:
-        metrics = worst_loaded(program, design_at(t))
-        return metrics is not None and not violations(takes, metrics)
-
-    high = _least_meeting(meets_at, tension.low, tension.high)
+    high = least_tension_N(problem, design_at(tension.high), program.scenarios, takes, tension.low, tension.high)
     if high is None:
         return None
     values = {**start.values, tension.path: high}
     repaired = Start(f"{start.label}, {LEAST_TENSION}", dict(start.start_values), status=LEAST_TENSION, values=values)
     repaired.design = design_at(high)
-    note = (f"the least tension at which the loading from zero meets {', '.join(takes)} (bisected to "
+    note = (f"the least tension at which the loading from zero meets {', '.join(takes)} (to "
             f"{TENSION_TOL_N:g} N), from {start.label}")
     return repaired if load_and_judge(program, repaired, note, bounds) else None

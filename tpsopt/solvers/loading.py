@@ -69,6 +69,7 @@ class LoadingResult:
     failure: str | None = None
     held: object = None  # the held pinch (``tpsopt.solvers.simulation.simulate``), where reported
     after: object = None  # the release or tension history that followed, where reported
+    run: object = field(default=None, repr=False, compare=False)  # the loading's own (``replanned``)
 
     @property
     def converged(self) -> bool:
@@ -80,12 +81,19 @@ class LoadingResult:
 
     def index_at(self, tension_N: float) -> int:
         """Index of the exact state at a requested tension; LookupError if there is none."""
-        hits = [k for k, (e, t) in enumerate(zip(self.events, self.tensions_N, strict=True))
-                if e == "at" and abs(t - tension_N) <= 1e-9 * max(1.0, tension_N)]
-        if not hits:
-            exact = [f"{t:g}" for t, e in zip(self.tensions_N, self.events, strict=True) if e == "at"]
-            raise LookupError(f"no exact state at {tension_N:g} N (exact states at: {', '.join(exact) or 'none'} N)")
-        return hits[-1]
+        index, tensions = self._exact
+        hits = np.flatnonzero(np.abs(tensions - tension_N) <= 1e-9 * max(1.0, tension_N))
+        if not hits.size:
+            exact = ", ".join(f"{t:g}" for t in tensions)
+            raise LookupError(f"no exact state at {tension_N:g} N (exact states at: {exact or 'none'} N)")
+        return int(index[hits[-1]])
+
+    @cached_property
+    def _exact(self) -> tuple[np.ndarray, np.ndarray]:
+        """The indices of the exact states (events "at") and their tensions, N (a search reads
+        hundreds of rows of one loading)."""
+        index = np.array([k for k, e in enumerate(self.events) if e == "at"], dtype=int)
+        return index, self.tensions_N[index] if index.size else np.zeros(0)
 
     def state_at(self, tension_N: float) -> np.ndarray:
         """The model state at a requested tension (one of ``at``), as solved exactly there."""
@@ -302,6 +310,15 @@ def simulate(design: Design, tension_N: float | None = None, at=None) -> Loading
     ConfigError
         Where the design's object cuts into the finger at rest (the key ``object``).
     """
+    plan, x0 = _started(design, tension_N, at)
+    if plan is None:
+        return _failed(design, x0)
+    return finish_loading(plan, x0, settle(plan.run, x0, plan.tensions))
+
+
+def _started(design: Design, tension_N, at):
+    """A loading planned and its unloaded state: (plan, x0), or (None, why) where there is no
+    unloaded equilibrium; ConfigError where the design's object cuts into the finger at rest."""
     checkpoint()
     plan = plan_loading(design, tension_N, at)
     overlap = object_overlap(plan.run.layout, design)
@@ -309,8 +326,8 @@ def simulate(design: Design, tension_N: float | None = None, at=None) -> Loading
         raise ConfigError("object", overlap)
     x0, r0 = unloaded_state(plan.run, design)
     if not r0 <= RESIDUAL_TOLERANCE:
-        return _failed(design, f"no unloaded equilibrium found (residual {r0:.1e}){_bent_back(plan.run, x0)}")
-    return finish_loading(plan, x0, settle(plan.run, x0, plan.tensions))
+        return None, f"no unloaded equilibrium found (residual {r0:.1e}){_bent_back(plan.run, x0)}"
+    return plan, x0
 
 
 ROF_LEVELS_DEG = (90.0, 180.0)  # besides full flexion: where tension_for_rof_N reports the tension
@@ -349,7 +366,9 @@ def unloaded_lengths_mm(design: Design) -> dict[str, float]:
 def replanned(result: LoadingResult):
     """The loading's run planned again, for solves at tensions it passed: where two pulleys met
     across a joint, that joint's limit is the angle where they met (as in the loading), not its
-    flexion limit."""
+    flexion limit. The loading's own run where the result holds it."""
+    if result.run is not None:
+        return result.run
     run = plan_loading(result.design).run
     contacts = result.summary.get("pulley_contacts") or {}
     if contacts:
@@ -517,13 +536,69 @@ def finish_loading(plan: LoadingPlan, x0, settled, steps_recorded: bool = True) 
         events = tuple(events[k] for k in keep)
     if failure:
         failure = f"{failure}; the curve stops at {tensions_N.max():.4g} N"
-    result = LoadingResult(design, tensions_N, x, locked, events, y, names, {}, failure)
+    result = LoadingResult(design, tensions_N, x, locked, events, y, names, {}, failure, run=run)
     result.summary.update(summarize(result, layout, target, at, run.contacts))
     if layout.contact and len(tensions_N):  # what each tendon contributes to the grasp at the end
         final = exact_index(events, tensions_N, target)
         result.summary["grasp_share_N"] = grasp_shares(layout, parameters_of(design), x[:, final],
                                                        float(tensions_N[final]), design.loading.fds_share)
     return result
+
+
+class ExactStates:
+    """A design's loading from zero to ``tension_N`` (N), read exactly at any tensions up to it:
+    ``rows(at)`` is ``[simulate(design, tension_N, at).state_row(t) for t in at]``, the same
+    numbers, without the actuator's columns (excursion, stroke, work: a requirement on them,
+    ``actuator`` in the catalogue, is not in these rows) or the summary. The loading is done once,
+    for searches that read one design at many tensions (the least tension's brackets); ``failed``
+    where it fails (``simulate``'s failure: a step, or a non-finite output), and ``rows`` is then
+    None, as where an exact state is not found."""
+
+    def __init__(self, design: Design, tension_N: float):
+        plan, x0 = _started(design, tension_N, None)
+        self.failed = plan is None
+        if self.failed:
+            return
+        run = self.run = plan.run
+        states, locks, tensions, failure = settle(run, x0, plan.tensions)
+        self.target, self.steps = plan.target, (tensions, states, locks)
+        self.recorded = _recorded_states(run, x0, tensions, states, locks)
+        self.tensions_N, x, _, _ = _merged(tensions, states, locks, self.recorded)
+        self.names = run.evaluators.output_names
+        self.y = np.asarray(run.evaluators.outputs(x, run.p, self.tensions_N[None, :], run.share))
+        self.failed = bool(failure) or not np.isfinite(self.y).all()
+        layout = run.layout
+        self.residual_flexion = bool(layout.extensor is not None or layout.loads or layout.contact)  # as in the summary
+        self.extensor = self.names.index("extensor_tension_N") if "extensor_tension_N" in self.names else None
+
+    def rows(self, at) -> list[dict] | None:
+        """The state rows at the tensions ``at`` (N, up to the loading's), in their order."""
+        if self.failed:
+            return None
+        wanted = sorted(set(at))
+        if wanted and wanted[-1] > self.target * (1 + 1e-12):
+            raise ValueError(f"{wanted[-1]:g} N is past the loading's {self.target:g} N")
+        exact, missing = _exact_states(self.run, self.recorded + _steps_below(*self.steps, wanted), wanted)
+        if missing:
+            return None
+        run, names = self.run, self.names
+        tensions = np.array([r[0] for r in exact])
+        y = np.asarray(run.evaluators.outputs(np.column_stack([r[1] for r in exact]), run.p, tensions[None, :],
+                                              run.share)).reshape(len(names), len(exact))
+        if not np.isfinite(y).all():
+            return None
+        found = {}
+        for k, (t, _, lock, _) in enumerate(exact):
+            row = {n: float(v) for n, v in zip(names, y[:, k], strict=True)}
+            row.update({locked_column(j): bool(lock[i]) for i, j in enumerate(JOINTS)})
+            row["tension_N"] = float(t)
+            if self.residual_flexion:
+                row["residual_flexion_deg"] = float(self.y[names.index("rof_deg"), 0])
+            if self.extensor is not None:  # over the states up to t: the loading's and the exact ones
+                up_to = np.r_[self.y[self.extensor, self.tensions_N <= t], y[self.extensor, tensions <= t]]
+                row.update(extensor_least_tension_N=float(up_to.min()), extensor_greatest_tension_N=float(up_to.max()))
+            found[t] = row
+        return [found[t] for t in at]
 
 
 def with_actuation(layout, design, names, y, control, events, x, p):
@@ -715,11 +790,21 @@ def _exact_states(run: _Run, rows, tensions):
     """Equilibria exactly at the requested tensions, each from the recorded state of highest
     tension below it (rows are not in order of tension: lock events come after the steps).
     Returns the rows found and the tensions at which none was found."""
+    starts = [max((r for r in rows if r[0] <= t + 1e-12), key=lambda r: (r[0], r[3] != "step")) for t in tensions]
+    if not starts:
+        return [], []
+    # Newton from every start in one call (a block of columns each: the same doubles as one call
+    # each); a state it leaves unconverged is solved again alone, damped where it must be
+    x = np.column_stack([r[1] for r in starts])
+    locks = np.column_stack([r[2] for r in starts])
+    found, residuals = run.evaluators.newton(x, run.p, np.asarray(tensions, dtype=float)[None, :],
+                                             np.full((1, len(starts)), run.share), locks)
+    found, residuals = np.asarray(found).reshape(x.shape), np.atleast_2d(residuals)
     out, missing = [], []
-    for t in tensions:
-        below = [r for r in rows if r[0] <= t + 1e-12]
-        _, x, lock, _ = max(below, key=lambda r: (r[0], r[3] != "step"))
-        x_t, r = run.solve(x, t, lock)
+    for k, (t, (_, x0, lock, _)) in enumerate(zip(tensions, starts, strict=True)):
+        x_t, r = found[:, k], float(residuals[0, k])
+        if not r <= RESIDUAL_TOLERANCE:
+            x_t, r = run.solve(x0, t, lock)
         if r <= RESIDUAL_TOLERANCE:
             out.append((t, x_t, run.newly_locked(x_t, lock), "at"))
         else:

@@ -36,8 +36,9 @@ def newton(fn, z, tol: float, iterations: int, least_squares: bool = False):
     (z, norm)
         ``norm`` infinite where a step fails; compare it with ``tol``.
     """
+    values = fn(z)
     for _ in range(iterations):
-        f, jac = (np.asarray(a, dtype=float) for a in fn(z))
+        f, jac = (np.asarray(a, dtype=float) for a in values)
         f = f.ravel()
         norm = max_norm(f)
         if norm <= tol:
@@ -49,12 +50,15 @@ def newton(fn, z, tol: float, iterations: int, least_squares: bool = False):
         if not np.isfinite(dz).all():
             return z, np.inf
         alpha = 1.0
-        while alpha > SMALLEST_STEP and not max_norm(fn(z + alpha * dz)[0]) < norm:
+        while alpha > SMALLEST_STEP:
+            trial = fn(z + alpha * dz)  # accepted, its (f, J) are the next iteration's
+            if max_norm(trial[0]) < norm:
+                break
             alpha /= 2
         if alpha <= SMALLEST_STEP:
             return z, norm
-        z = z + alpha * dz
-    return z, max_norm(fn(z)[0])
+        z, values = z + alpha * dz, trial
+    return z, max_norm(values[0])
 
 
 def in_halves(solve_at, z, start: float, target: float, tol: float, halvings: int = 8):

@@ -23,7 +23,9 @@ from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.statics import RAD_PER_DEG, residual
 from tpsopt.model.tendon import path_length, tendon_path
 from tpsopt.names import JOINTS, locked_column
-from tpsopt.solvers.functions import Symbols, outputs_function
+from tpsopt.settings import current as run_settings
+from tpsopt.solvers.calls import Direct
+from tpsopt.solvers.functions import Symbols, made, outputs_function, start_background
 from tpsopt.solvers.model_inputs import layout_of, parameter_vector, parameters_of
 from tpsopt.solvers.newton import bisect, in_halves, newton
 
@@ -52,6 +54,22 @@ def release_function(layout) -> ca.Function:
     z = ca.vertcat(s.x, *rho.values())
     f = ca.vertcat(*rows)
     return ca.Function("release_step", [z, previous, s.p, s.tension, s.share], [f, ca.jacobian(f, z)])
+
+
+def release_functions(layout) -> tuple[Direct, Direct, tuple[str, ...]]:
+    """The release step's (F, dF/dz) and the outputs with each corner's ratios, and their names,
+    compiled where the disk cache has them (built in the background otherwise, as a loading's):
+    a release makes thousands of Newton evaluations."""
+    return _release_functions(layout, run_settings().jit)
+
+
+@lru_cache(maxsize=64)
+def _release_functions(layout, compiled):
+    step, _ = made("release_step", f"release_step {layout!r}", lambda: (release_function(layout), None), compiled)
+    outputs, names = made("outputs", f"outputs with ratios {layout!r}", lambda: outputs_function(layout, ratios=True),
+                          compiled)
+    start_background()
+    return Direct(step), Direct(outputs), tuple(names)
 
 
 @dataclass
@@ -99,7 +117,7 @@ def loading_ratios(layout, params, state) -> dict:
 
 def _solver(fn, p, share):
     """``solve_at(z, tension)``: one release step's Newton from z, the friction law against z's state."""
-    size = fn.size1_in(1)
+    size = fn.fn.size1_in(1)
 
     def solve_at(z, tension):
         previous = z[:size].copy()
@@ -144,7 +162,7 @@ def follow(loading, targets=None, steps: int | None = None) -> ReleaseResult:
     x = np.asarray(loading.state_at(top), dtype=float)
     ratios = loading_ratios(layout, params, x)
     z = np.concatenate([x, *[np.asarray(ratios[t.name], dtype=float) for t in layout.tendons]])
-    fn = release_function(layout)
+    fn, _, _ = release_functions(layout)
     solve_at = _solver(fn, p, design.loading.fds_share)
     steps = steps or design.loading.steps
     tensions, states, rho_rows = [top], [x.copy()], [z[layout.state_size:].copy()]
@@ -190,9 +208,8 @@ def _onset(solve_at, tensions, states, rho_rows) -> float | None:
 
 
 def _result(layout, params, p, share, tensions, states, rho_rows, failure) -> ReleaseResult:
-    fn, names = outputs_function(layout, ratios=True)
-    outputs = np.column_stack([np.asarray(fn(x, p, t, share, rho)).ravel()
-                               for t, x, rho in zip(tensions, states, rho_rows, strict=True)])
+    _, fn, names = release_functions(layout)
+    outputs = np.asarray(fn(states.T, p, tensions[None, :], share, np.array(rho_rows).T)).reshape(len(names), -1)
     limits = np.array([params[f"limit_{j}_deg"] for j in JOINTS]) * RAD_PER_DEG
     locked = (states[:, :3] >= limits - AT_LIMIT_RAD).T
     return ReleaseResult(tensions, states, locked, outputs, names, failure=failure)
