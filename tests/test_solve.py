@@ -73,6 +73,32 @@ def test_the_multistart_stops_at_the_first_start_where_three_agree(orthosis):
     assert all(s.label == "tie-break" for s in orthosis.starts[planned["run"]:])
 
 
+def test_the_tie_break_is_solved_once_per_distinct_optimum(orthosis):
+    """The three starts that agree on the orthosis's optimum end within ``SAME_POINT`` of each other
+    (along the insertion, which the ROF hardly sees): one tie-break is solved, and solved from each
+    of the other two it ends at the same design (0.01 mm) and stress (1e-4 MPa)."""
+    from tpsopt.optimize.multistart import AGREE, SAME_POINT, _at_best, best_verified, verify_start
+    from tpsopt.optimize.program import Program
+    from tpsopt.optimize.verification import Start
+
+    problem = orthosis.problem
+    space = DesignSpace(problem)
+    best = best_verified(problem, [s for s in orthosis.starts if s.label != "tie-break"])
+    sources = _at_best(best, orthosis.starts, problem.objective.tie)[:AGREE]
+    assert len(sources) == AGREE
+    u = [space.scaled(s.values) for s in sources]
+    assert max(np.abs(v - u[0]).max() for v in u) <= SAME_POINT
+    assert sum(s.label == "tie-break" for s in orthosis.starts) == 1
+    program, chosen = Program(problem), orthosis.best
+    aim = best.verified["objective"] - problem.objective.tie / 2
+    for source in sources[1:]:
+        tie = Start("tie-break", dict(source.values))
+        verify_start(program, tie, *program.solve_tie_break(source.solution, aim))
+        assert tie.verified["pulley_stress_MPa"] == pytest.approx(chosen.verified["pulley_stress_MPa"], abs=1e-4)
+        for key, value in chosen.values.items():
+            assert tie.values[key] == pytest.approx(value, abs=0.01), key
+
+
 def test_agree_0_runs_every_start_and_the_early_stop_changes_nothing(orthosis):
     """``starts.agree: 0``: all 27 grid and 4 random starts run; the same verified optimum as the
     early-stopped solve (objective 1e-6 deg, design the golden tests' 0.05 mm)."""

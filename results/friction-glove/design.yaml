@@ -26,7 +26,7 @@ finger:
 pulleys:
 - name: A2
   phalanx: proximal
-  at: 8.461136826036
+  at: 8.461136826036002
   kind: annular
   height_mm: 0.5
   width_mm: 2.0

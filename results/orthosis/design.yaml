@@ -25,14 +25,14 @@ finger:
 pulleys:
 - name: A2
   phalanx: proximal
-  at: 14.279459335085898
+  at: 14.279459335085884
   kind: annular
   height_mm: 0.5
   width_mm: 1.0
   depth_mm: 10.0
 - name: A4
   phalanx: middle
-  at: 8.56224780185575
+  at: 8.562247801855747
   kind: annular
   height_mm: 0.5
   width_mm: 1.0

@@ -25,7 +25,7 @@ finger:
 pulleys:
 - name: A2
   phalanx: proximal
-  at: 15.03882752289539
+  at: 15.038827522894305
   kind: annular
   height_mm: 0.5
   width_mm: 1.0
@@ -45,7 +45,7 @@ tendons:
       height_mm: 0.5
       width_mm: 1.0
 loading:
-  tension_N: 16.312275148508345
+  tension_N: 16.31227514850835
   steps: 200
 object:
   kind: cylinder

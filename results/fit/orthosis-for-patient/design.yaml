@@ -25,14 +25,14 @@ finger:
 pulleys:
 - name: A2
   phalanx: proximal
-  at: 28.978169585436063
+  at: 28.97816958543586
   kind: annular
   height_mm: 0.5
   width_mm: 1.0
   depth_mm: 10.0
 - name: A4
   phalanx: middle
-  at: 8.5616188890539
+  at: 8.56161888905392
   kind: annular
   height_mm: 0.5
   width_mm: 1.0
@@ -41,7 +41,7 @@ tendons:
   FDP:
     insertion:
       phalanx: distal
-      at: 6.030247539234307
+      at: 6.030247539234312
       height_mm: 0.5
       width_mm: 1.0
 loading:
