@@ -1,11 +1,22 @@
-"""Speed of ``solve`` (run by hand: python benchmarks/bench_solve.py [PROBLEM.yaml ...]).
+"""Speed of ``solve`` (run by hand).
+
+    python benchmarks/bench_solve.py [PROBLEM.yaml ...]
+    python benchmarks/bench_solve.py --baseline REV [--repeats 3] [PROBLEM.yaml ...]
 
 For each problem (default: every problems/*.yaml): the whole solve (building the program, every
 start with its loading verification, the tie-break), the IPOPT iterations and the time per start.
+With ``--baseline``: this tree against a git revision, in one run: per problem a child process
+of each tree, alternately, solves it once with its functions compiled (``TPSOPT_JIT=1``, as any
+run after a layout's first finds them) and then ``--repeats`` times; the best of each and the
+ratio (this tree / baseline).
 """
 
 from __future__ import annotations
 
+import argparse
+import json
+import os
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -13,11 +24,25 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from tpsopt.design.problem import load_problem  # noqa: E402
-from tpsopt.optimize.multistart import solve  # noqa: E402
+CHILD = """
+import json, os, sys, time
+from tpsopt.design.problem import load_problem
+from tpsopt.optimize.multistart import solve
+problem = load_problem(sys.argv[1])
+os.environ["TPSOPT_JIT"] = "1"
+solve(problem)
+os.environ.pop("TPSOPT_JIT")
+times = []
+for _ in range(int(sys.argv[2])):
+    t = time.perf_counter(); result = solve(problem); times.append(time.perf_counter() - t)
+print(json.dumps({"seconds": min(times), "objective": result.summary["objective"]["value"]}))
+"""
 
 
-def main(paths):
+def report(paths) -> None:
+    from tpsopt.design.problem import load_problem
+    from tpsopt.optimize.multistart import solve
+
     for path in paths:
         problem = load_problem(path)
         t = time.perf_counter()
@@ -30,5 +55,35 @@ def main(paths):
               f"{result.summary['verified_starts']} verified; {result.summary['status']}")
 
 
+def timed(tree: Path, path: Path, repeats: int) -> dict:
+    done = subprocess.run([sys.executable, "-c", CHILD, str(path.resolve()), str(repeats)], cwd=tree,
+                          env={**os.environ, "PYTHONPATH": str(tree)}, check=True, capture_output=True, text=True)
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def against(baseline: str, paths, repeats: int) -> None:
+    from bench_cli import worktree  # benchmarks/ is on the path when run
+
+    with worktree(baseline) as base:
+        for path in paths:
+            theirs, ours = timed(base, path, repeats), timed(ROOT, path, repeats)
+            print(f"{path.stem:28s} {ours['seconds']:6.2f} s against {theirs['seconds']:6.2f} s "
+                  f"({ours['seconds'] / theirs['seconds']:.2f}x); objective {ours['objective']:.6g} against "
+                  f"{theirs['objective']:.6g}", flush=True)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("problems", nargs="*", type=Path)
+    parser.add_argument("--baseline", help="git revision to compare against")
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    paths = args.problems or sorted((ROOT / "problems").glob("*.yaml"))
+    if args.baseline:
+        against(args.baseline, paths, args.repeats)
+    else:
+        report(paths)
+
+
 if __name__ == "__main__":
-    main(sys.argv[1:] or sorted((ROOT / "problems").glob("*.yaml")))
+    main()
