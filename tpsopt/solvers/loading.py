@@ -106,21 +106,16 @@ class LoadingResult:
     def outputs_at(self, tension_N: float) -> dict[str, float]:
         """Every named output at a requested tension, by name, with the lock flags."""
         k = self.index_at(tension_N)
-        out = {n: float(v) for n, v in zip(self.output_names, self.outputs[:, k], strict=True)}
-        out.update({locked_column(j): bool(self.locked[i, k]) for i, j in enumerate(JOINTS)})
-        return out
+        return _outputs_row(self.output_names, self.outputs[:, k], self.locked[:, k])
 
     def state_row(self, tension_N: float) -> dict[str, float]:
         """What the requirement catalogue measures (``tpsopt.design.requirements.measure``): the
         named outputs at a requested tension, the tension, the ROF at 0 N where reported, and with
         an extensor its least and greatest tension over the states up to there."""
-        row = {**self.outputs_at(tension_N), "tension_N": float(tension_N)}
-        if "residual_flexion_deg" in self.summary:
-            row["residual_flexion_deg"] = self.summary["residual_flexion_deg"]
-        if "extensor_tension_N" in self.output_names:
-            up_to = self.column("extensor_tension_N")[: self.index_at(tension_N) + 1]
-            row.update(extensor_least_tension_N=float(up_to.min()), extensor_greatest_tension_N=float(up_to.max()))
-        return row
+        k = self.index_at(tension_N)
+        path = self.column("extensor_tension_N")[: k + 1] if "extensor_tension_N" in self.output_names else None
+        return _state_row(_outputs_row(self.output_names, self.outputs[:, k], self.locked[:, k]), tension_N,
+                         self.summary.get("residual_flexion_deg"), path)
 
     def to_json(self) -> dict:
         """The summary, as documented for ``simulate --json`` (tension keys as strings)."""
@@ -137,6 +132,26 @@ class LoadingResult:
         data.update(zip(self.output_names, self.outputs, strict=True))
         data.update({locked_column(joint): self.locked[j].astype(bool) for j, joint in enumerate(JOINTS)})
         return pd.DataFrame(data)
+
+
+def _outputs_row(names, values, locked) -> dict:
+    """One state's named outputs (``values`` in the order of ``names``) and its lock flags."""
+    out = {n: float(v) for n, v in zip(names, values, strict=True)}
+    out.update({locked_column(j): bool(locked[i]) for i, j in enumerate(JOINTS)})
+    return out
+
+
+def _state_row(outputs: dict, tension_N: float, residual_flexion_deg=None, extensor_path=None) -> dict:
+    """A state's row for the catalogue (``LoadingResult.state_row``): its ``_outputs_row``, the
+    tension (N), the ROF at 0 N where the loading reports one, and the extensor's least and
+    greatest tension over ``extensor_path`` (N, the recorded states up to this one)."""
+    row = {**outputs, "tension_N": float(tension_N)}
+    if residual_flexion_deg is not None:
+        row["residual_flexion_deg"] = residual_flexion_deg
+    if extensor_path is not None:
+        row.update(extensor_least_tension_N=float(extensor_path.min()),
+                   extensor_greatest_tension_N=float(extensor_path.max()))
+    return row
 
 
 @dataclass
@@ -587,17 +602,12 @@ class ExactStates:
                                               run.share)).reshape(len(names), len(exact))
         if not np.isfinite(y).all():
             return None
+        residual = float(self.y[names.index("rof_deg"), 0]) if self.residual_flexion else None
         found = {}
         for k, (t, _, lock, _) in enumerate(exact):
-            row = {n: float(v) for n, v in zip(names, y[:, k], strict=True)}
-            row.update({locked_column(j): bool(lock[i]) for i, j in enumerate(JOINTS)})
-            row["tension_N"] = float(t)
-            if self.residual_flexion:
-                row["residual_flexion_deg"] = float(self.y[names.index("rof_deg"), 0])
-            if self.extensor is not None:  # over the states up to t: the loading's and the exact ones
-                up_to = np.r_[self.y[self.extensor, self.tensions_N <= t], y[self.extensor, tensions <= t]]
-                row.update(extensor_least_tension_N=float(up_to.min()), extensor_greatest_tension_N=float(up_to.max()))
-            found[t] = row
+            path = None if self.extensor is None else \
+                np.r_[self.y[self.extensor, self.tensions_N <= t], y[self.extensor, tensions <= t]]  # up to t
+            found[t] = _state_row(_outputs_row(names, y[:, k], lock), t, residual, path)
         return [found[t] for t in at]
 
 
