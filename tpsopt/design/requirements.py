@@ -350,11 +350,17 @@ def measure(row, joints, keys=None) -> dict:
     return out
 
 
+def on_pinch(keys) -> bool:
+    """Whether any catalogued key of ``keys`` is measured on the held fingertip (stage ``pinch``:
+    simulated apart from the loading)."""
+    return any(k in CATALOGUE and CATALOGUE[k].stage == "pinch" for k in keys)
+
+
 def on_states(keys) -> bool:
     """Whether every catalogued key of ``keys`` is measured on a state's own outputs, as a
-    loading's exact states give them without its curve (``tpsopt.solvers.loading.state_rows``):
+    loading's exact states give them without its curve (``tpsopt.solvers.loading.ExactStates``):
     none on the actuator's columns or the held pinch."""
-    return not any(k in CATALOGUE and (CATALOGUE[k].actuator or CATALOGUE[k].stage == "pinch") for k in keys)
+    return not on_pinch(keys) and not any(k in CATALOGUE and CATALOGUE[k].actuator for k in keys)
 
 
 def worst_of(metrics: list[dict]) -> dict:

@@ -45,7 +45,7 @@ def polish(program, best):
     tension = next((v for v in space.variables if v.target == "tension_N"), None)
     least = objective.quantity == "tension_N" and tension is not None
     searched = [v for v in space.variables if not (least and v is tension)]
-    held = any(k in catalogue.CATALOGUE and catalogue.requirement(k).stage == "pinch" for k in problem.constraints)
+    held = catalogue.on_pinch(problem.constraints)
     if not searched or held:  # (a held pinch is simulated apart: its points would all be penalties)
         return None
     sign = 1.0 if objective.sense == "minimize" else -1.0

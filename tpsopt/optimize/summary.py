@@ -52,8 +52,7 @@ def _thin_warnings(problem, screen, verified: int) -> list[str]:
     """Warnings of a thin feasible region: no screened sample feasible, one start verified."""
     out = []
     # (the batch cannot hold a fingertip: with a pinch bound no screened sample is ever feasible)
-    judged = not any(k in catalogue.CATALOGUE and catalogue.requirement(k).stage == "pinch"
-                     for k in problem.constraints)
+    judged = not catalogue.on_pinch(problem.constraints)
     if screen is not None and screen.samples and not screen.feasible and judged:
         out.append(f"none of the screen's {screen.samples} samples meets every limit: the feasible region is thin or "
                    "the loading's contacts keep the batch from it; raise starts.screen or widen the free values' "

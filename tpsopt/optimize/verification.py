@@ -63,8 +63,7 @@ class Start:
 
 def holds_pinch(problem: Problem) -> bool:
     """Whether a problem bounds (or sweeps) a catalogued quantity of the held fingertip."""
-    keys = {*problem.constraints, *problem.pareto.get("vary", {})}
-    return any(k in catalogue.CATALOGUE and catalogue.requirement(k).stage == "pinch" for k in keys)
+    return catalogue.on_pinch({*problem.constraints, *problem.pareto.get("vary", {})})
 
 
 def verified_metrics(problem: Problem, result: LoadingResult, held=None) -> dict:
@@ -219,7 +218,7 @@ def least_tension_N(problem: Problem, design: Design, scenarios, limits: dict, l
     five readings from 20 N to 1e-5 N, where bisection takes twenty loadings); where a limit needs
     the actuator's columns, a loading per reading; where it is on the held pinch, which is each
     loading's own, bisection of whole loadings. None where no tension of the range meets them."""
-    if any(k in catalogue.CATALOGUE and catalogue.requirement(k).stage == "pinch" for k in limits):
+    if catalogue.on_pinch(limits):
         return _bisected(problem, design, scenarios, limits, low, high, width)
     joints = problem.constraints["bowstringing_joints"]
     readers = _readers([with_scenario(design, m) for m in scenarios], limits, high)

@@ -583,7 +583,7 @@ class ExactStates:
         self.y = np.asarray(run.evaluators.outputs(x, run.p, self.tensions_N[None, :], run.share))
         self.failed = bool(failure) or not np.isfinite(self.y).all()
         layout = run.layout
-        self.residual_flexion = bool(layout.extensor is not None or layout.loads or layout.contact)  # as in the summary
+        self.residual_flexion = reports_residual_flexion(layout)
         self.extensor = self.names.index("extensor_tension_N") if "extensor_tension_N" in self.names else None
 
     def rows(self, at) -> list[dict] | None:
@@ -909,6 +909,12 @@ def _critical(layout, value, names) -> dict:
             "pulley_stress_at": max(stress, key=stress.get) if stress else None, "stress_by_pulley_MPa": stress}
 
 
+def reports_residual_flexion(layout) -> bool:
+    """Whether a loading reports the ROF at 0 N (``residual_flexion_deg``): an extensor, loads or
+    an object can hold the finger flexed with the tendon let go."""
+    return bool(layout.extensor is not None or layout.loads or layout.contact)
+
+
 def _beyond_the_paper(layout, value, result) -> dict:
     """Summary entries of a model with friction, an extensor or loads (``value``: an output at
     the final state; ``result``: the loading, its first state at 0 N)."""
@@ -916,7 +922,7 @@ def _beyond_the_paper(layout, value, result) -> dict:
     if layout.friction:
         out["tension_at_insertion_N"] = {t.name: value(f"tension_{t.name}_insertion_N") for t in layout.tendons}
         out["release_extends_N"] = value("release_extends_N")
-    if layout.extensor is not None or layout.loads or layout.contact:
+    if reports_residual_flexion(layout):
         out["residual_flexion_deg"] = float(rof[0])  # the first state: the equilibrium at 0 N
         out["external_moment_Nmm"] = {j: value(f"external_moment_{j}_Nmm") for j in JOINTS}
     if layout.extensor is not None:
