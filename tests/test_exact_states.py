@@ -16,8 +16,10 @@ import pytest
 from tests.conftest import PROBLEMS
 from tests.random_designs import random_designs
 from tpsopt import load_problem
+from tpsopt.design.domain import with_scenario
 from tpsopt.design.problem import scenarios_of
-from tpsopt.optimize.verification import _bisected, least_tension_N
+from tpsopt.optimize import verification
+from tpsopt.optimize.verification import _bisected, _step_bracket, least_tension_N
 from tpsopt.solvers.loading import ExactStates, simulate
 from tpsopt.solvers.newton import SMALLEST_STEP, max_norm, newton
 
@@ -75,6 +77,35 @@ def test_the_least_tension_from_readings_is_the_bisected_one(limits):
         assert found is None and bisected is None
     else:
         assert found is not None and found == pytest.approx(bisected, abs=2e-5)
+
+
+def test_a_loadings_own_states_are_its_exact_states_at_their_tensions():
+    """A recorded state's row (a step, a lock event) is the row an exact state at its tension has:
+    the same equilibrium to 1e-9 deg and mm (the Newton tolerance), the same lock flags."""
+    for design in _designs():
+        reader = ExactStates(design, design.loading.tension_N)
+        picks = np.unique(np.linspace(1, len(reader.tensions_N) - 1, 9).astype(int))
+        exact = reader.rows([float(reader.tensions_N[k]) for k in picks])
+        for k, ref in zip(picks, exact, strict=True):
+            row = reader.recorded_row(int(k))
+            assert set(row) == set(ref), design.name
+            for key, value in ref.items():
+                assert row[key] == pytest.approx(value, abs=1e-9), (design.name, k, key)
+
+
+@pytest.mark.parametrize("limits", [{"rof_deg_min": 270.0}, {"rof_deg_min": 150.0}])
+def test_the_loadings_steps_bracket_the_least_tension(limits, monkeypatch):
+    """The bracket the loading's steps leave holds the bisected least tension and is one step of
+    the loading wide; where it holds no exact state that meets the limits (forced here),
+    the whole range is read instead, to the same least tension."""
+    problem = load_problem(PROBLEMS / "patient-child-least-tension.yaml")
+    scenarios = scenarios_of(problem)
+    bisected = _bisected(problem, problem.design, scenarios, limits, 1.0, 20.0, 1e-5)
+    states = [ExactStates(with_scenario(problem.design, m), 20.0) for m in scenarios]
+    low, high = _step_bracket(states, limits, problem.constraints["bowstringing_joints"], 1.0, 20.0)
+    assert low < bisected <= high + 2e-5 and high - low == pytest.approx(20.0 / problem.design.loading.steps)
+    monkeypatch.setattr(verification, "_step_bracket", lambda *a: (1.0, 1.5))  # a bracket below it
+    assert least_tension_N(problem, problem.design, scenarios, limits, 1.0, 20.0) == pytest.approx(bisected, abs=2e-5)
 
 
 def test_newton_evaluates_each_accepted_point_once():

@@ -25,14 +25,14 @@ finger:
 pulleys:
 - name: A2
   phalanx: proximal
-  at: 8.499982468164756
+  at: 8.499982468110641
   kind: annular
   height_mm: 0.5
   width_mm: 1.0
   depth_mm: 10.0
 - name: A4
   phalanx: middle
-  at: 5.794177682086964
+  at: 5.658978170877608
   kind: annular
   height_mm: 0.5
   width_mm: 1.0
@@ -47,10 +47,10 @@ tendons:
   FDS:
     insertion:
       phalanx: middle
-      at: 12.634506837106922
+      at: 12.672438639229448
       height_mm: 0.5
       width_mm: 1.0
 loading:
-  tension_N: 7.292447990966943
-  fds_share: 0.47917158156656137
+  tension_N: 7.2893961326850665
+  fds_share: 0.4969358235580462
   steps: 200

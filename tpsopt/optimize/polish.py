@@ -28,9 +28,10 @@ from tpsopt.optimize.verification import (
 )
 
 # Nelder-Mead's budget and stopping rule; the first simplex steps this far (scaled free values).
+# Its coefficients adapt to the number of free values (scipy's ``adaptive``, Gao and Han 2012):
+# on the child's four (patient-child-least-tension) the standard ones ran past 240 evaluations.
 MAX_EVALUATIONS = 240
 SIMPLEX_STEP = 0.05
-BRACKET_WIDTH_N = 2e-4  # each point's least tension, to this width
 PENALTY = 1e6
 
 
@@ -64,8 +65,8 @@ def polish(program, best):
 
     start_cost = cost(u_best)
     found = minimize(cost, u_best, method="Nelder-Mead",
-                     options={"maxfev": MAX_EVALUATIONS, "xatol": 1e-4, "fatol": 1e-5, "initial_simplex":
-                              _simplex(u_best)})
+                     options={"maxfev": MAX_EVALUATIONS, "xatol": 1e-4, "fatol": 1e-5, "adaptive": True,
+                              "initial_simplex": _simplex(u_best)})
     if not found.fun < start_cost - 1e-6 or found.fun >= PENALTY:
         return None
     return _polished_start(program, best, values_of(found.x), least)
@@ -98,9 +99,11 @@ def _simplex(u):
 
 def _least_tension_cost(program, design, tension) -> float:
     """The least tension (N) in the free tension's range at which the design's loading from zero
-    meets every limit, or a penalty where none does."""
+    meets every limit (to the repair's width, ``TENSION_TOL_N``: the least tension on a coarser
+    grid, 2e-4 N before, is a staircase on which Nelder-Mead stopped 0.003 N short), or a penalty
+    where none does."""
     limits = {k: v for k, v in program.problem.constraints.items() if k in catalogue.CATALOGUE}
-    t = least_tension_N(program.problem, design, program.scenarios, limits, tension.low, tension.high, BRACKET_WIDTH_N)
+    t = least_tension_N(program.problem, design, program.scenarios, limits, tension.low, tension.high)
     return PENALTY if t is None else t
 
 

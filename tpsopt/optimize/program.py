@@ -47,6 +47,10 @@ SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 # Iterations of the exact-Hessian solve per relaxation stage before a stalled start is solved
 # again with a quasi-Newton Hessian (``Program.solve``); typical starts need 20-120.
 EXACT_ITERATIONS = 150
+# Iterations of that quasi-Newton retry per stage: where it converges on these programs it takes
+# 37-117 (both-tendons, all 14 starts); on the child's spastic finger (patient-child-least-tension)
+# none of its seven retries converged in 400, whose result is dropped for the exact solve's anyway.
+RETRY_ITERATIONS = 150
 
 CONTACT_FORCE_MAX_N = 1e4  # a bound of the program variables, far above any grasp
 
@@ -679,7 +683,7 @@ class Program:
         Hessian indefinite, and from some starts IPOPT then stalls at a feasible point with a dual
         infeasibility of 1e-2 until its cap (both-tendons: 5 of 14 starts hit 400); such a start
         is solved again from w0 with a quasi-Newton (L-BFGS) Hessian of the same exact gradients,
-        up to the full cap. ``iterations`` counts both."""
+        up to ``RETRY_ITERATIONS``. ``iterations`` counts both."""
         b = self.bound_values(bounds)
         lbw, ubw = self._variable_bounds(bounds)
         w, status, iterations = _relaxed(self.solver, w0, lbw, ubw, self.lbg, self.ubg, lambda eps: [eps, *b])
@@ -693,7 +697,8 @@ class Program:
 
     def _quasi_newton(self):
         if self._quasi_newton_solver is None:
-            options = {**self.options, "ipopt": {**self.options["ipopt"], "hessian_approximation": "limited-memory"}}
+            options = {**self.options, "ipopt": {**self.options["ipopt"], "hessian_approximation": "limited-memory",
+                                                 "max_iter": RETRY_ITERATIONS}}
             self._quasi_newton_solver = ca.nlpsol("tpsopt_lbfgs", "ipopt", {
                 "x": self.w, "p": ca.vertcat(self.eps, self.bounds_sym), "f": self._f, "g": self.g}, options)
         return self._quasi_newton_solver

@@ -213,15 +213,33 @@ def least_tension_N(problem: Problem, design: Design, scenarios, limits: dict, l
                     width: float = TENSION_TOL_N) -> float | None:
     """The least tension in [low, high] (to ``width`` N, from above) at which the design's loading
     from zero meets ``limits`` (bounds by key) on every scenario's finger, assumed to hold from
-    there up. One loading to ``high`` per scenario, read at ``BRACKET_STATES`` exact states across
-    the bracket, then across the narrower bracket they leave, and so on (``ExactStates``: about
-    five readings from 20 N to 1e-5 N, where bisection takes twenty loadings); where a limit needs
-    the actuator's columns, a loading per reading; where it is on the held pinch, which is each
-    loading's own, bisection of whole loadings. None where no tension of the range meets them."""
+    there up. One loading to ``high`` per scenario: its steps bracket the least tension
+    (:func:`_step_bracket`), which is then read at
+    ``BRACKET_STATES`` exact states across the bracket, then across the narrower bracket they
+    leave, and so on (``ExactStates``: three readings from a 0.1 N step to 1e-5 N, where bisection
+    takes twenty loadings); where a limit needs the actuator's columns, a loading per reading
+    across the whole range; where it is on the held pinch, which is each loading's own, bisection
+    of whole loadings. None where no tension of the range meets them."""
     if catalogue.on_pinch(limits):
         return _bisected(problem, design, scenarios, limits, low, high, width)
     joints = problem.constraints["bowstringing_joints"]
-    readers = _readers([with_scenario(design, m) for m in scenarios], limits, high)
+    designs = [with_scenario(design, m) for m in scenarios]
+    if not catalogue.on_states(limits):
+        return _narrowed([partial(_simulated_rows, d, high) for d in designs], limits, joints, low, high, width)
+    states = [ExactStates(d, high) for d in designs]
+    readers = [s.rows for s in states]
+    bracket = _step_bracket(states, limits, joints, low, high)
+    found = None if bracket is None else _narrowed(readers, limits, joints, *bracket, width)
+    # the whole range where the steps leave no bracket, or where theirs holds no exact state that
+    # meets the limits (a step and the exact state at its tension differ by the equilibrium's
+    # tolerance: a limit met to the last digit)
+    return found if found is not None else _narrowed(readers, limits, joints, low, high, width)
+
+
+def _narrowed(readers: list, limits: dict, joints, low: float, high: float, width: float) -> float | None:
+    """The least tension in (low, high] (to ``width`` N) at which the rows of every reader
+    (``rows(tensions)``) meet ``limits``: ``BRACKET_STATES`` tensions across the bracket, then
+    across the narrower one they leave, and so on. None where none meets them or a reading fails."""
     while True:
         checkpoint()
         tensions = [float(t) for t in np.linspace(low, high, BRACKET_STATES + 1)[1:]]
@@ -240,13 +258,34 @@ def least_tension_N(problem: Problem, design: Design, scenarios, limits: dict, l
         low, high = below, tensions[first]
 
 
-def _readers(designs: list, limits: dict, high: float) -> list:
-    """Per design, ``rows(tensions)``: its loading to ``high`` read at those tensions (one
-    loading for every reading, :class:`ExactStates`; where a limit needs the actuator's columns,
-    a ``simulate`` per reading)."""
-    if catalogue.on_states(limits):
-        return [ExactStates(d, high).rows for d in designs]
-    return [partial(_simulated_rows, d, high) for d in designs]
+def _step_bracket(states: list, limits: dict, joints, low: float, high: float) -> tuple | None:
+    """The bracket (low, high] (N) of the least tension at which every loading (``ExactStates``)
+    meets ``limits``, left by the loadings' steps: per loading, its first step in (low, high] that
+    meets them (by bisection over its steps: they hold from there up, as :func:`least_tension_N`
+    assumes) and the step before; over the loadings, the greatest of each. The steps are at the
+    same tensions on every design (``high`` * k / steps), so the readings that narrow the bracket
+    are too, and nearby designs give the same least tension, not one that jitters by the width
+    (the polish's Nelder-Mead converges on it). None where a loading failed or its last step
+    does not meet them."""
+    lows, highs = [low], []
+    for s in states:
+        if s.failed:
+            return None
+        t = s.tensions_N
+        steps = np.flatnonzero((t > low) & (t <= high) & (np.asarray(s.events) == "step"))
+
+        def meets(k, s=s) -> bool:
+            return not violations(limits, catalogue.measure(s.recorded_row(k), joints, limits))
+
+        if not steps.size or not meets(steps[-1]):
+            return None
+        a, b = 0, len(steps) - 1
+        while a < b:  # the first step that meets the limits
+            mid = (a + b) // 2
+            a, b = (a, mid) if meets(steps[mid]) else (mid + 1, b)
+        highs.append(float(t[steps[a]]))
+        lows.append(float(t[steps[a - 1]]) if a else low)
+    return max(lows), max(highs)
 
 
 def _simulated_rows(design: Design, high: float, tensions: list) -> list | None:

@@ -578,13 +578,20 @@ class ExactStates:
         states, locks, tensions, failure = settle(run, x0, plan.tensions)
         self.target, self.steps = plan.target, (tensions, states, locks)
         self.recorded = _recorded_states(run, x0, tensions, states, locks)
-        self.tensions_N, x, _, _ = _merged(tensions, states, locks, self.recorded)
+        self.tensions_N, x, self.locked, self.events = _merged(tensions, states, locks, self.recorded)
         self.names = run.evaluators.output_names
         self.y = np.asarray(run.evaluators.outputs(x, run.p, self.tensions_N[None, :], run.share))
         self.failed = bool(failure) or not np.isfinite(self.y).all()
-        layout = run.layout
-        self.residual_flexion = reports_residual_flexion(layout)
+        self.residual = float(self.y[self.names.index("rof_deg"), 0]) if reports_residual_flexion(run.layout) else None
         self.extensor = self.names.index("extensor_tension_N") if "extensor_tension_N" in self.names else None
+
+    def recorded_row(self, k: int) -> dict:
+        """The row of the loading's own ``k``-th state in order of tension (``tensions_N[k]``, N:
+        the unloaded state, a step or a lock event, each an equilibrium at its tension), as
+        ``rows`` makes a row."""
+        t = self.tensions_N[k]
+        path = None if self.extensor is None else self.y[self.extensor, self.tensions_N <= t]
+        return _state_row(_outputs_row(self.names, self.y[:, k], self.locked[:, k]), t, self.residual, path)
 
     def rows(self, at) -> list[dict] | None:
         """The state rows at the tensions ``at`` (N, up to the loading's), in their order."""
@@ -602,12 +609,11 @@ class ExactStates:
                                               run.share)).reshape(len(names), len(exact))
         if not np.isfinite(y).all():
             return None
-        residual = float(self.y[names.index("rof_deg"), 0]) if self.residual_flexion else None
         found = {}
         for k, (t, _, lock, _) in enumerate(exact):
             path = None if self.extensor is None else \
                 np.r_[self.y[self.extensor, self.tensions_N <= t], y[self.extensor, tensions <= t]]  # up to t
-            found[t] = _state_row(_outputs_row(names, y[:, k], lock), t, residual, path)
+            found[t] = _state_row(_outputs_row(names, y[:, k], lock), t, self.residual, path)
         return [found[t] for t in at]
 
 
