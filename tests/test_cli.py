@@ -93,3 +93,24 @@ def test_shipped_pareto_example_runs_with_its_own_sweep(tmp_path, capsys):
     assert main(["pareto", str(PROBLEMS / "pareto" / "orthosis-front.yaml"), "--out", str(tmp_path / "f")]) == 0
     table = pd.read_csv(tmp_path / "f" / "pareto.csv")
     assert len(table) == 19 and table["verified"].all()  # the file's 18 points and the knee
+
+
+def test_solve_prints_its_report_before_it_draws_the_folder(tmp_path, capsys, monkeypatch, shipped_solve):
+    """The report comes first, flushed, and the folder after it: importing matplotlib and drawing
+    the figures take seconds more (the README's first command on a fresh machine)."""
+    from tpsopt.optimize import multistart
+    from tpsopt.output import folders
+
+    result = shipped_solve("orthosis.yaml")[3]
+    monkeypatch.setattr(multistart, "solve", lambda problem, progress=None: result)
+    printed, write = [], folders.write_solve
+
+    def writing(res, out):
+        printed.append(capsys.readouterr().out)
+        write(res, out)
+
+    monkeypatch.setattr(folders, "write_solve", writing)
+    out = tmp_path / "orthosis"
+    assert main(["solve", str(PROBLEMS / "orthosis.yaml"), "--out", str(out)]) == 0
+    assert printed[0].startswith("orthosis: maximize rof = 255.78") and "wrote" not in printed[0]
+    assert capsys.readouterr().out == f"wrote {out}/\n" and (out / "finger.png").exists()

@@ -315,18 +315,13 @@ def _run_solve(args) -> int:
     problem = load_problem(args.problem, data)
     out = _writable_folder(args.out or Path("results") / safe_name(problem.name), "--out")
     result = solve(problem, progress=None if args.json else _Progress("starts"))
+    # the report first, flushed: the folder's figures take seconds more (importing matplotlib, drawing)
+    print(json_text(result.summary) if args.json else format_solve(result.summary), flush=True)
     if result.succeeded:
         from tpsopt.output.folders import write_solve
 
         write_solve(result, out)
-    if args.json:
-        print(json_text(result.summary))
-        if result.succeeded:
-            print(f"wrote {out}/", file=sys.stderr)
-    else:
-        print(format_solve(result.summary))
-        if result.succeeded:
-            print(f"wrote {out}/")
+        print(f"wrote {out}/", file=sys.stderr if args.json else sys.stdout)
     if not result.succeeded:
         kept = f"; earlier results in {out}/ are kept" if out.exists() else "; nothing was written"
         print(f"error: {problem.name}: no verified optimum{kept}", file=sys.stderr)
@@ -343,11 +338,11 @@ def _run_solve_hand(args, data: dict) -> int:
     out = _writable_folder(args.out or Path("results") / safe_name(problem.hand.name), "--out")
     solution = solve_hand_problem(problem)
     summary = solution.summary
+    print(json_text(summary) if args.json else format_hand_solve(summary), flush=True)  # before the figures
     if summary["verified"]:
         from tpsopt.output.folders import write_hand_solve
 
         write_hand_solve(solution, out)
-    print(json_text(summary) if args.json else format_hand_solve(summary))
     if not summary["verified"]:
         kept = f"; earlier results in {out}/ are kept" if out.exists() else "; nothing was written"
         print(f"error: {problem.hand.name}: no verified optimum{kept}", file=sys.stderr)
@@ -392,11 +387,11 @@ def _run_pareto(args) -> int:
         raise UsageError("--vary: give a bound to sweep (or a pareto: {vary: ...} block in the problem file)")
     out = _writable_folder(args.out or Path("results") / safe_name(problem.name) / "pareto", "--out")
     result = pareto(problem, vary, progress=_Progress("points", "point"))
+    print(format_pareto(result), flush=True)  # before the figures
     if result.table["verified"].any():
         from tpsopt.output.folders import write_pareto
 
         write_pareto(result, out)
-    print(format_pareto(result))
     if not result.table["verified"].any():
         print(f"error: {problem.name}: no point of the sweep has a verified optimum", file=sys.stderr)
         return 3
