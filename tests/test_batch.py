@@ -61,6 +61,20 @@ def test_batch_equals_single_simulate_on_mixed_layouts():
     _assert_same(table, designs, at=[5.0])
 
 
+def test_a_batch_in_the_virtual_machine_on_threads_is_the_serial_one(monkeypatch):
+    """In the virtual machine a batch runs on every core (CasADi's thread map): the same table,
+    number for number, as on one thread, on random designs of many layouts."""
+    from tpsopt.solvers import batch
+
+    designs = random_designs(12, seed=5) + _family("row03.yaml", 9, seed=2)
+    monkeypatch.setattr(batch, "cores", lambda: 1)
+    serial = evaluate(designs, at=[4.0], compile_code=False)
+    monkeypatch.setattr(batch, "cores", lambda: 3)
+    threaded = evaluate(designs, at=[4.0], compile_code=False)
+    assert any(key[2] == 3 for key in batch._MAPS)  # the thread map ran
+    pd.testing.assert_frame_equal(threaded, serial)
+
+
 @pytest.mark.slow
 def test_compiled_and_virtual_machine_agree(tmp_path, monkeypatch):
     monkeypatch.setenv("TPSOPT_CACHE", str(tmp_path / "cache"))

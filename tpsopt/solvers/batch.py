@@ -11,6 +11,7 @@ lock tensions, the exact states at the requested tensions, the outputs) is the v
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 
@@ -21,6 +22,7 @@ from tpsopt.solvers.actuation import end_values
 from tpsopt.solvers.functions import (
     builder,
     evaluators,
+    is_compiled,
     start_background,
     summary_function,
 )
@@ -102,7 +104,11 @@ def _evaluate_group(plans, layout, steps, compile_code, fallback=True):
     summary = builder(compile_code)(summary)
     start_background()
     n = len(plans)
-    ok, rof, locks, outputs, start = (np.asarray(a) for a in _map(summary, n)(
+    # in the virtual machine (no compiler, TPSOPT_JIT=0, a layout's first batch) on every core:
+    # the orthosis screen 1.6x faster on two free cores (not while the background build has one);
+    # compiled, one thread (1.2x the wall for 1.1x the CPU, and a sweep's processes have the cores)
+    threads = 1 if is_compiled(summary) else cores()
+    ok, rof, locks, outputs, start = (np.asarray(a) for a in _map(summary, n, threads)(
         np.column_stack([plan.run.p for plan in plans]), np.array([[plan.run.share for plan in plans]]),
         np.hstack([plan.tensions[None, :] for plan in plans]), np.hstack([np.array([plan.at]) for plan in plans]),
         np.array([[plan.target for plan in plans]])))
@@ -170,14 +176,21 @@ ACTUATOR_COLUMNS = ("stroke_mm", "work_Nmm")
 _MAPS: dict = {}
 
 
-def _map(fn, n: int):
-    """``fn.map(n)``, kept: building a map of thousands is not free, and chunks repeat sizes."""
-    key = (id(fn), n)
+def _map(fn, n: int, threads: int = 1):
+    """``fn.map(n)`` (on ``threads`` threads, CasADi's own: each design's evaluation is
+    independent, the same doubles), kept: building a map of thousands is not free, and chunks
+    repeat sizes."""
+    key = (id(fn), n, threads)
     if key not in _MAPS:
         if len(_MAPS) > 256:
             _MAPS.clear()
-        _MAPS[key] = (fn, fn.map(n))
+        _MAPS[key] = (fn, fn.map(n, "thread", threads) if threads > 1 else fn.map(n))
     return _MAPS[key][1]
+
+
+def cores() -> int:
+    """The cores this process may run on."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
 def _row(plan, result, failure) -> dict:
