@@ -214,12 +214,12 @@ def least_tension_N(problem: Problem, design: Design, scenarios, limits: dict, l
     """The least tension in [low, high] (to ``width`` N, from above) at which the design's loading
     from zero meets ``limits`` (bounds by key) on every scenario's finger, assumed to hold from
     there up. One loading to ``high`` per scenario: its steps bracket the least tension
-    (:func:`_step_bracket`), which is then read at
-    ``BRACKET_STATES`` exact states across the bracket, then across the narrower bracket they
-    leave, and so on (``ExactStates``: three readings from a 0.1 N step to 1e-5 N, where bisection
-    takes twenty loadings); where a limit needs the actuator's columns, a loading per reading
-    across the whole range; where it is on the held pinch, which is each loading's own, bisection
-    of whole loadings. None where no tension of the range meets them."""
+    (:func:`_step_bracket`), read then at ``BRACKET_STATES`` exact states across the bracket, then
+    across the narrower bracket they leave, and so on (``ExactStates``: three readings from a
+    0.1 N step to 1e-5 N, where bisection takes twenty loadings); where a limit needs the
+    actuator's columns, a loading per reading across the whole range; where it is on the held
+    pinch, which is each loading's own, bisection of whole loadings. None where no tension of the
+    range meets them."""
     if catalogue.on_pinch(limits):
         return _bisected(problem, design, scenarios, limits, low, high, width)
     joints = problem.constraints["bowstringing_joints"]
