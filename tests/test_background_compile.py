@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -84,6 +85,14 @@ def vm_rof(tmp_path_factory):
     return _probe(tmp_path_factory.mktemp("vm"), "0")[0]["rof"]
 
 
+@pytest.fixture(scope="module")
+def whole_cache(tmp_path_factory):
+    """A whole cache of row 4's layout, compiled once (``TPSOPT_JIT=1``) for the tests that damage a copy."""
+    cache = tmp_path_factory.mktemp("whole") / "cache"
+    _probe(cache, "1")
+    return cache
+
+
 def test_a_new_layout_runs_at_once_and_is_compiled_for_the_next_run(tmp_path, vm_rof):
     cache = tmp_path / "cache"
     """A new layout runs at once in the virtual machine, its functions compiled in the background;
@@ -146,9 +155,9 @@ def test_a_killed_build_leaves_no_library_a_run_would_load(tmp_path, vm_rof):
 
 
 @pytest.mark.parametrize("damage", ["truncated", "garbage", "another architecture"])
-def test_a_damaged_cache_file_is_rebuilt_with_a_one_line_notice(tmp_path, vm_rof, damage):
+def test_a_damaged_cache_file_is_rebuilt_with_a_one_line_notice(tmp_path, vm_rof, whole_cache, damage):
     cache = tmp_path / "cache"
-    _probe(cache, "1")  # a whole cache
+    shutil.copytree(whole_cache, cache)  # a whole cache
     newton = next(cache.glob("newton-*.so"))
     if damage == "truncated":
         newton.write_bytes(newton.read_bytes()[:1000])
