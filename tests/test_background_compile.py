@@ -86,15 +86,14 @@ def vm_rof(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def whole_cache(tmp_path_factory):
-    """A whole cache of row 4's layout, compiled once (``TPSOPT_JIT=1``) for the tests that damage a copy."""
+def compiled_first(tmp_path_factory):
+    """A run with ``TPSOPT_JIT=1`` on an empty cache (compiled before the run, waiting for the
+    compiler), once for the module: its output and its cache, whole (the damage tests damage copies)."""
     cache = tmp_path_factory.mktemp("whole") / "cache"
-    _probe(cache, "1")
-    return cache
+    return _probe(cache, "1")[0], cache
 
 
 def test_a_new_layout_runs_at_once_and_is_compiled_for_the_next_run(tmp_path, vm_rof):
-    cache = tmp_path / "cache"
     """A new layout runs at once in the virtual machine, its functions compiled in the background;
     the next run loads them without making (building) them first: their libraries are found by how
     they are made (``tpsopt.solvers.functions.made``), their output names beside them."""
@@ -122,12 +121,12 @@ def test_a_cache_that_cannot_be_written_leaves_the_run_in_the_virtual_machine(tm
     assert not out["compiled"] and out["rof"] == pytest.approx(vm_rof, abs=1e-12)
 
 
-def test_tpsopt_jit_forces_one_path(tmp_path, vm_rof):
+def test_tpsopt_jit_forces_one_path(tmp_path, vm_rof, compiled_first):
     never, _ = _probe(tmp_path / "never", "0")
     assert not never["compiled"] and not (tmp_path / "never").exists()
-    now, _ = _probe(tmp_path / "now", "1")  # compiled before the run, waiting for the compiler
+    now, cache = compiled_first  # compiled before the run, waiting for the compiler
     assert now["compiled"] and now["rof"] == pytest.approx(vm_rof, abs=1e-9)
-    assert _built(tmp_path / "now")
+    assert _built(cache)
 
 
 def test_a_killed_build_leaves_no_library_a_run_would_load(tmp_path, vm_rof):
@@ -155,9 +154,9 @@ def test_a_killed_build_leaves_no_library_a_run_would_load(tmp_path, vm_rof):
 
 
 @pytest.mark.parametrize("damage", ["truncated", "garbage", "another architecture"])
-def test_a_damaged_cache_file_is_rebuilt_with_a_one_line_notice(tmp_path, vm_rof, whole_cache, damage):
+def test_a_damaged_cache_file_is_rebuilt_with_a_one_line_notice(tmp_path, vm_rof, compiled_first, damage):
     cache = tmp_path / "cache"
-    shutil.copytree(whole_cache, cache)  # a whole cache
+    shutil.copytree(compiled_first[1], cache)  # a whole cache
     newton = next(cache.glob("newton-*.so"))
     if damage == "truncated":
         newton.write_bytes(newton.read_bytes()[:1000])

@@ -112,10 +112,9 @@ class LoadingResult:
         """What the requirement catalogue measures (``tpsopt.design.requirements.measure``): the
         named outputs at a requested tension, the tension, the ROF at 0 N where reported, and with
         an extensor its least and greatest tension over the states up to there."""
-        k = self.index_at(tension_N)
-        path = self.column("extensor_tension_N")[: k + 1] if "extensor_tension_N" in self.output_names else None
-        return _state_row(_outputs_row(self.output_names, self.outputs[:, k], self.locked[:, k]), tension_N,
-                         self.summary.get("residual_flexion_deg"), path)
+        path = self.column("extensor_tension_N")[: self.index_at(tension_N) + 1] \
+            if "extensor_tension_N" in self.output_names else None
+        return _state_row(self.outputs_at(tension_N), tension_N, self.summary.get("residual_flexion_deg"), path)
 
     def to_json(self) -> dict:
         """The summary, as documented for ``simulate --json`` (tension keys as strings)."""
