@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from tests.conftest import PROBLEMS
 from tests.random_designs import random_designs
@@ -20,7 +22,7 @@ from tpsopt.design.domain import with_scenario
 from tpsopt.design.problem import scenarios_of
 from tpsopt.optimize import verification
 from tpsopt.optimize.verification import _bisected, _step_bracket, least_tension_N
-from tpsopt.solvers.loading import ExactStates, simulate
+from tpsopt.solvers.loading import ExactStates, _outputs_row, _starts_below, simulate
 from tpsopt.solvers.newton import SMALLEST_STEP, max_norm, newton
 
 SHIPPED = ("friction-glove", "extensor-return", "spool-extensor", "cylinder-grasp", "thumb-pinch",
@@ -52,6 +54,31 @@ def test_a_loadings_exact_states_are_simulates_rows_without_the_actuator_columns
                 assert all(k.startswith(ACTUATOR_COLUMNS) for k in set(ref) - set(row)), set(ref) - set(row)
         kinds.add(tuple(sorted(k for k in rows[0] if k.startswith(("extensor", "residual", "grasp", "release")))))
     assert len(kinds) >= 4  # rows of plain, friction, extensor and object layouts were compared
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(st.sampled_from([0.0, 0.5, 1.25, 2.0, 2.0 + 1e-13, 3.0]),
+                          st.sampled_from(["step", "at", "lock PIP"])), max_size=12),
+       st.lists(st.sampled_from([0.0, 0.4, 0.5, 1.25, 2.0, 2.5, 3.0, 9.0]), min_size=1, max_size=6))
+def test_each_exact_state_starts_from_the_row_the_rule_names(recorded, tensions):
+    """``_starts_below`` (one sort, then bisection) picks, at each tension, the row the rule it
+    replaced picks: the greatest (tension to 1e-12 N, not a step) over the rows at or below it,
+    the first of equals (the same object)."""
+    rows = [(0.0, None, None, "start"), *((t, k, None, e) for k, (t, e) in enumerate(recorded))]
+    picked = _starts_below(rows, tensions)
+    for t, row in zip(tensions, picked, strict=True):
+        assert row is max((r for r in rows if r[0] <= t + 1e-12), key=lambda r: (r[0], r[3] != "step"))
+
+
+def test_a_row_holds_python_numbers():
+    """A state's row (the catalogue reads it, JSON writes it): Python floats and bools, the values
+    exactly, its lock flags named per joint."""
+    values, locked = np.array([0.1, 2.0 / 3.0, -5e-300]), np.array([1.0, 0.0, 1.0])
+    row = _outputs_row(("a", "b", "c"), values, locked)
+    assert row == {"a": 0.1, "b": 2.0 / 3.0, "c": -5e-300, "locked_MCP": True, "locked_PIP": False,
+                   "locked_DIP": True}
+    assert all(type(v) is float for v in list(row.values())[:3])
+    assert all(type(v) is bool for v in list(row.values())[3:])
 
 
 def test_a_failed_loading_has_no_rows_and_a_tension_past_it_is_refused():

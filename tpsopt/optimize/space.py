@@ -69,7 +69,10 @@ class DesignSpace:
 
     def unscaled(self, u) -> dict[str, float]:
         """Free values by path of program variables u (clipped to the bounds)."""
-        return {v.path: float(v.low + (v.high - v.low) * np.clip(u[k], 0, 1)) for k, v in enumerate(self.variables)}
+        # plain floats: np.clip per value cost a screen's sample more than building its design
+        scaled = np.asarray(u, dtype=float).ravel().tolist()
+        return {v.path: v.low + (v.high - v.low) * min(max(s, 0.0), 1.0)
+                for s, v in zip(scaled, self.variables, strict=True)}
 
     def model_inputs(self, u, parameters: dict, tension, share):
         """Parameters (by name), tension and share with the free ones set from u; works on CasADi

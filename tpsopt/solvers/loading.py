@@ -8,9 +8,10 @@ tension at which it reaches the limit is found exactly, in order, and that state
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -133,18 +134,25 @@ class LoadingResult:
         return pd.DataFrame(data)
 
 
+_LOCKED_COLUMNS = tuple(locked_column(j) for j in JOINTS)
+
+
 def _outputs_row(names, values, locked) -> dict:
     """One state's named outputs (``values`` in the order of ``names``) and its lock flags."""
-    out = {n: float(v) for n, v in zip(names, values, strict=True)}
-    out.update({locked_column(j): bool(locked[i]) for i, j in enumerate(JOINTS)})
+    # (tolist: Python floats in one call, twice as fast; a least tension reads thousands of rows)
+    out = dict(zip(names, np.asarray(values, dtype=float).tolist(), strict=True))
+    mcp, pip, dip = np.asarray(locked).tolist()
+    out.update(zip(_LOCKED_COLUMNS, (bool(mcp), bool(pip), bool(dip)), strict=True))
     return out
 
 
 def _state_row(outputs: dict, tension_N: float, residual_flexion_deg=None, extensor_path=None) -> dict:
     """A state's row for the catalogue (``LoadingResult.state_row``): its ``_outputs_row``, the
     tension (N), the ROF at 0 N where the loading reports one, and the extensor's least and
-    greatest tension over ``extensor_path`` (N, the recorded states up to this one)."""
-    row = {**outputs, "tension_N": float(tension_N)}
+    greatest tension over ``extensor_path`` (N, the recorded states up to this one). ``outputs``
+    is made for it (every caller's ``_outputs_row``) and becomes the row."""
+    row = outputs
+    row["tension_N"] = float(tension_N)
     if residual_flexion_deg is not None:
         row["residual_flexion_deg"] = residual_flexion_deg
     if extensor_path is not None:
@@ -514,7 +522,15 @@ def plan_loading(design: Design, tension_N: float | None = None, at=None) -> Loa
     run = _Run(layout, parameter_vector(design, layout), design.loading.fds_share,
                np.radians(design.finger.limits_deg))
     steps = design.loading.steps
-    return LoadingPlan(design, run, target, at, end * np.arange(1, steps + 1) / steps)
+    return LoadingPlan(design, run, target, at, end * _step_numbers(steps) / steps)
+
+
+@lru_cache(maxsize=16)
+def _step_numbers(steps: int) -> np.ndarray:
+    """1, 2, ..., steps (read-only, shared: a batch plans thousands of loadings)."""
+    numbers = np.arange(1, steps + 1)
+    numbers.flags.writeable = False
+    return numbers
 
 
 def finish_loading(plan: LoadingPlan, x0, settled, steps_recorded: bool = True) -> LoadingResult:
@@ -805,7 +821,7 @@ def _exact_states(run: _Run, rows, tensions):
     """Equilibria exactly at the requested tensions, each from the recorded state of highest
     tension below it (rows are not in order of tension: lock events come after the steps).
     Returns the rows found and the tensions at which none was found."""
-    starts = [max((r for r in rows if r[0] <= t + 1e-12), key=lambda r: (r[0], r[3] != "step")) for t in tensions]
+    starts = _starts_below(rows, tensions)
     if not starts:
         return [], []
     # Newton from every start in one call (a block of columns each: the same doubles as one call
@@ -825,6 +841,21 @@ def _exact_states(run: _Run, rows, tensions):
         else:
             missing.append(t)
     return out, missing
+
+
+def _starts_below(rows, tensions) -> list:
+    """The row :func:`_exact_states` starts from at each tension t: of highest tension at most t
+    (to 1e-12 N), a recorded state (a lock event, the unloaded state) before a step at the same
+    tension, the first of equals; from one sort of the rows (a least tension reads 24 at a time)."""
+    order = sorted(range(len(rows)), key=lambda i: (rows[i][0], rows[i][3] != "step", -i))
+    below = [rows[i][0] for i in order]
+    out = []
+    for t in tensions:
+        k = bisect.bisect_right(below, t + 1e-12)
+        if not k:
+            raise ValueError(f"no recorded state at or below {t:g} N")
+        out.append(rows[order[k - 1]])
+    return out
 
 
 def exact_index(events, tensions_N, target: float) -> int:
