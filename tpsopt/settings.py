@@ -6,19 +6,23 @@ outside such a run, when a solver asks (:func:`current`). Solvers never read ``o
   in CasADi's virtual machine at once (while a background process compiles them) where it does
   not; ``1`` compiles them before the run (waiting for the compiler); ``0`` never compiles;
 - ``TPSOPT_CACHE``: the folder of that cache (default ``~/.cache/tpsopt``);
+- ``TPSOPT_CACHE_MB``: the most it keeps, in megabytes (default 512): after a build the libraries
+  used longest ago are removed (``tpsopt.solvers.cache.prune``);
 - ``CC``: the C compiler (default ``cc``);
 - ``TPSOPT_DEBUG=1``: an internal error shows its traceback.
 """
 
 from __future__ import annotations
 
+import math
 import os
 from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
-VARIABLES = ("TPSOPT_JIT", "TPSOPT_CACHE", "CC", "TPSOPT_DEBUG", "HOME")  # what the settings depend on
+VARIABLES = ("TPSOPT_JIT", "TPSOPT_CACHE", "TPSOPT_CACHE_MB", "CC", "TPSOPT_DEBUG", "HOME")  # what they depend on
+CACHE_MB = 512.0  # the cache's default budget: about 300 layouts' loading functions (1.7 MB each)
 
 
 @dataclass(frozen=True)
@@ -27,6 +31,7 @@ class Settings:
 
     jit: bool | None = None  # None: compiled when cached, else built in the background (TPSOPT_JIT unset)
     cache: Path = Path.home() / ".cache" / "tpsopt"
+    cache_mb: float = CACHE_MB
     compiler: str = "cc"
     debug: bool = False
 
@@ -35,7 +40,24 @@ class Settings:
         env = os.environ if environ is None else environ
         return cls(jit={"1": True, "0": False}.get(env.get("TPSOPT_JIT", "")),
                    cache=Path(env.get("TPSOPT_CACHE") or Path.home() / ".cache" / "tpsopt"),
+                   cache_mb=_megabytes(env.get("TPSOPT_CACHE_MB")),
                    compiler=env.get("CC") or "cc", debug=env.get("TPSOPT_DEBUG") == "1")
+
+
+def _megabytes(text: str | None) -> float:
+    """``TPSOPT_CACHE_MB`` as a number: unset or empty, the default; else a positive number."""
+    if not text:
+        return CACHE_MB
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not 0 < value < math.inf:
+        from tpsopt.design.errors import ConfigError
+
+        raise ConfigError("TPSOPT_CACHE_MB", f"must be a positive number of megabytes (the compiled functions' "
+                          f"cache keeps at most this much; default {CACHE_MB:g}); got {text!r}")
+    return value
 
 
 _RUN: list[Settings] = []

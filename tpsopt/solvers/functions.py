@@ -27,7 +27,7 @@ from tpsopt.model.statics import RAD_PER_DEG, evaluate, residual, unloaded_guess
 from tpsopt.model.tendon import tendon_path
 from tpsopt.names import JOINTS
 from tpsopt.settings import current as run_settings
-from tpsopt.solvers.cache import build, cache_folder, damaged, library_path, recipe_path, write_atomic
+from tpsopt.solvers.cache import build, cache_folder, damaged, library_path, recipe_path, used, write_atomic
 from tpsopt.solvers.calls import Direct
 
 # Newton iterations unrolled in one loading step. The extrapolated start is second-order accurate;
@@ -545,6 +545,7 @@ def _load(fn: ca.Function, library: Path, log, then: str) -> ca.Function | None:
     if not why:
         try:
             _COMPILED[id(fn)] = (fn, ca.external(fn.name(), str(library)))
+            used(library)
             return _COMPILED[id(fn)][1]
         except RuntimeError:
             why = "not loadable (another architecture or a foreign file)"
@@ -577,6 +578,7 @@ def made(name: str, recipe: str, make, compiled: bool | None, cache_if=lambda ex
         else:
             _COMPILED[("made", recipe)] = (None, loaded[0])
             _MADE[recipe] = loaded
+            used(library)
             return loaded
     fn, extra = make()
     if fn.name() != name:

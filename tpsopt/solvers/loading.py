@@ -254,7 +254,10 @@ class _Run:
         self.contact_states[JOINTS[j]] = (float(tension), np.array(x), lock)
 
     def newly_locked(self, x, locked):
-        return np.maximum(locked, (x[:3] >= self.limits_rad - LOCK_TOLERANCE_RAD).astype(float))
+        """The lock flags after state ``x`` (or states, one per column): those of ``locked`` and
+        every joint at its limit."""
+        limits = self.limits_rad if np.ndim(x) == 1 else self.limits_rad[:, None]
+        return np.maximum(locked, (x[:3] >= limits - LOCK_TOLERANCE_RAD).astype(float))
 
 
 def initial_state(design: Design, layout) -> np.ndarray:
@@ -831,13 +834,15 @@ def _exact_states(run: _Run, rows, tensions):
     found, residuals = run.evaluators.newton(x, run.p, np.asarray(tensions, dtype=float)[None, :],
                                              np.full((1, len(starts)), run.share), locks)
     found, residuals = np.asarray(found).reshape(x.shape), np.atleast_2d(residuals)
+    newly = run.newly_locked(found, locks)  # (every column at once: the same numbers as one by one)
     out, missing = [], []
     for k, (t, (_, x0, lock, _)) in enumerate(zip(tensions, starts, strict=True)):
-        x_t, r = found[:, k], float(residuals[0, k])
+        x_t, r, lock_t = found[:, k], float(residuals[0, k]), newly[:, k].copy()
         if not r <= RESIDUAL_TOLERANCE:
             x_t, r = run.solve(x0, t, lock)
+            lock_t = run.newly_locked(x_t, lock)
         if r <= RESIDUAL_TOLERANCE:
-            out.append((t, x_t, run.newly_locked(x_t, lock), "at"))
+            out.append((t, x_t, lock_t, "at"))
         else:
             missing.append(t)
     return out, missing
