@@ -93,10 +93,12 @@ def test_a_second_process_reuses_the_compiled_functions(tmp_path):
             "print(evaluate(_family('row10.yaml', 3), compile_code=True)['rof_8.0_deg'].sum())")
     env = {**os.environ, "TPSOPT_CACHE": str(tmp_path / "cache"), "PYTHONPATH": str(ROOT)}
     first = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, env=env, check=True)
-    libraries = {p: p.stat().st_mtime_ns for p in (tmp_path / "cache").glob("*.so")}
+    # the same files (a build renames a new one into place: another inode; a load only marks
+    # its library used, its modification time)
+    libraries = {p: (p.stat().st_ino, p.read_bytes()) for p in (tmp_path / "cache").glob("*.so")}
     second = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, env=env, check=True)
     assert libraries and first.stdout == second.stdout
-    assert {p: p.stat().st_mtime_ns for p in (tmp_path / "cache").glob("*.so")} == libraries
+    assert {p: (p.stat().st_ino, p.read_bytes()) for p in (tmp_path / "cache").glob("*.so")} == libraries
     assert "compiled" not in second.stderr
 
 

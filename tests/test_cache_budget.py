@@ -19,8 +19,7 @@ import pytest
 
 from tests.conftest import ROOT
 from tests.test_hardening import cli, one_line_error
-from tpsopt.design.errors import ConfigError
-from tpsopt.settings import CACHE_MB, Settings
+from tpsopt.settings import CACHE_MB, SettingError, Settings
 from tpsopt.solvers.cache import LEFTOVER_S, cache_bytes, prune
 
 NOW = 1.9e9  # the tests' clock (s): every file's time is set against it
@@ -110,7 +109,7 @@ def test_a_load_marks_the_library_used_and_a_build_keeps_the_cache_within_its_bu
 
 @pytest.mark.parametrize("text", ["abc", "0", "-3", "inf", "nan", "1e400"])
 def test_a_bad_budget_is_one_line_naming_the_variable(text, monkeypatch):
-    with pytest.raises(ConfigError, match="TPSOPT_CACHE_MB"):
+    with pytest.raises(SettingError, match="TPSOPT_CACHE_MB"):
         Settings.from_environment({"TPSOPT_CACHE_MB": text})
     monkeypatch.setenv("TPSOPT_CACHE_MB", text)
     code, out, err = cli("requirements")

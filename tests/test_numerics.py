@@ -1,7 +1,8 @@
 """tpsopt's own small numerical routines, each against the library routine it stands in for (so
 that a loading imports neither ``scipy.optimize`` nor ``scipy.interpolate``): Brent's method
 against ``scipy.optimize.brentq`` trial for trial, the not-a-knot spline against
-``scipy.interpolate.CubicSpline`` (1e-12 relative), and a ``simulate`` process that loads no scipy.
+``scipy.interpolate.CubicSpline`` (1e-12 relative), the compiled path quadrature against the
+numpy one it stands in for (bit for bit), and a ``simulate`` process that loads no scipy.
 """
 
 from __future__ import annotations
@@ -18,7 +19,11 @@ from scipy.interpolate import CubicSpline
 from scipy.optimize import brentq
 
 from tests.conftest import PROBLEMS, ROOT
-from tpsopt.solvers.actuation import not_a_knot_slopes, path_integral
+from tests.random_designs import random_designs
+from tpsopt import load_design, simulate
+from tpsopt.settings import Settings, run_with
+from tpsopt.solvers.actuation import PathQuadrature, _LaidEnd, not_a_knot_slopes, path_integral
+from tpsopt.solvers.functions import is_compiled, quadrature_function
 from tpsopt.solvers.newton import brent
 
 FUNCTIONS = {
@@ -88,6 +93,68 @@ def test_the_path_integral_is_the_one_on_scipys_splines():
     assert np.allclose(ours, reference, rtol=1e-12, atol=1e-12)
     cubic = path_integral(lam, lam**2, lam, ["start"] + ["step"] * 40)  # integral of s^2 ds
     assert np.allclose(cubic, lam**3 / 3, rtol=1e-12, atol=1e-14)
+
+
+def _pairs(loading):
+    """A loading's control and events, and the (f, g) pairs its work integrals take: each tendon's
+    tension against its path length, and a made-up smooth pair on the same states."""
+    t = loading.tensions_N
+    pairs = [(loading.column(n), loading.column(n.replace("tension_", "path_length_").replace("_N", "_mm")))
+             for n in loading.output_names if n.startswith("tension_F")]
+    return t, loading.events, [*pairs, (np.sin(t) + t**2, np.cos(3 * t) * t)]
+
+
+def _loadings():
+    rows = [load_design(PROBLEMS / "paper" / "table2" / f"row{r:02d}.yaml") for r in (3, 10, 20, 25)]
+    return [simulate(d) for d in [*rows, *random_designs(6, seed=12)]]
+
+
+def _laid_integral(fn, laid, f, g):
+    """The quadrature function's integral at every state, as ``PathQuadrature.integral`` fills it."""
+    total = np.zeros(len(f))
+    total[laid.order] = np.asarray(fn(laid.x, laid.first, laid.last, np.r_[f[laid.order], np.zeros(laid.capacity -
+                                   laid.m)], np.r_[g[laid.order], np.zeros(laid.capacity - laid.m)])).ravel()[:laid.m]
+    return total
+
+
+def test_the_quadrature_function_is_numpys_path_integral_bit_for_bit():
+    """On loadings of every kind the tests load (lock events splitting the path into runs, exact
+    states at repeated tensions), ``quadrature_function`` (CasADi's virtual machine here) gives
+    numpy's integrals to the last bit; runs of fewer than 4 knots (joints that lock a step or two
+    apart) keep to numpy's path."""
+    compared = 0
+    for loading in _loadings():
+        control, events, pairs = _pairs(loading)
+        numpy_path = PathQuadrature(control, events, compiled=False)
+        if min(map(len, numpy_path.runs)) < 4:
+            continue
+        capacity = _LaidEnd.capacity_of(numpy_path.runs)
+        laid = _LaidEnd(control, numpy_path.runs, capacity)
+        fn = quadrature_function(capacity)
+        for f, g in pairs:
+            ours = numpy_path.integral(f, g)
+            visited = np.unique(laid.order)
+            assert np.array_equal(_laid_integral(fn, laid, f, g)[visited], ours[visited])
+            compared += 1
+    assert compared >= 20
+    lam = np.linspace(0.0, 1.0, 12)
+    short = PathQuadrature(lam, ["start", *["step"] * 8, "lock PIP", "step", "lock DIP"])
+    assert short._laid is None and min(map(len, short.runs)) < 4
+
+
+@pytest.mark.slow
+def test_the_compiled_quadrature_is_numpys_bit_for_bit(tmp_path):
+    """The same, compiled to machine code (``TPSOPT_JIT=1``: built before use, as the cache has it
+    on any run after a capacity's first): ``PathQuadrature`` takes the compiled path."""
+    loadings = _loadings()[:4]
+    with run_with(Settings(jit=True, cache=tmp_path)):
+        for loading in loadings:
+            control, events, pairs = _pairs(loading)
+            compiled = PathQuadrature(control, events)
+            assert compiled._laid is not None and is_compiled(compiled._laid.quadrature.fn)
+            for f, g in pairs:
+                assert np.array_equal(compiled.integral(f, g), PathQuadrature(control, events, compiled=False)
+                                      .integral(f, g))
 
 
 def test_a_simulate_process_loads_no_scipy():

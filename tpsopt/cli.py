@@ -840,7 +840,7 @@ def main(argv=None) -> int:
             status = COMMANDS[args.command][1](args)
             _flush_output()
             return status
-    except (ConfigError, UsageError) as exc:
+    except (ConfigError, UsageError, settings.SettingError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except WriteError as exc:

@@ -53,11 +53,18 @@ def _megabytes(text: str | None) -> float:
     except ValueError:
         value = math.nan
     if not 0 < value < math.inf:
-        from tpsopt.design.errors import ConfigError
-
-        raise ConfigError("TPSOPT_CACHE_MB", f"must be a positive number of megabytes (the compiled functions' "
-                          f"cache keeps at most this much; default {CACHE_MB:g}); got {text!r}")
+        raise SettingError("TPSOPT_CACHE_MB", f"must be a positive number of megabytes (the compiled functions' "
+                           f"cache keeps at most this much; default {CACHE_MB:g}); got {text!r}")
     return value
+
+
+class SettingError(ValueError):
+    """An environment variable tpsopt cannot use: the message names it and what is allowed (the
+    command line's one line, exit 2, as a file's ``ConfigError``)."""
+
+    def __init__(self, variable: str, message: str):
+        self.path, self.detail = variable, message
+        super().__init__(f"{variable}: {message}")
 
 
 _RUN: list[Settings] = []

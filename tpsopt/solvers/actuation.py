@@ -23,6 +23,8 @@ exactly by 4-point Gauss-Legendre: fourth order in the step.
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
 # Gauss-Legendre nodes and weights on [0, 1]: exact for the product of two cubic splines' pieces
@@ -44,7 +46,7 @@ def pieces(control: np.ndarray, events) -> list[np.ndarray]:
     """Index runs of the recorded states along which the path is smooth: split at the states where
     a joint locks (kinks); states at the same value of the control variable kept once."""
     values = np.asarray(control, dtype=float)
-    locks = [k for k, e in enumerate(events) if k and str(e).startswith("lock")]
+    locks = [k for k, e in enumerate(events) if e.startswith("lock") and k]
     # a state is kept where it passes the last kept one (1e-12 relative): where each passes its
     # predecessor or equals it, that is where it passes its predecessor (no chain of tiny rises)
     tol = 1e-12 * np.maximum(1.0, np.abs(values[1:]))
@@ -151,11 +153,17 @@ class PathQuadrature:
     given at each state, in the order of ``control``, the loading's monotone control variable): f
     and g as not-a-knot cubic splines in the control on each smooth piece (:func:`pieces`),
     4-point Gauss-Legendre on each interval (fourth order). The pieces and their splines' systems
-    are found once for every pair (f, g)."""
+    are found once for every pair (f, g). ``compiled``: by the compiled quadrature where the cache
+    has it (the same doubles, tested); False: numpy's always."""
 
-    def __init__(self, control: np.ndarray, events):
+    def __init__(self, control: np.ndarray, events, compiled: bool = True):
         self.size = len(control)
         self.runs = pieces(control, events)
+        # the compiled quadrature where it serves (one call per pair, the same doubles); else
+        # numpy's, set up here
+        self._laid = _LaidEnd.of(control, self.runs) if compiled else None
+        if self._laid is not None:
+            return
         self.knots = [_Knots(control[run]) for run in self.runs]
         # every piece's intervals in one column, so that both splines are evaluated at once
         self.h = np.concatenate([k.h for k in self.knots])[:, None] if self.runs else np.zeros((0, 1))
@@ -178,7 +186,10 @@ class PathQuadrature:
         total = np.zeros(self.size)
         reached = np.zeros(self.size, dtype=bool)
         reached[0] = True
-        if self.runs:
+        if self._laid is not None:
+            total[self._laid.order] = self._laid.integral(f, g)
+            reached[self._laid.order] = True
+        elif self.runs:
             parts = (self._products(f, g) * _WEIGHTS[None, :]).sum(axis=1) * self.h[:, 0]
             for run, end in zip(self.runs, self.ends, strict=True):
                 total[run[1:]] = total[run[0]] + np.cumsum(parts[end - len(run) + 1: end])
@@ -187,6 +198,71 @@ class PathQuadrature:
         for k in np.flatnonzero(~reached):
             total[k] = total[k - 1]
         return total
+
+
+_QUADRATURES: dict = {}  # (capacity, TPSOPT_JIT) -> the compiled quadrature called directly, or None
+
+
+def compiled_quadrature(capacity: int):
+    """The cache's compiled ``tpsopt.solvers.functions.quadrature_function`` of ``capacity``
+    knots, called directly (``tpsopt.solvers.calls.Direct``); None where it is not compiled (its
+    build handed to the background, as every loading function's; ``TPSOPT_JIT=0``: never)."""
+    from tpsopt.settings import current
+
+    jit = current().jit
+    if (capacity, jit) not in _QUADRATURES:
+        fn = None
+        if jit is not False:
+            from tpsopt.solvers.calls import Direct
+            from tpsopt.solvers.functions import is_compiled, made, quadrature_function, start_background
+
+            made_fn, _ = made("quadrature", f"quadrature {capacity}",
+                              lambda: (quadrature_function(capacity), None), jit)
+            start_background()
+            fn = Direct(made_fn) if is_compiled(made_fn) else None
+        _QUADRATURES[capacity, jit] = fn
+    return _QUADRATURES[capacity, jit]
+
+
+class _LaidEnd:
+    """A loading's runs laid end to end for ``tpsopt.solvers.functions.quadrature_function``: the
+    recorded states in run order (a run's last state again as the next one's first), padded to a
+    multiple of 16 knots by a last run of zeros (at least 4 knots: one function for a few sizes)."""
+
+    @classmethod
+    def of(cls, control: np.ndarray, runs: list[np.ndarray]) -> _LaidEnd | None:
+        """The runs laid end to end where the compiled quadrature serves them: every run of 4
+        knots or more (all but a loading whose joints lock a step or two apart) and the cache has
+        the function compiled (in the virtual machine it is slower than numpy's path); else None."""
+        if not runs or min(map(len, runs)) < 4:
+            return None
+        capacity = cls.capacity_of(runs)
+        quadrature = compiled_quadrature(capacity)
+        return None if quadrature is None else cls(control, runs, capacity, quadrature)
+
+    @staticmethod
+    def capacity_of(runs) -> int:
+        """The knots of the function for these runs: theirs and at least 4 of padding, in sixteens."""
+        return 16 * -(-(sum(map(len, runs)) + 4) // 16)
+
+    def __init__(self, control: np.ndarray, runs: list[np.ndarray], capacity: int, quadrature=None):
+        self.order = np.concatenate(runs)
+        m = len(self.order)
+        self.quadrature = quadrature
+        self.x = np.empty(capacity)
+        self.x[:m] = np.asarray(control, dtype=float)[self.order]
+        self.x[m:] = self.x[m - 1] + np.arange(1, capacity - m + 1)
+        ends = list(itertools.accumulate(map(len, runs)))
+        self.first, self.last = np.zeros(capacity), np.zeros(capacity)
+        self.first[[0, *ends]] = 1.0  # (the padding's first knot is the last run's end + 1)
+        self.last[[e - 1 for e in ends] + [capacity - 1]] = 1.0
+        self.f, self.g = np.zeros(capacity), np.zeros(capacity)  # (the padding stays zero)
+        self.m, self.capacity = m, capacity
+
+    def integral(self, f: np.ndarray, g: np.ndarray) -> np.ndarray:
+        """The integral of f dg at every knot of the runs (in ``order``)."""
+        self.f[: self.m], self.g[: self.m] = f[self.order], g[self.order]
+        return self.quadrature(self.x, self.first, self.last, self.f, self.g).ravel()[: self.m]
 
 
 def path_integral(control: np.ndarray, f: np.ndarray, g: np.ndarray, events) -> np.ndarray:

@@ -450,12 +450,130 @@ def guess_function(layout: Layout) -> ca.Function:
     return ca.Function("guess", [s.p], [ca.vertcat(*unloaded_guess(layout, s.params))], ["p"], ["x"])
 
 
+# 4-point Gauss-Legendre on [0, 1] (``tpsopt.solvers.actuation``'s rule, the same doubles).
+_GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(4)
+_GAUSS_NODES, _GAUSS_WEIGHTS = (_GAUSS_NODES + 1) / 2, _GAUSS_WEIGHTS / 2
+
+
+@lru_cache(maxsize=16)
+def quadrature_function(capacity: int) -> ca.Function:
+    """The path integral of ``tpsopt.solvers.actuation.PathQuadrature`` for one pair (f, g), in one
+    call: (x, first, last, f, g) [capacity each] -> the integral of f dg from the first knot at
+    every knot. The knots are runs laid end to end (a run's last knot and the next run's first
+    are one state, given twice), each at least 4 knots long, ``first`` and ``last`` 1 at each
+    run's ends; on each run the not-a-knot cubic splines of f and g through its knots (de Boor's
+    system; Thomas's algorithm on the block-tridiagonal whole, whose runs' first rows have no
+    lower entry and last rows no upper one) and 4-point Gauss-Legendre on each interval; along a
+    run the sum from its first knot, which starts where the run before ended. The numpy path's
+    operations in its order, row by row (``map``) and along the knots (``mapaccum``)."""
+    n = capacity
+    columns = [ca.MX.sym(name, n) for name in ("x", "first", "last", "f", "g")]  # (flat arrays: columns)
+    x, first, last, f, g = (c.T for c in columns)  # rows, as ``map`` lays its calls side by side
+
+    def shifted(v, by):  # v[k + by] at column k (an end's own value past it: masked by the flags)
+        return ca.horzcat(*[v[:, min(max(k + by, 0), n - 1)] for k in range(n)]) if by else v
+
+    def slopes(y):
+        lower, diag, upper, rhs = _spline_row().map(n)(*(shifted(x, b) for b in range(-2, 3)),
+                                                     *(shifted(y, b) for b in range(-2, 3)), first, last)
+        ratio, v = _thomas_forward().mapaccum(n)(ca.DM.zeros(2, 1), lower, diag, upper, rhs)[1:]
+        back = list(range(n - 1, -1, -1))
+        return _thomas_backward().mapaccum(n)(0, ratio[:, back], v[:, back])[1][:, back]
+
+    sf, sg = slopes(f), slopes(g)
+    k = list(range(1, n))
+    parts = _gauss_interval().map(n - 1)(x[:, [i - 1 for i in k]], x[:, k], f[:, [i - 1 for i in k]], f[:, k],
+                                       sf[:, [i - 1 for i in k]], sf[:, k], g[:, [i - 1 for i in k]], g[:, k],
+                                       sg[:, [i - 1 for i in k]], sg[:, k])
+    total = _run_sum().mapaccum(n - 1)(ca.DM.zeros(3, 1), first[:, k], parts)[1]
+    # (not expanded to one straight-line SX function: its C takes six times as long to compile
+    # and runs slower, 106 against 80 microseconds for 224 knots; the loops stay in the cache)
+    return ca.Function("quadrature", columns, [ca.horzcat(0, total).T], ["x", "first", "last", "f", "g"],
+                       ["integral"])
+
+
+@lru_cache(maxsize=1)
+def _spline_row() -> ca.Function:
+    """Row k of the not-a-knot system (lower, diag, upper, rhs) from the knots and values k-2..k+2
+    and whether k begins or ends its run (``tpsopt.solvers.actuation._Knots``'s rows)."""
+    xs, ys = ca.SX.sym("x", 5), ca.SX.sym("y", 5)
+    first, last = ca.SX.sym("first"), ca.SX.sym("last")
+    h_prev, h_next = xs[2] - xs[1], xs[3] - xs[2]
+    s_prev, s_next = (ys[2] - ys[1]) / h_prev, (ys[3] - ys[2]) / h_next
+    h1, d = xs[4] - xs[3], xs[4] - xs[2]  # a first row's
+    s1 = (ys[4] - ys[3]) / h1
+    h2, e = xs[1] - xs[0], xs[2] - xs[0]  # a last row's
+    s2 = (ys[1] - ys[0]) / h2
+    rows = [ca.if_else(first, 0, ca.if_else(last, e, h_next)),
+            ca.if_else(first, h1, ca.if_else(last, h2, 2 * (h_prev + h_next))),
+            ca.if_else(last, 0, ca.if_else(first, d, h_prev)),
+            ca.if_else(first, ((h_next + 2 * d) * h1 * s_next + h_next**2 * s1) / d, ca.if_else(
+                last, (h_prev**2 * s2 + (2 * e + h_prev) * h2 * s_prev) / e, 3 * (h_next * s_prev + h_prev * s_next)))]
+    return ca.Function("spline_row", [*ca.vertsplit(xs), *ca.vertsplit(ys), first, last], rows)
+
+
+@lru_cache(maxsize=1)
+def _thomas_forward() -> ca.Function:
+    """One row of Thomas's forward sweep: (ratio, v) of the row before -> this row's (the first
+    row's from zeros: the same numbers as starting it apart)."""
+    carry, lower, diag, upper, rhs = ca.SX.sym("carry", 2), *(ca.SX.sym(n) for n in ("l", "d", "u", "r"))
+    pivot = diag - lower * carry[0]
+    ratio = upper / pivot
+    v = (rhs - lower * carry[1]) / pivot
+    return ca.Function("thomas_forward", [carry, lower, diag, upper, rhs], [ca.vertcat(ratio, v), ratio, v])
+
+
+@lru_cache(maxsize=1)
+def _thomas_backward() -> ca.Function:
+    """One row of the back substitution, from the last row up: v - ratio * (the row after's)."""
+    after, ratio, v = ca.SX.sym("after"), ca.SX.sym("ratio"), ca.SX.sym("v")
+    w = v - ratio * after
+    return ca.Function("thomas_backward", [after, ratio, v], [w, w])
+
+
+@lru_cache(maxsize=1)
+def _gauss_interval() -> ca.Function:
+    """One interval's integral of f dg on the two splines, 4-point Gauss-Legendre (the numpy
+    path's sum, in its order)."""
+    x0, x1, f0, f1, sf0, sf1, g0, g1, sg0, sg1 = (ca.SX.sym(n) for n in
+                                                  ("x0", "x1", "f0", "f1", "sf0", "sf1", "g0", "g1", "sg0", "sg1"))
+    h = x1 - x0
+    part = 0
+    for j, (t, w) in enumerate(zip(_GAUSS_NODES, _GAUSS_WEIGHTS, strict=True)):
+        point = h * float(t)
+        term = _hermite(f0, (f1 - f0) / h, sf0, sf1, h, point, False) * \
+            _hermite(g0, (g1 - g0) / h, sg0, sg1, h, point, True) * float(w)
+        part = term if j == 0 else part + term
+    return ca.Function("gauss_interval", [x0, x1, f0, f1, sf0, sf1, g0, g1, sg0, sg1], [part * h])
+
+
+@lru_cache(maxsize=1)
+def _run_sum() -> ca.Function:
+    """Along the knots: (the run's start value, the sum along it, the last total) -> the next
+    knot's, which begins a run (``first``) at the total before it."""
+    carry, first, part = ca.SX.sym("carry", 3), ca.SX.sym("first"), ca.SX.sym("part")
+    start = ca.if_else(first, carry[2], carry[0])
+    along = ca.if_else(first, 0, carry[1] + part)
+    total = start + along
+    return ca.Function("run_sum", [carry, first, part], [ca.vertcat(start, along, total), total])
+
+
+def _hermite(left, secant, s_left, s_right, h, t, derivative):
+    """``tpsopt.solvers.actuation._cubic`` on symbols: one interval's Hermite cubic at ``t`` from
+    its left knot, or its derivative."""
+    curl = (s_left + s_right - 2 * secant) / h
+    cubic, square = curl / h, (secant - s_left) / h - curl
+    if derivative:
+        return (3 * cubic * t + 2 * square) * t + s_left
+    return ((cubic * t + square) * t + s_left) * t + left
+
+
 def clear_caches() -> None:
     """Forget every built function (for benchmarks that time the first call)."""
     for fn in (residual_function, jacobian_function, admissible_function, newton_function, step_function,
                loading_function, lock_function, level_function, outputs_function, sensitivity_function, guess_function,
                segments_function, stroke_function, stroke_loading_function, design_loading_function, gap_function,
-               contact_function, hand_function, hand_newton_function, _evaluators):
+               contact_function, hand_function, hand_newton_function, quadrature_function, _evaluators):
         fn.cache_clear()
     _MADE.clear()
 
