@@ -46,7 +46,7 @@ def pieces(control: np.ndarray, events) -> list[np.ndarray]:
     """Index runs of the recorded states along which the path is smooth: split at the states where
     a joint locks (kinks); states at the same value of the control variable kept once."""
     values = np.asarray(control, dtype=float)
-    locks = [k for k, e in enumerate(events) if e.startswith("lock") and k]
+    locks = [k for k, e in enumerate(events) if e != "step" and e.startswith("lock") and k]  # (steps: most)
     # a state is kept where it passes the last kept one (1e-12 relative): where each passes its
     # predecessor or equals it, that is where it passes its predecessor (no chain of tiny rises)
     tol = 1e-12 * np.maximum(1.0, np.abs(values[1:]))

@@ -673,11 +673,14 @@ def _merged(tensions, states, locks, rows):
     n = states.shape[1]
     head, tail = rows[:1], rows[1:]
     events = [r[3] for r in head] + ["step"] * n + [r[3] for r in tail]
-    t = np.array([r[0] for r in head] + tensions[:n].tolist() + [r[0] for r in tail], dtype=float)
+    t = np.concatenate([[r[0] for r in head], tensions[:n], [r[0] for r in tail]]).astype(float)
     x = np.column_stack([r[1] for r in head] + [states] + [r[1] for r in tail])
     locked = np.column_stack([r[2] for r in head] + [locks] + [r[2] for r in tail])
-    order = np.lexsort((np.array([_RANK.get(e, 1) for e in events]), t))
-    return t[order], x[:, order], locked[:, order].astype(bool), tuple(events[i] for i in order)
+    rank = np.full(len(events), _RANK["step"])  # (the rows' ranks only: the steps are most of them)
+    rank[:len(head)] = [_RANK.get(r[3], 1) for r in head]
+    rank[len(head) + n:] = [_RANK.get(r[3], 1) for r in tail]
+    order = np.lexsort((rank, t))
+    return t[order], x[:, order], locked[:, order].astype(bool), tuple(map(events.__getitem__, order.tolist()))
 
 
 def settle(run: _Run, x0, tensions):
@@ -865,8 +868,10 @@ def _starts_below(rows, tensions) -> list:
 
 def exact_index(events, tensions_N, target: float) -> int:
     """The recorded state at ``target`` (the exact one if solved there), else the last."""
-    hits = [k for k, (e, t) in enumerate(zip(events, tensions_N, strict=True)) if e == "at" and t == target]
-    return hits[-1] if hits else len(tensions_N) - 1
+    for k in range(len(events) - 1, -1, -1):  # (from the end: the last such state)
+        if events[k] == "at" and tensions_N[k] == target:
+            return k
+    return len(tensions_N) - 1
 
 
 def _failed(design, message):
@@ -885,7 +890,8 @@ def summarize(result: LoadingResult, layout, target: float, at, contacts=None) -
     critical bowstringing and pulley stress at the final tension; ``pulley_contacts`` (only when
     two pulleys met across a joint and locked it) gives where and at what tension."""
     design, events, tension = result.design, result.events, result.tensions_N
-    exact = {float(tension[i]): i for i, e in enumerate(events) if e == "at"}
+    recorded = [k for k, e in enumerate(events) if e != "step"]  # (a loading's steps are most of its states)
+    exact = {float(tension[i]): i for i in recorded if events[i] == "at"}
     rof = result.column("rof_deg")
     final = exact_index(events, tension, target)
     names = result.output_names
@@ -893,8 +899,8 @@ def summarize(result: LoadingResult, layout, target: float, at, contacts=None) -
     def value(name):
         return float(result.outputs[names.index(name), final])
 
-    lock_tension = {e.split()[1]: float(t) for e, t in zip(events, tension, strict=True)
-                    if e.startswith("lock") and t <= target + 1e-9}
+    lock_tension = {events[k].split()[1]: float(tension[k]) for k in recorded
+                    if events[k].startswith("lock") and tension[k] <= target + 1e-9}
     return {
         "name": design.name,
         "tension_N": target,
