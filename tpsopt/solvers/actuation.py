@@ -29,8 +29,8 @@ import numpy as np
 
 # Gauss-Legendre nodes and weights on [0, 1]: exact for the product of two cubic splines' pieces
 # (degree 3 times degree 2).
-_NODES, _WEIGHTS = np.polynomial.legendre.leggauss(4)
-_NODES, _WEIGHTS = (_NODES + 1) / 2, _WEIGHTS / 2
+GAUSS_NODES, GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(4)
+GAUSS_NODES, GAUSS_WEIGHTS = (GAUSS_NODES + 1) / 2, GAUSS_WEIGHTS / 2
 
 
 def driven_tendon(layout, fds_share: float) -> str:
@@ -133,9 +133,10 @@ class _Knots:
                 (h[-1] ** 2 * slope[-2] + (2 * e + h[-1]) * h[-2] * slope[-1]) / e]
 
 
-def _cubic(left, secant, s_left, s_right, h, t, derivative):
+def hermite(left, secant, s_left, s_right, h, t, derivative):
     """The Hermite cubic of each interval (its left value, secant, end slopes, width; columns:
-    the points ``t`` from its left knot), or its derivative."""
+    the points ``t`` from its left knot), or its derivative; on numbers or CasADi symbols
+    (``tpsopt.solvers.functions.quadrature_function``)."""
     curl = (s_left + s_right - 2 * secant) / h
     cubic, square = curl / h, (secant - s_left) / h - curl
     if derivative:
@@ -167,7 +168,7 @@ class PathQuadrature:
         self.knots = [_Knots(control[run]) for run in self.runs]
         # every piece's intervals in one column, so that both splines are evaluated at once
         self.h = np.concatenate([k.h for k in self.knots])[:, None] if self.runs else np.zeros((0, 1))
-        self.points = self.h * _NODES[None, :]
+        self.points = self.h * GAUSS_NODES[None, :]
         self.left = np.concatenate([run[:-1] for run in self.runs]) if self.runs else np.zeros(0, dtype=int)
         self.ends = np.cumsum([len(run) - 1 for run in self.runs])
 
@@ -179,7 +180,8 @@ class PathQuadrature:
             secant = np.concatenate([np.diff(y[run]) / k.h for run, k in zip(self.runs, self.knots, strict=True)])
             s_left = np.concatenate([p[which][:-1] for p in pairs])[:, None]
             s_right = np.concatenate([p[which][1:] for p in pairs])[:, None]
-            out = out * _cubic(y[self.left][:, None], secant[:, None], s_left, s_right, self.h, self.points, derivative)
+            out = out * hermite(y[self.left][:, None], secant[:, None], s_left, s_right, self.h, self.points,
+                                derivative)
         return out
 
     def integral(self, f: np.ndarray, g: np.ndarray) -> np.ndarray:
@@ -190,7 +192,7 @@ class PathQuadrature:
             total[self._laid.order] = self._laid.integral(f, g)
             reached[self._laid.order] = True
         elif self.runs:
-            parts = (self._products(f, g) * _WEIGHTS[None, :]).sum(axis=1) * self.h[:, 0]
+            parts = (self._products(f, g) * GAUSS_WEIGHTS[None, :]).sum(axis=1) * self.h[:, 0]
             for run, end in zip(self.runs, self.ends, strict=True):
                 total[run[1:]] = total[run[0]] + np.cumsum(parts[end - len(run) + 1: end])
                 reached[run] = True

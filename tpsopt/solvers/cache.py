@@ -147,8 +147,6 @@ def compile_c(source: Path, built: Path, timeout_s: float = 600.0) -> None:
             raise subprocess.CalledProcessError(process.returncode, command)
 
 
-
-
 # A build's temporary folder or job file this old is a killed build's leftover (builds take seconds;
 # ``tpsopt.solvers.background`` takes over a marker this old whatever its process).
 LEFTOVER_S = 1800.0

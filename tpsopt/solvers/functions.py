@@ -450,11 +450,6 @@ def guess_function(layout: Layout) -> ca.Function:
     return ca.Function("guess", [s.p], [ca.vertcat(*unloaded_guess(layout, s.params))], ["p"], ["x"])
 
 
-# 4-point Gauss-Legendre on [0, 1] (``tpsopt.solvers.actuation``'s rule, the same doubles).
-_GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(4)
-_GAUSS_NODES, _GAUSS_WEIGHTS = (_GAUSS_NODES + 1) / 2, _GAUSS_WEIGHTS / 2
-
-
 @lru_cache(maxsize=16)
 def quadrature_function(capacity: int) -> ca.Function:
     """The path integral of ``tpsopt.solvers.actuation.PathQuadrature`` for one pair (f, g), in one
@@ -537,12 +532,14 @@ def _gauss_interval() -> ca.Function:
     path's sum, in its order)."""
     x0, x1, f0, f1, sf0, sf1, g0, g1, sg0, sg1 = (ca.SX.sym(n) for n in
                                                   ("x0", "x1", "f0", "f1", "sf0", "sf1", "g0", "g1", "sg0", "sg1"))
+    from tpsopt.solvers.actuation import GAUSS_NODES, GAUSS_WEIGHTS, hermite
+
     h = x1 - x0
     part = 0
-    for j, (t, w) in enumerate(zip(_GAUSS_NODES, _GAUSS_WEIGHTS, strict=True)):
+    for j, (t, w) in enumerate(zip(GAUSS_NODES, GAUSS_WEIGHTS, strict=True)):
         point = h * float(t)
-        term = _hermite(f0, (f1 - f0) / h, sf0, sf1, h, point, False) * \
-            _hermite(g0, (g1 - g0) / h, sg0, sg1, h, point, True) * float(w)
+        term = hermite(f0, (f1 - f0) / h, sf0, sf1, h, point, False) * \
+            hermite(g0, (g1 - g0) / h, sg0, sg1, h, point, True) * float(w)
         part = term if j == 0 else part + term
     return ca.Function("gauss_interval", [x0, x1, f0, f1, sf0, sf1, g0, g1, sg0, sg1], [part * h])
 
@@ -556,16 +553,6 @@ def _run_sum() -> ca.Function:
     along = ca.if_else(first, 0, carry[1] + part)
     total = start + along
     return ca.Function("run_sum", [carry, first, part], [ca.vertcat(start, along, total), total])
-
-
-def _hermite(left, secant, s_left, s_right, h, t, derivative):
-    """``tpsopt.solvers.actuation._cubic`` on symbols: one interval's Hermite cubic at ``t`` from
-    its left knot, or its derivative."""
-    curl = (s_left + s_right - 2 * secant) / h
-    cubic, square = curl / h, (secant - s_left) / h - curl
-    if derivative:
-        return (3 * cubic * t + 2 * square) * t + s_left
-    return ((cubic * t + square) * t + s_left) * t + left
 
 
 def clear_caches() -> None:
