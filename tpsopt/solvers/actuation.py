@@ -27,10 +27,7 @@ import itertools
 
 import numpy as np
 
-# Gauss-Legendre nodes and weights on [0, 1]: exact for the product of two cubic splines' pieces
-# (degree 3 times degree 2).
-GAUSS_NODES, GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(4)
-GAUSS_NODES, GAUSS_WEIGHTS = (GAUSS_NODES + 1) / 2, GAUSS_WEIGHTS / 2
+from tpsopt.solvers.splines import GAUSS_NODES, GAUSS_WEIGHTS, hermite
 
 
 def driven_tendon(layout, fds_share: float) -> str:
@@ -131,17 +128,6 @@ class _Knots:
         return [((h[0] + 2 * d) * h[1] * slope[0] + h[0] ** 2 * slope[1]) / d,
                 *(3 * (h[1:] * slope[:-1] + h[:-1] * slope[1:])).tolist(),
                 (h[-1] ** 2 * slope[-2] + (2 * e + h[-1]) * h[-2] * slope[-1]) / e]
-
-
-def hermite(left, secant, s_left, s_right, h, t, derivative):
-    """The Hermite cubic of each interval (its left value, secant, end slopes, width; columns:
-    the points ``t`` from its left knot), or its derivative; on numbers or CasADi symbols
-    (``tpsopt.solvers.functions.quadrature_function``)."""
-    curl = (s_left + s_right - 2 * secant) / h
-    cubic, square = curl / h, (secant - s_left) / h - curl
-    if derivative:
-        return (3 * cubic * t + 2 * square) * t + s_left
-    return ((cubic * t + square) * t + s_left) * t + left
 
 
 def not_a_knot_slopes(x: np.ndarray, y: np.ndarray) -> np.ndarray:

@@ -29,6 +29,7 @@ from tpsopt.names import JOINTS
 from tpsopt.settings import current as run_settings
 from tpsopt.solvers.cache import build, cache_folder, damaged, library_path, recipe_path, used, write_atomic
 from tpsopt.solvers.calls import Direct
+from tpsopt.solvers.splines import GAUSS_NODES, GAUSS_WEIGHTS, hermite
 
 # Newton iterations unrolled in one loading step. The extrapolated start is second-order accurate;
 # with two iterations 26 of 94 random flexible-pulley designs (tests/random_designs.py, seed 5) had
@@ -532,8 +533,6 @@ def _gauss_interval() -> ca.Function:
     path's sum, in its order)."""
     x0, x1, f0, f1, sf0, sf1, g0, g1, sg0, sg1 = (ca.SX.sym(n) for n in
                                                   ("x0", "x1", "f0", "f1", "sf0", "sf1", "g0", "g1", "sg0", "sg1"))
-    from tpsopt.solvers.actuation import GAUSS_NODES, GAUSS_WEIGHTS, hermite
-
     h = x1 - x0
     part = 0
     for j, (t, w) in enumerate(zip(GAUSS_NODES, GAUSS_WEIGHTS, strict=True)):
