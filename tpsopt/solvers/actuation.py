@@ -215,7 +215,7 @@ def compiled_quadrature(capacity: int):
 class _LaidEnd:
     """A loading's runs laid end to end for ``tpsopt.solvers.functions.quadrature_function``: the
     recorded states in run order (a run's last state again as the next one's first), padded to a
-    multiple of 16 knots by a last run of zeros (at least 4 knots: one function for a few sizes)."""
+    multiple of 32 knots by a last run of zeros (at least 4 knots: one function for many sizes)."""
 
     @classmethod
     def of(cls, control: np.ndarray, runs: list[np.ndarray]) -> _LaidEnd | None:
@@ -230,8 +230,9 @@ class _LaidEnd:
 
     @staticmethod
     def capacity_of(runs) -> int:
-        """The knots of the function for these runs: theirs and at least 4 of padding, in sixteens."""
-        return 16 * -(-(sum(map(len, runs)) + 4) // 16)
+        """The knots of the function for these runs: theirs and at least 4 of padding, in 32s (a
+        200-step loading's some 205 knots laid end to end: one function)."""
+        return 32 * -(-(sum(map(len, runs)) + 4) // 32)
 
     def __init__(self, control: np.ndarray, runs: list[np.ndarray], capacity: int, quadrature=None):
         self.order = np.concatenate(runs)

@@ -467,7 +467,9 @@ def quadrature_function(capacity: int) -> ca.Function:
     x, first, last, f, g = (c.T for c in columns)  # rows, as ``map`` lays its calls side by side
 
     def shifted(v, by):  # v[k + by] at column k (an end's own value past it: masked by the flags)
-        return ca.horzcat(*[v[:, min(max(k + by, 0), n - 1)] for k in range(n)]) if by else v
+        if by < 0:
+            return ca.horzcat(*[v[:, 0]] * -by, v[:, : n + by])
+        return ca.horzcat(v[:, by:], *[v[:, n - 1]] * by) if by else v
 
     def slopes(y):
         lower, diag, upper, rhs = _spline_row().map(n)(*(shifted(x, b) for b in range(-2, 3)),
@@ -477,11 +479,9 @@ def quadrature_function(capacity: int) -> ca.Function:
         return _thomas_backward().mapaccum(n)(0, ratio[:, back], v[:, back])[1][:, back]
 
     sf, sg = slopes(f), slopes(g)
-    k = list(range(1, n))
-    parts = _gauss_interval().map(n - 1)(x[:, [i - 1 for i in k]], x[:, k], f[:, [i - 1 for i in k]], f[:, k],
-                                       sf[:, [i - 1 for i in k]], sf[:, k], g[:, [i - 1 for i in k]], g[:, k],
-                                       sg[:, [i - 1 for i in k]], sg[:, k])
-    total = _run_sum().mapaccum(n - 1)(ca.DM.zeros(3, 1), first[:, k], parts)[1]
+    parts = _gauss_interval().map(n - 1)(*(v[:, end] for v in (x, f, sf, g, sg) for end in (slice(0, n - 1),
+                                                                                          slice(1, n))))
+    total = _run_sum().mapaccum(n - 1)(ca.DM.zeros(3, 1), first[:, 1:], parts)[1]
     # (not expanded to one straight-line SX function: its C takes six times as long to compile
     # and runs slower, 106 against 80 microseconds for 224 knots; the loops stay in the cache)
     return ca.Function("quadrature", columns, [ca.horzcat(0, total).T], ["x", "first", "last", "f", "g"],
