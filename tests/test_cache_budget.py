@@ -19,8 +19,8 @@ import pytest
 
 from tests.conftest import ROOT
 from tests.test_hardening import cli, one_line_error
-from tpsopt.settings import CACHE_MB, SettingError, Settings
-from tpsopt.solvers.cache import LEFTOVER_S, cache_bytes, prune
+from tpsopt.settings import CACHE_MB, SettingError, Settings, run_with
+from tpsopt.solvers.cache import LEFTOVER_S, _compiler_identity, cache_bytes, prune, python_digest
 
 NOW = 1.9e9  # the tests' clock (s): every file's time is set against it
 
@@ -121,3 +121,54 @@ def test_the_budget_is_megabytes_with_a_default():
     assert Settings.from_environment({}).cache_mb == CACHE_MB == Settings.from_environment(
         {"TPSOPT_CACHE_MB": ""}).cache_mb
     assert Settings.from_environment({"TPSOPT_CACHE_MB": "0.5"}).cache_mb == 0.5
+
+
+def _content_digest(package: Path) -> str:
+    """The reference: every ``.py`` file by its path and content, read now."""
+    import hashlib
+
+    h = hashlib.sha256()
+    for path in sorted(package.rglob("*.py"), key=lambda p: p.relative_to(package).as_posix()):
+        h.update(path.relative_to(package).as_posix().encode() + b"\0" + path.read_bytes())
+    return h.hexdigest()
+
+
+def test_the_source_digest_is_remembered_and_follows_every_write(tmp_path):
+    """The source key is the files' content digest (the reference: read now), remembered beside
+    their stamp (size, times, inode): read back while they stand, recomputed when one is written,
+    even to the same size with its modification time set back; a damaged memo is recomputed."""
+    package = tmp_path / "pkg"
+    (package / "sub" / "__pycache__").mkdir(parents=True)
+    (package / "a.py").write_text("x = 1\n")
+    (package / "sub" / "b.py").write_text("y = 2\n")
+    (package / "sub" / "__pycache__" / "b.cpython-311.pyc").write_bytes(b"not source")
+    (package / "notes.txt").write_text("not source\n")
+    with run_with(Settings(cache=tmp_path / "cache")):
+        assert python_digest(package) == _content_digest(package)
+        memo, = (tmp_path / "cache").glob("source-*.memo")
+        stamp = memo.read_text().split("\n")[0]
+        memo.write_text(f"{stamp}\nremembered")
+        assert python_digest(package) == "remembered"  # read back, the files not read
+        b = package / "sub" / "b.py"
+        before = b.stat()
+        b.write_text("y = 3\n")  # the same size...
+        os.utime(b, ns=(before.st_atime_ns, before.st_mtime_ns))  # ... and modification time
+        assert python_digest(package) == _content_digest(package) != "remembered"
+        memo.write_text("garbage")
+        assert python_digest(package) == _content_digest(package)
+
+
+def test_the_compiler_is_asked_its_version_once_while_it_is_the_same_file(tmp_path):
+    """The compiler's identity (part of every library's key) is remembered while its executable
+    is the same file: a second process does not run it; a new compiler at that path does."""
+    runs = tmp_path / "runs"
+    compiler = tmp_path / "cc-fake"
+    compiler.write_text(f'#!/bin/sh\necho run >> {runs}\necho "fake cc 1.0"\n')
+    compiler.chmod(0o755)
+    with run_with(Settings(cache=tmp_path / "cache")):
+        first = _compiler_identity.__wrapped__(str(compiler))
+        again = _compiler_identity.__wrapped__(str(compiler))
+        compiler.write_text(f'#!/bin/sh\necho run >> {runs}\necho "fake cc 2.0"\n')
+        changed = _compiler_identity.__wrapped__(str(compiler))
+    assert (first, again, changed) == ("fake cc 1.0", "fake cc 1.0", "fake cc 2.0")
+    assert runs.read_text().split() == ["run", "run"]

@@ -114,3 +114,25 @@ def test_solve_prints_its_report_before_it_draws_the_folder(tmp_path, capsys, mo
     assert main(["solve", str(PROBLEMS / "orthosis.yaml"), "--out", str(out)]) == 0
     assert printed[0].startswith("orthosis: maximize rof = 255.78") and "wrote" not in printed[0]
     assert capsys.readouterr().out == f"wrote {out}/\n" and (out / "finger.png").exists()
+
+
+@pytest.mark.parametrize("given", [None, "4"])
+def test_the_command_sets_one_blas_thread_unless_asked_and_exits_with_the_status(monkeypatch, given):
+    """``entry`` (the ``tpsopt`` script, ``python -m tpsopt``): the BLAS's thread counts are 1 before
+    the command's imports unless the user set them, and the process exits with the command's status."""
+    import os
+
+    import tpsopt.cli as cli
+    from tpsopt.settings import THREAD_VARIABLES
+
+    for variable in THREAD_VARIABLES:
+        monkeypatch.delenv(variable, raising=False)
+    if given:
+        monkeypatch.setenv("OPENBLAS_NUM_THREADS", given)
+    seen = {}
+    monkeypatch.setattr(cli, "main", lambda: seen.update({v: os.environ.get(v) for v in THREAD_VARIABLES}) or 3)
+    monkeypatch.setattr("gc.freeze", lambda: None)  # (the test process's objects stay collectable)
+    with pytest.raises(SystemExit) as exit_:
+        cli.entry()
+    assert exit_.value.code == 3
+    assert seen == {"OPENBLAS_NUM_THREADS": given or "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}

@@ -15,8 +15,7 @@ from pathlib import Path
 from tpsopt import settings
 from tpsopt.control import Interrupted, interruptible
 from tpsopt.design.errors import LIMITS, RANGES, ConfigError
-from tpsopt.design.hand import is_hand
-from tpsopt.design.schema import load_design, read_yaml
+from tpsopt.design.schema import is_hand, load_design, read_yaml
 from tpsopt.files import WriteError, is_special, safe_name
 from tpsopt.output.atomic import json_text
 
@@ -854,6 +853,23 @@ def main(argv=None) -> int:
         return 0
     except Exception as exc:
         return _unexpected(exc)
+
+
+def entry() -> None:
+    """The ``tpsopt`` command (and ``python -m tpsopt``): :func:`main` on ``sys.argv``, then exit
+    with its status. One BLAS thread unless the user asks for more, set before numpy loads:
+    tpsopt's matrices are small (a state of at most 15 unknowns, the FEM's banded 240), so more
+    threads only spin (a command's start-up took 0.1 s more CPU with two) and parallel work goes
+    to processes (sweep, explore). The objects left at the end are frozen (``gc.freeze``): the
+    garbage collector's passes over them at the interpreter's exit took a ``simulate`` 40 ms of
+    CPU, and the process's end frees them anyway."""
+    import gc
+
+    for variable in settings.THREAD_VARIABLES:
+        os.environ.setdefault(variable, "1")
+    status = main()
+    gc.freeze()
+    sys.exit(status)
 
 
 def _unexpected(exc: Exception) -> int:

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import os
 import stat
-import tempfile
 from pathlib import Path
 
 from tpsopt.control import checkpoint
@@ -52,6 +51,8 @@ def write_file_atomic(path, write) -> None:
             raise WriteError(f"cannot write {path}: {exc.strerror or exc}") from None
         return
     try:
+        import tempfile  # (here: a run that writes nothing does not import it, 6 ms)
+
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}-", suffix=path.suffix, dir=path.parent)
         os.close(fd)

@@ -22,6 +22,8 @@ from functools import lru_cache
 from pathlib import Path
 
 VARIABLES = ("TPSOPT_JIT", "TPSOPT_CACHE", "TPSOPT_CACHE_MB", "CC", "TPSOPT_DEBUG", "HOME")  # what they depend on
+# the BLAS's thread counts: a command and a sweep's workers set them to 1 (unless the user has)
+THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 CACHE_MB = 512.0  # the cache's default budget: about 300 layouts' loading functions (1.7 MB each)
 
 

@@ -31,7 +31,7 @@ from tpsopt.design.domain import Actuator, Design, GraspedObject, Loading
 from tpsopt.design.errors import LIMITS, ConfigError, check_keys, number, numbers, show, under, whole
 from tpsopt.design.errors import choice as _choice
 from tpsopt.design.errors import name as valid_name
-from tpsopt.design.schema import ACTUATOR_KEYS, read_actuator, read_design, read_yaml
+from tpsopt.design.schema import ACTUATOR_KEYS, is_hand, read_actuator, read_design, read_yaml  # noqa: F401 (is_hand: the hand's)
 
 ROUTINGS = ("independent", "series", "differential")
 HAND_FILE_KEYS = ("name", "fingers", "actuators", "object", "loading")
@@ -658,8 +658,3 @@ def load_hand(path, data: dict | None = None) -> Hand:
 def hand_from_dict(data: dict, name: str = "hand", folder=".") -> Hand:
     """A hand from YAML-like data (the schema of a hand file), validated like a file."""
     return read_hand(data, name=name, folder=Path(folder))
-
-
-def is_hand(data) -> bool:
-    """Whether parsed YAML is a hand file (it has ``fingers``)."""
-    return isinstance(data, dict) and "fingers" in data

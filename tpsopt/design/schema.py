@@ -534,6 +534,12 @@ def _plain_text(path: Path, kind: str) -> str:
     return text
 
 
+def is_hand(data) -> bool:
+    """Whether parsed YAML is a hand file (it has ``fingers``): here, not in ``tpsopt.design.hand``,
+    so that a command on a design file tells the two apart without importing the hand's schema."""
+    return isinstance(data, dict) and "fingers" in data
+
+
 def read_yaml(path, kind: str = "design") -> dict:
     """Parse a YAML file into a mapping, with one-line errors for a missing, unreadable or
     malformed file. ``kind`` (design, problem, spec) names the file in messages."""

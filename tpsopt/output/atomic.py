@@ -10,8 +10,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import shutil
-import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -27,6 +25,9 @@ def output_folder(path):
 
     On any exception the staging folder is removed and ``path`` is left as it was.
     """
+    import shutil
+    import tempfile  # (here: a run that writes nothing does not import them, 6 ms)
+
     path = Path(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)

@@ -22,10 +22,10 @@ import numpy as np
 
 from tpsopt.control import checkpoint, die_with_parent, worker_signals
 from tpsopt.output.atomic import output_folder, write_file_atomic, write_json
+from tpsopt.settings import THREAD_VARIABLES
 from tpsopt.studies.sweep import CHUNK, Sweep, evaluate_chunk, reason, unit_samples
 
 CSV_UP_TO = 20_000
-THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 def chunk_path(out: Path, chunk: int) -> Path:

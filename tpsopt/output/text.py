@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from tpsopt.design import requirements as catalogue
-from tpsopt.design.requirements import ACTIVE
 from tpsopt.names import JOINTS
 
 
@@ -383,6 +381,8 @@ def _population_lines(robust: dict) -> list[str]:
 
 
 def _binding_lines(summary: dict) -> list[str]:
+    from tpsopt.design.requirements import ACTIVE  # (the catalogue: where a report needs it, not in a simulate)
+
     b = summary["binding"]
     lines = []
     if b["constraints"]:
@@ -400,6 +400,8 @@ def _binding_lines(summary: dict) -> list[str]:
 
 
 def _confidence_lines(summary: dict) -> list[str]:
+    from tpsopt.design import requirements as catalogue
+
     a, quantity = summary["agreement"], summary["objective"]["quantity"]
     unit = catalogue.OBJECTIVES[quantity].unit
     lines = [f"  starts: {summary['verified_starts']} of {summary['starts']} verified; {a['starts_at_best']} reached "
@@ -424,6 +426,8 @@ def _confidence_lines(summary: dict) -> list[str]:
 
 def format_solve(summary: dict) -> str:
     """The final table of ``solve``: objective, the loading, what binds, how sure it is, the design."""
+    from tpsopt.design import requirements as catalogue
+
     if not summary["verified"]:
         return "\n".join(_failed_lines(summary) + [f"  warning: {w}" for w in summary["warnings"]])
     o = summary["objective"]

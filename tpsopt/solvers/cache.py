@@ -9,8 +9,7 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import os
-import subprocess
-import tempfile
+import shutil
 import time
 from functools import lru_cache
 from pathlib import Path
@@ -55,21 +54,71 @@ def _path(name: str, made: bytes) -> Path:
 
 @lru_cache(maxsize=1)
 def source_digest() -> str:
-    """SHA-256 of tpsopt's own source: every ``.py`` file of the package, by path and content."""
-    package = Path(__file__).resolve().parents[1]
-    h = hashlib.sha256()
-    for path in sorted(package.rglob("*.py")):
-        h.update(path.relative_to(package).as_posix().encode() + b"\0" + path.read_bytes())
-    return h.hexdigest()
+    """SHA-256 of tpsopt's own source (:func:`python_digest` of the package)."""
+    return python_digest(Path(__file__).resolve().parents[1])
+
+
+def python_digest(package: Path) -> str:
+    """SHA-256 of every ``.py`` file under ``package``, by path and content; remembered in the
+    cache while no file's size, times or inode change (reading them all costs a command 9 ms)."""
+    files = sorted(_python_files(str(package)))
+    stamp = "|".join(f"{rel}:{_stamp(st)}" for rel, st in files)
+
+    def content() -> str:
+        h = hashlib.sha256()
+        for rel, _ in files:
+            h.update(rel.encode() + b"\0" + (package / rel).read_bytes())
+        return h.hexdigest()
+
+    return _remembered("source", str(package), hashlib.sha256(stamp.encode()).hexdigest(), content)
+
+
+def _stamp(st: os.stat_result) -> str:
+    """What changes when a file is written (its size, times and inode; the change time cannot be set back)."""
+    return f"{st.st_size}:{st.st_mtime_ns}:{st.st_ctime_ns}:{st.st_ino}"
+
+
+def _python_files(folder: str, prefix: str = ""):
+    """(path relative to the package, with ``/``, and stat) of each ``.py`` file under ``folder``."""
+    with os.scandir(folder) as entries:
+        for entry in entries:
+            if entry.name.endswith(".py"):
+                yield f"{prefix}{entry.name}", entry.stat()
+            elif entry.name != "__pycache__" and entry.is_dir(follow_symlinks=False):
+                yield from _python_files(entry.path, f"{prefix}{entry.name}/")
+
+
+def _remembered(kind: str, where: str, stamp: str, compute) -> str:
+    """``compute()`` (a line of text), kept in the cache as ``<kind>-<where's hash>.memo`` beside
+    the ``stamp`` it was computed under, and read back while the stamp is the same; a memo that
+    cannot be read or written is computed again, never an error."""
+    memo = cache_folder() / f"{kind}-{hashlib.sha256(where.encode()).hexdigest()[:16]}.memo"
+    with contextlib.suppress(OSError, ValueError):
+        kept, value = memo.read_text().split("\n")
+        if kept == stamp:
+            return value
+    value = compute()
+    with contextlib.suppress(OSError):
+        write_atomic(memo, f"{stamp}\n{value}")
+    return value
 
 
 @lru_cache(maxsize=4)
 def _compiler_identity(compiler: str) -> str:
-    try:
-        out = subprocess.run([compiler, "--version"], capture_output=True, text=True, timeout=30)
-    except (OSError, subprocess.SubprocessError):
-        return f"{compiler} (not found)"
-    return (out.stdout.splitlines() or [compiler])[0]
+    def version() -> str:
+        import subprocess  # (here: a run whose libraries and memos are all cached starts no process)
+
+        try:
+            out = subprocess.run([compiler, "--version"], capture_output=True, text=True, timeout=30)
+        except (OSError, subprocess.SubprocessError):
+            return f"{compiler} (not found)"
+        return (out.stdout.splitlines() or [compiler])[0]
+
+    found = shutil.which(compiler)
+    if not found:
+        return version()
+    # (remembered while the executable is the same file: running it costs a command 3 ms)
+    return _remembered("compiler", os.path.realpath(found), _stamp(os.stat(found)), version)
 
 
 def compiler_identity() -> str:
@@ -79,6 +128,8 @@ def compiler_identity() -> str:
 
 def write_atomic(path: Path, text: str) -> None:
     """Write a small file of the cache whole or not at all (a temporary file renamed into place)."""
+    import tempfile  # (here: a run that writes nothing to the cache does not import it)
+
     path.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.NamedTemporaryFile("w", dir=path.parent, delete=False, suffix=".tmp") as handle:
         handle.write(text)
@@ -106,6 +157,8 @@ def build(fn: ca.Function, folder: Path, library: Path, log) -> None:
     """Generate C, compile it (interruptible: ``tpsopt.control.checkpoint`` while the compiler
     runs), and rename the library and then its digest into the cache; then :func:`prune` it to
     ``TPSOPT_CACHE_MB``."""
+    import tempfile
+
     started = time.perf_counter()
     folder.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=folder) as tmp:
@@ -128,6 +181,8 @@ def build(fn: ca.Function, folder: Path, library: Path, log) -> None:
 def compile_c(source: Path, built: Path, timeout_s: float = 600.0) -> None:
     """Run the C compiler, acting on an interrupt within a tenth of a second (the compiler is
     ended then)."""
+    import subprocess
+
     command = [run_settings().compiler, *COMPILE_FLAGS, str(source), "-o", str(built)]
     with subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) as process:
         deadline = time.monotonic() + timeout_s
@@ -173,8 +228,6 @@ def prune(folder: Path, budget_bytes: float, now: float | None = None) -> list[P
     folders and job files older than ``LEFTOVER_S``) go too. Returns the libraries removed.
     Safe beside running processes: a digest is removed before its library, so a run that looks
     for a library meanwhile finds it missing (and builds it), never half there."""
-    import shutil
-
     now = time.time() if now is None else now
     files, leftovers = _scan(folder)
     for path, modified, _ in leftovers:

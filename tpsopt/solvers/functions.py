@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import contextlib
 import json
-import subprocess
 import sys
 from functools import lru_cache
 from pathlib import Path
@@ -600,6 +599,8 @@ def compiled_function(fn: ca.Function, log=sys.stderr, recipe: str | None = None
     loaded = _load(fn, library, log, "building it again")
     if loaded is not None:
         return loaded
+    import subprocess  # (here: a run whose functions are all cached does not import it)
+
     try:
         build(fn, folder, library, log)
     except (OSError, subprocess.SubprocessError) as exc:
@@ -733,9 +734,9 @@ class Evaluators:
 
 def start_background() -> None:
     """Start the builder of what this run handed to the background (``cached_or_background``)."""
-    from tpsopt.solvers.background import start
-
-    start()
+    background = sys.modules.get("tpsopt.solvers.background")
+    if background is not None:  # (else nothing was handed over: a run whose functions were all cached)
+        background.start()
 
 
 def is_compiled(fn: ca.Function) -> bool:
