@@ -27,7 +27,7 @@ import itertools
 
 import numpy as np
 
-from tpsopt.solvers.splines import GAUSS_NODES, GAUSS_WEIGHTS, hermite
+from tpsopt.solvers.splines import GAUSS_NODES, GAUSS_WEIGHTS, first_rhs, hermite, interior_rhs, last_rhs
 
 
 def driven_tendon(layout, fds_share: float) -> str:
@@ -124,10 +124,10 @@ class _Knots:
         return np.linalg.solve(a, [2 * slope[0], 3 * (h[0] * slope[1] + h[1] * slope[0]), 2 * slope[1]])
 
     def _rhs(self, y: np.ndarray) -> list:
-        h, slope, d, e = self.h, np.diff(y) / self.h, self.start, self.end
-        return [((h[0] + 2 * d) * h[1] * slope[0] + h[0] ** 2 * slope[1]) / d,
-                *(3 * (h[1:] * slope[:-1] + h[:-1] * slope[1:])).tolist(),
-                (h[-1] ** 2 * slope[-2] + (2 * e + h[-1]) * h[-2] * slope[-1]) / e]
+        h, slope = self.h, np.diff(y) / self.h
+        return [first_rhs(h[0], h[1], self.start, slope[0], slope[1]),
+                *interior_rhs(h[:-1], h[1:], slope[:-1], slope[1:]).tolist(),
+                last_rhs(h[-2], h[-1], self.end, slope[-2], slope[-1])]
 
 
 def not_a_knot_slopes(x: np.ndarray, y: np.ndarray) -> np.ndarray:

@@ -28,7 +28,7 @@ from tpsopt.names import JOINTS
 from tpsopt.settings import current as run_settings
 from tpsopt.solvers.cache import build, cache_folder, damaged, library_path, recipe_path, used, write_atomic
 from tpsopt.solvers.calls import Direct
-from tpsopt.solvers.splines import GAUSS_NODES, GAUSS_WEIGHTS, hermite
+from tpsopt.solvers.splines import GAUSS_NODES, GAUSS_WEIGHTS, first_rhs, hermite, interior_rhs, last_rhs
 
 # Newton iterations unrolled in one loading step. The extrapolated start is second-order accurate;
 # with two iterations 26 of 94 random flexible-pulley designs (tests/random_designs.py, seed 5) had
@@ -502,8 +502,9 @@ def _spline_row() -> ca.Function:
     rows = [ca.if_else(first, 0, ca.if_else(last, e, h_next)),
             ca.if_else(first, h1, ca.if_else(last, h2, 2 * (h_prev + h_next))),
             ca.if_else(last, 0, ca.if_else(first, d, h_prev)),
-            ca.if_else(first, ((h_next + 2 * d) * h1 * s_next + h_next**2 * s1) / d, ca.if_else(
-                last, (h_prev**2 * s2 + (2 * e + h_prev) * h2 * s_prev) / e, 3 * (h_next * s_prev + h_prev * s_next)))]
+            ca.if_else(first, first_rhs(h_next, h1, d, s_next, s1),
+                       ca.if_else(last, last_rhs(h2, h_prev, e, s2, s_prev),
+                                  interior_rhs(h_prev, h_next, s_prev, s_next)))]
     return ca.Function("spline_row", [*ca.vertsplit(xs), *ca.vertsplit(ys), first, last], rows)
 
 

@@ -1,7 +1,8 @@
 """The pieces of a path integral on cubic splines that both its numpy path
 (``tpsopt.solvers.actuation``) and its compiled function (``tpsopt.solvers.functions``) use, so
-that the two are one computation: the 4-point Gauss-Legendre rule and the Hermite cubic of an
-interval. Numbers or CasADi symbols alike (arithmetic only)."""
+that the two are one computation: the right-hand sides of the not-a-knot system in the slopes,
+the 4-point Gauss-Legendre rule and the Hermite cubic of an interval. Numbers, numpy arrays or
+CasADi symbols alike (arithmetic only, in one order: the same doubles on every path)."""
 
 from __future__ import annotations
 
@@ -11,6 +12,25 @@ import numpy as np
 # (degree 3 times degree 2).
 GAUSS_NODES, GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(4)
 GAUSS_NODES, GAUSS_WEIGHTS = (GAUSS_NODES + 1) / 2, GAUSS_WEIGHTS / 2
+
+
+def first_rhs(h_first, h_second, d, s_first, s_second):
+    """The first row's right-hand side of the not-a-knot system in the slopes (de Boor, *A
+    Practical Guide to Splines*, ch. IV): the first two intervals' widths and secants, ``d`` the
+    first three knots' span (its matrix row: 0, ``h_second``, ``d``)."""
+    return ((h_first + 2 * d) * h_second * s_first + h_first ** 2 * s_second) / d
+
+
+def interior_rhs(h_before, h_after, s_before, s_after):
+    """An interior row's right-hand side, from the widths and secants of the intervals before and
+    after its knot (its matrix row: ``h_after``, 2 (``h_before`` + ``h_after``), ``h_before``)."""
+    return 3 * (h_after * s_before + h_before * s_after)
+
+
+def last_rhs(h_before, h_last, e, s_before, s_last):
+    """The last row's right-hand side: the last two intervals' widths and secants, ``e`` the
+    last three knots' span (its matrix row: ``e``, ``h_before``, 0)."""
+    return (h_last ** 2 * s_before + (2 * e + h_last) * h_before * s_last) / e
 
 
 def hermite(left, secant, s_left, s_right, h, t, derivative):
