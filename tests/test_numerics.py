@@ -75,6 +75,17 @@ def test_the_not_a_knot_spline_is_scipys(n, seed):
     assert np.allclose(not_a_knot_slopes(x, y), theirs, rtol=1e-12, atol=1e-12 * np.abs(theirs).max())
 
 
+def test_the_gauss_rule_is_numpys_legendre_rule_on_the_unit_interval():
+    """The table of nodes and weights (``tpsopt.solvers.splines``) is numpy's 4-point
+    Gauss-Legendre rule mapped from [-1, 1] to [0, 1], the same doubles; it integrates x^7 exactly."""
+    from tpsopt.solvers.splines import GAUSS_NODES, GAUSS_WEIGHTS
+
+    nodes, weights = np.polynomial.legendre.leggauss(4)
+    np.testing.assert_array_equal(GAUSS_NODES, (nodes + 1) / 2)
+    np.testing.assert_array_equal(GAUSS_WEIGHTS, weights / 2)
+    assert abs(GAUSS_WEIGHTS @ GAUSS_NODES**7 - 1 / 8) < 1e-15
+
+
 def test_the_path_integral_is_the_one_on_scipys_splines():
     """The work-like integral of f dg over two smooth pieces split at a lock, against the same
     4-point Gauss rule on CubicSplines (1e-12), and exact for cubic data."""

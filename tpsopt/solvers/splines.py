@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import numpy as np
 
-# Gauss-Legendre nodes and weights on [0, 1]: exact for the product of two cubic splines' pieces
-# (degree 3 times degree 2).
-GAUSS_NODES, GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(4)
-GAUSS_NODES, GAUSS_WEIGHTS = (GAUSS_NODES + 1) / 2, GAUSS_WEIGHTS / 2
+# The 4-point Gauss-Legendre nodes and weights on [0, 1]: exact for the product of two cubic
+# splines' pieces (degree 3 times degree 2). Written out as a table gives them, the doubles of
+# ``numpy.polynomial.legendre.leggauss(4)`` mapped from [-1, 1] (tests/test_numerics.py), since
+# importing ``numpy.polynomial`` costs a command 5 ms.
+GAUSS_NODES = np.array([0.06943184420297371, 0.33000947820757187, 0.6699905217924281, 0.9305681557970262])
+GAUSS_WEIGHTS = np.array([0.17392742256872679, 0.3260725774312732, 0.3260725774312732, 0.17392742256872679])
 
 
 def first_rhs(h_first, h_second, d, s_first, s_second):
