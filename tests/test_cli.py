@@ -136,3 +136,18 @@ def test_the_command_sets_one_blas_thread_unless_asked_and_exits_with_the_status
         cli.entry()
     assert exit_.value.code == 3
     assert seen == {"OPENBLAS_NUM_THREADS": given or "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+def test_a_commands_parser_alone_is_the_one_in_the_full_table():
+    """A run builds its own command's parser only (``build_parser(only=...)``); reference: the full
+    parser (``--help``, the docs): each command's options and help are the same text either way."""
+    from tpsopt.cli import COMMANDS, build_parser
+
+    def commands(parser):
+        return parser._subparsers._group_actions[0].choices  # (argparse's table of subcommands)
+
+    full = commands(build_parser())
+    assert set(full) == set(COMMANDS)
+    for name in COMMANDS:
+        alone = commands(build_parser(only=name))
+        assert list(alone) == [name] and alone[name].format_help() == full[name].format_help()

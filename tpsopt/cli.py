@@ -810,15 +810,26 @@ class _Version(argparse.Action):
         parser.exit()
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The command line's parser: every command with its options, or, with ``only``, that command
+    alone (each command's parser costs argparse a dozen message look-ups on disk, ``gettext``:
+    all of them took a run 20-30 ms; a run needs its own)."""
     parser = _Parser(prog="tpsopt", description="Design the flexor tendon-pulley system of a finger.",
                      epilog="Run `python -m tpsopt COMMAND --help` for a command's options. Exit status: 0 success, "
                      "1 solver failure, 2 bad input, 3 no verified optimum, 130/143 interrupted.")
     parser.add_argument("--version", action=_Version, help="show the installed version and exit")
     sub = parser.add_subparsers(dest="command", title="commands", metavar="COMMAND", parser_class=_Parser)
     for name, (setup, _, help_text) in COMMANDS.items():
-        setup(sub.add_parser(name, help=help_text, description=help_text))
+        if only is None or name == only:
+            setup(sub.add_parser(name, help=help_text, description=help_text))
     return parser
+
+
+def _command_of(argv) -> str | None:
+    """The command ``argv`` runs (its first word, where it is one), or None: then every command's
+    parser is built (``--help``, ``--version``, a word that is not a command: argparse says so)."""
+    words = sys.argv[1:] if argv is None else list(argv)
+    return words[0] if words and words[0] in COMMANDS else None
 
 
 class _Parser(argparse.ArgumentParser):
@@ -831,7 +842,7 @@ def main(argv=None) -> int:
     3 no verified optimum, 130/143 interrupted by SIGINT/SIGTERM)."""
     try:
         with interruptible(), settings.run_with(settings.Settings.from_environment()):  # read once, for the run
-            parser = build_parser()
+            parser = build_parser(only=_command_of(argv))
             args = parser.parse_args(argv)
             if args.command is None:  # no command: the command table, as git and pip print it
                 parser.print_help()
