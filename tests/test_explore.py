@@ -256,3 +256,25 @@ def test_bad_input_is_one_line_and_exit_2(args, message, capsys):
     assert main(["explore", *map(str, args), "--no-browser"]) == 2
     err = capsys.readouterr().err
     assert err.startswith(message) and err.count("\n") == 1
+
+
+@pytest.mark.parametrize("cancelled", [True, False])
+def test_a_solve_job_whose_process_is_gone_reports_once_what_ended_it(cancelled):
+    """The reader may find the child gone and its queue empty before ``cancel`` has queued its
+    message (a loaded machine): it reports the cancel itself then (a crash, were it not cancelled),
+    once, and stops; the page then says "solve cancelled" (``test_explore_browser``)."""
+    import queue
+
+    from tpsopt.explore.workers import SolveJob
+
+    class Gone:
+        exitcode = -15
+
+        def is_alive(self):
+            return False
+
+    job = object.__new__(SolveJob)  # (its reader alone: no child started)
+    reports = []
+    job._queue, job.process, job.cancelled, job._report = queue.Queue(), Gone(), cancelled, reports.append
+    job._read()
+    assert reports == ([("cancelled",)] if cancelled else [("failed", "the solve's process ended (exit -15)")])

@@ -132,8 +132,10 @@ class SolveJob:
                 message = self._queue.get(timeout=0.5)
             except Exception:  # nothing yet: stop once the child is gone and its queue drained
                 if not self.process.is_alive() and self._queue.empty():
-                    if not self.cancelled:
-                        self._report(("failed", f"the solve's process ended (exit {self.process.exitcode})"))
+                    # (cancelled: said here too, since this look may come before cancel's message
+                    # is queued; whichever comes first is the one report)
+                    self._report(("cancelled",) if self.cancelled else
+                                 ("failed", f"the solve's process ended (exit {self.process.exitcode})"))
                     return
                 continue
             self._report(message)
