@@ -158,15 +158,16 @@ def test_import_tpsopt_loads_neither_pandas_nor_matplotlib():
 
 def test_cli_simulate_loads_only_what_it_runs():
     """A ``simulate`` of a design file, printed, loads neither pandas nor matplotlib, nor the hand's
-    schema, the requirement catalogue, or (in the virtual machine, nothing to build or write) the
-    background builder, ``subprocess`` and ``tempfile``: each costs a command milliseconds."""
+    schema, the requirement catalogue, ``numpy.polynomial``, or (in the virtual machine, nothing to
+    build or write) the background builder, ``subprocess`` and ``tempfile``: each costs a command
+    milliseconds."""
     design = PROBLEMS / "paper" / "table2" / "row04.yaml"
     code = f"import os, sys; os.environ['TPSOPT_JIT'] = '0'; sys.argv = ['tpsopt', 'simulate', {str(design)!r}]; " \
            "import runpy; runpy.run_module('tpsopt', run_name='__main__')"
     loaded = _imported_modules(code)
     assert "tpsopt.solvers.loading" in loaded
     assert not loaded & {"pandas", "matplotlib", "tpsopt.design.hand", "tpsopt.design.requirements",
-                         "tpsopt.solvers.background", "subprocess", "tempfile"}
+                         "tpsopt.solvers.background", "subprocess", "tempfile", "numpy.polynomial"}
 
 
 def test_one_design_build_per_start_and_per_verification(monkeypatch):
