@@ -31,7 +31,7 @@ from tpsopt.design.domain import Actuator, Design, GraspedObject, Loading
 from tpsopt.design.errors import LIMITS, ConfigError, check_keys, number, numbers, show, under, whole
 from tpsopt.design.errors import choice as _choice
 from tpsopt.design.errors import name as valid_name
-from tpsopt.design.schema import ACTUATOR_KEYS, is_hand, read_actuator, read_design, read_yaml  # noqa: F401 (is_hand: the hand's)
+from tpsopt.design.schema import ACTUATOR_KEYS, is_hand, read_actuator, read_design, read_yaml  # noqa: F401 (is_hand: importable from here too)
 
 ROUTINGS = ("independent", "series", "differential")
 HAND_FILE_KEYS = ("name", "fingers", "actuators", "object", "loading")
