@@ -37,6 +37,17 @@ def test_direct_calls_equal_plain_ones(columns):
     assert got[2].shape == (4, columns)  # the rest as the plain call's matrices
 
 
+def test_a_call_whose_last_argument_has_columns_is_mapped_after_the_first_are_written():
+    """The declared shapes are written into the buffers as they come; a later argument with more
+    columns (one tension per state) sends the call to the map: reference, the plain call."""
+    fn, rng = _function(), np.random.default_rng(1)
+    x, p, t = rng.normal(size=3), rng.normal(size=2), rng.normal(size=(1, 4))
+    direct = Direct(fn)
+    direct(rng.normal(size=3), rng.normal(size=2), 0.3)  # (the buffers hold another call's values)
+    for g, w in zip(direct(x, p, t), _plain(fn, x, p, t), strict=True):
+        np.testing.assert_array_equal(np.asarray(g, dtype=float).reshape(w.shape), w)
+
+
 def test_an_unusual_shape_goes_to_the_plain_call():
     fn = _function()
     wrong = np.ones(4)  # four rows where three are declared: CasADi's own error

@@ -4,8 +4,9 @@ A plain call (``fn(x, p, ...)``) turns every argument into a ``DM`` and every re
 70 microseconds a call on this project's machine even for a function that runs in one; a loading
 makes a dozen such calls and a solve thousands. :class:`Direct` evaluates through the function's
 own buffers (``Function.buffer``: its arguments and results are numpy arrays it reads and writes
-in place), about 3 microseconds with the copies, and gives the same numbers: the same machine code
-or virtual machine runs, on the same doubles.
+in place), 10-35 microseconds with the copies on this machine (a third less where every argument
+has its declared shape: written straight into the buffers), and gives the same numbers: the same
+machine code or virtual machine runs, on the same doubles.
 
 It accepts what the loading passes a function: each argument of its declared shape (a number for
 a scalar, a flat array for a column), or with a whole multiple of its columns, one evaluation per
@@ -36,6 +37,10 @@ class Direct:
     def __call__(self, *args):
         if len(args) != len(self._shapes):
             return self.fn(*args)
+        one = self._maps[1]
+        with one.lock:  # each argument of its declared shape (the loading's calls): written in at once
+            if one.fill(args, self._shapes):
+                return one.collect()
         arrays, count = [], 1
         for value, (rows, cols) in zip(args, self._shapes, strict=True):
             a = np.asarray(value, dtype=float)
@@ -77,10 +82,25 @@ class _Buffers:
         with self.lock:
             return self._evaluate(arrays)
 
+    def fill(self, values, shapes) -> bool:
+        """Write each value into its buffer where every one has its declared shape (a number or a
+        flat array for a column); False, some written, where one has not."""
+        for target, value, (rows, cols), index in zip(self.args, values, shapes, self.arg_index, strict=True):
+            a = np.asarray(value, dtype=float)
+            if cols == 0 or a.shape != (rows, cols) and (a.ndim > 1 or cols != 1 or a.size != rows):
+                return False
+            flat = a.ravel(order="F")
+            target[:] = flat if index is None else flat[index]
+        return True
+
     def _evaluate(self, arrays):
         for target, a, index in zip(self.args, arrays, self.arg_index, strict=True):
             flat = a.ravel(order="F")
             target[:] = flat if index is None else flat[index]
+        return self.collect()
+
+    def collect(self):
+        """Run on what the buffers hold; the results as :class:`Direct` gives them."""
         self.run()
         out = []
         for k, (values, index, shape) in enumerate(zip(self.results, self.result_index, self.result_shapes,
