@@ -11,7 +11,8 @@ machine code or virtual machine runs, on the same doubles.
 It accepts what the loading passes a function: each argument of its declared shape (a number for
 a scalar, a flat array for a column), or with a whole multiple of its columns, one evaluation per
 block of columns (CasADi's own rule for such a call: arguments of the declared shape are shared
-by every evaluation; ``Function.map``, built once per count). Anything else goes to the plain
+by every evaluation; ``Function.map`` with those as its shared inputs, built once per count and
+set of them). Anything else goes to the plain
 call, which explains itself. The buffers are a function's own, so one call at a time uses them
 (a lock: the explorer checks a design on one thread while it evaluates another on a second).
 """
@@ -31,7 +32,7 @@ class Direct:
 
     def __init__(self, fn: ca.Function, numbers: tuple[int, ...] = ()):
         self.fn = fn
-        self._maps: dict[int, _Buffers] = {1: _Buffers(fn, numbers)}
+        self._maps: dict = {1: _Buffers(fn, numbers)}  # 1, then (count, shared inputs) -> a map's
         self._shapes = [(fn.size1_in(i), fn.size2_in(i)) for i in range(fn.n_in())]
 
     def __call__(self, *args):
@@ -53,12 +54,17 @@ class Direct:
                 return self.fn(*args)
             count = max(count, blocks)
             arrays.append(a)
-        if count not in self._maps:
+        if count == 1:
+            return self._maps[1].evaluate(arrays)
+        # the arguments of the declared shape are the map's shared inputs (not copied per evaluation)
+        shared = tuple(i for i, (a, (_, cols)) in enumerate(zip(arrays, self._shapes, strict=True))
+                       if a.shape[1] != cols * count)
+        key = (count, shared)
+        if key not in self._maps:
             if len(self._maps) > 32:  # the counts a run uses are few; never grow without end
                 self._maps = {1: self._maps[1]}
-            self._maps[count] = _Buffers(self.fn.map(count), ())
-        return self._maps[count].evaluate([a if a.shape[1] == cols * count else np.tile(a, (1, count))
-                                           for a, (_, cols) in zip(arrays, self._shapes, strict=True)])
+            self._maps[key] = _Buffers(self.fn.map(f"{self.fn.name()}_map", "serial", count, list(shared), []), ())
+        return self._maps[key].evaluate(arrays)
 
 
 class _Buffers:
