@@ -717,7 +717,7 @@ def _setup_compile(p):
 def _run_compile(args) -> int:
     from tpsopt.design.schema import read_design, read_yaml
     from tpsopt.solvers.cache import cache_bytes
-    from tpsopt.solvers.functions import cache_folder, evaluators
+    from tpsopt.solvers.functions import cache_folder, compile_layout
     from tpsopt.solvers.model_inputs import layout_of
     from tpsopt.studies.sweep import load_sweep
 
@@ -729,8 +729,7 @@ def _run_compile(args) -> int:
         else:
             designs.append(load_design(path))
     for design in designs:
-        fns = evaluators(layout_of(design), compiled=True)
-        fns.loading(design.loading.steps)
+        fns = compile_layout(layout_of(design), design.loading.steps)
         print(f"{design.name}: compiled for its layout ({'ok' if fns.compiled else 'no C compiler'})")
     folder = cache_folder()
     print(f"cache: {folder} ({cache_bytes(folder) / 1e6:.0f} MB; at most {settings.current().cache_mb:g} MB, "

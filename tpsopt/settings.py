@@ -46,6 +46,11 @@ class Settings:
                    compiler=env.get("CC") or "cc", debug=env.get("TPSOPT_DEBUG") == "1")
 
 
+def cores() -> int:
+    """The cores this process may run on (its affinity where the system has one)."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
 def _megabytes(text: str | None) -> float:
     """``TPSOPT_CACHE_MB`` as a number: unset or empty, the default; else a positive number."""
     if not text:

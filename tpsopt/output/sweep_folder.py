@@ -126,13 +126,12 @@ def _compile_first(sweep: Sweep) -> None:
     """Compile what the chunks call (the batch's summary function and the loading's functions) in
     this process, once, before the workers start: they then load it from the disk cache."""
     from tpsopt.design.schema import read_design
-    from tpsopt.solvers.batch import evaluate_rows
-    from tpsopt.solvers.functions import evaluators
-    from tpsopt.solvers.model_inputs import layout_of
+    from tpsopt.solvers.functions import compile_layout
+    from tpsopt.solvers.loading import CONTACT_MM, RESIDUAL_TOLERANCE, plan_loading
 
     design = read_design(sweep.data, name=sweep.name)
-    evaluate_rows([design], at=sweep.tensions_N, compile_code=True)
-    evaluators(layout_of(design), compiled=True).loading(design.loading.steps)  # a design that falls back
+    plan = plan_loading(design, at=sweep.tensions_N)  # (the batch's summary and a design that falls back)
+    compile_layout(plan.run.layout, design.loading.steps, (len(plan.at), RESIDUAL_TOLERANCE, CONTACT_MM))
 
 
 def _worker_setup(parent: int):

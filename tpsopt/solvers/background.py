@@ -122,16 +122,16 @@ def build_job(job: Path) -> None:
     there; the job file removed once read, the markers after, whatever happened."""
     import casadi as ca
 
-    from tpsopt.solvers.cache import build, damaged
+    from tpsopt.solvers.cache import build_all, damaged
 
     entries = json.loads(job.read_text())["functions"]
     job.unlink(missing_ok=True)  # read: a build killed from here on leaves no job behind
     try:
-        with open(os.devnull, "w") as quiet:
-            for entry in entries:
-                library = Path(entry["library"])
-                if damaged(library):
-                    build(ca.Function.deserialize(entry["serialized"]), library.parent, library, quiet)
+        jobs = [(ca.Function.deserialize(entry["serialized"]), Path(entry["library"])) for entry in entries
+                if damaged(Path(entry["library"]))]
+        if jobs:
+            with open(os.devnull, "w") as quiet:
+                build_all(jobs, jobs[0][1].parent, quiet)  # a compiler per core, at this process's low priority
     finally:
         for entry in entries:
             _marker(Path(entry["library"])).unlink(missing_ok=True)

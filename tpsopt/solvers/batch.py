@@ -11,21 +11,15 @@ lock tensions, the exact states at the requested tensions, the outputs) is the v
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 
 from tpsopt.control import checkpoint
 from tpsopt.names import JOINTS
+from tpsopt.settings import cores
 from tpsopt.settings import current as run_settings
 from tpsopt.solvers.actuation import end_values
-from tpsopt.solvers.functions import (
-    builder,
-    evaluators,
-    is_compiled,
-    start_background,
-    summary_function,
-)
+from tpsopt.solvers.functions import evaluators, is_compiled, made_all, start_background, summary_spec
 from tpsopt.solvers.loading import (
     CONTACT_MM,
     RESIDUAL_TOLERANCE,
@@ -98,10 +92,8 @@ def _compiling(compile_code: bool | None) -> bool | None:
 def _evaluate_group(plans, layout, steps, compile_code, fallback=True):
     """One layout's designs: the whole loading and summary of each as one mapped call of
     ``summary_function`` (``_compiling``'s way); a design it cannot settle goes ``simulate``'s way."""
-    fns = evaluators(layout, compile_code)
     m = len(plans[0].at)
-    summary, names = summary_function(layout, steps, m, RESIDUAL_TOLERANCE, CONTACT_MM)
-    summary = builder(compile_code)(summary)
+    (summary, names), = made_all([summary_spec(layout, steps, m, RESIDUAL_TOLERANCE, CONTACT_MM)], compile_code)
     start_background()
     n = len(plans)
     # in the virtual machine (no compiler, TPSOPT_JIT=0, a layout's first batch) on every core:
@@ -122,7 +114,8 @@ def _evaluate_group(plans, layout, steps, compile_code, fallback=True):
         if not fallback:
             rows.append(_row(plan, None, BATCH_ONLY))
             continue
-        plan.run.evaluators = fns  # the rest of this loading calls the same (compiled or not) functions
+        # the rest of this loading calls the same (compiled or not) functions: made only where needed
+        plan.run.evaluators = evaluators(layout, compile_code)
         x_start, r_start = unloaded_state(plan.run, plan.design)
         if r_start > RESIDUAL_TOLERANCE or not math.isfinite(r_start):
             rows.append(_row(plan, None, f"no unloaded equilibrium found (residual {r_start:.1e})"))
@@ -186,11 +179,6 @@ def _map(fn, n: int, threads: int = 1):
             _MAPS.clear()
         _MAPS[key] = (fn, fn.map(n, "thread", threads) if threads > 1 else fn.map(n))
     return _MAPS[key][1]
-
-
-def cores() -> int:
-    """The cores this process may run on."""
-    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
 def _row(plan, result, failure) -> dict:

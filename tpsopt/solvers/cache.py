@@ -17,6 +17,7 @@ from pathlib import Path
 import casadi as ca
 
 from tpsopt.control import checkpoint
+from tpsopt.settings import cores
 from tpsopt.settings import current as run_settings
 
 CACHE_VERSION = "1"  # bump when the generated functions change meaning
@@ -154,52 +155,128 @@ def damaged(library: Path) -> str:
 
 
 def build(fn: ca.Function, folder: Path, library: Path, log) -> None:
-    """Generate C, compile it (interruptible: ``tpsopt.control.checkpoint`` while the compiler
-    runs), and rename the library and then its digest into the cache; then :func:`prune` it to
-    ``TPSOPT_CACHE_MB``."""
+    """:func:`build_all` of one function; its compiler's failure raised
+    (``subprocess.CalledProcessError``, ``OSError``)."""
+    failed = build_all([(fn, library)], folder, log)
+    if failed:
+        raise failed[library]
+
+
+def build_all(jobs, folder: Path, log) -> dict:
+    """Generate C for each ``(fn, library)``, compile them all at once (:func:`compile_all`: a
+    compiler per core, the longest first), and rename each library and then its digest into the
+    cache; then :func:`prune` it to ``TPSOPT_CACHE_MB``. Interruptible as :func:`compile_all` is.
+    Returns ``{library: error}`` of those whose compiler failed (the others are in the cache)."""
     import tempfile
 
     started = time.perf_counter()
     folder.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=folder) as tmp:
-        source = Path(tmp) / f"{fn.name()}.c"
-        generator = ca.CodeGenerator(source.name, {"with_header": False})
-        generator.add(fn)
-        generator.generate(str(Path(tmp)) + os.sep)
-        built = Path(tmp) / library.name
-        compile_c(source, built)
-        stamp = Path(tmp) / "digest"
-        stamp.write_text(digest(built) + "\n")
-        os.replace(built, library)
-        os.replace(stamp, library.with_suffix(".sha256"))
-    prune(folder, run_settings().cache_mb * 1e6)  # the new library is the last used: it stays
+        pairs = []
+        for k, (fn, library) in enumerate(jobs):
+            place = Path(tmp) / str(k)  # (a folder each: CasADi names a function's file by the function)
+            place.mkdir()
+            source = place / f"{fn.name()}.c"
+            generator = ca.CodeGenerator(source.name, {"with_header": False})
+            generator.add(fn)
+            generator.generate(str(place) + os.sep)
+            pairs.append((source, place / library.name))
+
+        def into_place(k: int) -> None:  # as soon as it is built: a run meanwhile finds it
+            built, library = pairs[k][1], jobs[k][1]
+            stamp = built.with_name("digest")
+            stamp.write_text(digest(built) + "\n")
+            os.replace(built, library)
+            os.replace(stamp, library.with_suffix(".sha256"))
+
+        errors = compile_all(pairs, done=into_place)
+        failed = {library: error for (_, library), error in zip(jobs, errors, strict=True) if error is not None}
+    prune(folder, run_settings().cache_mb * 1e6)  # the new libraries are the last used: they stay
     seconds = time.perf_counter() - started
-    if seconds > 1.0:
-        print(f"note: compiled {fn.name()} in {seconds:.1f} s (cached in {folder})", file=log)
+    names = [fn.name() for fn, library in jobs if library not in failed]
+    if seconds > 1.0 and names:
+        print(f"note: compiled {', '.join(names)} in {seconds:.1f} s (cached in {folder})", file=log)
+    return failed
 
 
 def compile_c(source: Path, built: Path, timeout_s: float = 600.0) -> None:
-    """Run the C compiler, acting on an interrupt within a tenth of a second (the compiler is
-    ended then)."""
+    """Run the C compiler on one source (:func:`compile_all`); its failure raised."""
+    error = compile_all([(source, built)], timeout_s)[0]
+    if error is not None:
+        raise error
+
+
+def compile_all(pairs, timeout_s: float = 600.0, workers: int | None = None, done=None) -> list:
+    """Run the C compiler on each ``(source, built)``, up to ``workers`` at once (default: a
+    compiler per core this process may run on; a layout's functions build in about half the time
+    on two), the largest source first (so that the longest compile does not start last); acting on
+    an interrupt within a tenth of a second (every compiler is ended then). Returns each pair's
+    error, None where it was built (``done(k)`` called then, the k-th built): ``subprocess.CalledProcessError``
+    (the compiler failed), ``subprocess.TimeoutExpired`` (past ``timeout_s``, ended), ``OSError``
+    (no compiler)."""
+    workers = workers or cores()
+    waiting = sorted(range(len(pairs)), key=lambda k: -_bytes(pairs[k][0]))
+    errors: list = [None] * len(pairs)
+    running: dict = {}  # pair index -> (compiler process, deadline)
+    try:
+        while waiting or running:
+            while waiting and len(running) < workers:
+                k = waiting.pop(0)
+                try:
+                    running[k] = (_compiler(*pairs[k]), time.monotonic() + timeout_s)
+                except OSError as exc:
+                    errors[k] = exc
+            for k in _ended(running):
+                errors[k] = _outcome(running.pop(k)[0], timeout_s)
+                if errors[k] is None and done is not None:
+                    done(k)
+    finally:
+        for process, _ in running.values():
+            if process.poll() is None:
+                process.kill()
+            process.wait()
+    return errors
+
+
+def _ended(running: dict) -> list:
+    """The compilers (by index) that ended or ran past their deadline, waiting up to a tenth of a
+    second for the oldest (any other that ends meanwhile is seen then too), an interrupt acted on."""
+    import subprocess
+
+    if not running:
+        return []
+    try:
+        next(iter(running.values()))[0].wait(timeout=0.1)
+    except subprocess.TimeoutExpired:
+        checkpoint()
+    now = time.monotonic()
+    return [k for k, (process, deadline) in running.items() if process.poll() is not None or now > deadline]
+
+
+def _compiler(source: Path, built: Path):
+    """The C compiler started on ``source``, to write the library ``built``."""
     import subprocess
 
     command = [run_settings().compiler, *COMPILE_FLAGS, str(source), "-o", str(built)]
-    with subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) as process:
-        deadline = time.monotonic() + timeout_s
-        try:
-            while True:
-                try:
-                    process.wait(timeout=0.1)
-                    break
-                except subprocess.TimeoutExpired:
-                    checkpoint()
-                    if time.monotonic() > deadline:
-                        raise
-        finally:
-            if process.poll() is None:
-                process.kill()
-        if process.returncode:
-            raise subprocess.CalledProcessError(process.returncode, command)
+    return subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def _outcome(process, timeout_s: float):
+    """A compiler that ended, or ran past its time (ended now): its error, or None (built)."""
+    import subprocess
+
+    if process.poll() is None:
+        process.kill()
+        process.wait()
+        return subprocess.TimeoutExpired(process.args, timeout_s)
+    return subprocess.CalledProcessError(process.returncode, process.args) if process.returncode else None
+
+
+def _bytes(path: Path) -> int:
+    try:
+        return os.path.getsize(path)
+    except OSError:  # (the compiler says so)
+        return 0
 
 
 # A build's temporary folder or job file this old is a killed build's leftover (builds take seconds;

@@ -29,7 +29,15 @@ from tpsopt.design.hand import Hand
 from tpsopt.model.contact import PHALANX_COUNT
 from tpsopt.names import JOINTS, PHALANGES
 from tpsopt.settings import current as run_settings
-from tpsopt.solvers.functions import LOCK_TOLERANCE_RAD, builder, contact_function, hand_function, hand_newton_function
+from tpsopt.solvers.functions import (
+    LOCK_TOLERANCE_RAD,
+    cache_always,
+    contact_function,
+    hand_function,
+    hand_newton_function,
+    made_all,
+    start_background,
+)
 from tpsopt.solvers.hand_summary import TOUCH_N, actuator_columns, finger_outputs, summarize_hand
 from tpsopt.solvers.loading import (
     CONTACT_MM,
@@ -96,8 +104,12 @@ class HandRun:
         """The coupled equations and their Newton in one call (by stroke only; by tension the
         fingers are apart), compiled where the disk cache has them."""
         key = (tuple(f.layout for f in self.fingers), self.drives, len(self.actuators), self.hand.control)
-        build = builder(run_settings().jit)
-        return build(hand_function(*key)), build(hand_newton_function(*key))
+        (coupled, _), (newton, _) = made_all([  # (looked up by how they are made: no serialization)
+            ("hand", f"hand {key!r}", lambda: (hand_function(*key), None), cache_always),
+            ("hand_newton", f"hand_newton {key!r}", lambda: (hand_newton_function(*key), None), cache_always)],
+            run_settings().jit)
+        start_background()
+        return coupled, newton
 
     def _drives(self, finger: _Finger) -> tuple:
         by = {b.tendon: (self.actuators.index(a.name), b.tension_factor, b.stroke_weight)
