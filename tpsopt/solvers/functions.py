@@ -562,6 +562,7 @@ def clear_caches() -> None:
                contact_function, hand_function, hand_newton_function, quadrature_function, _evaluators):
         fn.cache_clear()
     _MADE.clear()
+    _LAID_OUT.clear()
 
 
 @lru_cache(maxsize=256)
@@ -782,12 +783,17 @@ def summary_spec(layout: Layout, steps: int, tensions_requested: int, tolerance:
             lambda: summary_function(layout, steps, tensions_requested, tolerance, contact_mm), cache_always)
 
 
+_LAID_OUT: set = set()  # (layout, steps, summary) that compile_layout built this process
+
+
 def compile_layout(layout: Layout, steps: int, summary: tuple | None = None) -> Evaluators:
     """A layout's loading functions for ``steps`` compiled now (and the batch's summary, given the
     rest of its :func:`summary_spec` arguments), in one build: a compiler per core. Its
     :class:`Evaluators` (compiled)."""
-    made_all([*layout_specs(layout), loading_spec(layout, steps),
-              *([summary_spec(layout, steps, *summary)] if summary else [])], True)
+    if (layout, steps, summary) not in _LAID_OUT:  # (a run that loads many designs of a layout asks each time)
+        made_all([*layout_specs(layout), loading_spec(layout, steps),
+                  *([summary_spec(layout, steps, *summary)] if summary else [])], True)
+        _LAID_OUT.add((layout, steps, summary))
     fns = evaluators(layout, compiled=True)
     fns.loading(steps)
     return fns

@@ -23,12 +23,14 @@ from tpsopt.model.geometry import finger_geometry
 from tpsopt.model.statics import unloaded_guess
 from tpsopt.model.tendon import tendon_path
 from tpsopt.names import JOINTS, PHALANGES, bowstringing_column, locked_column, stress_column, theta_column
+from tpsopt.settings import current as run_settings
 from tpsopt.solvers.actuation import actuation_columns, end_values, summary_entries
 from tpsopt.solvers.folds import why_stuck
 from tpsopt.solvers.functions import (
     LOCK_TOLERANCE_RAD,
     Evaluators,
     admissible_function,
+    compile_layout,
     evaluators,
     jacobian_function,
     residual_function,
@@ -346,6 +348,8 @@ def _started(design: Design, tension_N, at):
     unloaded equilibrium; ConfigError where the design's object cuts into the finger at rest."""
     checkpoint()
     plan = plan_loading(design, tension_N, at)
+    if run_settings().jit:  # (TPSOPT_JIT=1: the loading's functions built before the run, in one build)
+        compile_layout(plan.run.layout, len(plan.tensions))
     overlap = object_overlap(plan.run.layout, design)
     if overlap:  # bad input, not a failure of the loading
         raise ConfigError("object", overlap)
