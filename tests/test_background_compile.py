@@ -22,7 +22,8 @@ import pytest
 from tests.conftest import PROBLEMS, ROOT
 from tpsopt.solvers.background import _alive
 
-ROW4 = PROBLEMS / "paper" / "table2" / "row04.yaml"
+# C-C-C: a layout whose functions compile in a few seconds (a flexible pulley's, three times as long)
+ROW10 = PROBLEMS / "paper" / "table2" / "row10.yaml"
 WAIT_S = 900.0  # a generous bound on a loaded machine; the waits end as soon as the files are there
 
 pytestmark = pytest.mark.slow
@@ -60,7 +61,7 @@ def _env(cache: Path, jit: str | None = None, **extra) -> dict:
 
 
 def _probe(cache: Path, jit: str | None = None, code: str = PROBE, **extra) -> tuple[dict, str]:
-    out = subprocess.run([sys.executable, "-c", code, str(ROW4)], env=_env(cache, jit, **extra), cwd=ROOT,
+    out = subprocess.run([sys.executable, "-c", code, str(ROW10)], env=_env(cache, jit, **extra), cwd=ROOT,
                          capture_output=True, text=True, check=True)
     return json.loads(out.stdout), out.stderr
 
@@ -197,7 +198,7 @@ print(json.dumps({"angles": [r["theta_MCP_deg"] + r["theta_PIP_deg"] for r in ro
 
 
 def _batch(cache: Path, how: str) -> dict:
-    out = subprocess.run([sys.executable, "-c", BATCH_PROBE, str(ROW4), how], env=_env(cache), cwd=ROOT,
+    out = subprocess.run([sys.executable, "-c", BATCH_PROBE, str(ROW10), how], env=_env(cache), cwd=ROOT,
                          capture_output=True, text=True, check=True)
     return json.loads(out.stdout)
 
