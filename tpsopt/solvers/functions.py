@@ -614,15 +614,13 @@ def compiled_functions(items, log=None) -> list[ca.Function]:
             missing.append((len(out) - 1, fn, library))
     if not missing:
         return out
-    import subprocess  # (here: a run whose functions are all cached does not import it)
-
     try:
         failed = build_all([(fn, library) for _, fn, library in missing], cache_folder(), log)
     except OSError as exc:  # (the cache cannot be written: nothing built)
         failed = {library: exc for _, _, library in missing}
     for k, fn, library in missing:
-        error = failed.get(library)
-        if isinstance(error, (OSError, subprocess.SubprocessError)):
+        error = failed.get(library)  # (the compiler failed, ran too long or is missing; or no cache)
+        if error is not None:
             print(f"note: cannot compile {fn.name()} ({type(error).__name__}); evaluating it in CasADi's "
                   "virtual machine", file=log)
         out[k] = fn if error is not None else _load(fn, library, log, "") or fn
