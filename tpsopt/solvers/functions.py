@@ -184,15 +184,13 @@ def lock_function(layout: Layout, iterations: int = 10) -> ca.Function:
         rows.append(which[j] * st.contact_moment_Nmm[j] / k + (1 - which[j]) * base[j])
     rows += [base[i] for i in range(3, layout.state_size)]
     rows.append(ca.dot(which, s.x[:3] - limits))
-    r = ca.vertcat(*rows)
-    f = ca.Function("lock_residual", [z, s.p, s.share, s.locked, which], [r])
-    jac = ca.Function("lock_jacobian", [z, s.p, s.share, s.locked, which], [ca.jacobian(r, z)])
-    z0 = ca.SX.sym("z0", z.shape[0])
-    zk = z0
-    for _ in range(iterations):
-        zk = zk - ca.solve(jac(zk, s.p, s.share, s.locked, which), f(zk, s.p, s.share, s.locked, which))
-    rnorm = ca.if_else(admissible(layout, zk), ca.norm_inf(f(zk, s.p, s.share, s.locked, which)), ca.inf)
-    return ca.Function("lock", [z0, s.p, s.share, s.locked, which], [zk, rnorm])
+    args, r = [s.p, s.share, s.locked, which], ca.vertcat(*rows)
+    f = ca.Function("lock_residual", [z, *args], [r])
+    step = _newton_step("lock", f, ca.jacobian(r, z), z, args)
+    zk = ca.SX.sym("z", z.shape[0])
+    norm = ca.Function("lock_norm", [zk, *args], [ca.if_else(admissible(layout, zk), ca.norm_inf(f(zk, *args)),
+                                                               ca.inf)])
+    return _iterated("lock", step, norm, iterations)
 
 
 @lru_cache(maxsize=256)
@@ -211,20 +209,39 @@ def level_function(layout: Layout, iterations: int = 8) -> ca.Function:
                             iterations)
 
 
-def _bordered_newton(name: str, layout: Layout, z, r, args, iterations: int) -> ca.Function:
+def _bordered_newton(name: str, layout: Layout, z, r, args, iterations: int, looped: bool = True) -> ca.Function:
     """(z0, *args) -> (z, |r|): ``iterations`` Newton steps on the rows ``r`` in the unknowns ``z``
     (a state and its tension); the residual's inf-norm infinite for a state that is not
-    :func:`admissible` or where a step was not finite."""
+    :func:`admissible` or where a step was not finite. ``looped``: as :func:`_iterated`."""
     f = ca.Function(f"{name}_residual", [z, *args], [r])
-    jac = ca.Function(f"{name}_jacobian", [z, *args], [ca.jacobian(r, z)])
-    z0 = ca.SX.sym("z0", z.shape[0])
-    zk = z0
-    for _ in range(iterations):
-        zk = zk - ca.solve(jac(zk, *args), f(zk, *args))
+    step = _newton_step(name, f, ca.jacobian(r, z), z, args)
+    zk = ca.SX.sym("z", z.shape[0])
     rk = f(zk, *args)
     finite = ca.sum1(ca.fabs(rk) < ca.inf) == rk.shape[0]
     rnorm = ca.if_else(ca.logic_and(admissible(layout, zk), finite), ca.norm_inf(rk), ca.inf)
-    return ca.Function(name, [z0, *args], [zk, rnorm])
+    return _iterated(name, step, ca.Function(f"{name}_norm", [zk, *args], [rnorm]), iterations, looped)
+
+
+def _newton_step(name: str, f: ca.Function, jacobian, z, args) -> ca.Function:
+    """One Newton step on the rows ``f(z, *args)``, whose Jacobian in ``z`` is ``jacobian``:
+    (z, *args) -> z - J(z)^-1 f(z)."""
+    jac = ca.Function(f"{name}_jacobian", [z, *args], [jacobian])
+    zk = ca.SX.sym("z", z.shape[0])
+    return ca.Function(f"{name}_step", [zk, *args], [zk - ca.solve(jac(zk, *args), f(zk, *args))])
+
+
+def _iterated(name: str, step: ca.Function, norm: ca.Function, iterations: int, looped: bool = True) -> ca.Function:
+    """(z0, *args) -> (z, |r|): ``step`` applied ``iterations`` times, then ``norm`` of the last
+    iterate. ``looped``: as calls of the two (an MX function), the operations of the steps written
+    out one after another, in the same order, in a tenth of the C (Table 2 row 3's lock function:
+    1.1 against 9.3 s to compile; a call as fast); else written out (an SX function, for a step of a
+    loading that other SX functions call)."""
+    sym = ca.MX if looped else ca.SX
+    inputs = [sym.sym(f"{name}_{k}", step.sparsity_in(k)) for k in range(step.n_in())]
+    z = inputs[0]
+    for _ in range(iterations):
+        z = step(z, *inputs[1:])
+    return ca.Function(name, inputs, [z, norm(z, *inputs[1:])])
 
 
 @lru_cache(maxsize=256)
@@ -245,7 +262,7 @@ def stroke_function(layout: Layout, driven: str, iterations: int = 8) -> ca.Func
     r = ca.vertcat(*residual(layout, s.params, s.state, s.tension, s.share, s.locked),
                    length0 - length + compliance * s.tension - stroke)
     return _bordered_newton("stroke", layout, z, r, [s.p, s.share, s.locked, length0, compliance, stroke],
-                            iterations)
+                            iterations, looped=False)  # (its steps inside a stroke loading's SX step)
 
 
 @lru_cache(maxsize=64)
