@@ -104,7 +104,7 @@ def test_an_interrupt_while_the_compiler_runs_stops_it(tmp_path, monkeypatch):
     monkeypatch.setattr(control, "_pending", [signal.SIGINT])
     started = time.monotonic()
     with pytest.raises(control.Interrupted):
-        cache.compile_c(tmp_path / "a.c", tmp_path / "a.so")
+        cache.compile_all([(tmp_path / "a.c", tmp_path / "a.so")])
     assert time.monotonic() - started < 60  # not the compiler's 600 s: it was ended
 
 

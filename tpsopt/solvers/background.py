@@ -7,7 +7,7 @@ under a temporary name then renamed; a marker beside each library (``.building``
 builder's process id and its job) keeps two runs from building it at once, and a marker whose
 process is gone (killed, crashed) is taken over, the job removed with it (a builder killed before it
 read its job leaves it behind). Libraries are renamed into place whole with their digest after
-(``tpsopt.solvers.cache.build``), so a build killed at any point leaves no half-written
+(``tpsopt.solvers.cache.build_all``), so a build killed at any point leaves no half-written
 library where a run would load it.
 """
 

@@ -154,14 +154,6 @@ def damaged(library: Path) -> str:
     return "" if expected == digest(library) else "damaged (its digest differs)"
 
 
-def build(fn: ca.Function, folder: Path, library: Path, log) -> None:
-    """:func:`build_all` of one function; its compiler's failure raised
-    (``subprocess.CalledProcessError``, ``OSError``)."""
-    failed = build_all([(fn, library)], folder, log)
-    if failed:
-        raise failed[library]
-
-
 def build_all(jobs, folder: Path, log) -> dict:
     """Generate C for each ``(fn, library)``, compile them all at once (:func:`compile_all`: a
     compiler per core, the longest first), and rename each library and then its digest into the
@@ -197,13 +189,6 @@ def build_all(jobs, folder: Path, log) -> dict:
     if seconds > 1.0 and names:
         print(f"note: compiled {', '.join(names)} in {seconds:.1f} s (cached in {folder})", file=log)
     return failed
-
-
-def compile_c(source: Path, built: Path, timeout_s: float = 600.0) -> None:
-    """Run the C compiler on one source (:func:`compile_all`); its failure raised."""
-    error = compile_all([(source, built)], timeout_s)[0]
-    if error is not None:
-        raise error
 
 
 def compile_all(pairs, timeout_s: float = 600.0, workers: int | None = None, done=None) -> list:
