@@ -104,12 +104,12 @@ def _evaluate_group(plans, layout, steps, compile_code, fallback=True):
         np.column_stack([plan.run.p for plan in plans]), np.array([[plan.run.share for plan in plans]]),
         np.hstack([plan.tensions[None, :] for plan in plans]), np.hstack([np.array([plan.at]) for plan in plans]),
         np.array([[plan.target for plan in plans]])))
-    rows = []
+    rows, made = [], _Rows(layout, names)
+    settled = (ok[0] > 0) & np.isfinite(outputs).all(axis=0) & np.isfinite(rof).all(axis=0)  # (all at once)
     for i, plan in enumerate(plans):
         checkpoint()
-        if ok[0, i] and np.isfinite(outputs[:, i]).all() and np.isfinite(rof[:, i]).all():
-            rows.append(_summary_row(plan, rof[:, i], locks[:, i], dict(zip(names, outputs[:, i], strict=True)),
-                                     dict(zip(names, start[:, i], strict=True))))
+        if settled[i]:
+            rows.append(made.row(plan, rof[:, i], locks[:, i], outputs[:, i], start[:, i]))
             continue
         if not fallback:
             rows.append(_row(plan, None, BATCH_ONLY))
@@ -129,36 +129,56 @@ def _evaluate_group(plans, layout, steps, compile_code, fallback=True):
 BATCH_EXTRAS = ("release_extends_N", "grasp_force_N", "fingertip_force_N")
 
 
-def _summary_row(plan, rof, locks, y, y0) -> dict:
-    """A table row from ``summary_function``'s numbers (``y`` at the target, ``y0`` unloaded), as
-    :func:`_row` makes it from a summary."""
-    layout = plan.run.layout
-    row = {"name": plan.design.name, "converged": True, "failure": None}
-    row.update({f"rof_{tension_key(t)}_deg": float(v) for t, v in zip(plan.at, rof, strict=True)})
-    row.update({f"lock_{j}_N": float(v) for j, v in zip(JOINTS, locks, strict=True)})
-    row.update({f"theta_{j}_deg": float(y[f"theta_{j}_deg"]) for j in JOINTS})
-    bw = {j: float(y[f"bowstringing_{j}_mm"]) for j in JOINTS if f"bowstringing_{j}_mm" in y}
-    row.update({f"bowstringing_{j}_mm": v for j, v in bw.items()})
-    joint = max(bw, key=bw.get)
-    row.update(bowstringing_mm=bw[joint], bowstringing_joint=joint)
-    stress = {p.name: float(y[f"stress_{p.name}_MPa"]) for p in layout.pulleys}
-    row.update({f"stress_{name}_MPa": v for name, v in stress.items()})
-    worst = max(stress, key=stress.get) if stress else None
-    row.update(pulley_stress_MPa=stress[worst] if stress else 0.0, pulley_stress_at=worst)
-    row.update({k: float(y[k]) for k in BATCH_EXTRAS if k in y})
-    row.update(_actuator_columns(plan, y0, y))
-    return row
+class _Rows:
+    """A layout's table rows from ``summary_function``'s numbers, as :func:`_row` makes them from a
+    summary: the columns' names and the outputs' indices found once per layout, not per design (a
+    sweep makes a row per design)."""
+
+    def __init__(self, layout, names):
+        index = {n: k for k, n in enumerate(names)}
+        self.layout, self.rof = layout, {}  # (the requested tensions' keys: a design's target is among them)
+        self.locks = [f"lock_{j}_N" for j in JOINTS]
+        self.theta = [(f"theta_{j}_deg", index[f"theta_{j}_deg"]) for j in JOINTS]
+        self.bw = [(j, f"bowstringing_{j}_mm", index[f"bowstringing_{j}_mm"]) for j in JOINTS
+                   if f"bowstringing_{j}_mm" in index]
+        self.stress = [(p.name, f"stress_{p.name}_MPa", index[f"stress_{p.name}_MPa"]) for p in layout.pulleys]
+        self.extras = [(k, index[k]) for k in BATCH_EXTRAS if k in index]
+        # what the actuator's columns read of the unloaded and the final state (``end_values``)
+        ends = ["spring_energy_Nmm", *[f"{kind}_{t.name}_{u}" for t in layout.tendons
+                                       for kind, u in (("tension", "N"), ("path_length", "mm"))]]
+        self.ends = [(n, index[n]) for n in ends]
+        self.extensor = index.get("extensor_tension_N")
+
+    def row(self, plan, rof, locks, y, y0) -> dict:
+        """One design's row (``y`` its outputs at the target, ``y0`` at the unloaded state)."""
+        values = y.tolist()  # (Python floats in one call: the same numbers as float() of each)
+        row = {"name": plan.design.name, "converged": True, "failure": None}
+        at = tuple(plan.at)
+        if at not in self.rof:
+            self.rof[at] = [f"rof_{tension_key(t)}_deg" for t in at]
+        row.update(zip(self.rof[at], rof.tolist(), strict=True))
+        row.update(zip(self.locks, locks.tolist(), strict=True))
+        row.update((key, values[k]) for key, k in self.theta)
+        _with_worst(row, self.bw, values, "bowstringing_mm", "bowstringing_joint")
+        _with_worst(row, self.stress, values, "pulley_stress_MPa", "pulley_stress_at")
+        row.update((key, values[k]) for key, k in self.extras)
+        start = y0.tolist()
+        ends = end_values(self.layout, plan.design.compliance_mm_per_N, plan.design.loading.fds_share,
+                          {n: start[k] for n, k in self.ends}, {n: values[k] for n, k in self.ends})
+        row.update((k, float(ends[k])) for k in ACTUATOR_COLUMNS if k in ends)
+        if self.extensor is not None:  # the extensor's least and greatest tension: its unloaded and final
+            tensions = [start[self.extensor], values[self.extensor]]
+            row.update(extensor_least_tension_N=min(tensions), extensor_greatest_tension_N=max(tensions))
+        return row
 
 
-def _actuator_columns(plan, y0, y) -> dict:
-    """Stroke, work (without friction) and the extensor's least and greatest tension of a batch row,
-    from the unloaded and the final state (the loading's extremes are over every state)."""
-    ends = end_values(plan.run.layout, plan.design.compliance_mm_per_N, plan.design.loading.fds_share, y0, y)
-    out = {k: float(ends[k]) for k in ACTUATOR_COLUMNS if k in ends}
-    if "extensor_tension_N" in y:
-        tensions = [float(y0["extensor_tension_N"]), float(y["extensor_tension_N"])]
-        out.update(extensor_least_tension_N=min(tensions), extensor_greatest_tension_N=max(tensions))
-    return out
+def _with_worst(row: dict, items, values: list, total: str, where: str) -> None:
+    """Each of ``items`` ((name, column, index) of ``values``) into ``row``, then the greatest under
+    ``total`` and its name under ``where`` (the first of equals; 0 and None where there are none)."""
+    found = {name: values[k] for name, _, k in items}
+    row.update((key, values[k]) for _, key, k in items)
+    worst = max(found, key=found.get) if found else None
+    row[total], row[where] = found[worst] if found else 0.0, worst
 
 
 # The actuator's columns of a row (``tpsopt.solvers.actuation``): the work without friction only

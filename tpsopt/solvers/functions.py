@@ -748,7 +748,8 @@ _MADE: dict = {}
 class Evaluators:
     """The functions a loading calls for one layout, in CasADi's virtual machine or compiled to
     machine code (``compiled_function``, cached on disk): ``newton``, ``lock``, ``level``, ``outputs`` (with
-    ``output_names``), ``gaps`` (with ``gap_joints``), ``guess`` (the unloaded state's) and ``loading(steps)``."""
+    ``output_names``), ``gaps`` (with ``gap_joints``), ``guess`` (the unloaded state's), ``loading(steps)``
+    and ``run`` (all of a single loading in one call)."""
 
     def __init__(self, layout: Layout, compiled: bool | None):
         (newton, _), (lock, _), (level, _), (outputs, names), (gaps, joints), (guess, _) = \
@@ -758,7 +759,7 @@ class Evaluators:
         self.outputs, self.gaps, self.guess = map(Direct, (outputs, gaps, guess))
         self.output_names, self.gap_joints = tuple(names), tuple(joints)
         self._compiled = compiled
-        self._loading = {}
+        self._loading, self._runs = {}, {}
         self.layout = layout
         # whether every function runs as machine code (False: some in the virtual machine, for
         # want of a compiler or, by default, while the background build of a new layout runs)
@@ -771,6 +772,16 @@ class Evaluators:
             self._loading[steps] = Direct(fn)
             start_background()
         return self._loading[steps]
+
+    def run(self, steps: int, tensions_requested: int, tolerance: float, contact_mm: float) -> Direct:
+        """A single design's whole loading as one call (:func:`run_function`) of these functions, for
+        ``steps`` and that many requested tensions; made once (a few milliseconds), nothing compiled."""
+        key = (steps, tensions_requested, tolerance, contact_mm)
+        if key not in self._runs:
+            functions = (self.guess.fn, self.newton.fn, self.loading(steps).fn, self.lock.fn)
+            self._runs[key] = Direct(run_function(functions, self.outputs.fn, self.layout, self.gap_joints, steps,
+                                                  tensions_requested, tolerance, contact_mm), numbers=(0,))
+        return self._runs[key]
 
 
 def layout_specs(layout: Layout) -> list[tuple]:
@@ -838,6 +849,101 @@ def _evaluators(layout: Layout, compiled: bool | None) -> Evaluators:
     return Evaluators(layout, compiled)
 
 
+def _loading_inputs(layout: Layout, steps: int, tensions_requested: int):
+    """MX symbols of a design's loading: parameters, FDS share, step tensions (1 x steps, N) and the
+    requested tensions (1 x m, N)."""
+    return (ca.MX.sym("p", len(layout.parameter_names())), ca.MX.sym("fds_share"),
+            ca.MX.sym("tensions_N", 1, steps), ca.MX.sym("requested_N", 1, tensions_requested))
+
+
+def loading_graph(functions, layout: Layout, gap_joints, p, share, tensions, requested, tolerance: float,
+                  contact_mm: float) -> dict:
+    """A design's loading on MX symbols, by the rules of ``tpsopt.solvers.loading.simulate`` where
+    each step locks at most one joint: the unloaded state (``x0``), the steps (``states``,
+    ``locked``; ``first``: 1 where a joint locks), per joint its lock event (found, tension N,
+    state, locks after; found only where it locks within a step and the lock solve converges
+    inside it), per requested tension its exact state (state, residual, the locks of the recorded
+    state it starts from: of highest tension at most it, a lock event before a step of equal
+    tension), and ``ok``: 0 where the design needs what only ``simulate``'s step-by-step path
+    does (an unloaded state or a step Newton leaves above ``tolerance``, a NaN included; pulleys
+    that meet across an unlocked joint, their gap at most ``contact_mm``; two joints locking in one
+    step; an exact state plain Newton does not find). ``functions``: the guess, Newton, design
+    loading and lock functions (``guess_function``, ``newton_function``, ``design_loading_function``,
+    ``lock_function``), symbolic or compiled; ``gap_joints``: the joints of the gaps' rows."""
+    guess, newton, loading, lock = functions
+    zeros3 = ca.DM.zeros(3)
+    x0, r0 = newton(guess(p), p, 0, share, zeros3)
+    S, residuals, L, gaps = loading(x0, tensions, p, share)
+    S_prev = ca.horzcat(x0, S[:, :-1])
+    L_prev = ca.horzcat(zeros3, L[:, :-1])
+    T_prev = ca.horzcat(ca.DM(0), tensions[:, :-1])
+    first = L - L_prev  # 1 in the step where a joint locks
+    # (counts of comparisons, not their maximum: fmax passes over a NaN)
+    ok = ca.logic_and(r0 <= tolerance, ca.sum2(residuals <= tolerance) == residuals.shape[1])
+    for row, j in enumerate(gap_joints):
+        ok = ca.logic_and(ok, ca.mmax(ca.if_else(L[j, :] < 0.5, contact_mm - gaps[row, :], -1)) < 0)
+    ok = ca.logic_and(ok, ca.mmax(ca.sum1(first)) <= 1)  # one joint per step
+    limits = ca.vertcat(*[p[layout.parameter_names().index(f"limit_{j}_deg")] * RAD_PER_DEG for j in JOINTS])
+    events = []  # per joint: (found, tension, state, locks after)
+    for j in range(3):
+        e = first[j, :].T
+        x_start, t_start, t_now = ca.mtimes(S_prev, e), ca.mtimes(T_prev, e), ca.mtimes(tensions, e)
+        before = ca.mtimes(L_prev, e)
+        guess_t = ca.if_else(limits[j] - x_start[j] > 0, t_start + (t_now - t_start) * 0.5, t_start)
+        z, r = lock(ca.vertcat(x_start, guess_t), p, share, before, ca.DM(np.eye(3)[j]))
+        found = ca.logic_and(ca.logic_and(ca.sum1(e) > 0.5, r <= tolerance),
+                             ca.logic_and(t_start - 1e-9 <= z[-1], z[-1] <= t_now + 1e-9))
+        events.append((found, z[-1], z[:-1], before + ca.DM(np.eye(3)[j])))
+    exact = []
+    for m in range(requested.shape[1]):
+        t = requested[m]
+        mask = tensions <= t + 1e-12
+        last = mask - ca.horzcat(mask[:, 1:], ca.DM(0))
+        has_step = ca.sum2(last) > 0.5
+        # the recorded state of highest tension up to t, a non-step before a step of equal tension
+        best_t, best_x, best_lock, best_step = ca.MX(0), x0, ca.MX(zeros3), ca.MX(0)
+        candidates = [(has_step, ca.mtimes(tensions, last.T), ca.mtimes(S, last.T), ca.mtimes(L, last.T), 1)]
+        candidates += [(ca.logic_and(f, te <= t + 1e-12), te, xe, le, 0) for f, te, xe, le in events]
+        for exists, tc, xc, lc, is_step in candidates:
+            better = ca.logic_and(exists, ca.logic_or(tc > best_t, ca.logic_and(tc == best_t,
+                                                                                 (1 - is_step) > (1 - best_step))))
+            best_t, best_x = ca.if_else(better, tc, best_t), ca.if_else(better, xc, best_x)
+            best_lock, best_step = ca.if_else(better, lc, best_lock), ca.if_else(better, is_step, best_step)
+        x_t, r_t = newton(best_x, p, t, share, best_lock)
+        ok = ca.logic_and(ok, r_t <= tolerance)
+        exact.append((x_t, r_t, best_lock))
+    return {"x0": x0, "states": S, "locked": L, "first": first, "events": events, "exact": exact, "ok": ok}
+
+
+RUN_OUTPUTS = ("ok", "lock_step", "state_tensions_N", "states", "locked", "outputs")
+
+
+def run_function(functions, outputs: ca.Function, layout: Layout, gap_joints, steps: int, tensions_requested: int,
+                 tolerance: float, contact_mm: float) -> ca.Function:
+    """A single design's whole loading as one call (``tpsopt.solvers.loading.simulate``), made of
+    the layout's functions as they are (compiled or not: an MX function calling them, nothing new
+    to compile): :func:`loading_graph`, and every state it solved with its tension (N), locks and
+    ``outputs``, in the order x0, the steps, the three lock events (meaningful where found), the
+    exact states (with the locks they started from).
+
+    (p, fds_share, tensions[1 x steps], requested[1 x m]) -> ``RUN_OUTPUTS``: ``ok`` (as
+    :func:`loading_graph`'s), the step in which each joint's lock event was found (1 x 3, -1: none),
+    then tensions, states, locks and outputs of all 1 + steps + 3 + m states.
+    """
+    p, share, tensions, requested = _loading_inputs(layout, steps, tensions_requested)
+    g = loading_graph(functions, layout, gap_joints, p, share, tensions, requested, tolerance, contact_mm)
+    events, exact = g["events"], g["exact"]
+    x = ca.horzcat(g["x0"], g["states"], *[x for _, _, x, _ in events], *[x for x, _, _ in exact])
+    t = ca.horzcat(ca.DM(0), tensions, *[t for _, t, _, _ in events], requested)
+    locked = ca.horzcat(ca.DM.zeros(3), g["locked"], *[lk for _, _, _, lk in events], *[lk for _, _, lk in exact])
+    numbers = ca.DM(np.arange(steps)).T
+    step = ca.horzcat(*[ca.if_else(found, ca.mtimes(numbers, g["first"][j, :].T), -1)
+                        for j, (found, _, _, _) in enumerate(events)])
+    return ca.Function("run", [p, share, tensions, requested],
+                       [g["ok"], step, t, x, locked, outputs.map(x.shape[1])(x, p, t, share)],
+                       ["p", "fds_share", "tensions_N", "requested_N"], list(RUN_OUTPUTS))
+
+
 @lru_cache(maxsize=64)
 def summary_function(layout: Layout, steps: int, tensions_requested: int, tolerance: float, contact_mm: float):
     """A design's whole loading and its summary as one function, for batches (mapped over the
@@ -852,58 +958,21 @@ def summary_function(layout: Layout, steps: int, tensions_requested: int, tolera
     ``ok`` is 0 where the design needs what only ``simulate`` does (a step to re-solve, pulleys
     that meet, two joints locking in one step, an exact state plain Newton does not find).
     """
-    p = ca.MX.sym("p", len(layout.parameter_names()))
-    share = ca.MX.sym("fds_share")
-    tensions = ca.MX.sym("tensions_N", 1, steps)
-    requested = ca.MX.sym("requested_N", 1, tensions_requested)
+    p, share, tensions, requested = _loading_inputs(layout, steps, tensions_requested)
     target = ca.MX.sym("target_N")
-    zeros3 = ca.DM.zeros(3)
-    x0, r0 = newton_function(layout)(guess_function(layout)(p), p, 0, share, zeros3)
-    S, residuals, L, gaps = design_loading_function(layout, steps)(x0, tensions, p, share)
-    ok = ca.logic_and(r0 <= tolerance, ca.mmax(residuals) <= tolerance)
-    _, gap_joints = gap_function(layout)
-    for row, j in enumerate(gap_joints):
-        ok = ca.logic_and(ok, ca.mmax(ca.if_else(L[j, :] < 0.5, contact_mm - gaps[row, :], -1)) < 0)
-    S_prev = ca.horzcat(x0, S[:, :-1])
-    L_prev = ca.horzcat(zeros3, L[:, :-1])
-    T_prev = ca.horzcat(ca.DM(0), tensions[:, :-1])
-    first = L - L_prev  # 1 in the step where a joint locks
-    ok = ca.logic_and(ok, ca.mmax(ca.sum1(first)) <= 1)  # one joint per step
-    limits = ca.vertcat(*[p[layout.parameter_names().index(f"limit_{j}_deg")] * RAD_PER_DEG for j in JOINTS])
-    events = []  # per joint: (found, tension, state, locks after)
-    for j in range(3):
-        e = first[j, :].T
-        x_start, t_start, t_now = ca.mtimes(S_prev, e), ca.mtimes(T_prev, e), ca.mtimes(tensions, e)
-        before = ca.mtimes(L_prev, e)
-        guess = ca.if_else(limits[j] - x_start[j] > 0, t_start + (t_now - t_start) * 0.5, t_start)
-        z, r = lock_function(layout)(ca.vertcat(x_start, guess), p, share, before, ca.DM(np.eye(3)[j]))
-        found = ca.logic_and(ca.logic_and(ca.sum1(e) > 0.5, r <= tolerance),
-                             ca.logic_and(t_start - 1e-9 <= z[-1], z[-1] <= t_now + 1e-9))
-        events.append((found, z[-1], z[:-1], before + ca.DM(np.eye(3)[j])))
-    locks = ca.vertcat(*[ca.if_else(ca.logic_and(f, t <= target + 1e-9), t, np.nan) for f, t, _, _ in events])
+    g = loading_graph((guess_function(layout), newton_function(layout), design_loading_function(layout, steps),
+                       lock_function(layout)), layout, gap_function(layout)[1], p, share, tensions, requested,
+                      tolerance, contact_mm)
+    locks = ca.vertcat(*[ca.if_else(ca.logic_and(f, t <= target + 1e-9), t, np.nan) for f, t, _, _ in g["events"]])
     outputs, names = outputs_function(layout)
     rofs, final = [], None
-    for m in range(tensions_requested):
+    for m, (x_t, _, _) in enumerate(g["exact"]):
         t = requested[m]
-        mask = tensions <= t + 1e-12
-        last = mask - ca.horzcat(mask[:, 1:], ca.DM(0))
-        has_step = ca.sum2(last) > 0.5
-        # the recorded state of highest tension up to t, a non-step before a step of equal tension
-        best_t, best_x, best_lock, best_step = ca.MX(0), x0, ca.MX(zeros3), ca.MX(0)
-        candidates = [(has_step, ca.mtimes(tensions, last.T), ca.mtimes(S, last.T), ca.mtimes(L, last.T), 1)]
-        candidates += [(ca.logic_and(f, te <= t + 1e-12), te, xe, le, 0) for f, te, xe, le in events]
-        for exists, tc, xc, lc, is_step in candidates:
-            better = ca.logic_and(exists, ca.logic_or(tc > best_t, ca.logic_and(tc == best_t,
-                                                                                 (1 - is_step) > (1 - best_step))))
-            best_t, best_x = ca.if_else(better, tc, best_t), ca.if_else(better, xc, best_x)
-            best_lock, best_step = ca.if_else(better, lc, best_lock), ca.if_else(better, is_step, best_step)
-        x_t, r_t = newton_function(layout)(best_x, p, t, share, best_lock)
-        ok = ca.logic_and(ok, r_t <= tolerance)
         y = outputs(x_t, p, t, share)
         rofs.append(y[names.index("rof_deg")])
         final = ca.if_else(t == target, y, final) if final is not None else y
-    start = outputs(x0, p, 0, share)  # the unloaded state's, for the excursion and the energy stored
+    start = outputs(g["x0"], p, 0, share)  # the unloaded state's, for the excursion and the energy stored
     return ca.Function("summary", [p, share, tensions, requested, target],
-                       [ok, ca.vertcat(*rofs), locks, final, start],
+                       [g["ok"], ca.vertcat(*rofs), locks, final, start],
                        ["p", "fds_share", "tensions_N", "requested_N", "target_N"],
                        ["ok", "rof_deg", "lock_tension_N", "outputs", "start"]), names

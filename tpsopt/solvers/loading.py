@@ -4,6 +4,10 @@ Tensions rise in equal steps to the target in the more loaded tendon. Each step 
 with the exact Jacobian, warm-started by extrapolating the last two states. A joint that reaches
 its flexion limit locks and stays locked (the paper drops its equation); for each such joint the
 tension at which it reaches the limit is found exactly, in order, and that state is recorded.
+
+A loading that needs none of the step-by-step remedies (a step to re-solve, pulleys that meet, two
+joints locking in one step) runs as one call of the layout's functions (``Evaluators.run``): the
+same numbers, bit for bit, with a tenth of the Python between the calls.
 """
 
 from __future__ import annotations
@@ -337,15 +341,19 @@ def simulate(design: Design, tension_N: float | None = None, at=None) -> Loading
     ConfigError
         Where the design's object cuts into the finger at rest (the key ``object``).
     """
-    plan, x0 = _started(design, tension_N, at)
+    plan = _planned(design, tension_N, at)
+    done = _at_once(plan)
+    if done is not None:
+        return _finished(plan, *done)
+    plan, x0 = _started(design, tension_N, at, plan)
     if plan is None:
         return _failed(design, x0)
     return finish_loading(plan, x0, settle(plan.run, x0, plan.tensions))
 
 
-def _started(design: Design, tension_N, at):
-    """A loading planned and its unloaded state: (plan, x0), or (None, why) where there is no
-    unloaded equilibrium; ConfigError where the design's object cuts into the finger at rest."""
+def _planned(design: Design, tension_N, at) -> LoadingPlan:
+    """A loading planned (:func:`plan_loading`); ConfigError where the design's object cuts into the
+    finger at rest."""
     checkpoint()
     plan = plan_loading(design, tension_N, at)
     if run_settings().jit:  # (TPSOPT_JIT=1: the loading's functions built before the run, in one build)
@@ -353,6 +361,14 @@ def _started(design: Design, tension_N, at):
     overlap = object_overlap(plan.run.layout, design)
     if overlap:  # bad input, not a failure of the loading
         raise ConfigError("object", overlap)
+    return plan
+
+
+def _started(design: Design, tension_N, at, plan=None):
+    """A loading planned (or ``plan``, :func:`_planned`'s) and its unloaded state: (plan, x0), or
+    (None, why) where there is no unloaded equilibrium; ConfigError where the design's object cuts
+    into the finger at rest."""
+    plan = plan or _planned(design, tension_N, at)
     x0, r0 = unloaded_state(plan.run, design)
     if not r0 <= RESIDUAL_TOLERANCE:
         return None, f"no unloaded equilibrium found (residual {r0:.1e}){_bent_back(plan.run, x0)}"
@@ -545,8 +561,7 @@ def finish_loading(plan: LoadingPlan, x0, settled, steps_recorded: bool = True) 
     events, the exact states at the requested tensions, the outputs and the summary. A batch
     that wants the summary only passes ``steps_recorded=False``: the result then holds the
     unloaded, lock and exact states, not every step (the summary's values are the same)."""
-    design, run, target, at = plan.design, plan.run, plan.target, plan.at
-    layout = run.layout
+    run, target, at = plan.run, plan.target, plan.at
     states, locks, tensions, failure = settled
     rows = _recorded_states(run, x0, tensions, states, locks)
     if not failure:
@@ -556,8 +571,16 @@ def finish_loading(plan: LoadingPlan, x0, settled, steps_recorded: bool = True) 
         if missing:
             failure = f"no equilibrium found exactly at {', '.join(f'{t:g}' for t in missing)} N"
     tensions_N, x, locked, events = _merged(tensions, states, locks, rows)
-    fn, names = run.evaluators.outputs, run.evaluators.output_names
-    y = np.asarray(fn(x, run.p, tensions_N[None, :], run.share))
+    y = np.asarray(run.evaluators.outputs(x, run.p, tensions_N[None, :], run.share))
+    return _finished(plan, tensions_N, x, locked, events, y, failure, steps_recorded)
+
+
+def _finished(plan: LoadingPlan, tensions_N, x, locked, events, y, failure=None, steps_recorded=True):
+    """The result of the recorded states in order of tension (tensions N, states, locks, events)
+    and their outputs ``y`` (the names of ``outputs_function``): the actuator's columns, the summary;
+    ``failure`` (None: every step converged) as :func:`finish_loading`'s."""
+    design, run, target, at = plan.design, plan.run, plan.target, plan.at
+    layout, names = run.layout, run.evaluators.output_names
     bad = ~np.isfinite(y).all(axis=0)
     if bad.any():  # never a non-finite number as a result: a solver failure from there on
         first = int(np.argmax(bad))
@@ -580,6 +603,35 @@ def finish_loading(plan: LoadingPlan, x0, settled, steps_recorded: bool = True) 
         result.summary["grasp_share_N"] = grasp_shares(layout, parameters_of(design), x[:, final],
                                                        float(tensions_N[final]), design.loading.fds_share)
     return result
+
+
+def _at_once(plan: LoadingPlan):
+    """The loading as one call (``Evaluators.run``), as :func:`finish_loading` records it: (tensions
+    N, states, locks, events, outputs) in order of tension; None where the design needs what only
+    the step-by-step path does (``tpsopt.solvers.functions.loading_graph``'s ``ok``; otherwise the
+    same numbers, bit for bit)."""
+    run, steps, m = plan.run, len(plan.tensions), len(plan.at)
+    ok, lock_step, tensions, x, locked, y = run.evaluators.run(steps, m, RESIDUAL_TOLERANCE, CONTACT_MM)(
+        run.p, run.share, plan.tensions[None, :], np.array([plan.at]))
+    if not ok:
+        return None
+    locked[:, 4 + steps:] = run.newly_locked(x[:, 4 + steps:], locked[:, 4 + steps:])  # the exact states' own
+    keep, rank, names = _run_columns(steps, m, tuple(sorted((int(k), j) for j, k in enumerate(lock_step[0]) if k >= 0)))
+    order = np.lexsort((rank, tensions[0, keep]))
+    columns = keep[order]
+    events = tuple(map(names.__getitem__, order.tolist()))
+    return tensions[0, columns], x[:, columns], locked[:, columns] > 0.5, events, y[:, columns]
+
+
+@lru_cache(maxsize=64)
+def _run_columns(steps: int, m: int, locks: tuple):
+    """The columns of ``Evaluators.run``'s states a loading records (the unloaded state, the steps,
+    the lock events found, ``locks`` as (step, joint) in order of step, the exact states), their
+    ``_RANK`` (the step-by-step path's order of equal tensions) and events."""
+    keep = np.array([*range(1 + steps), *[1 + steps + j for _, j in locks], *range(4 + steps, 4 + steps + m)])
+    rank = np.array([_RANK["start"], *[_RANK["step"]] * steps, *[1] * len(locks), *[_RANK["at"]] * m])
+    keep.flags.writeable = rank.flags.writeable = False
+    return keep, rank, ["start", *["step"] * steps, *[f"lock {JOINTS[j]}" for _, j in locks], *["at"] * m]
 
 
 class ExactStates:
