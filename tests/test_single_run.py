@@ -75,3 +75,18 @@ def test_a_design_the_one_call_cannot_settle_goes_step_by_step(case):
     result = loading.simulate(design)
     assert result.converged == (case != "snap-through")
     _assert_same(result, _step_by_step(design))
+
+
+def test_compiled_the_one_call_builds_nothing_new_and_is_the_step_by_step_loading(tmp_path, monkeypatch):
+    """With the layout's functions compiled (``TPSOPT_JIT=1``), the one call is made of those very
+    libraries: the cache holds no new file after it, and its numbers are the compiled step-by-step
+    path's, bit for bit."""
+    monkeypatch.setenv("TPSOPT_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv("TPSOPT_JIT", "1")
+    design = load_design(PROBLEMS / "paper" / "table2" / "row10.yaml")
+    want = _step_by_step(design)  # (compiles the layout's functions first)
+    built = sorted(p.name for p in (tmp_path / "cache").rglob("*") if p.is_file())
+    plan = loading._planned(design, None, None)
+    assert plan.run.evaluators.compiled and loading._at_once(plan) is not None
+    _assert_same(loading.simulate(design), want)
+    assert sorted(p.name for p in (tmp_path / "cache").rglob("*") if p.is_file()) == built
