@@ -31,7 +31,10 @@ def run(tree: Path, args, **env) -> tuple[float, float]:
     """CPU seconds (user + system) and wall seconds of one child Python process in ``tree``."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, *args], cwd=tree, env={**os.environ, "PYTHONPATH": str(tree), **env}, check=True,
+    # (bytecode written and read as a user's install does: with PYTHONDONTWRITEBYTECODE set, a tree
+    # whose cached bytecode is stale or missing, a fresh baseline's, compiles every module each run)
+    environment = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    subprocess.run([sys.executable, *args], cwd=tree, env={**environment, "PYTHONPATH": str(tree), **env}, check=True,
                    stdout=subprocess.DEVNULL)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)

@@ -16,10 +16,17 @@ import pytest
 from tests.conftest import DATA, PROBLEMS
 from tests.random_designs import random_designs
 from tpsopt import load_design, load_problem
-from tpsopt.solvers import loading
+from tpsopt.solvers import functions, loading
+from tpsopt.solvers.model_inputs import layout_of
 
 SHIPPED = ("friction-glove", "extensor-return", "spool-extensor", "cylinder-grasp", "thumb-pinch",
            "two-pulley-flexible", "patient-child-rof")
+
+
+@pytest.fixture(autouse=True)
+def at_once_from_the_first(monkeypatch):
+    """The one call made at a process's first loading of a layout (not its ``RUN_FROM``-th)."""
+    monkeypatch.setattr(functions, "RUN_FROM", 1)
 
 
 def _step_by_step(design, at=None):
@@ -90,3 +97,11 @@ def test_compiled_the_one_call_builds_nothing_new_and_is_the_step_by_step_loadin
     assert plan.run.evaluators.compiled and loading._at_once(plan) is not None
     _assert_same(loading.simulate(design), want)
     assert sorted(p.name for p in (tmp_path / "cache").rglob("*") if p.is_file()) == built
+
+
+def test_a_process_makes_the_one_call_at_its_run_from_th_loading_of_a_layout(monkeypatch):
+    monkeypatch.setattr(functions, "RUN_FROM", 3)
+    fns = functions.Evaluators(layout_of(load_design(PROBLEMS / "paper" / "table2" / "row10.yaml")), False)
+    asked = [fns.run(200, 1, loading.RESIDUAL_TOLERANCE, loading.CONTACT_MM) for _ in range(4)]
+    assert asked[0] is None and asked[1] is None and asked[2] is not None and asked[3] is asked[2]
+    assert fns.run(200, 2, loading.RESIDUAL_TOLERANCE, loading.CONTACT_MM) is None  # (another count: its own)

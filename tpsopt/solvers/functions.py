@@ -744,6 +744,12 @@ def _cached(name: str, recipe: str) -> tuple | None:
 
 _MADE: dict = {}
 
+# A process's loadings of one layout (with its step count and count of requested tensions) go step
+# by step until this many: making the one call (``Evaluators.run``) costs 25-55 ms of CasADi's
+# symbolic work on this project's machine and saves 0.3-0.5 ms a loading, so a one-off command or
+# a solve's few verifications would pay for it and never get it back.
+RUN_FROM = 16
+
 
 class Evaluators:
     """The functions a loading calls for one layout, in CasADi's virtual machine or compiled to
@@ -759,7 +765,7 @@ class Evaluators:
         self.outputs, self.gaps, self.guess = map(Direct, (outputs, gaps, guess))
         self.output_names, self.gap_joints = tuple(names), tuple(joints)
         self._compiled = compiled
-        self._loading, self._runs = {}, {}
+        self._loading, self._runs, self._asked = {}, {}, {}
         self.layout = layout
         # whether every function runs as machine code (False: some in the virtual machine, for
         # want of a compiler or, by default, while the background build of a new layout runs)
@@ -773,11 +779,15 @@ class Evaluators:
             start_background()
         return self._loading[steps]
 
-    def run(self, steps: int, tensions_requested: int, tolerance: float, contact_mm: float) -> Direct:
+    def run(self, steps: int, tensions_requested: int, tolerance: float, contact_mm: float) -> Direct | None:
         """A single design's whole loading as one call (:func:`run_function`) of these functions, for
-        ``steps`` and that many requested tensions; made once (a few milliseconds), nothing compiled."""
+        ``steps`` and that many requested tensions, nothing compiled; None until it is asked for the
+        ``RUN_FROM``-th time (then made, once)."""
         key = (steps, tensions_requested, tolerance, contact_mm)
         if key not in self._runs:
+            self._asked[key] = self._asked.get(key, 0) + 1
+            if self._asked[key] < RUN_FROM:
+                return None
             functions = (self.guess.fn, self.newton.fn, self.loading(steps).fn, self.lock.fn)
             self._runs[key] = Direct(run_function(functions, self.outputs.fn, self.layout, self.gap_joints, steps,
                                                   tensions_requested, tolerance, contact_mm), numbers=(0,))

@@ -5,9 +5,10 @@ with the exact Jacobian, warm-started by extrapolating the last two states. A jo
 its flexion limit locks and stays locked (the paper drops its equation); for each such joint the
 tension at which it reaches the limit is found exactly, in order, and that state is recorded.
 
-A loading that needs none of the step-by-step remedies (a step to re-solve, pulleys that meet, two
-joints locking in one step) runs as one call of the layout's functions (``Evaluators.run``): the
-same numbers, bit for bit, with a tenth of the Python between the calls.
+From a process's 16th loading of a layout on (``tpsopt.solvers.functions.RUN_FROM``), one that
+needs none of the step-by-step remedies (a step to re-solve, pulleys that meet, two joints locking
+in one step) runs as one call of the layout's functions (``Evaluators.run``): the same numbers, bit
+for bit, without the Python between a dozen calls.
 """
 
 from __future__ import annotations
@@ -609,10 +610,12 @@ def _at_once(plan: LoadingPlan):
     """The loading as one call (``Evaluators.run``), as :func:`finish_loading` records it: (tensions
     N, states, locks, events, outputs) in order of tension; None where the design needs what only
     the step-by-step path does (``tpsopt.solvers.functions.loading_graph``'s ``ok``; otherwise the
-    same numbers, bit for bit)."""
+    same numbers, bit for bit) or the process has not yet made the call (``RUN_FROM``)."""
     run, steps, m = plan.run, len(plan.tensions), len(plan.at)
-    ok, lock_step, tensions, x, locked, y = run.evaluators.run(steps, m, RESIDUAL_TOLERANCE, CONTACT_MM)(
-        run.p, run.share, plan.tensions[None, :], np.array([plan.at]))
+    fn = run.evaluators.run(steps, m, RESIDUAL_TOLERANCE, CONTACT_MM)
+    if fn is None:  # (not yet: ``tpsopt.solvers.functions.RUN_FROM``)
+        return None
+    ok, lock_step, tensions, x, locked, y = fn(run.p, run.share, plan.tensions[None, :], np.array([plan.at]))
     if not ok:
         return None
     locked[:, 4 + steps:] = run.newly_locked(x[:, 4 + steps:], locked[:, 4 + steps:])  # the exact states' own
