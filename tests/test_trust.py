@@ -294,6 +294,9 @@ def test_a_missing_requested_tension_is_a_failure_not_a_converged_result(monkeyp
     from tpsopt.solvers import loading
 
     monkeypatch.setattr(loading, "_exact_states", lambda run, rows, tensions: ([], list(tensions)))
+    # (the step-by-step path, which solves the exact states there; the one call leaves to it a
+    # design whose exact state it does not find: tests/test_single_run.py)
+    monkeypatch.setattr(loading, "_at_once", lambda plan: None)
     result = loading.simulate(load_design(PROBLEMS / "paper" / "table2" / "row10.yaml"))
     assert result.failure and "no equilibrium found exactly at 8 N" in result.failure
 
