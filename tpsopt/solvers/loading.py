@@ -440,42 +440,27 @@ def rof_level(result: LoadingResult, rof_deg: float, run=None):
     the level, one Newton solve from the secant between the recorded states around it (the locks
     of the one before held), to ``RESIDUAL_TOLERANCE``; where that does not converge inside them,
     Brent's method on the tension (``tpsopt.solvers.newton.crossing``, to 1e-9 of it)."""
-    return levels_reached(result, [rof_deg], run)[0]
-
-
-def levels_reached(result: LoadingResult, levels, run=None) -> list:
-    """:func:`rof_level` of each of ``levels`` (deg), their Newton solves in one call (a block of
-    columns each: the same doubles as one call each)."""
     rof = result.column("rof_deg")  # in order of tension, the exact states too
-    out, solved = [], []
-    for rof_deg in levels:
-        reached = np.nonzero(rof >= rof_deg - ROF_REACHED_DEG)[0]
-        k = int(reached[0]) if len(reached) else None
-        exact = k is not None and (k == 0 or abs(rof[k] - rof_deg) <= ROF_REACHED_DEG)
-        out.append((float(result.tensions_N[k]), None, k) if exact else None)
-        if k is not None and not exact:
-            solved.append((len(out) - 1, rof_deg, k))
-    if not solved:
-        return out
-    run = run or replanned(result)
-    at, wanted, k = (np.array(v) for v in zip(*solved, strict=True))
-    low, high = result.tensions_N[k - 1], result.tensions_N[k]
-    share = (wanted - rof[k - 1]) / (rof[k] - rof[k - 1])
-    before, after = result.states[:, k - 1], result.states[:, k]
-    guesses = np.vstack([before + share * (after - before), low + share * (high - low)])
+    reached = np.nonzero(rof >= rof_deg - ROF_REACHED_DEG)[0]
+    if not len(reached):
+        return None
+    k = int(reached[0])
+    if k == 0 or abs(rof[k] - rof_deg) <= ROF_REACHED_DEG:
+        return float(result.tensions_N[k]), None, k
     locked = result.locked[:, k - 1].astype(float)
-    z, r = run.evaluators.level(guesses, run.p, run.share, locked, np.radians(wanted)[None, :])
-    z, r = np.asarray(z).reshape(guesses.shape), np.atleast_1d(np.asarray(r, dtype=float)).ravel()
-    for i, (place, rof_deg, kk) in enumerate(solved):
-        if r[i] <= RESIDUAL_TOLERANCE and low[i] <= z[-1, i] <= high[i]:
-            out[place] = (float(z[-1, i]), z[:-1, i], kk)
-            continue
-        level = np.radians(rof_deg)
-        found = crossing(lambda x, t, lock=locked[:, i]: run.solve(x, t, lock), result.states[:, kk - 1],
-                         float(low[i]), float(high[i]), lambda x, level=level: level - x[:3].sum(),
-                         RESIDUAL_TOLERANCE)
-        out[place] = (float(found[0]), found[1], kk) if found is not None else (float(high[i]), None, kk)
-    return out
+    run = run or replanned(result)
+    low, high = float(result.tensions_N[k - 1]), float(result.tensions_N[k])
+    level = np.radians(rof_deg)
+    share = (rof_deg - rof[k - 1]) / (rof[k] - rof[k - 1])
+    guess = np.append(result.states[:, k - 1] + share * (result.states[:, k] - result.states[:, k - 1]),
+                      low + share * (high - low))
+    z, r = run.evaluators.level(guess, run.p, run.share, locked, level)
+    z = np.asarray(z).ravel()
+    if float(r) <= RESIDUAL_TOLERANCE and low <= z[-1] <= high:
+        return float(z[-1]), z[:-1], k
+    found = crossing(lambda x, t: run.solve(x, t, locked), result.states[:, k - 1], low, high,
+                     lambda x: level - x[:3].sum(), RESIDUAL_TOLERANCE)
+    return (float(found[0]), found[1], k) if found is not None else (high, None, k)
 
 
 def stroke_at(result: LoadingResult, tension_N: float, run=None) -> float | None:
@@ -510,8 +495,7 @@ def rof_levels(result: LoadingResult) -> tuple[dict, dict]:
     flexion, those it reaches, by the ROF in deg ("90", "180", "270") (:func:`rof_level`)."""
     levels = [*ROF_LEVELS_DEG, float(sum(result.design.finger.limits_deg))]
     run = replanned(result)
-    ordered = sorted(set(levels))
-    found = dict(zip([f"{level:g}" for level in ordered], levels_reached(result, ordered, run), strict=True))
+    found = {f"{level:g}": rof_level(result, level, run) for level in sorted(set(levels))}
     found = {key: f for key, f in found.items() if f is not None}
     tensions = {key: t for key, (t, _, _) in found.items()}
     strokes = {key: float(result.column("stroke_mm")[k]) for key, (_, x, k) in found.items() if x is None}
