@@ -109,7 +109,9 @@ def test_a_layouts_loading_functions_are_one_build(tmp_path, monkeypatch, capfd)
     build (a compiler per core); where the compiler fails, each runs in the virtual machine with a
     one-line notice, and the loading gives the virtual machine's numbers."""
     monkeypatch.setenv("TPSOPT_CACHE", str(tmp_path / "cache"))
-    monkeypatch.setattr(functions, "_MADE", {})  # (nothing made earlier in this process)
+    # (nothing made or loaded earlier in this process: an earlier test may have compiled this layout)
+    monkeypatch.setattr(functions, "_MADE", {})
+    monkeypatch.setattr(functions, "_COMPILED", {})
     calls = []
 
     def failing(jobs, folder, log):
