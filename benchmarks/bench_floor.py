@@ -4,8 +4,8 @@
 For C-C-C (Table 2 row 10) and CD~-CD~-C (row 3), the designs of ``bench_batch.py`` (A2 and A4 at
 random): the CPU time per design of ``summary_function`` mapped over them (the unloaded state, the
 200 steps, each joint's exact lock state, the exact state at the target and the outputs: what a
-batch row needs) and of the bare 200-step loading alone (``design_loading_function``, from one
-unloaded state), both compiled, best of three. The ratio is the summary's cost over the floor.
+batch row needs) and of the bare 200-step loading alone (``design_loading_function``, from their
+unloaded states), both compiled, best of three. The ratio is the summary's cost over the floor.
 """
 
 from __future__ import annotations
@@ -41,6 +41,23 @@ def best_cpu(fn, *args, repeats: int = 3) -> float:
     return min(times)
 
 
+def columns(plans) -> tuple:
+    """The planned designs' parameters, FDS shares and step tensions, a column per design."""
+    return (np.column_stack([plan.run.p for plan in plans]), np.array([[plan.run.share for plan in plans]]),
+            np.hstack([plan.tensions[None, :] for plan in plans]))
+
+
+def bare_cpu(plans) -> float:
+    """CPU seconds of the bare compiled 200-step loading of every planned design (one layout),
+    mapped, from each design's unloaded state, best of three: what any evaluation costs at least."""
+    layout, steps, n = plans[0].run.layout, len(plans[0].tensions), len(plans)
+    p, share, tensions = columns(plans)
+    guess, newton = compiled_function(guess_function(layout)), compiled_function(newton_function(layout))
+    x0 = np.column_stack([np.asarray(newton(guess(plan.run.p), plan.run.p, 0.0, plan.run.share, np.zeros(3))[0])
+                          for plan in plans])
+    return best_cpu(compiled_function(design_loading_function(layout, steps)).map(n), x0, tensions, p, share)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--designs", type=int, default=2000)
@@ -48,17 +65,11 @@ def main() -> None:
     for label, row in (("C-C-C", "row10.yaml"), ("CD~-CD~-C", "row03.yaml")):
         plans = [plan_loading(d) for d in family(row, n)]
         layout, steps = plans[0].run.layout, len(plans[0].tensions)
-        p = np.column_stack([plan.run.p for plan in plans])
-        share = np.array([[plan.run.share for plan in plans]])
-        tensions = np.hstack([plan.tensions[None, :] for plan in plans])
+        p, share, tensions = columns(plans)
         summary, _ = summary_function(layout, steps, 1, RESIDUAL_TOLERANCE, CONTACT_MM)
         whole = best_cpu(compiled_function(summary).map(n), p, share, tensions,
                          np.array([[plan.target for plan in plans]]), np.array([[plan.target for plan in plans]]))
-        first = plans[0].run
-        x0 = np.asarray(compiled_function(newton_function(layout))(
-            compiled_function(guess_function(layout))(first.p), first.p, 0.0, first.share, np.zeros(3))[0])
-        bare = best_cpu(compiled_function(design_loading_function(layout, steps)).map(n), np.tile(x0, (1, n)),
-                        tensions, p, share)
+        bare = bare_cpu(plans)
         print(f"{label:10s} summary {whole / n * 1e3:.3f} ms per design, bare loading {bare / n * 1e3:.3f} ms "
               f"(ratio {whole / bare:.2f}); {n / whole:.0f} designs per CPU-second through the summary")
 

@@ -24,16 +24,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-import numpy as np  # noqa: E402
-from bench_floor import best_cpu  # noqa: E402
+from bench_floor import bare_cpu  # noqa: E402
 
 from tpsopt import simulate  # noqa: E402
-from tpsopt.solvers.functions import (  # noqa: E402
-    compiled_function,
-    design_loading_function,
-    guess_function,
-    newton_function,
-)
 from tpsopt.solvers.loading import plan_loading  # noqa: E402
 from tpsopt.studies.sweep import designs, load_sweep, samples  # noqa: E402
 
@@ -60,19 +53,6 @@ def loop_cpu(built, at) -> float:
     return time.process_time() - t
 
 
-def bare_cpu(built) -> float:
-    """CPU seconds of the bare compiled 200-step loading of every design, mapped, best of three."""
-    plans = [plan_loading(d) for d in built]
-    layout, steps, n = plans[0].run.layout, len(plans[0].tensions), len(plans)
-    p = np.column_stack([plan.run.p for plan in plans])
-    share = np.array([[plan.run.share for plan in plans]])
-    tensions = np.hstack([plan.tensions[None, :] for plan in plans])
-    guess, newton = compiled_function(guess_function(layout)), compiled_function(newton_function(layout))
-    x0 = np.column_stack([np.asarray(newton(guess(plan.run.p), plan.run.p, 0.0, plan.run.share, np.zeros(3))[0])
-                          for plan in plans])
-    return best_cpu(compiled_function(design_loading_function(layout, steps)).map(n), x0, tensions, p, share)
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=20_000)
@@ -82,7 +62,7 @@ def main() -> None:
     sweep = load_sweep(SWEEP)
     built = [d for d in designs(sweep, samples(sweep, 0, args.loop))[0] if d is not None]
     loop = loop_cpu(built, list(sweep.tensions_N)) / len(built)
-    bare = bare_cpu(built) / len(built)
+    bare = bare_cpu([plan_loading(d) for d in built]) / len(built)
     swept = sweep_cpu(args.samples) / args.samples
     print(f"CPU per design: sweep of {args.samples:,} {swept * 1e3:.3f} ms; simulate loop of {len(built)} "
           f"{loop * 1e3:.3f} ms; bare compiled loading {bare * 1e3:.3f} ms")
