@@ -21,6 +21,7 @@ sys.path.insert(0, str(ROOT))
 import numpy as np  # noqa: E402
 from bench_batch import family  # noqa: E402
 
+from tpsopt.solvers.batch import plan_columns  # noqa: E402
 from tpsopt.solvers.functions import (  # noqa: E402
     compiled_function,
     design_loading_function,
@@ -41,17 +42,11 @@ def best_cpu(fn, *args, repeats: int = 3) -> float:
     return min(times)
 
 
-def columns(plans) -> tuple:
-    """The planned designs' parameters, FDS shares and step tensions, a column per design."""
-    return (np.column_stack([plan.run.p for plan in plans]), np.array([[plan.run.share for plan in plans]]),
-            np.hstack([plan.tensions[None, :] for plan in plans]))
-
-
 def bare_cpu(plans) -> float:
     """CPU seconds of the bare compiled 200-step loading of every planned design (one layout),
     mapped, from each design's unloaded state, best of three: what any evaluation costs at least."""
     layout, steps, n = plans[0].run.layout, len(plans[0].tensions), len(plans)
-    p, share, tensions = columns(plans)
+    p, share, tensions = plan_columns(plans)
     guess, newton = compiled_function(guess_function(layout)), compiled_function(newton_function(layout))
     x0 = np.column_stack([np.asarray(newton(guess(plan.run.p), plan.run.p, 0.0, plan.run.share, np.zeros(3))[0])
                           for plan in plans])
@@ -65,7 +60,7 @@ def main() -> None:
     for label, row in (("C-C-C", "row10.yaml"), ("CD~-CD~-C", "row03.yaml")):
         plans = [plan_loading(d) for d in family(row, n)]
         layout, steps = plans[0].run.layout, len(plans[0].tensions)
-        p, share, tensions = columns(plans)
+        p, share, tensions = plan_columns(plans)
         summary, _ = summary_function(layout, steps, 1, RESIDUAL_TOLERANCE, CONTACT_MM)
         whole = best_cpu(compiled_function(summary).map(n), p, share, tensions,
                          np.array([[plan.target for plan in plans]]), np.array([[plan.target for plan in plans]]))

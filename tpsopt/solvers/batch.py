@@ -101,8 +101,7 @@ def _evaluate_group(plans, layout, steps, compile_code, fallback=True):
     # compiled, one thread (1.2x the wall for 1.1x the CPU, and a sweep's processes have the cores)
     threads = 1 if is_compiled(summary) else cores()
     ok, rof, locks, outputs, start = (np.asarray(a) for a in _map(summary, n, threads)(
-        np.column_stack([plan.run.p for plan in plans]), np.array([[plan.run.share for plan in plans]]),
-        np.hstack([plan.tensions[None, :] for plan in plans]), np.hstack([np.array([plan.at]) for plan in plans]),
+        *plan_columns(plans), np.hstack([np.array([plan.at]) for plan in plans]),
         np.array([[plan.target for plan in plans]])))
     rows, made = [], _Rows(layout, names)
     settled = (ok[0] > 0) & np.isfinite(outputs).all(axis=0) & np.isfinite(rof).all(axis=0)  # (all at once)
@@ -126,6 +125,13 @@ def _evaluate_group(plans, layout, steps, compile_code, fallback=True):
 
 
 # Columns a row has past the paper's model: with friction, with an object.
+def plan_columns(plans) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Planned loadings of one layout as a mapped function's inputs, a column per design: the
+    parameters, the FDS shares (1 x n) and the step tensions (N; 1 x steps each, side by side)."""
+    return (np.column_stack([plan.run.p for plan in plans]), np.array([[plan.run.share for plan in plans]]),
+            np.hstack([plan.tensions[None, :] for plan in plans]))
+
+
 BATCH_EXTRAS = ("release_extends_N", "grasp_force_N", "fingertip_force_N")
 
 

@@ -5,7 +5,7 @@ with the exact Jacobian, warm-started by extrapolating the last two states. A jo
 its flexion limit locks and stays locked (the paper drops its equation); for each such joint the
 tension at which it reaches the limit is found exactly, in order, and that state is recorded.
 
-From a process's 16th loading of a layout on (``tpsopt.solvers.functions.RUN_FROM``), one that
+From a process's ``RUN_FROM``-th loading of a layout on (``tpsopt.solvers.functions``), one that
 needs none of the step-by-step remedies (a step to re-solve, pulleys that meet, two joints locking
 in one step) runs as one call of the layout's functions (``Evaluators.run``): the same numbers, bit
 for bit, without the Python between a dozen calls.
@@ -618,7 +618,8 @@ def _at_once(plan: LoadingPlan):
     ok, lock_step, tensions, x, locked, y = fn(run.p, run.share, plan.tensions[None, :], np.array([plan.at]))
     if not ok:
         return None
-    locked[:, 4 + steps:] = run.newly_locked(x[:, 4 + steps:], locked[:, 4 + steps:])  # the exact states' own
+    exact = 1 + steps + len(JOINTS)  # (the first exact state's column: after x0, the steps, the lock events)
+    locked[:, exact:] = run.newly_locked(x[:, exact:], locked[:, exact:])  # the exact states' own
     keep, rank, names = _run_columns(steps, m, tuple(sorted((int(k), j) for j, k in enumerate(lock_step[0]) if k >= 0)))
     order = np.lexsort((rank, tensions[0, keep]))
     columns = keep[order]
@@ -631,8 +632,9 @@ def _run_columns(steps: int, m: int, locks: tuple):
     """The columns of ``Evaluators.run``'s states a loading records (the unloaded state, the steps,
     the lock events found, ``locks`` as (step, joint) in order of step, the exact states), their
     ``_RANK`` (the step-by-step path's order of equal tensions) and events."""
-    keep = np.array([*range(1 + steps), *[1 + steps + j for _, j in locks], *range(4 + steps, 4 + steps + m)])
-    rank = np.array([_RANK["start"], *[_RANK["step"]] * steps, *[1] * len(locks), *[_RANK["at"]] * m])
+    exact = 1 + steps + len(JOINTS)
+    keep = np.array([*range(1 + steps), *[1 + steps + j for _, j in locks], *range(exact, exact + m)])
+    rank = np.array([_RANK["start"], *[_RANK["step"]] * steps, *[_RANK["lock"]] * len(locks), *[_RANK["at"]] * m])
     keep.flags.writeable = rank.flags.writeable = False
     return keep, rank, ["start", *["step"] * steps, *[f"lock {JOINTS[j]}" for _, j in locks], *["at"] * m]
 
@@ -722,7 +724,7 @@ def _steps_below(tensions, states, locks, wanted) -> list:
 
 
 # At one tension: the unloaded state, then lock events, then the step, then an exact state.
-_RANK = {"start": 0, "step": 2, "at": 3}
+_RANK = {"start": 0, "lock": 1, "step": 2, "at": 3}  # ("lock": every "lock JOINT" event)
 
 
 def _merged(tensions, states, locks, rows):
@@ -736,8 +738,8 @@ def _merged(tensions, states, locks, rows):
     x = np.column_stack([r[1] for r in head] + [states] + [r[1] for r in tail])
     locked = np.column_stack([r[2] for r in head] + [locks] + [r[2] for r in tail])
     rank = np.full(len(events), _RANK["step"])  # (the rows' ranks only: the steps are most of them)
-    rank[:len(head)] = [_RANK.get(r[3], 1) for r in head]
-    rank[len(head) + n:] = [_RANK.get(r[3], 1) for r in tail]
+    rank[:len(head)] = [_RANK.get(r[3], _RANK["lock"]) for r in head]
+    rank[len(head) + n:] = [_RANK.get(r[3], _RANK["lock"]) for r in tail]
     order = np.lexsort((rank, t))
     return t[order], x[:, order], locked[:, order].astype(bool), tuple(map(events.__getitem__, order.tolist()))
 
